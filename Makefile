@@ -1,0 +1,51 @@
+# SWIFT health monitor: set-up, tests, demo. Every target creates .venv/ when it is missing.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+PACKAGES := swift_msgs_py swift_sim swift_control swift_fdi
+SETUP_FILES := $(foreach p,$(PACKAGES),$(p)/setup.py $(p)/package.xml)
+
+# Keep DDS discovery on this machine unless the user says otherwise (DESIGN.md).
+export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
+export MPLBACKEND ?= Agg
+
+.PHONY: setup test test-fast demo lint format bench colcon clean
+
+setup: $(STAMP)
+
+$(STAMP): requirements.txt $(SETUP_FILES)
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -r requirements.txt
+	$(BIN)/python -m pip install --quiet --no-deps $(foreach p,$(PACKAGES),-e ./$(p))
+	touch $(STAMP)
+
+test: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+	$(BIN)/python -m pytest -q
+
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not slow"
+
+demo: $(STAMP)
+	$(BIN)/swift-fdi demo --out demo_out
+
+lint: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+
+format: $(STAMP)
+	$(BIN)/ruff format .
+	$(BIN)/ruff check --fix .
+
+bench: $(STAMP)
+	$(BIN)/python bench/sim_speed.py
+
+# The ROS 2 way: build the four packages with colcon into build/ and install/.
+colcon: $(STAMP)
+	. $(BIN)/activate && colcon build --base-paths $(PACKAGES)
+
+clean:
+	rm -rf build install log demo_out .pytest_cache

@@ -1,0 +1,159 @@
+"""The ``swift-fdi`` command line: ``simulate`` one flight, ``demo`` the paper's flights.
+
+Errors in the input end the command with one readable line on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+import json
+from pathlib import Path
+import sys
+
+from swift_sim.actuators import FAULT_KINDS, Fault
+from swift_sim.airframe import SURFACES
+from swift_sim.imu import ImuModel
+from swift_sim.scenario import PAPER_DURATION_S, PAPER_FAULT_TIME_S, Scenario
+from swift_sim.turbulence import TURBULENCE_LEVELS
+
+CONTROLLERS = ('none', 'lqr', 'elevator', 'lateral')
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog='swift-fdi', description='SWIFT UAV actuator fault detection and isolation.'
+    )
+    sub = parser.add_subparsers(dest='command', required=True)
+
+    sim = sub.add_parser('simulate', help='fly one scenario and save it (.npz) with plots')
+    sim.add_argument('--out', required=True, help='output .npz file')
+    sim.add_argument('--duration', type=float, default=PAPER_DURATION_S, help='s')
+    sim.add_argument('--surface', choices=SURFACES, help='surface to fail (default: no fault)')
+    sim.add_argument('--kind', default='loe', choices=[k for k in FAULT_KINDS if k != 'none'])
+    sim.add_argument(
+        '--value', type=float, default=0.5, help='LOE 0..1, stuck/bias rad, hard-over +-1'
+    )
+    sim.add_argument('--at', type=float, default=PAPER_FAULT_TIME_S, help='fault time, s')
+    sim.add_argument('--controller', choices=CONTROLLERS, default='none')
+    sim.add_argument('--airspeed', type=float, default=None, help='trim airspeed, m/s')
+    sim.add_argument('--turbulence', choices=TURBULENCE_LEVELS, default='none')
+    sim.add_argument('--snr-db', type=float, default=None, help='IMU noise SNR, dB')
+    sim.add_argument('--output-rate', type=float, default=50.0, help='recorded rate, Hz')
+    sim.add_argument('--no-maneuvers', action='store_true', help='hold trim, no pilot inputs')
+    sim.add_argument('--seed', type=int, default=0)
+    sim.add_argument('--plot', action='store_true', help='write PNG plots beside the file')
+
+    demo = sub.add_parser('demo', help="simulate the paper's flights and plot them")
+    demo.add_argument('--out', default='demo_out', help='output folder')
+    return parser
+
+
+def _simulate(args: argparse.Namespace) -> int:
+    from swift_control.lqr import design_controller
+    from swift_sim.flight import simulate
+    from swift_sim.scenario import CLOSED_LOOP_SPEED_MPS, CRUISE_SPEED_MPS
+
+    closed = args.controller != 'none'
+    airspeed = args.airspeed or (CLOSED_LOOP_SPEED_MPS if closed else CRUISE_SPEED_MPS)
+    faults = (Fault(args.surface, args.kind, args.at, args.value),) if args.surface else ()
+    controller = design_controller(args.controller, airspeed) if closed else None
+    scenario = Scenario(
+        duration_s=args.duration,
+        output_rate_hz=args.output_rate,
+        airspeed_mps=airspeed,
+        faults=faults,
+        maneuvers=() if args.no_maneuvers else None,
+        turbulence=args.turbulence,
+        imu=ImuModel(snr_db=args.snr_db),
+        seed=args.seed,
+        controller=controller,
+        name=Path(args.out).stem,
+    )
+    flight = simulate(scenario)
+    path = flight.save(args.out)
+    print(f'{path}: {len(flight)} samples, status {flight.status}, ends {flight.end_time_s:.2f} s')
+    if args.plot:
+        from swift_fdi.plots import plot_dynamics, plot_imu, plot_surface
+
+        stem = path.with_suffix('')
+        for p in (
+            plot_imu(flight, f'{stem}_imu.png'),
+            plot_dynamics(flight, f'{stem}_dynamics.png'),
+            plot_surface([flight], ['actual'], f'{stem}_elevator.png', title='elevator'),
+        ):
+            print(f'plot: {p}')
+    return 0 if flight.ok else 1
+
+
+def _demo(args: argparse.Namespace) -> int:
+    from swift_sim.flight import simulate
+    from swift_sim.scenario import CLOSED_LOOP_SPEED_MPS, CRUISE_SPEED_MPS
+    from swift_sim.trim import trim
+
+    from swift_fdi.paper import paper_scenario
+    from swift_fdi.plots import plot_dynamics, plot_imu, plot_surface
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    t_open = trim(CRUISE_SPEED_MPS)
+    t_closed = trim(CLOSED_LOOP_SPEED_MPS)
+    print(
+        f'trim elevator at {CRUISE_SPEED_MPS:g} m/s: {t_open.elevator_deg:+.3f} deg '
+        f'(paper, open loop: +1.476 deg)'
+    )
+    print(
+        f'trim elevator at {CLOSED_LOOP_SPEED_MPS:g} m/s: {t_closed.elevator_deg:+.3f} deg '
+        f'(paper, closed-loop trim point: -10.824 deg)'
+    )
+    open_loop = {loe: simulate(paper_scenario('elevator', loe)) for loe in (0.25, 0.5, 0.75)}
+    closed = simulate(paper_scenario('elevator', 0.5, closed_loop=True))
+    written = [
+        plot_surface(
+            list(open_loop.values()),
+            [f'{round(k * 100)}% LOE' for k in open_loop],
+            out / 'fig06_elevator_actual_open_loop.png',
+            title='Actual elevator, open loop (paper Fig. 6)',
+        ),
+        plot_imu(open_loop[0.5], out / 'fig07_08_imu_elevator50_open_loop.png'),
+        plot_dynamics(open_loop[0.5], out / 'fig09_dynamics_elevator50_open_loop.png'),
+        plot_surface(
+            [closed],
+            ['50% LOE, LQR'],
+            out / 'fig18_elevator_actual_closed_loop.png',
+            title='Actual elevator, closed loop (paper Fig. 18)',
+        ),
+        plot_dynamics(closed, out / 'dynamics_elevator50_closed_loop.png'),
+    ]
+    summary = {}
+    for name, f in [*((f'open_loop_loe{round(k * 100)}', v) for k, v in open_loop.items())]:
+        summary[name] = {'status': f.status, 'end_time_s': f.end_time_s}
+    summary['closed_loop_loe50'] = {'status': closed.status, 'end_time_s': closed.end_time_s}
+    for name, f in [('open_loop_loe50', open_loop[0.5]), ('closed_loop_loe50', closed)]:
+        p = f.save(out / f'{name}.npz')
+        written.append(p)
+    (out / 'summary.json').write_text(json.dumps(summary, indent=1))
+    for name, s in summary.items():
+        print(f'{name}: {s["status"]}, {s["end_time_s"]:.1f} s')
+    for p in written:
+        print(f'wrote {p}')
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``swift-fdi``."""
+    args = _build_parser().parse_args(argv)
+    try:
+        if args.command == 'simulate':
+            return _simulate(args)
+        if args.command == 'demo':
+            return _demo(args)
+    except ValueError as exc:
+        print(f'swift-fdi {args.command}: error: {exc}', file=sys.stderr)
+        return 2
+    return 2
+
+
+if __name__ == '__main__':
+    sys.exit(main())
+

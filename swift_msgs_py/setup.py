@@ -1,0 +1,29 @@
+"""The contract of the SWIFT node graph in Python: topic and service names, QoS, frames, conversions."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'swift_msgs_py'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/launch', glob('launch/*.launch.xml')),
+        ('share/' + package_name + '/config', glob('config/*.yaml')),
+    ],
+    install_requires=['numpy'],
+    zip_safe=True,
+    maintainer='SWIFT health monitor maintainers',
+    maintainer_email='maintainers@swift-health-monitor.org',
+    description='The contract of the SWIFT node graph in Python: topic and service names, QoS, frames, conversions.',
+    license='Apache-2.0',
+    python_requires='>=3.10',
+    entry_points={
+        'console_scripts': [],
+    },
+)
