@@ -48,6 +48,7 @@ class Scenario:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'faults', tuple(self.faults))
+        self._validate_numbers()
         if self.maneuvers is None:
             lateral = self.controller is not None and self.controller.closes_lateral_loop
             object.__setattr__(self, 'maneuvers', default_maneuvers(self.duration_s, lateral))
@@ -57,6 +58,10 @@ class Scenario:
 
     def validate(self) -> None:
         """Raise ValueError naming the field that is wrong."""
+        self._validate_numbers()
+        self._validate_events()
+
+    def _validate_numbers(self) -> None:
         for name in ('duration_s', 'physics_rate_hz', 'output_rate_hz', 'airspeed_mps'):
             v = getattr(self, name)
             if not isinstance(v, int | float) or not math.isfinite(v) or v <= 0:
@@ -76,6 +81,8 @@ class Scenario:
             )
         if not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f'scenario seed must be an integer >= 0, got {self.seed!r}')
+
+    def _validate_events(self) -> None:
         for f in self.faults:
             if not isinstance(f, Fault):
                 raise ValueError(f'scenario faults must be Fault objects, got {f!r}')
