@@ -49,3 +49,4 @@ colcon: $(STAMP)
 
 clean:
 	rm -rf build install log demo_out .pytest_cache
+	find . -name '*.nbi' -o -name '*.nbc' | xargs rm -f  # numba caches

@@ -20,7 +20,9 @@ setup(
     zip_safe=True,
     maintainer='SWIFT health monitor maintainers',
     maintainer_email='maintainers@swift-health-monitor.org',
-    description='SVM fault detection and isolation for the SWIFT UAV actuators, and the swift-fdi CLI.',
+    description=(
+        'SVM fault detection and isolation for the SWIFT UAV actuators, and the swift-fdi CLI.'
+    ),
     license='Apache-2.0',
     python_requires='>=3.10',
     entry_points={

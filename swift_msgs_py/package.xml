@@ -3,7 +3,7 @@
 <package format="3">
   <name>swift_msgs_py</name>
   <version>0.1.0</version>
-  <description>The contract of the SWIFT node graph in Python: topic and service names, QoS, frames, conversions.</description>
+  <description>SWIFT graph contract: topic and service names, QoS, frames and conversions.</description>
   <maintainer email="maintainers@swift-health-monitor.org">SWIFT health monitor maintainers</maintainer>
   <license>Apache-2.0</license>
 

@@ -1,4 +1,4 @@
-"""The contract of the SWIFT node graph in Python: topic and service names, QoS, frames, conversions."""
+"""SWIFT graph contract: topic and service names, QoS, frames and conversions."""
 
 from glob import glob
 
@@ -20,7 +20,7 @@ setup(
     zip_safe=True,
     maintainer='SWIFT health monitor maintainers',
     maintainer_email='maintainers@swift-health-monitor.org',
-    description='The contract of the SWIFT node graph in Python: topic and service names, QoS, frames, conversions.',
+    description='SWIFT graph contract: topic and service names, QoS, frames and conversions.',
     license='Apache-2.0',
     python_requires='>=3.10',
     entry_points={

@@ -20,7 +20,9 @@ setup(
     zip_safe=True,
     maintainer='SWIFT health monitor maintainers',
     maintainer_email='maintainers@swift-health-monitor.org',
-    description='Nonlinear 6-DOF model of the SWIFT VTOL UAV with actuator faults, IMU and turbulence.',
+    description=(
+        'Nonlinear 6-DOF model of the SWIFT VTOL UAV with actuator faults, IMU and turbulence.'
+    ),
     license='Apache-2.0',
     python_requires='>=3.10',
     entry_points={

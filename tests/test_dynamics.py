@@ -62,9 +62,7 @@ def test_energy_is_conserved_in_a_vacuum():
 def test_angular_momentum_is_conserved_without_torque():
     xs = _fly(_tumbling_state(), NO_AIR, 5.0)
     J = inertia_matrix(NO_AIR)
-    h_ned = [
-        rotation_body_to_ned(x[PHI], x[THETA], x[8]) @ (J @ x[P : R + 1]) for x in xs[::100]
-    ]
+    h_ned = [rotation_body_to_ned(x[PHI], x[THETA], x[8]) @ (J @ x[P : R + 1]) for x in xs[::100]]
     h_ned = np.array(h_ned)
     assert np.max(np.abs(h_ned - h_ned[0])) < 1e-8 * np.linalg.norm(h_ned[0])
 

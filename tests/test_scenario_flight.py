@@ -100,7 +100,9 @@ def test_corrupt_flight_file_is_refused(tmp_path):
 
 
 def test_a_crash_ends_the_flight_with_status_and_time_and_no_nan():
-    sc = Scenario(duration_s=120.0, maneuvers=(), faults=(Fault('elevator', 'hard_over', 5.0, 1.0),))
+    sc = Scenario(
+        duration_s=120.0, maneuvers=(), faults=(Fault('elevator', 'hard_over', 5.0, 1.0),)
+    )
     f = simulate(sc)
     assert f.status in ('ground_contact', 'loss_of_control')
     assert 5.0 < f.end_time_s < 120.0
@@ -114,7 +116,11 @@ def test_a_crash_ends_the_flight_with_status_and_time_and_no_nan():
 def test_batch_runs_in_parallel_and_reloads_identically(tmp_path, lqr):
     scenarios = [
         Scenario(
-            duration_s=20.0, airspeed_mps=14.0, controller=lqr, turbulence='light', seed=s,
+            duration_s=20.0,
+            airspeed_mps=14.0,
+            controller=lqr,
+            turbulence='light',
+            seed=s,
             name=f's{s}',
         )
         for s in range(4)

@@ -39,7 +39,9 @@ def paper_scenario(
         'maneuvers': (),
         'turbulence': 'none',
         'seed': seed,
-        'controller': design_controller('elevator', CLOSED_LOOP_SPEED_MPS) if closed_loop else None,
+        'controller': design_controller('elevator', CLOSED_LOOP_SPEED_MPS)
+        if closed_loop
+        else None,
         'name': f'{surface}_loe{round(loe * 100):02d}_{loop}_loop',
     }
     fields.update(changes)

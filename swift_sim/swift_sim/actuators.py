@@ -22,6 +22,7 @@ import numba
 import numpy as np
 
 from swift_sim.airframe import SURFACES, THROTTLE, Airframe
+from swift_sim.jit import JIT
 
 #: Fault kind name -> integer code used inside the compiled kernel.
 FAULT_KINDS: dict[str, int] = {'none': 0, 'loe': 1, 'stuck': 2, 'bias': 3, 'hard_over': 4}
@@ -95,7 +96,7 @@ def fault_arrays(faults: list[Fault] | tuple[Fault, ...]) -> tuple[np.ndarray, .
     return kind, start, value
 
 
-@numba.njit(cache=True)
+@numba.njit(**JIT)
 def faulted_command(kind: int, value: float, cmd: float) -> float:
     """The command the servo receives under an active fault of the command path."""
     if kind == LOE:
@@ -105,7 +106,7 @@ def faulted_command(kind: int, value: float, cmd: float) -> float:
     return cmd
 
 
-@numba.njit(cache=True)
+@numba.njit(**JIT)
 def faulted_position(kind: int, held: float, pos: float, lo: float, hi: float) -> float:
     """The surface position under an active fault of the surface itself (stuck, hard-over)."""
     if kind == STUCK:
@@ -115,7 +116,7 @@ def faulted_position(kind: int, held: float, pos: float, lo: float, hi: float) -
     return pos
 
 
-@numba.njit(cache=True)
+@numba.njit(**JIT)
 def servo_step(
     pos: float, cmd: float, tau_s: float, rate: float, lo: float, hi: float, dt_s: float
 ) -> float:
@@ -127,7 +128,7 @@ def servo_step(
     return min(max(pos + step, lo), hi)
 
 
-@numba.njit(cache=True)
+@numba.njit(**JIT)
 def actuators_step(
     pos: np.ndarray,
     cmd: np.ndarray,

@@ -14,12 +14,13 @@ import math
 import numba
 
 from swift_sim.airframe import Airframe
+from swift_sim.jit import JIT
 
 #: Airspeed below which the rate terms are not non-dimensionalised (avoids 0/0 at rest).
 _MIN_AIRSPEED_MPS = 0.1
 
 
-@numba.njit(cache=True)
+@numba.njit(**JIT)
 def air_data(ur_mps: float, vr_mps: float, wr_mps: float) -> tuple[float, float, float]:
     """Airspeed (m/s), angle of attack and sideslip (rad) from the body-axis air velocity."""
     va = math.sqrt(ur_mps * ur_mps + vr_mps * vr_mps + wr_mps * wr_mps)
@@ -28,20 +29,25 @@ def air_data(ur_mps: float, vr_mps: float, wr_mps: float) -> tuple[float, float,
     return va, alpha, beta
 
 
-@numba.njit(cache=True)
+@numba.njit(**JIT)
 def lift_coefficient(alpha_rad: float, a: Airframe) -> float:
     """Static lift coefficient, linear below stall and flat-plate above (sigmoid blend)."""
+    return _lift_coefficient(alpha_rad, math.sin(alpha_rad), math.cos(alpha_rad), a)
+
+
+@numba.njit(**JIT)
+def _lift_coefficient(alpha_rad: float, sa: float, ca: float, a: Airframe) -> float:
     m = a.stall_M
     a0 = a.stall_alpha0_rad
     e1 = math.exp(-m * (alpha_rad - a0))
     e2 = math.exp(m * (alpha_rad + a0))
     sigma = (1.0 + e1 + e2) / ((1.0 + e1) * (1.0 + e2))
     sgn = 1.0 if alpha_rad >= 0.0 else -1.0
-    flat = 2.0 * sgn * math.sin(alpha_rad) ** 2 * math.cos(alpha_rad)
+    flat = 2.0 * sgn * sa * sa * ca
     return (1.0 - sigma) * (a.C_L_0 + a.C_L_alpha * alpha_rad) + sigma * flat
 
 
-@numba.njit(cache=True)
+@numba.njit(**JIT)
 def drag_coefficient(alpha_rad: float, beta_rad: float, a: Airframe) -> float:
     """Static drag coefficient: parasite + induced (of the attached-flow lift) + sideslip."""
     ar = a.b_m * a.b_m / a.S_m2
@@ -49,14 +55,14 @@ def drag_coefficient(alpha_rad: float, beta_rad: float, a: Airframe) -> float:
     return a.C_D_p + cl_lin * cl_lin / (math.pi * a.oswald_e * ar) + a.C_D_beta2 * beta_rad**2
 
 
-@numba.njit(cache=True)
+@numba.njit(**JIT)
 def thrust_n(airspeed_mps: float, throttle: float, a: Airframe) -> float:
     """Propeller thrust along body x (N) for throttle 0..1 at the given airspeed."""
     vp = a.k_motor_mps * throttle
     return 0.5 * a.rho_kgpm3 * a.S_prop_m2 * a.C_prop * (vp * vp - airspeed_mps * airspeed_mps)
 
 
-@numba.njit(cache=True)
+@numba.njit(**JIT)
 def aero_forces_moments(
     ur: float,
     vr: float,
@@ -85,10 +91,12 @@ def aero_forces_moments(
         qn = 0.0
         pn = 0.0
         rn = 0.0
-    lift = qbar_s * (lift_coefficient(alpha, a) + a.C_L_q * qn + a.C_L_de * de)
+    # sin and cos of alpha from the velocity components: no trigonometric call needed
+    uw = math.sqrt(ur * ur + wr * wr)
+    ca = ur / uw if uw > 0.0 else 1.0
+    sa = wr / uw if uw > 0.0 else 0.0
+    lift = qbar_s * (_lift_coefficient(alpha, sa, ca, a) + a.C_L_q * qn + a.C_L_de * de)
     drag = qbar_s * (drag_coefficient(alpha, beta, a) + a.C_D_q * qn + a.C_D_de * de)
-    ca = math.cos(alpha)
-    sa = math.sin(alpha)
     fx = -ca * drag + sa * lift + thrust_n(va, dt, a)
     fz = -sa * drag - ca * lift
     fy = qbar_s * (

@@ -60,7 +60,13 @@ def simulate_batch(
     )
     parallel = joblib.Parallel(n_jobs=n_jobs, return_as='generator', batch_size=4)
     results = list(
-        tqdm(parallel(jobs), total=len(scenarios), desc='flights', unit='flight', disable=not progress)
+        tqdm(
+            parallel(jobs),
+            total=len(scenarios),
+            desc='flights',
+            unit='flight',
+            disable=not progress,
+        )
     )
     if target is not None:
         index = [

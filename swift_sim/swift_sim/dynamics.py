@@ -19,6 +19,7 @@ import numpy as np
 
 from swift_sim.aerodynamics import aero_forces_moments, air_data
 from swift_sim.airframe import SWIFT, Airframe
+from swift_sim.jit import JIT
 
 STATE_NAMES: tuple[str, ...] = (
     'pn_m',
@@ -38,7 +39,7 @@ N_STATES = 12
 PN, PE, PD, U, V, W, PHI, THETA, PSI, P, Q, R = range(N_STATES)
 
 
-@numba.njit(cache=True)
+@numba.njit(**JIT)
 def forces_moments(
     x: np.ndarray, delta: np.ndarray, wind: np.ndarray, a: Airframe
 ) -> tuple[float, float, float, float, float, float]:
@@ -56,9 +57,24 @@ def forces_moments(
         delta[3],
         a,
     )
+    return _add_gravity(
+        fx,
+        fy,
+        fz,
+        l_mom,
+        m_mom,
+        n_mom,
+        math.sin(x[PHI]),
+        math.cos(x[PHI]),
+        math.sin(x[THETA]),
+        math.cos(x[THETA]),
+        a,
+    )
+
+
+@numba.njit(**JIT)
+def _add_gravity(fx, fy, fz, l_mom, m_mom, n_mom, sphi, cphi, sth, cth, a):
     mg = a.mass_kg * a.gravity_mps2
-    sphi, cphi = math.sin(x[PHI]), math.cos(x[PHI])
-    sth, cth = math.sin(x[THETA]), math.cos(x[THETA])
     return (
         fx - mg * sth,
         fy + mg * cth * sphi,
@@ -69,7 +85,7 @@ def forces_moments(
     )
 
 
-@numba.njit(cache=True)
+@numba.njit(**JIT)
 def specific_force(x: np.ndarray, delta: np.ndarray, wind: np.ndarray, a: Airframe) -> tuple:
     """What an accelerometer at the c.g. reads (m/s^2, body FRD): non-gravitational force / m.
 
@@ -91,24 +107,33 @@ def specific_force(x: np.ndarray, delta: np.ndarray, wind: np.ndarray, a: Airfra
     return fx / a.mass_kg, fy / a.mass_kg, fz / a.mass_kg
 
 
-@numba.njit(cache=True)
+@numba.njit(**JIT)
 def derivatives(
     x: np.ndarray, delta: np.ndarray, wind: np.ndarray, a: Airframe, out: np.ndarray
 ) -> None:
     """Write dx/dt of the 12-state model into ``out``."""
-    fx, fy, fz, l_mom, m_mom, n_mom = forces_moments(x, delta, wind, a)
     u, v, w = x[U], x[V], x[W]
     phi, theta, psi = x[PHI], x[THETA], x[PSI]
     p, q, r = x[P], x[Q], x[R]
     sphi, cphi = math.sin(phi), math.cos(phi)
     sth, cth = math.sin(theta), math.cos(theta)
     spsi, cpsi = math.sin(psi), math.cos(psi)
+    fa = aero_forces_moments(
+        u - wind[0], v - wind[1], w - wind[2], p, q, r, delta[0], delta[1], delta[2], delta[3], a
+    )
+    fx, fy, fz, l_mom, m_mom, n_mom = _add_gravity(
+        fa[0], fa[1], fa[2], fa[3], fa[4], fa[5], sphi, cphi, sth, cth, a
+    )
     # eq. (1): NED velocity = R(phi, theta, psi) body velocity
     out[PN] = (
-        cth * cpsi * u + (sphi * sth * cpsi - cphi * spsi) * v + (cphi * sth * cpsi + sphi * spsi) * w
+        cth * cpsi * u
+        + (sphi * sth * cpsi - cphi * spsi) * v
+        + (cphi * sth * cpsi + sphi * spsi) * w
     )
     out[PE] = (
-        cth * spsi * u + (sphi * sth * spsi + cphi * cpsi) * v + (cphi * sth * spsi - sphi * cpsi) * w
+        cth * spsi * u
+        + (sphi * sth * spsi + cphi * cpsi) * v
+        + (cphi * sth * spsi - sphi * cpsi) * w
     )
     out[PD] = -sth * u + sphi * cth * v + cphi * cth * w
     # eq. (3): body-axis force equation
@@ -137,7 +162,7 @@ def derivatives(
     out[R] = g7 * p * q - g1 * q * r + g4 * l_mom + g8 * n_mom
 
 
-@numba.njit(cache=True)
+@numba.njit(**JIT)
 def rk4_step(
     x: np.ndarray,
     delta: np.ndarray,

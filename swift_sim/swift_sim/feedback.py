@@ -16,9 +16,10 @@ import numpy as np
 
 from swift_sim.airframe import SURFACES
 from swift_sim.dynamics import N_STATES, PHI, PSI
+from swift_sim.jit import JIT
 
 
-@numba.njit(cache=True)
+@numba.njit(**JIT)
 def feedback_command(
     K: np.ndarray,
     x_ref: np.ndarray,

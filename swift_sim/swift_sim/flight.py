@@ -27,9 +27,9 @@ from swift_sim.aerodynamics import air_data
 from swift_sim.airframe import SURFACES, SWIFT, Airframe
 from swift_sim.dynamics import (
     N_STATES,
+    PD,
     STATE_NAMES,
     P,
-    PD,
     Q,
     R,
     U,
@@ -41,6 +41,7 @@ from swift_sim.dynamics import (
 from swift_sim.excitation import excitation_signal
 from swift_sim.feedback import feedback_command
 from swift_sim.imu import IMU_CHANNELS
+from swift_sim.jit import JIT
 from swift_sim.scenario import Scenario
 from swift_sim.trim import trim
 from swift_sim.turbulence import dryden_gusts
@@ -56,7 +57,7 @@ MIN_AIRSPEED_MPS = 5.0
 MAX_ABS_RATE_RADPS = 10.0
 
 
-@numba.njit(cache=True)
+@numba.njit(**JIT)
 def _state_status(x: np.ndarray, wind: np.ndarray) -> int:
     for i in range(x.shape[0]):
         if not math.isfinite(x[i]):
@@ -71,7 +72,7 @@ def _state_status(x: np.ndarray, wind: np.ndarray) -> int:
     return OK
 
 
-@numba.njit(cache=True)
+@numba.njit(**JIT)
 def run_kernel(
     x0: np.ndarray,
     u_trim: np.ndarray,
@@ -114,9 +115,7 @@ def run_kernel(
                 feedback_command(K, x_ref, u_ref, x, lo, hi, base)
             for i in range(cmd.shape[0]):
                 cmd[i] = min(max(base[i] + excitation[k, i], lo[i]), hi[i])
-        actuators_step(
-            pos, cmd, t, fault_kind, fault_start, fault_value, held, lo, hi, a, dt_s
-        )
+        actuators_step(pos, cmd, t, fault_kind, fault_start, fault_value, held, lo, hi, a, dt_s)
         if k % decimation == 0:
             rec_state[n_rec] = x
             ax, ay, az = specific_force(x, pos, gusts[k], a)
@@ -166,12 +165,16 @@ class Flight:
         """Raise RuntimeError if the flight did not complete; return self otherwise."""
         if not self.ok:
             raise RuntimeError(
-                f'flight {self.scenario.name!r} ended at t = {self.end_time_s:.3f} s: {self.status}'
+                f'flight {self.scenario.name!r} ended at t = {self.end_time_s:.3f} s: '
+                f'{self.status}'
             )
         return self
 
-    def save(self, path: str | Path) -> Path:
-        """Write the flight as one ``.npz`` (format in the module docstring)."""
+    def save(self, path: str | Path, compress: bool = False) -> Path:
+        """Write the flight as one ``.npz`` (format in the module docstring).
+
+        Uncompressed by default: zlib would take twice as long as simulating the flight.
+        """
         path = Path(path)
         if path.suffix != '.npz':
             path = path.with_suffix('.npz')
@@ -187,7 +190,7 @@ class Flight:
         }
         tmp = path.with_name(path.name + '.part')
         with open(tmp, 'wb') as fh:
-            np.savez_compressed(
+            (np.savez_compressed if compress else np.savez)(
                 fh,
                 t_s=self.t_s,
                 state=self.state,
@@ -213,7 +216,9 @@ class Flight:
         except (OSError, KeyError, ValueError, json.JSONDecodeError) as exc:
             raise ValueError(f'{path}: not a swift_sim flight file ({exc})') from exc
         if meta.get('format_version') != FORMAT_VERSION:
-            raise ValueError(f'{path}: flight format {meta.get("format_version")} is not supported')
+            raise ValueError(
+                f'{path}: flight format {meta.get("format_version")} is not supported'
+            )
         return cls(
             scenario=Scenario.from_dict(meta['scenario']),
             status=meta['status'],

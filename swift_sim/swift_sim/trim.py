@@ -16,7 +16,7 @@ import numpy as np
 from scipy import optimize
 
 from swift_sim.airframe import SURFACES, SWIFT, Airframe
-from swift_sim.dynamics import N_STATES, PD, Q, THETA, U, W, state_derivative
+from swift_sim.dynamics import N_STATES, PD, THETA, Q, U, W, state_derivative
 
 
 @dataclass(frozen=True)

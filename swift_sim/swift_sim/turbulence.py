@@ -13,6 +13,7 @@ test suite checks the standard deviations against s_u, s_v, s_w.
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
@@ -55,6 +56,15 @@ def dryden_filters(
     return [hu, lateral(sv, lv), lateral(sw, lw)]
 
 
+@lru_cache(maxsize=32)
+def _discrete_filters(
+    airspeed_mps: float, level: str, dt_s: float
+) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
+    """Bilinear-transform (b, a) of the three filters, cached per airspeed, level and step."""
+    filters = dryden_filters(airspeed_mps, DRYDEN[level])
+    return tuple(signal.bilinear(num, den, fs=1.0 / dt_s) for num, den in filters)
+
+
 def dryden_gusts(
     n_steps: int,
     dt_s: float,
@@ -69,8 +79,7 @@ def dryden_gusts(
     if level == 'none' or n_steps == 0:
         return gusts
     white = rng.standard_normal((n_steps, 3)) * np.sqrt(np.pi / dt_s)
-    for i, (num, den) in enumerate(dryden_filters(airspeed_mps, DRYDEN[level])):
-        b, a = signal.bilinear(num, den, fs=1.0 / dt_s)
+    for i, (b, a) in enumerate(_discrete_filters(float(airspeed_mps), level, float(dt_s))):
         # start the filter in its stationary state rather than at rest: run a warm-up
         # segment of a few correlation times (L/V) and keep only what follows
         warm = int(np.ceil(10 * DRYDEN[level][i] / airspeed_mps / dt_s))
