@@ -106,6 +106,16 @@ def _demo(args: argparse.Namespace) -> int:
         f'trim elevator at {CLOSED_LOOP_SPEED_MPS:g} m/s: {t_closed.elevator_deg:+.3f} deg '
         f'(paper, closed-loop trim point: -10.824 deg)'
     )
+    from swift_control.linearisation import lateral_modes, linearise, longitudinal_modes
+
+    for mode in longitudinal_modes(linearise(t_open)) + lateral_modes(linearise(t_open)):
+        kind = 'unstable' if mode.eigenvalue.real > 0 else 'stable'
+        osc = f', period {mode.period_s:.2f} s' if mode.eigenvalue.imag else ''
+        print(
+            f'open-loop mode at {CRUISE_SPEED_MPS:g} m/s: {mode.name:12s} '
+            f'wn {mode.wn_radps:.3f} rad/s, zeta {mode.zeta:+.3f}{osc}, {kind}, '
+            f'time to half/double {mode.time_to_half_or_double_s:.2f} s'
+        )
     open_loop = {loe: simulate(paper_scenario('elevator', loe)) for loe in (0.25, 0.5, 0.75)}
     closed = simulate(paper_scenario('elevator', 0.5, closed_loop=True))
     written = [

@@ -9,8 +9,9 @@ A fault acts on one input from its start time. Kinds, each with the meaning of `
 * ``bias``: ``value`` rad is added to the command (a mis-rigged or drifting servo).
 * ``hard_over``: the surface runs to its limit, ``value`` = +1 (upper) or -1 (lower).
 
-Adding a kind means one entry in :data:`FAULT_KINDS`, one branch in :func:`faulted_command` or
-:func:`faulted_position`, and one rule in :meth:`Fault.validate`.
+Adding a kind means one entry in :data:`FAULT_KINDS`, one branch in :func:`faulted_command`
+(faults of the command path) or in :func:`actuators_step` (faults of the surface itself), and
+one rule in :meth:`Fault.validate`.
 """
 
 from __future__ import annotations
@@ -107,16 +108,6 @@ def faulted_command(kind: int, value: float, cmd: float) -> float:
 
 
 @numba.njit(**JIT)
-def faulted_position(kind: int, held: float, pos: float, lo: float, hi: float) -> float:
-    """The surface position under an active fault of the surface itself (stuck, hard-over)."""
-    if kind == STUCK:
-        return held
-    if kind == HARD_OVER:
-        return hi if held > 0.0 else lo
-    return pos
-
-
-@numba.njit(**JIT)
 def servo_step(
     pos: float, cmd: float, tau_s: float, rate: float, lo: float, hi: float, dt_s: float
 ) -> float:
@@ -161,5 +152,5 @@ def actuators_step(
                 target = hi[i] if held[i] > 0.0 else lo[i]
                 new = servo_step(pos[i], target, tau, rate, lo[i], hi[i], dt_s)
             else:
-                new = faulted_position(kind[i], held[i], new, lo[i], hi[i])
+                new = held[i]
         pos[i] = new

@@ -9,7 +9,7 @@ machines without changing this code.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterator, Sequence
 import json
 from pathlib import Path
 
@@ -96,8 +96,3 @@ def iter_batch(batch_dir: str | Path) -> Iterator[Flight]:
 def load_batch(batch_dir: str | Path) -> list[Flight]:
     """All flights of a batch folder."""
     return list(iter_batch(batch_dir))
-
-
-def seeds(n: int, first: int = 0) -> Iterable[int]:
-    """Consecutive seeds for a batch."""
-    return range(first, first + n)
