@@ -40,49 +40,29 @@ PN, PE, PD, U, V, W, PHI, THETA, PSI, P, Q, R = range(N_STATES)
 
 
 @numba.njit(**JIT)
+def _aero(x: np.ndarray, delta: np.ndarray, wind: np.ndarray, a: Airframe) -> tuple:
+    """Aerodynamic + thrust force and moment for state x (air-relative velocity)."""
+    return aero_forces_moments(
+        x[U] - wind[0], x[V] - wind[1], x[W] - wind[2], x[P], x[Q], x[R],
+        delta[0], delta[1], delta[2], delta[3], a,
+    )  # fmt: skip
+
+
+@numba.njit(**JIT)
+def _add_gravity(f: tuple, sphi: float, cphi: float, sth: float, cth: float, a: Airframe):
+    """Add the weight (eqs. 5-7) to an aerodynamic (force, moment) tuple, body axes."""
+    mg = a.mass_kg * a.gravity_mps2
+    return f[0] - mg * sth, f[1] + mg * cth * sphi, f[2] + mg * cth * cphi, f[3], f[4], f[5]
+
+
+@numba.njit(**JIT)
 def forces_moments(
     x: np.ndarray, delta: np.ndarray, wind: np.ndarray, a: Airframe
 ) -> tuple[float, float, float, float, float, float]:
     """Total external force (incl. gravity, N) and moment (N m), both in body axes."""
-    fx, fy, fz, l_mom, m_mom, n_mom = aero_forces_moments(
-        x[U] - wind[0],
-        x[V] - wind[1],
-        x[W] - wind[2],
-        x[P],
-        x[Q],
-        x[R],
-        delta[0],
-        delta[1],
-        delta[2],
-        delta[3],
-        a,
-    )
-    return _add_gravity(
-        fx,
-        fy,
-        fz,
-        l_mom,
-        m_mom,
-        n_mom,
-        math.sin(x[PHI]),
-        math.cos(x[PHI]),
-        math.sin(x[THETA]),
-        math.cos(x[THETA]),
-        a,
-    )
-
-
-@numba.njit(**JIT)
-def _add_gravity(fx, fy, fz, l_mom, m_mom, n_mom, sphi, cphi, sth, cth, a):
-    mg = a.mass_kg * a.gravity_mps2
-    return (
-        fx - mg * sth,
-        fy + mg * cth * sphi,
-        fz + mg * cth * cphi,
-        l_mom,
-        m_mom,
-        n_mom,
-    )
+    sphi, cphi = math.sin(x[PHI]), math.cos(x[PHI])
+    sth, cth = math.sin(x[THETA]), math.cos(x[THETA])
+    return _add_gravity(_aero(x, delta, wind, a), sphi, cphi, sth, cth, a)
 
 
 @numba.njit(**JIT)
@@ -91,20 +71,8 @@ def specific_force(x: np.ndarray, delta: np.ndarray, wind: np.ndarray, a: Airfra
 
     In level flight this is about (0, 0, -g): the lift pushes up, i.e. along -z in FRD.
     """
-    fx, fy, fz, _, _, _ = aero_forces_moments(
-        x[U] - wind[0],
-        x[V] - wind[1],
-        x[W] - wind[2],
-        x[P],
-        x[Q],
-        x[R],
-        delta[0],
-        delta[1],
-        delta[2],
-        delta[3],
-        a,
-    )
-    return fx / a.mass_kg, fy / a.mass_kg, fz / a.mass_kg
+    f = _aero(x, delta, wind, a)
+    return f[0] / a.mass_kg, f[1] / a.mass_kg, f[2] / a.mass_kg
 
 
 @numba.njit(**JIT)
@@ -118,12 +86,8 @@ def derivatives(
     sphi, cphi = math.sin(phi), math.cos(phi)
     sth, cth = math.sin(theta), math.cos(theta)
     spsi, cpsi = math.sin(psi), math.cos(psi)
-    fa = aero_forces_moments(
-        u - wind[0], v - wind[1], w - wind[2], p, q, r, delta[0], delta[1], delta[2], delta[3], a
-    )
-    fx, fy, fz, l_mom, m_mom, n_mom = _add_gravity(
-        fa[0], fa[1], fa[2], fa[3], fa[4], fa[5], sphi, cphi, sth, cth, a
-    )
+    f = _add_gravity(_aero(x, delta, wind, a), sphi, cphi, sth, cth, a)
+    fx, fy, fz, l_mom, m_mom, n_mom = f
     # eq. (1): NED velocity = R(phi, theta, psi) body velocity
     out[PN] = (
         cth * cpsi * u
