@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 import math
+import numbers
 
 from swift_sim.actuators import Fault
 from swift_sim.excitation import Maneuver, default_maneuvers
@@ -64,7 +65,7 @@ class Scenario:
     def _validate_numbers(self) -> None:
         for name in ('duration_s', 'physics_rate_hz', 'output_rate_hz', 'airspeed_mps'):
             v = getattr(self, name)
-            if not isinstance(v, int | float) or not math.isfinite(v) or v <= 0:
+            if not isinstance(v, numbers.Real) or not math.isfinite(v) or v <= 0:
                 raise ValueError(f'scenario {name} must be a finite number > 0, got {v!r}')
         if not math.isfinite(self.altitude_m) or self.altitude_m <= 0:
             raise ValueError(f'scenario altitude_m must be > 0 m, got {self.altitude_m!r}')
@@ -79,7 +80,7 @@ class Scenario:
                 f'scenario turbulence must be one of {list(TURBULENCE_LEVELS)}, '
                 f'got {self.turbulence!r}'
             )
-        if not isinstance(self.seed, int) or self.seed < 0:
+        if not isinstance(self.seed, numbers.Integral) or self.seed < 0:
             raise ValueError(f'scenario seed must be an integer >= 0, got {self.seed!r}')
 
     def _validate_events(self) -> None:
