@@ -135,13 +135,11 @@ def _demo(args: argparse.Namespace) -> int:
         ),
         plot_dynamics(closed, out / 'dynamics_elevator50_closed_loop.png'),
     ]
-    summary = {}
-    for name, f in [*((f'open_loop_loe{round(k * 100)}', v) for k, v in open_loop.items())]:
-        summary[name] = {'status': f.status, 'end_time_s': f.end_time_s}
-    summary['closed_loop_loe50'] = {'status': closed.status, 'end_time_s': closed.end_time_s}
-    for name, f in [('open_loop_loe50', open_loop[0.5]), ('closed_loop_loe50', closed)]:
-        p = f.save(out / f'{name}.npz')
-        written.append(p)
+    flights = {f'open_loop_loe{round(k * 100)}': v for k, v in open_loop.items()}
+    flights['closed_loop_loe50'] = closed
+    summary = {n: {'status': f.status, 'end_time_s': f.end_time_s} for n, f in flights.items()}
+    for name in ('open_loop_loe50', 'closed_loop_loe50'):
+        written.append(flights[name].save(out / f'{name}.npz'))
     (out / 'summary.json').write_text(json.dumps(summary, indent=1))
     for name, s in summary.items():
         print(f'{name}: {s["status"]}, {s["end_time_s"]:.1f} s')

@@ -17,7 +17,7 @@ import math
 import numba
 import numpy as np
 
-from swift_sim.aerodynamics import aero_forces_moments, air_data
+from swift_sim.aerodynamics import aero_forces_moments
 from swift_sim.airframe import SWIFT, Airframe
 from swift_sim.jit import JIT
 
@@ -162,15 +162,6 @@ def state_derivative(
     wind = np.zeros(3) if wind_body_mps is None else np.asarray(wind_body_mps, dtype=float)
     derivatives(np.asarray(x, dtype=float), np.asarray(delta, dtype=float), wind, airframe, out)
     return out
-
-
-def airspeed_alpha_beta(x: np.ndarray, wind_body_mps: np.ndarray | None = None) -> np.ndarray:
-    """Rows of (airspeed m/s, alpha rad, beta rad) for states ``x`` of shape (12,) or (N, 12)."""
-    xs = np.atleast_2d(x)
-    wind = np.zeros((len(xs), 3)) if wind_body_mps is None else np.atleast_2d(wind_body_mps)
-    rows = [air_data(s[U] - w[0], s[V] - w[1], s[W] - w[2]) for s, w in zip(xs, wind, strict=True)]
-    out = np.array(rows)
-    return out[0] if np.ndim(x) == 1 else out
 
 
 def rotation_body_to_ned(phi_rad: float, theta_rad: float, psi_rad: float) -> np.ndarray:

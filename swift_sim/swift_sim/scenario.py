@@ -11,7 +11,7 @@ from dataclasses import dataclass, field, replace
 import math
 import numbers
 
-from swift_sim.actuators import Fault
+from swift_sim.actuators import Fault, fault_arrays
 from swift_sim.excitation import Maneuver, default_maneuvers
 from swift_sim.feedback import StateFeedback
 from swift_sim.imu import ImuModel
@@ -92,9 +92,7 @@ class Scenario:
                     f'fault start_s {f.start_s} s on the {f.surface} is outside the flight '
                     f'(duration_s {self.duration_s} s)'
                 )
-        surfaces = [f.surface for f in self.faults]
-        if len(set(surfaces)) != len(surfaces):
-            raise ValueError('scenario faults: more than one fault on one surface')
+        fault_arrays(self.faults)  # refuses a second fault on one surface
         for m in self.maneuvers:
             if not isinstance(m, Maneuver):
                 raise ValueError(f'scenario maneuvers must be Maneuver objects, got {m!r}')

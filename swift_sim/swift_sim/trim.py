@@ -15,7 +15,7 @@ import math
 import numpy as np
 from scipy import optimize
 
-from swift_sim.airframe import SURFACES, SWIFT, Airframe
+from swift_sim.airframe import SWIFT, Airframe
 from swift_sim.dynamics import N_STATES, PD, THETA, Q, U, W, state_derivative
 
 
@@ -107,6 +107,3 @@ def _trim_cached(airspeed: float, altitude: float, gamma: float, a: Airframe) ->
     x.flags.writeable = False
     u.flags.writeable = False
     return TrimPoint(airspeed, altitude, gamma, float(alpha), x, u, res)
-
-
-__all__ = ['SURFACES', 'TrimPoint', 'trim']
