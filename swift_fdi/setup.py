@@ -16,6 +16,7 @@ setup(
         ('share/' + package_name + '/launch', glob('launch/*.launch.xml')),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
     ],
+    package_data={package_name: ['data/*.json']},
     install_requires=['numpy', 'matplotlib', 'swift_sim', 'swift_control'],
     zip_safe=True,
     maintainer='SWIFT health monitor maintainers',

@@ -1,4 +1,5 @@
-"""The ``swift-fdi`` command line: ``simulate`` one flight, ``demo`` the paper's flights.
+"""The ``swift-fdi`` command line: ``simulate`` one flight, ``demo`` the paper's flights,
+``train`` the monitors' models, ``tune`` an SVM on one flight, ``reproduce`` the paper.
 
 Errors in the input end the command with one readable line on stderr and exit status 2.
 """
@@ -11,6 +12,7 @@ import json
 from pathlib import Path
 import sys
 
+import numpy as np
 from swift_sim.actuators import FAULT_KINDS, Fault
 from swift_sim.airframe import SURFACES
 from swift_sim.imu import ImuModel
@@ -46,7 +48,32 @@ def _build_parser() -> argparse.ArgumentParser:
 
     demo = sub.add_parser('demo', help="simulate the paper's flights and plot them")
     demo.add_argument('--out', default='demo_out', help='output folder')
+
+    train = sub.add_parser(
+        'train', help="train the monitors' models (elevator, aileron, isolator) + manifest"
+    )
+    train.add_argument('--out', required=True, help='model folder (replaced whole)')
+    train.add_argument('--quick', action='store_true', help='60 s flights, 4 BO evaluations')
+    _common(train)
+
+    tune = sub.add_parser('tune', help='Bayesian optimisation of sigma and C on one flight')
+    tune.add_argument('--flight', required=True, help='flight .npz (swift-fdi simulate)')
+    tune.add_argument('--out', required=True, help='output folder')
+    tune.add_argument('--filter', choices=('none', 'centred', 'causal'), default='none')
+    tune.add_argument('--window', type=int, default=10, help='moving-mean window, samples')
+    _common(tune)
+
+    rep = sub.add_parser('reproduce', help="rerun the paper's five tests, report side by side")
+    rep.add_argument('--out', required=True, help='output folder')
+    rep.add_argument('--quick', action='store_true', help='short flights, 5 BO evaluations')
+    rep.add_argument('--jobs', type=int, default=2, help='parallel workers')
     return parser
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument('--evaluations', type=int, default=None, help='BO evaluations (30)')
+    p.add_argument('--seed', type=int, default=0)
+    p.add_argument('--jobs', type=int, default=2, help='parallel workers')
 
 
 def _simulate(args: argparse.Namespace) -> int:
@@ -148,6 +175,85 @@ def _demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _train(args: argparse.Namespace) -> int:
+    from swift_fdi.artifacts import save_models
+    from swift_fdi.evaluation import run_flight_level
+
+    n_eval = args.evaluations or (4 if args.quick else 30)
+    trained, ev = run_flight_level(60.0 if args.quick else 180.0, n_eval, args.seed, args.jobs)
+    info = {
+        **trained.settings,
+        'training': {'flights': trained.flights, 'command': ' '.join(sys.argv[1:])},
+        'tuning': {k: {'sigma': r.sigma, 'C': r.C, 'cv_loss': r.loss, 'grouped': r.grouped}
+                   for k, r in trained.tuning.items()},
+        'evaluation': ev,
+    }  # fmt: skip
+    path = save_models(trained.models, args.out, info)
+    for name in ('elevator', 'aileron'):
+        e = ev[name]
+        print(
+            f'{name}: unseen-flight F1 {e["f1"]:.4f}, missed detections '
+            f'{e["missed_detection_rate"]:.3f}, missed flights {e["missed_flights_k10"]}, '
+            f'false alarms {e["false_alarms_per_hour_k10"]:.1f}/h'
+        )
+    print(f'isolator: unseen-flight accuracy {ev["isolator"]["accuracy"]:.3f}')
+    print(f'wrote {path}/manifest.json')
+    return 0
+
+
+def _tune(args: argparse.Namespace) -> int:
+    from sklearn.model_selection import train_test_split
+    from swift_sim.flight import Flight
+
+    from swift_fdi.features import flight_dataset
+    from swift_fdi.plots import plot_tuning
+    from swift_fdi.tuning import tune
+
+    flight = Flight.load(args.flight)
+    data = flight_dataset(flight, args.filter, args.window)
+    train, _ = train_test_split(np.arange(len(data)), test_size=0.2, random_state=args.seed)
+    d = data.subset(np.sort(train))
+    result = tune(d.X, d.y, n_evaluations=args.evaluations or 30, seed=args.seed,
+                  n_jobs=args.jobs)  # fmt: skip
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / 'tuning.json').write_text(json.dumps(result.to_dict(), indent=1, default=float))
+    plot = plot_tuning(
+        result, out / 'tuning.png', f'Bayesian optimisation, {flight.scenario.name}'
+    )
+    print(f'sigma {result.sigma:.4g}, C {result.C:.4g}, 10-fold CV loss {result.loss:.4g}')
+    print(f'wrote {out / "tuning.json"}, {plot}')
+    return 0
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    import time
+
+    from swift_fdi.evaluation import run_flight_level
+    from swift_fdi.report import render
+    from swift_fdi.reproduce import ReproduceConfig, Reproduction, write_figures
+
+    start = time.perf_counter()
+    config = (
+        ReproduceConfig.quick(n_jobs=args.jobs)
+        if args.quick
+        else ReproduceConfig(n_jobs=args.jobs)
+    )
+    rep = Reproduction(config).run()
+    out = Path(args.out)
+    figures = write_figures(rep, out / 'figures')
+    print('flight-level evaluation: training the monitors on their flights')
+    _, ev = run_flight_level(config.duration_s, config.n_evaluations, config.seed, config.n_jobs)
+    results = {**rep.results(), 'flight_level': ev, 'elapsed_s': time.perf_counter() - start}
+    tmp = out / 'results.json.tmp'
+    tmp.write_text(json.dumps(results, indent=1, default=float) + '\n')
+    tmp.replace(out / 'results.json')
+    (out / 'report.md').write_text(render(results))
+    print(f'wrote {out / "results.json"}, {out / "report.md"} and {len(figures)} figures '
+          f'in {results["elapsed_s"]:.0f} s')  # fmt: skip
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``swift-fdi``."""
     args = _build_parser().parse_args(argv)
@@ -156,7 +262,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _simulate(args)
         if args.command == 'demo':
             return _demo(args)
-    except ValueError as exc:
+        if args.command == 'train':
+            return _train(args)
+        if args.command == 'tune':
+            return _tune(args)
+        if args.command == 'reproduce':
+            return _reproduce(args)
+    except (ValueError, RuntimeError, OSError) as exc:
         print(f'swift-fdi {args.command}: error: {exc}', file=sys.stderr)
         return 2
     return 2

@@ -1,4 +1,5 @@
-"""Plots of simulated flights (matplotlib, PNG): the paper's Figures 6-9 and 18."""
+"""Plots (matplotlib, PNG): flights (the paper's Figures 6-9, 11-13, 17, 18), posteriors against
+time (Figures 10, 19) and the Bayesian optimisation (Figure 14)."""
 
 from __future__ import annotations
 
@@ -70,6 +71,75 @@ def plot_surface(
     ax.grid(alpha=0.3)
     ax.legend()
     ax.set_title(title)
+    return _save(fig, path)
+
+
+def plot_posterior(
+    t_s: np.ndarray,
+    series: dict[str, np.ndarray],
+    fault_time_s: float,
+    path: str | Path,
+    title: str = '',
+) -> Path:
+    """Posterior probability of nominal against time for one or more models (Figures 10, 19)."""
+    fig, ax = plt.subplots(figsize=(9, 4))
+    for label, p in series.items():
+        ax.plot(t_s, p, lw=0.8, label=label)
+    ax.axvline(fault_time_s, color='tab:red', ls='--', lw=0.8, label='fault')
+    ax.axhline(0.5, color='grey', ls=':', lw=0.8)
+    ax.set_ylim(-0.03, 1.03)
+    ax.set_xlabel('time (s)')
+    ax.set_ylabel('P(nominal)')
+    ax.grid(alpha=0.3)
+    ax.legend(loc='lower left')
+    ax.set_title(title)
+    return _save(fig, path)
+
+
+def plot_noise(
+    t_s: np.ndarray,
+    series: dict[str, np.ndarray],
+    fault_time_s: float,
+    path: str | Path,
+    title: str = '',
+) -> Path:
+    """One feature (q, deg/s) clean, noisy and filtered (Figure 17)."""
+    fig, axes = plt.subplots(len(series), 1, figsize=(9, 2.2 * len(series)), sharex=True)
+    for ax, (label, y) in zip(np.atleast_1d(axes), series.items(), strict=True):
+        ax.plot(t_s, np.degrees(y), lw=0.6)
+        ax.axvline(fault_time_s, color='tab:red', ls='--', lw=0.8)
+        ax.set_ylabel(f'q (deg/s)\n{label}')
+        ax.grid(alpha=0.3)
+    np.atleast_1d(axes)[-1].set_xlabel('time (s)')
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def plot_tuning(result, path: str | Path, title: str = '') -> Path:
+    """Bayesian optimisation: the GP model of the CV loss over (log10 sigma, log10 C) with the
+    evaluated points (Figure 14a) and the best loss against evaluations (Figure 14b)."""
+    from swift_fdi.tuning import objective_surface
+
+    gs, gc, z = objective_surface(result)
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.5))
+    cs = a.contourf(gs, gc, z, levels=20, cmap='viridis')
+    fig.colorbar(cs, ax=a, label='predicted CV loss')
+    pts = np.array([[h['log10_sigma'], h['log10_C']] for h in result.history])
+    a.plot(pts[:, 0], pts[:, 1], 'w.', ms=6, label='evaluated')
+    a.plot(np.log10(result.sigma), np.log10(result.C), 'r*', ms=14, label='best')
+    a.set_xlabel('log10 sigma (kernel scale)')
+    a.set_ylabel('log10 C (box constraint)')
+    a.legend(loc='lower right')
+    a.set_title('objective function model')
+    n = np.arange(1, len(result.history) + 1)
+    b.plot(n, [h['loss'] for h in result.history], 'o', ms=4, label='observed')
+    b.plot(n, [h['best_loss'] for h in result.history], '-', label='minimum so far')
+    b.set_xlabel('function evaluations')
+    b.set_ylabel('10-fold CV loss')
+    b.grid(alpha=0.3)
+    b.legend()
+    b.set_title('convergence')
+    fig.suptitle(title)
     return _save(fig, path)
 
 

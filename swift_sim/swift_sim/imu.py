@@ -15,6 +15,11 @@ import numpy as np
 
 IMU_CHANNELS: tuple[str, ...] = ('ax_mps2', 'ay_mps2', 'az_mps2', 'p_radps', 'q_radps', 'r_radps')
 
+#: Per-channel noise std of a small UAV's MEMS IMU in flight (m/s^2, rad/s): an assumption of
+#: this project, set by airframe vibration rather than the sensor's datasheet noise density
+#: (which is ten times lower). The monitors are trained and evaluated with it.
+SMALL_UAV_NOISE_STD: tuple[float, ...] = (0.1, 0.1, 0.1, 0.01, 0.01, 0.01)
+
 
 @dataclass(frozen=True)
 class ImuModel:
