@@ -115,6 +115,11 @@ class CausalMovingMean:
     def __len__(self) -> int:
         return len(self._buffer)
 
+    @property
+    def value(self) -> np.ndarray:
+        """The current mean (NaN before the first sample)."""
+        return self._sum / len(self._buffer) if self._buffer else np.full(self.n_channels, np.nan)
+
     def update(self, sample: np.ndarray) -> np.ndarray:
         """Add one finite sample (n_channels,) and return the current mean.
         Raises ValueError for a wrong shape or a NaN/Inf value and keeps its state."""

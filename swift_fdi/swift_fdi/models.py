@@ -127,11 +127,13 @@ class SVMClassifier(ClassifierMixin, BaseEstimator):
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
         """Posterior probability of each class (n, 2), columns in ``classes_`` order."""
-        return self.pipeline_.predict_proba(self._check(X))
+        X = self._check(X)
+        return self.pipeline_.predict_proba(X)
 
     def predict(self, X: np.ndarray) -> np.ndarray:
         """The class of higher posterior."""
-        return self.classes_[np.argmax(self.predict_proba(X), axis=1)]
+        proba = self.predict_proba(X)
+        return self.classes_[np.argmax(proba, axis=1)]
 
     def decision_function(self, X: np.ndarray) -> np.ndarray:
         """The SVM score (> 0 towards ``classes_[1]``), before the sigmoid."""

@@ -3,9 +3,9 @@ the flight-level evaluation beside the paper's protocol."""
 
 from __future__ import annotations
 
-from importlib import resources
 import json
 import math
+from pathlib import Path
 
 #: Why our figures can differ from the paper's, per table: mechanisms of our simulator and
 #: data, not results (the numbers beside each sentence are measured in the run).
@@ -53,8 +53,7 @@ REASONS: dict[str, str] = {
 
 def paper_results() -> dict:
     """The paper's tables (``paper_results.json``, shipped with the package)."""
-    text = resources.files('swift_fdi').joinpath('data/paper_results.json').read_text()
-    return json.loads(text)
+    return json.loads((Path(__file__).parent / 'data' / 'paper_results.json').read_text())
 
 
 def paper_cases() -> list[tuple[str, str]]:

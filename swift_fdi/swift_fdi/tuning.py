@@ -75,7 +75,7 @@ def tune(
     optimiser = BayesianOptimization(
         objective,
         {'log10_sigma': LOG10_BOUNDS, 'log10_C': LOG10_BOUNDS},
-        acquisition_function=acquisition.ExpectedImprovement(xi=0.01, random_state=seed),
+        acquisition_function=acquisition.ExpectedImprovement(xi=0.01),
         random_state=seed,
         verbose=0,
         allow_duplicate_points=True,
