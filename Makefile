@@ -10,7 +10,7 @@ SETUP_FILES := $(foreach p,$(PACKAGES),$(p)/setup.py $(p)/package.xml)
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export MPLBACKEND ?= Agg
 
-.PHONY: setup test test-fast demo lint format bench colcon clean
+.PHONY: setup test test-fast demo reproduce models lint format bench colcon clean
 
 setup: $(STAMP)
 
@@ -32,6 +32,14 @@ test-fast: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/swift-fdi demo --out demo_out
 
+# The paper's five tests side by side with its tables, plus the flight-level evaluation.
+reproduce: $(STAMP)
+	$(BIN)/swift-fdi reproduce --out reproduce_out
+
+# The three models the monitor nodes load (joblib files + manifest.json).
+models: $(STAMP)
+	$(BIN)/swift-fdi train --out models
+
 lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
@@ -42,11 +50,12 @@ format: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python bench/sim_speed.py
+	$(BIN)/python bench/fdi_speed.py
 
 # The ROS 2 way: build the four packages with colcon into build/ and install/.
 colcon: $(STAMP)
 	. $(BIN)/activate && colcon build --base-paths $(PACKAGES)
 
 clean:
-	rm -rf build install log demo_out .pytest_cache
+	rm -rf build install log demo_out reproduce_out .pytest_cache
 	find . -name '*.nbi' -o -name '*.nbc' | xargs rm -f  # numba caches

@@ -7,8 +7,6 @@ import math
 import numpy as np
 import pytest
 from sklearn.base import clone
-from swift_sim.flight import simulate
-
 from swift_fdi.features import (
     FEATURES,
     CausalMovingMean,
@@ -29,6 +27,7 @@ from swift_fdi.models import SVMClassifier, kfold_loss
 from swift_fdi.paper import paper_flight_scenario
 from swift_fdi.report import paper_cases, paper_results
 from swift_fdi.tuning import tune
+from swift_sim.flight import simulate
 
 
 @pytest.fixture(scope='module')

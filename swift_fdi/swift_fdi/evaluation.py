@@ -77,6 +77,7 @@ def evaluate_detector(name: str, model: SVMClassifier, flights: list, window: in
     delays = {1: [], PERSISTENCE: []}
     false_alarms = {1: 0, PERSISTENCE: 0}
     nominal_s = 0.0
+    by_turbulence: dict[str, list[float]] = {}  # level -> [nominal s, confirmed false alarms]
     for f in flights:
         d = flight_dataset(f, 'causal', window)
         p = fp(d.X)[:, 1]
@@ -92,6 +93,9 @@ def evaluate_detector(name: str, model: SVMClassifier, flights: list, window: in
         y_all.append(d.y)
         pred_all.append((p > THRESHOLD).astype(int))
         nominal_s += float(np.sum(d.t_s < fault_t)) * dt
+        level = by_turbulence.setdefault(f.scenario.turbulence, [0.0, 0])
+        level[0] += float(np.sum(d.t_s < fault_t)) * dt
+        level[1] += alarm_onsets(d.t_s, p, THRESHOLD, PERSISTENCE, before_s=fault_t)
         for k in delays:
             false_alarms[k] += alarm_onsets(d.t_s, p, THRESHOLD, k, before_s=fault_t)
             if surface:
@@ -112,6 +116,9 @@ def evaluate_detector(name: str, model: SVMClassifier, flights: list, window: in
         'fault_flights': own,
         'cross_flights_alarmed': sum(c['alarmed'] for c in cross),
         'cross_flights': len(cross),
+        f'false_alarms_per_hour_k{PERSISTENCE}_by_turbulence': {
+            level: n / (sec / 3600.0) for level, (sec, n) in by_turbulence.items() if sec
+        },
     }
     for k in delays:
         tag = 'k1' if k == 1 else f'k{k}'

@@ -183,6 +183,11 @@ def render_flight_level(ev: dict) -> list[str]:
         '| | |',
         '',
     ]
+    for name in ('elevator', 'aileron'):
+        levels = ev[name].get(f'false_alarms_per_hour_k{k}_by_turbulence', {})
+        text = ', '.join(f'{lvl} air {rate:.1f}' for lvl, rate in sorted(levels.items()))
+        lines.append(f'- {name} false alarms per flight-hour (k{k}) by turbulence: {text}')
+    lines.append('')
     gap = max(ev['paper_protocol'][n]['f1'] - ev[n]['f1'] for n in ('elevator', 'aileron'))
     lines += [
         'What the difference means: the random split tests a model on the neighbours of its '

@@ -1,0 +1,133 @@
+"""FDI speed: training, cross-validation, the online monitor stack, and the reproduction.
+
+Prints a few readable lines, then, as its last line, one JSON object:
+
+* ``train_s``, ``cv10_s``: fitting the untuned SVM (with its Platt sigmoid) and its 10-fold CV
+  loss on one 180 s paper flight at 21 Hz (80% of 3,780 samples), for the aileron 15% flight
+  (the hard, non-separable case) and, as ``*_elevator``, the elevator 50% flight;
+* ``stack_us_per_sample``: the online path for one new IMU sample: causal moving mean, then
+  the elevator and aileron detectors and the isolator through their compiled
+  :class:`~swift_fdi.models.FastPosterior` (median over ``--samples``);
+* ``naive_us_per_sample``: the same filter and the same three fitted models through
+  scikit-learn's ``predict_proba`` one sample at a time, measured in the same run;
+* ``speedup_vs_naive`` (target >= 10) and ``max_posterior_diff`` between the two paths
+  (must be < 1e-9);
+* ``reproduce_s``: wall time of ``swift-fdi reproduce`` (full, 30 BO evaluations per tuned
+  case, the flight-level evaluation included; target <= 300 on 2 cores); skipped with
+  ``--no-reproduce``.
+
+Run: ``.venv/bin/python bench/fdi_speed.py [--samples 3000] [--no-reproduce]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from pathlib import Path
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+
+def _timed(fn) -> tuple[float, object]:
+    t = time.perf_counter()
+    out = fn()
+    return time.perf_counter() - t, out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--samples', type=int, default=3000)
+    parser.add_argument('--no-reproduce', action='store_true')
+    args = parser.parse_args()
+
+    from swift_fdi.features import CausalMovingMean, concatenate, flight_dataset
+    from swift_fdi.models import SVMClassifier, kfold_loss
+    from swift_fdi.paper import paper_flight_scenario
+    from swift_fdi.reproduce import PAPER_WINDOW
+    from swift_sim.flight import simulate
+
+    flights = {
+        'elevator': simulate(paper_flight_scenario('elevator', 0.5)),
+        'aileron': simulate(paper_flight_scenario('aileron', 0.15)),
+    }
+    data = {k: flight_dataset(f) for k, f in flights.items()}
+    rng = np.random.default_rng(0)
+    figures: dict[str, float] = {}
+    models = {}
+    for name, d in data.items():
+        train = d.subset(np.sort(rng.permutation(len(d))[: int(0.8 * len(d))]))
+        t_fit, models[name] = _timed(lambda t=train: SVMClassifier().fit(t.X, t.y))
+        t_cv, _ = _timed(lambda t=train: kfold_loss(t.X, t.y, 1.0, 1.0, n_jobs=1))
+        suffix = '' if name == 'aileron' else '_elevator'
+        figures[f'train_s{suffix}'] = t_fit
+        figures[f'cv10_s{suffix}'] = t_cv
+        print(f'{name} flight: {len(train)} training samples, fit {t_fit:.2f} s, '
+              f'10-fold CV {t_cv:.2f} s, {models[name].n_support_} support vectors')  # fmt: skip
+    faulty = [flight_dataset(f, segment='faulty') for f in flights.values()]
+    iso = concatenate([faulty[0].relabelled(np.zeros(len(faulty[0]), int)),
+                       faulty[1].relabelled(np.ones(len(faulty[1]), int))])  # fmt: skip
+    models['isolator'] = SVMClassifier().fit(iso.X, iso.y)
+
+    stream = flights['aileron'].imu[: args.samples]
+    fast = [m.fast_posterior() for m in models.values()]
+    fast[0].p1(stream[0])  # compile once, outside the timing
+
+    def run_fast() -> tuple[np.ndarray, np.ndarray]:
+        f = CausalMovingMean(PAPER_WINDOW)
+        times, out = np.empty(len(stream)), np.empty((len(stream), 3))
+        for i, x in enumerate(stream):
+            t = time.perf_counter()
+            z = f.update(x)
+            out[i] = [m.p1(z) for m in fast]
+            times[i] = time.perf_counter() - t
+        return times, out
+
+    def run_naive() -> tuple[np.ndarray, np.ndarray]:
+        f = CausalMovingMean(PAPER_WINDOW)
+        times, out = np.empty(len(stream)), np.empty((len(stream), 3))
+        for i, x in enumerate(stream):
+            t = time.perf_counter()
+            z = f.update(x)[None, :]
+            out[i] = [m.predict_proba(z)[0, 1] for m in models.values()]
+            times[i] = time.perf_counter() - t
+        return times, out
+
+    fast_t, fast_p = run_fast()
+    naive_t, naive_p = run_naive()
+    figures['stack_us_per_sample'] = float(np.median(fast_t) * 1e6)
+    figures['naive_us_per_sample'] = float(np.median(naive_t) * 1e6)
+    figures['speedup_vs_naive'] = figures['naive_us_per_sample'] / figures['stack_us_per_sample']
+    figures['max_posterior_diff'] = float(np.max(np.abs(fast_p - naive_p)))
+    figures['stack_p99_us'] = float(np.quantile(fast_t, 0.99) * 1e6)
+    n_sv = sum(m.n_support_ for m in models.values())
+    print(f'online stack ({n_sv} support vectors in 3 models, {len(stream)} samples): '
+          f'{figures["stack_us_per_sample"]:.1f} us/sample (p99 {figures["stack_p99_us"]:.1f}), '
+          f'scikit-learn per sample {figures["naive_us_per_sample"]:.1f} us, '
+          f'x{figures["speedup_vs_naive"]:.1f}, max posterior diff '
+          f'{figures["max_posterior_diff"]:.2e}')  # fmt: skip
+
+    if not args.no_reproduce:
+        swift_fdi = Path(sys.executable).parent / 'swift-fdi'
+        with tempfile.TemporaryDirectory() as tmp:
+            t_rep, r = _timed(lambda: subprocess.run(
+                [str(swift_fdi), 'reproduce', '--out', tmp], capture_output=True, text=True,
+                env={**os.environ, 'TQDM_DISABLE': '1'},
+            ))  # fmt: skip
+        if r.returncode != 0:
+            raise SystemExit(f'swift-fdi reproduce failed: {r.stderr[-500:]}')
+        figures['reproduce_s'] = t_rep
+        print(f'swift-fdi reproduce (full): {t_rep:.0f} s on {os.cpu_count()} cores')
+    print(
+        json.dumps(
+            {k: v if k == 'max_posterior_diff' else round(v, 6) for k, v in figures.items()}
+        )
+    )
+
+
+if __name__ == '__main__':
+    main()
