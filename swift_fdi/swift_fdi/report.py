@@ -96,7 +96,9 @@ def render(results: dict) -> str:
         'Machines". Confusion matrices in the paper\'s layout `[[TP, FP], [FN, TN]]`, positive '
         '= nominal (isolator: positive = elevator fault); FP = missed fault, FN = false alarm. '
         'CV = 10-fold cross-validation loss on the training part; delay = time from the fault '
-        'to the first sample with P(fault) > 0.5 on the time-ordered flight.',
+        'to the first sample with P(fault) > 0.5 on the time-ordered flight; alarms = separate '
+        'alarms before the fault on that flight (a delay of 0 with many alarms before it is '
+        'no detection).',
         '',
         f'Run: `{json.dumps(results.get("config", {}))}`',
         '',
@@ -109,20 +111,21 @@ def render(results: dict) -> str:
                 f'## {table}',
                 '',
                 '| case | paper cm | ours cm | paper F1 | ours F1 | paper CV | ours CV | '
-                'ours sigma, C | delay s | n test |',
-                '|---|---|---|---|---|---|---|---|---|---|',
+                'ours sigma, C | delay s | alarms before fault | n test |',
+                '|---|---|---|---|---|---|---|---|---|---|---|',
             ]
             notes = []
         paper = _paper_row(table, case)
         ours = rows.get((table, case))
         if ours is None:
-            lines.append(f'| {case or "-"} | {paper["cm"]} | not run | | | | | | | |')
+            lines.append(f'| {case or "-"} | {paper["cm"]} | not run | | | | | | | | |')
             continue
         lines.append(
             f'| {case or "-"} | {paper["cm"]} | {ours["cm"]} | {paper["f1"]:.4f} | '
             f'{ours["f1"]:.4f} | {_fmt(paper.get("cv_error"), ".4g")} | '
             f'{_fmt(ours["cv_error"], ".4g")} | {ours["sigma"]:.3g}, {ours["C"]:.3g} | '
-            f'{_fmt(ours["detection_delay_s"], ".2f")} | {ours["n_test"]} |'
+            f'{_fmt(ours["detection_delay_s"], ".2f")} | '
+            f'{_fmt(ours.get("false_alarms_before_fault"), "d")} | {ours["n_test"]} |'
         )
         notes.append(f'- {case or table}: {_difference(ours, paper)}')
         last = (table, case) == [tc for tc in paper_cases() if tc[0] == table][-1]

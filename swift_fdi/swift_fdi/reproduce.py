@@ -22,6 +22,7 @@ from swift_sim.scenario import PAPER_DURATION_S, PAPER_FAULT_TIME_S
 
 from swift_fdi.features import Dataset, concatenate, flight_dataset
 from swift_fdi.metrics import (
+    alarm_onsets,
     detection_delay_s,
     f1_score,
     false_alarm_rate,
@@ -138,11 +139,12 @@ class Reproduction:
     ) -> dict:
         """The row of ``model`` on ``test`` (no cv_error)."""
         cm = paper_confusion(test.y, model.predict(test.X), positive)
-        delay = None
+        delay = alarms_before = None
         if full is not None:
             p = model.predict_proba(full.X)[:, 1]
             d = detection_delay_s(full.t_s, p, self.config.fault_time_s)
-            delay = None if math.isnan(d) else d
+            delay = None if math.isnan(d) else round(d, 6)
+            alarms_before = alarm_onsets(full.t_s, p, before_s=self.config.fault_time_s)
         return {
             'table': table,
             'case': case,
@@ -152,6 +154,7 @@ class Reproduction:
             'sigma': float(model.sigma),
             'C': float(model.C),
             'detection_delay_s': delay,
+            'false_alarms_before_fault': alarms_before,
             'n_test': len(test),
             'missed_detection_rate': missed_detection_rate(cm),
             'false_alarm_rate': false_alarm_rate(cm),
