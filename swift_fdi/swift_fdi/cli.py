@@ -60,7 +60,9 @@ def _build_parser() -> argparse.ArgumentParser:
     tune.add_argument('--flight', required=True, help='flight .npz (swift-fdi simulate)')
     tune.add_argument('--out', required=True, help='output folder')
     tune.add_argument('--filter', choices=('none', 'centred', 'causal'), default='none')
-    tune.add_argument('--window', type=int, default=10, help='moving-mean window, samples')
+    tune.add_argument(
+        '--window', type=int, default=None, help="moving-mean window, samples (the paper's 10)"
+    )
     _common(tune)
 
     rep = sub.add_parser('reproduce', help="rerun the paper's five tests, report side by side")
@@ -178,9 +180,11 @@ def _demo(args: argparse.Namespace) -> int:
 def _train(args: argparse.Namespace) -> int:
     from swift_fdi.artifacts import save_models
     from swift_fdi.evaluation import run_flight_level
+    from swift_fdi.reproduce import ReproduceConfig
 
-    n_eval = args.evaluations or (4 if args.quick else 30)
-    trained, ev = run_flight_level(60.0 if args.quick else 180.0, n_eval, args.seed, args.jobs)
+    config = ReproduceConfig.quick() if args.quick else ReproduceConfig()
+    n_eval = args.evaluations or (4 if args.quick else config.n_evaluations)
+    trained, ev = run_flight_level(config.duration_s, n_eval, args.seed, args.jobs)
     info = {
         **trained.settings,
         'training': {'flights': trained.flights, 'command': ' '.join(sys.argv[1:])},
@@ -210,7 +214,9 @@ def _tune(args: argparse.Namespace) -> int:
     from swift_fdi.tuning import tune
 
     flight = Flight.load(args.flight)
-    data = flight_dataset(flight, args.filter, args.window)
+    from swift_fdi.reproduce import PAPER_WINDOW
+
+    data = flight_dataset(flight, args.filter, args.window or PAPER_WINDOW)
     train, _ = train_test_split(np.arange(len(data)), test_size=0.2, random_state=args.seed)
     d = data.subset(np.sort(train))
     result = tune(d.X, d.y, n_evaluations=args.evaluations or 30, seed=args.seed,
