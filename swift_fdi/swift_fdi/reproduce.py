@@ -120,7 +120,9 @@ class Reproduction:
                           n_jobs=c.n_jobs, label=f'{table} {case}')  # fmt: skip
             sigma, C = result.sigma, result.C
         model = SVMClassifier(sigma, C, random_state=c.seed).fit(train.X, train.y)
-        cv = kfold_loss(train.X, train.y, sigma, C, None, 10, c.seed, c.n_jobs)
+        # the tuned optimum's loss is the same 10-fold CV loss (same folds), already computed
+        cv = result.loss if result else kfold_loss(train.X, train.y, 1.0, 1.0, None, 10, c.seed,
+                                                   c.n_jobs)  # fmt: skip
         row = self.score(table, case, model, test, full, positive)
         row['cv_error'] = cv
         found = Case(row, model, data, result)
