@@ -35,7 +35,6 @@ from swift_fdi.training import (
     TrainedMonitors,
     fault_surface,
     fly,
-    monitor_datasets,
     train_monitors,
 )
 
@@ -143,12 +142,11 @@ def evaluate_isolator(model: SVMClassifier, flights: list, window: int) -> dict:
     return {'cm': cm, 'f1': f1_score(cm), 'accuracy': (cm[0][0] + cm[1][1]) / np.sum(cm)}
 
 
-def paper_protocol(trained: TrainedMonitors, training_flights: list, seed: int = 0) -> dict:
+def paper_protocol(trained: TrainedMonitors, seed: int = 0) -> dict:
     """The paper's protocol on the same training flights: random 80/20 split of their pooled
     samples, the same hyperparameters; the test F1 this protocol reports."""
     out = {}
-    data = monitor_datasets(training_flights)
-    for name, d in data.items():
+    for name, d in trained.datasets.items():
         tr, te = train_test_split(np.arange(len(d)), test_size=0.2, random_state=seed)
         m = SVMClassifier(trained.models[name].sigma, trained.models[name].C,
                           random_state=seed).fit(d.X[tr], d.y[tr])  # fmt: skip
@@ -157,7 +155,7 @@ def paper_protocol(trained: TrainedMonitors, training_flights: list, seed: int =
     return out
 
 
-def evaluate(trained: TrainedMonitors, flights: list, training_flights: list) -> dict:
+def evaluate(trained: TrainedMonitors, flights: list) -> dict:
     """Everything above, JSON-ready."""
     window = trained.settings.get('filter', {}).get('window', MONITOR_WINDOW)
     return {
@@ -167,7 +165,7 @@ def evaluate(trained: TrainedMonitors, flights: list, training_flights: list) ->
         'elevator': evaluate_detector('elevator', trained.models['elevator'], flights, window),
         'aileron': evaluate_detector('aileron', trained.models['aileron'], flights, window),
         'isolator': evaluate_isolator(trained.models['isolator'], flights, window),
-        'paper_protocol': paper_protocol(trained, training_flights),
+        'paper_protocol': paper_protocol(trained),
     }
 
 
@@ -189,4 +187,4 @@ def run_flight_level(
     training_flights = fly(train_plan, n_jobs, progress)
     test_flights = fly(test_plan, n_jobs, progress)
     trained = train_monitors(training_flights, n_evaluations, seed, n_jobs, progress, log)
-    return trained, evaluate(trained, test_flights, training_flights)
+    return trained, evaluate(trained, test_flights)

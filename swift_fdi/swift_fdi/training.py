@@ -139,10 +139,12 @@ def monitor_datasets(
 
 @dataclass
 class TrainedMonitors:
-    """The three fitted models, their tuning results and the training flights' names."""
+    """The three fitted models, their tuning results, the training sets they were fitted on
+    and the training flights' names."""
 
     models: dict[str, SVMClassifier]
     tuning: dict[str, TuneResult]
+    datasets: dict[str, Dataset]
     flights: list[dict] = field(default_factory=list)
     settings: dict = field(default_factory=dict)
 
@@ -173,6 +175,7 @@ def train_monitors(
     return TrainedMonitors(
         models,
         tuning,
+        data,
         [
             {
                 'name': f.scenario.name,
