@@ -11,6 +11,9 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-control</exec_depend>
 
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

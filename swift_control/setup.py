@@ -24,6 +24,6 @@ setup(
     license='Apache-2.0',
     python_requires='>=3.10',
     entry_points={
-        'console_scripts': [],
+        'console_scripts': ['lqr_controller = swift_control.lqr_controller_node:main'],
     },
 )

@@ -10,6 +10,9 @@
   <exec_depend>swift_msgs_py</exec_depend>
   <exec_depend>swift_sim</exec_depend>
   <exec_depend>swift_control</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-sklearn</exec_depend>
   <exec_depend>python3-joblib</exec_depend>

@@ -16,9 +16,9 @@ setup(
         ('share/' + package_name + '/launch', glob('launch/*.launch.xml')),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
     ],
-    package_data={package_name: ['data/*.json']},
+    package_data={package_name: ['data/*.json', 'models/*.joblib', 'models/manifest.json']},
     install_requires=['numpy', 'matplotlib', 'swift_sim', 'swift_control'],
-    zip_safe=True,
+    zip_safe=False,
     maintainer='SWIFT health monitor maintainers',
     maintainer_email='maintainers@swift-health-monitor.org',
     description=(
@@ -27,6 +27,11 @@ setup(
     license='Apache-2.0',
     python_requires='>=3.10',
     entry_points={
-        'console_scripts': ['swift-fdi = swift_fdi.cli:main'],
+        'console_scripts': [
+            'swift-fdi = swift_fdi.cli:main',
+            'imu_filter = swift_fdi.imu_filter_node:main',
+            'svm_detector = swift_fdi.svm_detector_node:main',
+            'fault_isolator = swift_fdi.fault_isolator_node:main',
+        ],
     },
 )

@@ -16,7 +16,7 @@ setup(
         ('share/' + package_name + '/launch', glob('launch/*.launch.xml')),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
     ],
-    install_requires=['numpy'],
+    install_requires=['numpy', 'scipy', 'pyyaml'],
     zip_safe=True,
     maintainer='SWIFT health monitor maintainers',
     maintainer_email='maintainers@swift-health-monitor.org',
@@ -24,6 +24,6 @@ setup(
     license='Apache-2.0',
     python_requires='>=3.10',
     entry_points={
-        'console_scripts': [],
+        'console_scripts': ['swift-launch = swift_msgs_py.launch_xml:main'],
     },
 )

@@ -26,6 +26,6 @@ setup(
     license='Apache-2.0',
     python_requires='>=3.10',
     entry_points={
-        'console_scripts': [],
+        'console_scripts': ['simulator = swift_sim.simulator_node:main'],
     },
 )

@@ -18,7 +18,7 @@ import control
 import numpy as np
 from swift_sim.airframe import AILERON, ELEVATOR, RUDDER, SURFACES, SWIFT, Airframe
 from swift_sim.dynamics import N_STATES
-from swift_sim.feedback import StateFeedback
+from swift_sim.feedback import CONTROL_RATE_HZ, StateFeedback
 from swift_sim.trim import TrimPoint, trim
 
 from swift_control.linearisation import LATERAL_STATES, LONGITUDINAL_STATES, linearise
@@ -64,7 +64,7 @@ def design_controller(
     airspeed_mps: float = 14.0,
     altitude_m: float = 300.0,
     airframe: Airframe = SWIFT,
-    rate_hz: float = 50.0,
+    rate_hz: float = CONTROL_RATE_HZ,
     trim_point: TrimPoint | None = None,
 ) -> StateFeedback:
     """The state-feedback law ``kind`` (``lqr``, ``elevator`` = the paper's loop only, or

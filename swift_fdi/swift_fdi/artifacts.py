@@ -36,6 +36,11 @@ CLASS_MEANING: dict[str, list[str]] = {
 }
 
 
+#: The models shipped with the package (written by ``make models``), what the nodes load by
+#: default.
+SHIPPED_MODEL_DIR = Path(__file__).resolve().parent / 'models'
+
+
 class ArtifactError(ValueError):
     """A model artifact that must not be loaded (missing, tampered, incompatible)."""
 

@@ -1,4 +1,5 @@
-"""The ``swift-fdi`` command line: ``simulate`` one flight, ``demo`` the paper's flights,
+"""The ``swift-fdi`` command line: ``demo`` the node graph with a fault injected, ``inject`` a
+fault into a running graph, ``simulate`` one flight, ``figures`` of the paper's flights,
 ``train`` the monitors' models, ``tune`` an SVM on one flight, ``reproduce`` the paper.
 
 Errors in the input end the command with one readable line on stderr and exit status 2.
@@ -11,8 +12,10 @@ from collections.abc import Sequence
 import json
 from pathlib import Path
 import sys
+import time
 
 import numpy as np
+from swift_msgs_py.names import FAULTABLE_SURFACES
 from swift_sim.actuators import FAULT_KINDS, Fault
 from swift_sim.airframe import SURFACES
 from swift_sim.imu import ImuModel
@@ -46,8 +49,33 @@ def _build_parser() -> argparse.ArgumentParser:
     sim.add_argument('--seed', type=int, default=0)
     sim.add_argument('--plot', action='store_true', help='write PNG plots beside the file')
 
-    demo = sub.add_parser('demo', help="simulate the paper's flights and plot them")
-    demo.add_argument('--out', default='demo_out', help='output folder')
+    demo = sub.add_parser(
+        'demo', help='the SIL graph over DDS, a fault injected through the service, a summary'
+    )
+    demo.add_argument('--out', default='demo_out', help='folder for the plot and summary')
+    demo.add_argument('--bag', default=None, help='rosbag2 folder to record (default: '
+                      'bags/demo_<time>)')  # fmt: skip
+    demo.add_argument('--surface', choices=FAULTABLE_SURFACES, help='default elevator')
+    demo.add_argument('--loe', type=float, help='loss of effectiveness, 0..1 (default 0.5)')
+    demo.add_argument('--at', type=float, help='fault time, sim s (default 120)')
+    demo.add_argument('--until', type=float, help='fly until this sim time, s (default 150)')
+    demo.add_argument('--rtf', type=float, help='real-time factor, an upper bound (default 10)')
+    demo.add_argument('--turbulence', choices=TURBULENCE_LEVELS)
+    demo.add_argument('--seed', type=int)
+    demo.add_argument('--models', help='model folder (default: the shipped models)')
+
+    inject = sub.add_parser(
+        'inject', help='inject (or clear, --loe 0) a fault in a running graph via the service'
+    )
+    inject.add_argument('--surface', required=True, help=f'one of {list(FAULTABLE_SURFACES)}')
+    inject.add_argument('--loe', type=float, default=None, help='loss of effectiveness, 0..1')
+    inject.add_argument('--at', type=float, default=None, help='start time, sim s (default now)')
+    inject.add_argument('--kind', default=None, help='loe (default), stuck, bias, hard_over')
+    inject.add_argument('--value', type=float, default=None, help='for stuck/bias/hard_over')
+    inject.add_argument('--timeout', type=float, default=10.0, help='wait for the service, s')
+
+    figures = sub.add_parser('figures', help="simulate the paper's flights and plot them")
+    figures.add_argument('--out', default='figures_out', help='output folder')
 
     train = sub.add_parser(
         'train', help="train the monitors' models (elevator, aileron, isolator) + manifest"
@@ -115,7 +143,7 @@ def _simulate(args: argparse.Namespace) -> int:
     return 0 if flight.ok else 1
 
 
-def _demo(args: argparse.Namespace) -> int:
+def _figures(args: argparse.Namespace) -> int:
     from swift_sim.flight import simulate
     from swift_sim.scenario import CLOSED_LOOP_SPEED_MPS, CRUISE_SPEED_MPS
     from swift_sim.trim import trim
@@ -193,12 +221,14 @@ def _train(args: argparse.Namespace) -> int:
         'evaluation': ev,
     }  # fmt: skip
     path = save_models(trained.models, args.out, info)
+    k = ev['persistence_samples']
     for name in ('elevator', 'aileron'):
         e = ev[name]
         print(
             f'{name}: unseen-flight F1 {e["f1"]:.4f}, missed detections '
-            f'{e["missed_detection_rate"]:.3f}, missed flights {e["missed_flights_k10"]}, '
-            f'false alarms {e["false_alarms_per_hour_k10"]:.1f}/h'
+            f'{e["missed_detection_rate"]:.3f}, missed flights {e[f"missed_flights_k{k}"]}, '
+            f'false alarms {e[f"false_alarms_per_hour_k{k}"]:.1f}/h, delay median '
+            f'{e[f"delay_median_s_k{k}"] or float("nan"):.2f} s'
         )
     print(f'isolator: unseen-flight accuracy {ev["isolator"]["accuracy"]:.3f}')
     print(f'wrote {path}/manifest.json')
@@ -260,6 +290,48 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _demo(args: argparse.Namespace) -> int:
+    from swift_fdi.demo import DemoConfig, run_demo
+
+    given = {
+        'surface': args.surface,
+        'loss_of_effectiveness': args.loe,
+        'fault_time_s': args.at,
+        'until_s': args.until,
+        'real_time_factor': args.rtf,
+        'turbulence': args.turbulence,
+        'seed': args.seed,
+        'model_dir': args.models,
+    }
+    cfg = DemoConfig(**{k: v for k, v in given.items() if v is not None})
+    bag = Path(args.bag or f'bags/demo_{time.strftime("%Y%m%d_%H%M%S")}')
+    summary = run_demo(cfg, Path(args.out), bag)
+    return 0 if summary['monitors'][cfg.surface]['first_error_s'] is not None else 1
+
+
+def _inject(args: argparse.Namespace) -> int:
+    import rclpy
+
+    from swift_fdi.graph import GraphObserver
+
+    rclpy.init()
+    node = GraphObserver(name='swift_fdi_inject')
+    try:
+        results = node.inject(args.surface, args.loe, args.at, args.kind, args.value,
+                              timeout_s=args.timeout)  # fmt: skip
+    except TimeoutError as exc:
+        raise RuntimeError(str(exc)) from None
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    refused = [why for ok, why in results if not ok]
+    if refused:
+        print(f'swift-fdi inject: refused: {refused[0]}', file=sys.stderr)
+        return 2
+    print(results[0][1])
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``swift-fdi``."""
     args = _build_parser().parse_args(argv)
@@ -268,6 +340,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _simulate(args)
         if args.command == 'demo':
             return _demo(args)
+        if args.command == 'inject':
+            return _inject(args)
+        if args.command == 'figures':
+            return _figures(args)
         if args.command == 'train':
             return _train(args)
         if args.command == 'tune':

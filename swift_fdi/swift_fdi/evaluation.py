@@ -2,8 +2,8 @@
 
 The paper's random 80/20 split puts neighbouring, nearly identical samples of one flight on
 both sides, so a small kernel scale scores by memorising. Here the test flights have other
-seeds, other fault times and LOE levels not trained on (elevator 35% and 60%, aileron 12% and
-18%), calm and light turbulence, and nominal flights with manoeuvres. Per detector we report
+seeds, other fault times and LOE levels not trained on (elevator 35% and 60%, aileron 50% and
+70%), calm and light turbulence, and nominal flights with manoeuvres. Per detector we report
 the per-sample figures (paper layout), the detection delay per fault flight (median, 95th
 percentile), missed flights, and false alarms per hour of nominal flight (alarm onsets before
 the fault or on nominal flights), each for a single-sample alarm and a k-sample confirmation.
@@ -28,6 +28,7 @@ from swift_fdi.metrics import (
     paper_confusion,
 )
 from swift_fdi.models import SVMClassifier
+from swift_fdi.monitor import PERSISTENCE, THRESHOLD
 from swift_fdi.training import (
     MONITOR_WINDOW,
     TRAINING_PLAN,
@@ -37,11 +38,6 @@ from swift_fdi.training import (
     fly,
     train_monitors,
 )
-
-#: Confirmation the online monitors use: an alarm needs this many consecutive samples above
-#: the threshold (0.2 s at 50 Hz).
-PERSISTENCE = 10
-THRESHOLD = 0.5
 
 #: Unseen flights: seeds 201-212, LOE levels and fault times not trained on.
 EVALUATION_PLAN = FlightPlan(
@@ -54,10 +50,10 @@ EVALUATION_PLAN = FlightPlan(
         ('elevator', 0.60, 206, 'none', 120.0),
         ('elevator', 0.35, 207, 'none', 110.0),
         ('elevator', 0.60, 208, 'light', 130.0),
-        ('aileron', 0.12, 209, 'light', 90.0),
-        ('aileron', 0.18, 210, 'none', 120.0),
-        ('aileron', 0.12, 211, 'none', 110.0),
-        ('aileron', 0.18, 212, 'light', 130.0),
+        ('aileron', 0.50, 209, 'light', 90.0),
+        ('aileron', 0.70, 210, 'none', 120.0),
+        ('aileron', 0.50, 211, 'none', 110.0),
+        ('aileron', 0.70, 212, 'light', 130.0),
     )
 )
 

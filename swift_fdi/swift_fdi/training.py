@@ -18,14 +18,20 @@ from swift_sim.actuators import Fault
 from swift_sim.batch import simulate_batch
 from swift_sim.flight import Flight
 from swift_sim.imu import SMALL_UAV_NOISE_STD, ImuModel
-from swift_sim.scenario import CRUISE_SPEED_MPS, PAPER_DURATION_S, PAPER_FAULT_TIME_S, Scenario
+from swift_sim.scenario import (
+    CRUISE_SPEED_MPS,
+    OUTPUT_RATE_HZ,
+    PAPER_DURATION_S,
+    PAPER_FAULT_TIME_S,
+    Scenario,
+)
 
 from swift_fdi.features import Dataset, concatenate, flight_dataset
 from swift_fdi.models import SVMClassifier
 from swift_fdi.tuning import N_EVALUATIONS, TuneResult, tune
 
 #: IMU rate the monitors are trained for (the simulator node's default output rate).
-MONITOR_RATE_HZ = 50.0
+MONITOR_RATE_HZ = OUTPUT_RATE_HZ
 #: Causal moving-mean window, samples (0.5 s at 50 Hz).
 MONITOR_WINDOW = 25
 #: Every STRIDE-th filtered sample trains (2.5 Hz): neighbours at 50 Hz carry almost the same
@@ -79,7 +85,9 @@ class FlightPlan:
         ]
 
 
-#: Training flights: two nominal, three LOE levels per surface, seeds 101-108.
+#: Training flights: two nominal, three LOE levels per surface, seeds 101-108. The aileron
+#: levels are large because the lateral loop hides a small one: trained on 10-20% the aileron
+#: detector found no aileron LOE at all, not even 80% (validation flights, seeds 300-333).
 TRAINING_PLAN = FlightPlan(
     (
         (None, 0.0, 101, 'none', PAPER_FAULT_TIME_S),
@@ -87,9 +95,9 @@ TRAINING_PLAN = FlightPlan(
         ('elevator', 0.25, 103, 'none', 120.0),
         ('elevator', 0.50, 104, 'none', 100.0),
         ('elevator', 0.75, 105, 'none', 120.0),
-        ('aileron', 0.10, 106, 'none', 120.0),
-        ('aileron', 0.15, 107, 'none', 100.0),
-        ('aileron', 0.20, 108, 'none', 120.0),
+        ('aileron', 0.40, 106, 'none', 120.0),
+        ('aileron', 0.60, 107, 'none', 100.0),
+        ('aileron', 0.80, 108, 'none', 120.0),
     )
 )
 

@@ -18,3 +18,26 @@ DIAG_ELEVATOR = 'swift_fdi: elevator actuator'
 DIAG_AILERON = 'swift_fdi: aileron actuator'
 DIAG_ISOLATION = 'swift_fdi: fault isolation'
 DIAG_SIMULATOR = 'swift_sim: simulator'
+DIAG_IMU_FILTER = 'swift_fdi: imu filter'
+#: Status name and hardware id of each detector, by monitored surface.
+DETECTOR_DIAG = {'elevator': DIAG_ELEVATOR, 'aileron': DIAG_AILERON}
+HARDWARE_IDS = {
+    'elevator': 'swift/elevator',
+    'aileron': 'swift/aileron',
+    'isolator': 'swift',
+    'imu': 'swift/imu',
+    'simulator': 'swift',
+}
+
+#: Diagnostic value keys (DESIGN.md).
+KEY_P_FAULT = 'p_fault'
+KEY_P_NOMINAL = 'p_nominal'
+KEY_FAULT_DETECTED_AT = 'fault_detected_at'
+KEY_MODEL = 'model'
+KEY_SAMPLES = 'samples'
+KEY_P_ELEVATOR = 'p_elevator'
+KEY_P_AILERON = 'p_aileron'
+KEY_ISOLATED_SURFACE = 'isolated_surface'
+
+#: Frames: the odometry's world frame (ENU) and the IMU/body frames (see frames.py).
+ODOM_FRAME = 'odom'

@@ -18,6 +18,9 @@ from swift_sim.airframe import SURFACES
 from swift_sim.dynamics import N_STATES, PHI, PSI
 from swift_sim.jit import JIT
 
+#: Rate of the control law's updates (Hz): the designs' default and the controller node's.
+CONTROL_RATE_HZ = 50.0
+
 
 @numba.njit(**JIT)
 def feedback_command(
@@ -47,7 +50,7 @@ class StateFeedback:
     K: np.ndarray
     x_ref: np.ndarray
     u_ref: np.ndarray
-    rate_hz: float = 50.0
+    rate_hz: float = CONTROL_RATE_HZ
     name: str = 'state feedback'
     info: dict = field(default_factory=dict)
 

@@ -24,6 +24,11 @@ CRUISE_SPEED_MPS = 15.0
 #: Second operating point, for the closed-loop test (the paper retrims for it, Section 4.6):
 #: slower flight, where the trim elevator is trailing edge up like the paper's -10.824 deg.
 CLOSED_LOOP_SPEED_MPS = 14.0
+#: Default rates: physics (RK4) and output samples (the IMU; the monitors are trained at it).
+PHYSICS_RATE_HZ = 200.0
+OUTPUT_RATE_HZ = 50.0
+#: Default altitude of the trim condition (m).
+ALTITUDE_M = 300.0
 
 
 @dataclass(frozen=True)
@@ -35,10 +40,10 @@ class Scenario:
     open-loop spiral mode diverges after a roll input: see the README's figures)."""
 
     duration_s: float = PAPER_DURATION_S
-    physics_rate_hz: float = 200.0
-    output_rate_hz: float = 50.0
+    physics_rate_hz: float = PHYSICS_RATE_HZ
+    output_rate_hz: float = OUTPUT_RATE_HZ
     airspeed_mps: float = CRUISE_SPEED_MPS
-    altitude_m: float = 300.0
+    altitude_m: float = ALTITUDE_M
     faults: tuple[Fault, ...] = ()
     maneuvers: tuple[Maneuver, ...] | None = None
     turbulence: str = 'none'

@@ -1,0 +1,88 @@
+"""The ``lqr_controller`` node: the LQR state feedback of :mod:`swift_control.lqr` in the loop.
+
+Subscribes to ``/swift/odom`` (the simulator's state), publishes
+``/swift/actuators/command`` at ``control_rate_hz`` in sim time: the command for a tick is
+computed from the first state at or after it, as soon as that state arrives (a timer would
+only add latency). ``design``: ``lqr`` (elevator loop as the paper, plus the lateral loop),
+``elevator`` (the paper's loop alone) or ``lateral``.
+"""
+
+from __future__ import annotations
+
+import math
+
+from nav_msgs.msg import Odometry
+import numpy as np
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from swift_msgs_py.names import ACTUATOR_COMMAND_TOPIC, ODOM_TOPIC
+from swift_msgs_py.node import declare, relative, spin_node
+from swift_msgs_py.qos import COMMAND_QOS, SENSOR_QOS
+from swift_sim.airframe import SWIFT
+from swift_sim.dynamics import N_STATES, PD, PHI, PN, PSI, P, R, U, W
+from swift_sim.feedback import CONTROL_RATE_HZ
+from swift_sim.scenario import ALTITUDE_M, CRUISE_SPEED_MPS
+
+from swift_control.lqr import LOOPS, design_controller
+from swift_msgs_py import conversions as cv
+
+
+class LqrController(Node):
+    """State feedback u = sat(u_ref - K (x - x_ref)) from odometry to actuator commands."""
+
+    def __init__(self) -> None:
+        super().__init__('lqr_controller')
+        design = declare(self, 'design', 'lqr')
+        airspeed = declare(self, 'airspeed_mps', CRUISE_SPEED_MPS)
+        altitude = declare(self, 'altitude_m', ALTITUDE_M)
+        rate_hz = declare(self, 'control_rate_hz', CONTROL_RATE_HZ)
+        if design not in LOOPS:
+            raise ValueError(f'design must be one of {list(LOOPS)}, got {design!r}')
+        if not (math.isfinite(rate_hz) and rate_hz > 0):
+            raise ValueError(f'control_rate_hz must be > 0, got {rate_hz}')
+        self.law = design_controller(design, float(airspeed), float(altitude), rate_hz=rate_hz)
+        self.lo, self.hi = SWIFT.limits()
+        self.period_s = 1.0 / rate_hz
+        self.next_tick_s = -math.inf
+        self.last_t_s = -math.inf
+        self.rejected = 0
+        self.pub = self.create_publisher(JointState, relative(ACTUATOR_COMMAND_TOPIC), COMMAND_QOS)
+        self.create_subscription(Odometry, relative(ODOM_TOPIC), self.odom_callback, SENSOR_QOS)
+        self.get_logger().info(
+            f'{design} design at {airspeed:g} m/s, {rate_hz:g} Hz, loops {LOOPS[design]}'
+        )
+
+    def odom_callback(self, msg: Odometry) -> None:
+        """Command for the first state at or after each control tick."""
+        try:
+            t, pos, euler, vel, rates = cv.odometry_to_arrays(msg)
+        except ValueError as exc:
+            self.rejected += 1
+            self.get_logger().warning(f'odometry ignored: {exc}', throttle_duration_sec=1.0)
+            return
+        if t < self.last_t_s:  # time went back (a new flight, a bag loop): start again
+            self.next_tick_s = -math.inf
+        # the same state again: the simulator is waiting (its first command was lost before
+        # discovery matched us, say), so answer it again
+        repeated = t == self.last_t_s
+        self.last_t_s = t
+        if t + 1e-9 < self.next_tick_s and not repeated:
+            return
+        x = np.empty(N_STATES)
+        x[PN : PD + 1], x[PHI : PSI + 1], x[U : W + 1], x[P : R + 1] = pos, euler, vel, rates
+        if not np.isfinite(x).all():
+            self.rejected += 1
+            self.get_logger().warning('odometry with NaN/Inf ignored', throttle_duration_sec=1.0)
+            return
+        self.pub.publish(cv.joint_state(t, self.law.command(x, self.lo, self.hi)))
+        if not repeated:
+            self.next_tick_s = max(self.next_tick_s + self.period_s, t + 0.5 * self.period_s)
+
+
+def main(args: list[str] | None = None) -> int:
+    """``ros2 run swift_control lqr_controller``."""
+    return spin_node(LqrController, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

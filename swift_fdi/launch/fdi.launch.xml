@@ -1,0 +1,34 @@
+<?xml version="1.0"?>
+<!-- The health monitor against any IMU source: the moving-mean filter, the elevator and
+     aileron SVM detectors and the fault isolator. Subscribes to /swift/imu (sensor_msgs/Imu,
+     FLU base_link or FRD base_link_frd), publishes /swift/imu/filtered and /diagnostics.
+     Thresholds, persistence and stale_after keep the node defaults (swift_fdi/monitor.py);
+     set them with a parameter file: params_file:=my.yaml. -->
+<launch>
+  <arg name="namespace" default="" description="namespace of the monitor nodes and their topics"/>
+  <arg name="model_dir" default="" description="folder with the models and manifest.json; empty = the models shipped with swift_fdi"/>
+  <arg name="use_sim_time" default="true" description="follow /clock (the simulator, or a bag played with its clock)"/>
+  <arg name="params_file" default="$(find-pkg-share swift_fdi)/config/fdi.yaml" description="ROS 2 parameter file for the monitor nodes"/>
+
+  <node pkg="swift_fdi" exec="imu_filter" name="imu_filter" namespace="$(var namespace)" output="screen">
+    <param from="$(var params_file)"/>
+    <param name="use_sim_time" value="$(var use_sim_time)"/>
+  </node>
+  <node pkg="swift_fdi" exec="svm_detector" name="elevator_detector" namespace="$(var namespace)" output="screen">
+    <param from="$(var params_file)"/>
+    <param name="surface" value="elevator"/>
+    <param name="model_dir" value="$(var model_dir)"/>
+    <param name="use_sim_time" value="$(var use_sim_time)"/>
+  </node>
+  <node pkg="swift_fdi" exec="svm_detector" name="aileron_detector" namespace="$(var namespace)" output="screen">
+    <param from="$(var params_file)"/>
+    <param name="surface" value="aileron"/>
+    <param name="model_dir" value="$(var model_dir)"/>
+    <param name="use_sim_time" value="$(var use_sim_time)"/>
+  </node>
+  <node pkg="swift_fdi" exec="fault_isolator" name="fault_isolator" namespace="$(var namespace)" output="screen">
+    <param from="$(var params_file)"/>
+    <param name="model_dir" value="$(var model_dir)"/>
+    <param name="use_sim_time" value="$(var use_sim_time)"/>
+  </node>
+</launch>

@@ -1,0 +1,265 @@
+"""Online monitors: the decision logic of the detector and isolator nodes, without ROS.
+
+A :class:`DetectorMonitor` turns one filtered IMU sample at a time into a health level: the
+posterior of a fault, an alarm after :data:`PERSISTENCE` consecutive samples above
+:data:`THRESHOLD` (one outlier raises nothing), cleared after as many below it. It says
+WARN for degraded input (a NaN/Inf sample, a gap in the stream) and STALE when no sample
+came for ``stale_after_s``. ``fault_detected_at_s`` keeps the first alarm of the flight.
+
+An :class:`IsolatorMonitor` classifies elevator vs aileron while a detector reports a fault,
+and decides on the mean posterior over the fault episode (a single sample is noisy).
+
+The node modules only translate messages to and from these classes; bag replay (offline)
+uses the same classes, so both reach the same decisions on the same samples.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+import math
+
+import numpy as np
+from swift_msgs_py.names import (
+    KEY_FAULT_DETECTED_AT,
+    KEY_ISOLATED_SURFACE,
+    KEY_MODEL,
+    KEY_P_AILERON,
+    KEY_P_ELEVATOR,
+    KEY_P_FAULT,
+    KEY_P_NOMINAL,
+    KEY_SAMPLES,
+)
+
+#: Alarm threshold on P(fault) and confirmation length (samples; 0.5 s at 50 Hz). Chosen on
+#: validation flights (seeds 300-333, calm air, 50% LOE) that neither training nor the honest
+#: evaluation use: with 0.5 and 10 samples the elevator detector raised 9 to 49 false alarm
+#: samples per nominal flight; with 0.7 and 25, none, and it still found every elevator LOE.
+THRESHOLD = 0.7
+PERSISTENCE = 25
+#: No sample for this long (s) -> STALE.
+STALE_AFTER_S = 1.0
+#: A step between samples longer than this many nominal sample periods is a gap (WARN).
+GAP_PERIODS = 5.0
+
+#: Levels, as diagnostic_msgs/DiagnosticStatus numbers them.
+OK, WARN, ERROR, STALE = 0, 1, 2, 3
+LEVEL_NAMES = {OK: 'OK', WARN: 'WARN', ERROR: 'ERROR', STALE: 'STALE'}
+
+
+@dataclass
+class Status:
+    """What a monitor reports: level, message and the key-value pairs of DESIGN.md."""
+
+    level: int
+    message: str
+    values: dict[str, str] = field(default_factory=dict)
+
+
+def _fmt(x: float | None) -> str:
+    return '' if x is None or not math.isfinite(x) else f'{x:.6g}'
+
+
+class DetectorMonitor:
+    """One actuator's fault detector.
+
+    ``p_fault`` maps one feature row (ax, ay, az m/s^2, p, q, r rad/s, body FRD) to
+    P(fault); ``sample_rate_hz`` is the rate the model was trained for (gap detection).
+    """
+
+    def __init__(
+        self,
+        p_fault: Callable[[np.ndarray], float],
+        model_id: str,
+        sample_rate_hz: float,
+        threshold: float = THRESHOLD,
+        persistence: int = PERSISTENCE,
+        stale_after_s: float = STALE_AFTER_S,
+    ) -> None:
+        if not 0.0 < threshold < 1.0:
+            raise ValueError(f'threshold must be in (0, 1), got {threshold}')
+        if int(persistence) != persistence or persistence < 1:
+            raise ValueError(f'persistence must be a whole number >= 1, got {persistence}')
+        if not stale_after_s > 0.0:
+            raise ValueError(f'stale_after must be > 0 s, got {stale_after_s}')
+        if not sample_rate_hz > 0.0:
+            raise ValueError(f'sample_rate_hz must be > 0, got {sample_rate_hz}')
+        self._p_fault = p_fault
+        self.model_id = model_id
+        self.threshold = float(threshold)
+        self.persistence = int(persistence)
+        self.stale_after_s = float(stale_after_s)
+        self.gap_s = GAP_PERIODS / sample_rate_hz
+        self.samples = 0
+        self.rejected = 0
+        self.gaps = 0
+        self.alarms = 0
+        self.p_fault = math.nan
+        self.fault_detected_at_s: float | None = None
+        self.alarm = False
+        self._run = 0  # consecutive samples on the other side of the threshold
+        self._last_t_s: float | None = None
+        self._degraded = ''
+        self._stale = False
+        self.level = STALE
+        self.message = 'waiting for the first sample'
+
+    def update(self, t_s: float, x: np.ndarray) -> bool:
+        """Classify one sample at sim time ``t_s``; True when the level changed.
+
+        A NaN/Inf sample or a wrong shape is not classified: it is counted and makes the
+        level WARN until the next good sample.
+        """
+        x = np.asarray(x, dtype=float)
+        self._stale = False
+        if x.shape != (6,) or not np.isfinite(x).all():
+            self.rejected += 1
+            what = 'NaN/Inf' if x.shape == (6,) else f'shape {x.shape}'
+            self._degraded = f'input sample rejected ({what}), {self.rejected} so far'
+            return self._set_level()
+        gap = self._last_t_s is not None and t_s - self._last_t_s > self.gap_s
+        if gap:
+            self.gaps += 1
+            self._degraded = f'gap of {t_s - self._last_t_s:.3f} s in the input'
+            self._run = 0
+        else:
+            self._degraded = ''
+        self._last_t_s = t_s
+        self.samples += 1
+        self.p_fault = float(self._p_fault(x))
+        above = self.p_fault > self.threshold
+        self._run = self._run + 1 if above != self.alarm else 0
+        if self._run >= self.persistence:
+            self.alarm = above
+            self._run = 0
+            if above:
+                self.alarms += 1
+                if self.fault_detected_at_s is None:
+                    self.fault_detected_at_s = t_s
+        return self._set_level()
+
+    def check_stale(self, now_s: float) -> bool:
+        """Mark the monitor STALE when no sample came for ``stale_after_s``; True on a change."""
+        last = self._last_t_s
+        if last is not None and now_s - last > self.stale_after_s and not self._stale:
+            self._stale = True
+            self.alarm = False  # no input: no claim either way
+            self._run = 0
+            return self._set_level()
+        return False
+
+    def _set_level(self) -> bool:
+        if self._stale:
+            level, msg = STALE, f'no input for more than {self.stale_after_s:g} s'
+        elif self._degraded:
+            level, msg = WARN, self._degraded
+        elif self.alarm:
+            level, msg = ERROR, f'fault detected (p_fault {self.p_fault:.3f})'
+        else:
+            level, msg = OK, 'nominal'
+        changed = level != self.level
+        self.level, self.message = level, msg
+        return changed
+
+    def status(self) -> Status:
+        """The current status with the values of DESIGN.md."""
+        p = self.p_fault
+        return Status(
+            self.level,
+            self.message,
+            {
+                KEY_P_FAULT: _fmt(p),
+                KEY_P_NOMINAL: _fmt(1.0 - p),
+                KEY_FAULT_DETECTED_AT: _fmt(self.fault_detected_at_s),
+                KEY_MODEL: self.model_id,
+                KEY_SAMPLES: str(self.samples),
+                'threshold': _fmt(self.threshold),
+                'persistence': str(self.persistence),
+                'alarms': str(self.alarms),
+                'rejected_samples': str(self.rejected),
+                'gaps': str(self.gaps),
+            },
+        )
+
+
+class IsolatorMonitor:
+    """Elevator vs aileron while a detector reports a fault.
+
+    ``p_aileron`` maps one feature row to P(aileron). :meth:`set_detectors` tells it which
+    detectors are in alarm; while any is, every sample is classified and the decision is the
+    mean posterior since the episode began.
+    """
+
+    def __init__(self, p_aileron: Callable[[np.ndarray], float], model_id: str) -> None:
+        self._p_aileron = p_aileron
+        self.model_id = model_id
+        self.active: tuple[str, ...] = ()
+        self.samples = 0
+        self.rejected = 0
+        self._sum = 0.0
+        self.p_aileron_now = math.nan
+        self.level = OK
+        self.message = 'no fault to isolate'
+        self.surface = ''
+        self.isolated_at_s: float | None = None
+
+    @property
+    def p_aileron(self) -> float:
+        """Mean P(aileron) over the current (or last) episode."""
+        return self._sum / self.samples if self.samples else math.nan
+
+    def set_detectors(self, in_alarm: tuple[str, ...]) -> bool:
+        """The detectors (names) now in alarm; a new episode starts when the first raises.
+        True when the level changed."""
+        in_alarm = tuple(sorted(in_alarm))
+        if in_alarm and not self.active:
+            self.samples, self._sum, self.surface, self.isolated_at_s = 0, 0.0, '', None
+        self.active = in_alarm
+        return self._set_level()
+
+    def update(self, t_s: float, x: np.ndarray) -> bool:
+        """Classify one sample while a fault is reported; True when the level changed."""
+        if not self.active:
+            return False
+        x = np.asarray(x, dtype=float)
+        if x.shape != (6,) or not np.isfinite(x).all():
+            self.rejected += 1
+            return False
+        self.p_aileron_now = float(self._p_aileron(x))
+        self._sum += self.p_aileron_now
+        self.samples += 1
+        surface = 'aileron' if self.p_aileron >= 0.5 else 'elevator'
+        if surface != self.surface:
+            self.surface = surface
+            self.isolated_at_s = t_s
+        return self._set_level()
+
+    def _set_level(self) -> bool:
+        if not self.active:
+            level = OK
+            msg = 'no fault to isolate' if not self.surface else f'last fault: {self.surface}'
+        elif not self.surface:
+            level, msg = WARN, f'fault reported by {", ".join(self.active)}: isolating'
+        else:
+            level = ERROR
+            msg = f'{self.surface} fault (reported by {", ".join(self.active)})'
+        changed = level != self.level or msg != self.message
+        self.level, self.message = level, msg
+        return changed
+
+    def status(self) -> Status:
+        """The current status: ``p_elevator``, ``p_aileron``, the isolated surface."""
+        p = self.p_aileron
+        return Status(
+            self.level,
+            self.message,
+            {
+                KEY_P_ELEVATOR: _fmt(1.0 - p),
+                KEY_P_AILERON: _fmt(p),
+                KEY_ISOLATED_SURFACE: self.surface,
+                'isolated_at': _fmt(self.isolated_at_s),
+                'reported_by': ','.join(self.active),
+                KEY_MODEL: self.model_id,
+                KEY_SAMPLES: str(self.samples),
+            },
+        )

@@ -1,0 +1,191 @@
+"""The ``/swift/inject_fault`` request: its schema, its validation, and its parameters.
+
+The service is the standard ``rcl_interfaces/srv/SetParameters`` (so ``ros2 service call``
+needs no custom interface). Request parameters:
+
+* ``surface`` (string): elevator, aileron or rudder. Required.
+* ``loss_of_effectiveness`` (double, 0..1): the surface gets (1 - LOE) x its command; 0
+  clears the fault. Required for ``kind`` loe.
+* ``start_time`` (double, sim s): when the fault starts; absent = now; not in the past.
+* ``kind`` (string, default ``loe``): also ``stuck``, ``bias``, ``hard_over`` (the
+  simulator's other fault kinds), which take ``value`` instead of an LOE.
+* ``value`` (double): stuck position (rad; NaN = where the surface is), bias (rad),
+  hard-over direction (+1 or -1).
+
+:func:`validate` answers one result per request parameter: a rejected request has
+``successful=False`` everywhere, each wrong field says what is wrong, the others say which
+fields made the request fail. Nothing is applied unless every field is valid.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue, SetParametersResult
+
+from swift_msgs_py.names import FAULTABLE_SURFACES
+
+SURFACE = 'surface'
+LOSS_OF_EFFECTIVENESS = 'loss_of_effectiveness'
+START_TIME = 'start_time'
+KIND = 'kind'
+VALUE = 'value'
+FIELDS = (SURFACE, LOSS_OF_EFFECTIVENESS, START_TIME, KIND, VALUE)
+#: Fault kinds the request may name (swift_sim.actuators.FAULT_KINDS without 'none').
+KINDS = ('loe', 'stuck', 'bias', 'hard_over')
+#: A start time this much before now is still "now" (the request travelled).
+PAST_TOLERANCE_S = 0.05
+
+
+@dataclass(frozen=True)
+class FaultRequest:
+    """A valid request: ``value`` is the LOE for kind loe."""
+
+    surface: str
+    kind: str
+    value: float
+    start_time_s: float
+
+    @property
+    def clears(self) -> bool:
+        """An LOE of 0 removes the surface's fault."""
+        return self.kind == 'loe' and self.value == 0.0
+
+
+def parameter_value(pv: ParameterValue) -> object:
+    """The Python value of an rcl_interfaces/ParameterValue (None when NOT_SET)."""
+    t = pv.type
+    if t == ParameterType.PARAMETER_BOOL:
+        return pv.bool_value
+    if t == ParameterType.PARAMETER_INTEGER:
+        return pv.integer_value
+    if t == ParameterType.PARAMETER_DOUBLE:
+        return pv.double_value
+    if t == ParameterType.PARAMETER_STRING:
+        return pv.string_value
+    if t == ParameterType.PARAMETER_NOT_SET:
+        return None
+    return f'<parameter type {t}>'
+
+
+def to_parameters(
+    surface: str,
+    loss_of_effectiveness: float | None = None,
+    start_time_s: float | None = None,
+    kind: str | None = None,
+    value: float | None = None,
+) -> list[Parameter]:
+    """The request's parameters (for a client); fields left None are not sent."""
+    out = [Parameter(name=SURFACE, value=ParameterValue(type=ParameterType.PARAMETER_STRING,
+                                                          string_value=surface))]  # fmt: skip
+    for name, x in ((LOSS_OF_EFFECTIVENESS, loss_of_effectiveness), (START_TIME, start_time_s),
+                    (VALUE, value)):  # fmt: skip
+        if x is not None:
+            pv = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=float(x))
+            out.append(Parameter(name=name, value=pv))
+    if kind is not None:
+        pv = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=kind)
+        out.append(Parameter(name=KIND, value=pv))
+    return out
+
+
+def _number(name: str, x: object) -> tuple[float | None, str]:
+    if isinstance(x, bool) or not isinstance(x, int | float):
+        return None, f'{name} must be a number, got {x!r}'
+    x = float(x)
+    if not math.isfinite(x):
+        return None, f'{name} must be finite, got {x}'
+    return x, ''
+
+
+def validate(
+    params: list[tuple[str, object]], now_s: float
+) -> tuple[FaultRequest | None, list[tuple[bool, str]]]:
+    """Check a request given as (name, Python value) pairs at sim time ``now_s``.
+
+    Returns the request (None when refused) and one (successful, reason) per parameter.
+    """
+    errors: dict[int, str] = {}
+    seen: dict[str, int] = {}
+    for i, (name, _) in enumerate(params):
+        if name not in FIELDS:
+            errors[i] = f'unknown parameter {name!r}; expected some of {list(FIELDS)}'
+        elif name in seen:
+            errors[i] = f'{name} is given twice'
+        else:
+            seen[name] = i
+    values = {name: params[i][1] for name, i in seen.items()}
+    missing = []
+
+    surface = values.get(SURFACE)
+    if SURFACE not in values:
+        missing.append(f'{SURFACE} is required (one of {list(FAULTABLE_SURFACES)})')
+    elif surface not in FAULTABLE_SURFACES:
+        errors[seen[SURFACE]] = f'{SURFACE} {surface!r} is not one of {list(FAULTABLE_SURFACES)}'
+
+    kind = values.get(KIND, 'loe')
+    if kind not in KINDS:
+        errors[seen[KIND]] = f'{KIND} {kind!r} is not one of {list(KINDS)}'
+
+    value = None
+    if kind == 'loe':
+        if VALUE in values:
+            errors[seen[VALUE]] = f'{VALUE} is for the kinds {list(KINDS[1:])}; an LOE fault ' \
+                f'takes {LOSS_OF_EFFECTIVENESS}'  # fmt: skip
+        if LOSS_OF_EFFECTIVENESS not in values:
+            missing.append(f'{LOSS_OF_EFFECTIVENESS} is required (0..1; 0 clears the fault)')
+        else:
+            value, why = _number(LOSS_OF_EFFECTIVENESS, values[LOSS_OF_EFFECTIVENESS])
+            if value is not None and not 0.0 <= value <= 1.0:
+                value, why = None, f'{LOSS_OF_EFFECTIVENESS} must be in 0..1, got {value}'
+            if why:
+                errors[seen[LOSS_OF_EFFECTIVENESS]] = why
+    elif kind in KINDS:
+        if LOSS_OF_EFFECTIVENESS in values:
+            errors[seen[LOSS_OF_EFFECTIVENESS]] = (
+                f'{LOSS_OF_EFFECTIVENESS} is for kind loe; kind {kind} takes {VALUE}'
+            )
+        if VALUE not in values:
+            missing.append(f'{VALUE} is required for kind {kind}')
+        else:
+            raw = values[VALUE]
+            is_nan = isinstance(raw, float) and math.isnan(raw)
+            value, why = (raw, '') if kind == 'stuck' and is_nan else _number(VALUE, raw)
+            if kind == 'hard_over' and value not in (None, -1.0, 1.0):
+                value, why = None, f'{VALUE} (hard-over direction) must be +1 or -1, got {value}'
+            if why:
+                errors[seen[VALUE]] = why
+
+    start = now_s
+    if START_TIME in values:
+        t, why = _number(START_TIME, values[START_TIME])
+        if t is not None and t < now_s - PAST_TOLERANCE_S:
+            why = f'{START_TIME} {t:g} s is in the past (sim time is {now_s:.3f} s)'
+        if why:
+            errors[seen[START_TIME]] = why
+        else:
+            start = max(t, now_s)
+
+    if errors or missing:
+        failed = sorted({params[i][0] for i in errors}) + [m.split()[0] for m in missing]
+        note = '; '.join(missing)
+        results = []
+        for i in range(len(params)):
+            if i in errors:
+                why = errors[i] + (f'; {note}' if note else '')
+            else:
+                why = f'not applied: the request is refused ({", ".join(failed)})'
+                why += f'; {note}' if note else ''
+            results.append((False, why))
+        if not params:  # nothing to answer per parameter: one result says why
+            results = [(False, note)]
+        return None, results
+    req = FaultRequest(surface, kind, float(value), start)
+    what = 'cleared' if req.clears else f'{kind} {value:g} from t = {start:.3f} s'
+    return req, [(True, f'{surface}: {what}') for _ in params]
+
+
+def results_to_msgs(results: list[tuple[bool, str]]) -> list[SetParametersResult]:
+    """SetParametersResult messages from :func:`validate`'s results."""
+    return [SetParametersResult(successful=ok, reason=why) for ok, why in results]

@@ -1,0 +1,61 @@
+"""What every node's ``main()`` does (the ros2/demos pattern, written once).
+
+``rclpy.init``, build the node, spin, and on Ctrl-C, SIGTERM or an external shutdown destroy
+the node and shut down cleanly. A node that cannot start (a bad parameter, a model file
+that fails its checks) logs one readable line and exits with status 2.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+import sys
+
+from rcl_interfaces.msg import ParameterDescriptor
+import rclpy
+from rclpy.exceptions import InvalidParameterTypeException
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+
+
+def spin_node(make_node: Callable[[], Node], args: list[str] | None = None) -> int:
+    """Run the node ``make_node()`` builds until shutdown; the process's exit status."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = make_node()
+        # the events executor (C++) costs a fraction of the Python one per callback: at 1 kHz
+        # sensor rates that is the difference between a core and a tenth of one
+        # (its spin() fired no timers in rclpy 9.1.2 here; spin_once in a loop does)
+        executor = EventsExecutor()
+        executor.add_node(node)
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ValueError, OSError, InvalidParameterTypeException) as exc:
+        print(f'error: {exc}', file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def relative(name: str) -> str:
+    """A contract topic or service name (``/swift/...``) relative to the node's namespace:
+    the same name in the root namespace, prefixed by the namespace otherwise."""
+    return name.lstrip('/')
+
+
+def declare(node: Node, name: str, default):
+    """``node.declare_parameter(name, default).value``, except that a float parameter also
+    accepts an integer (``real_time_factor:=10``), and a value of another type is a
+    ValueError naming the parameter."""
+    if not isinstance(default, float):
+        return node.declare_parameter(name, default).value
+    value = node.declare_parameter(name, default, ParameterDescriptor(dynamic_typing=True)).value
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ValueError(f'parameter {name} must be a number, got {value!r}')
+    return float(value)

@@ -1,0 +1,38 @@
+<?xml version="1.0"?>
+<!-- Software in the loop: the SWIFT simulator (the time source), the LQR controller and the
+     health monitor (fdi.launch.xml). Inject a fault through /swift/inject_fault, e.g. with
+     the swift-fdi inject command (README). -->
+<launch>
+  <arg name="namespace" default="" description="namespace of every node and topic (/clock and /diagnostics stay global)"/>
+  <arg name="real_time_factor" default="1.0" description="sim seconds per wall second (1 = real time)"/>
+  <arg name="imu_rate_hz" default="50.0" description="IMU rate; the shipped models are trained at 50 Hz"/>
+  <arg name="physics_rate_hz" default="200.0" description="integration rate of the 6-DOF model"/>
+  <arg name="control_rate_hz" default="50.0" description="rate of the LQR controller's commands"/>
+  <arg name="design" default="lqr" description="controller: lqr (elevator + lateral loops), elevator, lateral"/>
+  <arg name="turbulence" default="none" description="Dryden turbulence: none, light, moderate"/>
+  <arg name="excitation" default="default" description="pilot inputs: default (3-2-1-1s and doublets) or none"/>
+  <arg name="seed" default="0" description="seed of turbulence and IMU noise"/>
+  <arg name="duration_s" default="3600.0" description="the flight ends after this many sim seconds"/>
+  <arg name="model_dir" default="" description="models for the monitors; empty = shipped models"/>
+  <arg name="fdi" default="true" description="start the health monitor too"/>
+
+  <node pkg="swift_sim" exec="simulator" name="simulator" namespace="$(var namespace)" output="screen">
+    <param name="real_time_factor" value="$(var real_time_factor)"/>
+    <param name="imu_rate_hz" value="$(var imu_rate_hz)"/>
+    <param name="physics_rate_hz" value="$(var physics_rate_hz)"/>
+    <param name="control_rate_hz" value="$(var control_rate_hz)"/>
+    <param name="turbulence" value="$(var turbulence)"/>
+    <param name="excitation" value="$(var excitation)"/>
+    <param name="seed" value="$(var seed)"/>
+    <param name="duration_s" value="$(var duration_s)"/>
+  </node>
+  <node pkg="swift_control" exec="lqr_controller" name="lqr_controller" namespace="$(var namespace)" output="screen">
+    <param name="design" value="$(var design)"/>
+    <param name="control_rate_hz" value="$(var control_rate_hz)"/>
+    <param name="use_sim_time" value="true"/>
+  </node>
+  <include file="$(find-pkg-share swift_fdi)/launch/fdi.launch.xml" if="$(var fdi)">
+    <arg name="namespace" value="$(var namespace)"/>
+    <arg name="model_dir" value="$(var model_dir)"/>
+  </include>
+</launch>

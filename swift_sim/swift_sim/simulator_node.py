@@ -1,0 +1,317 @@
+"""The ``simulator`` node: the SWIFT flying in sim time, the graph's time source.
+
+Steps :class:`swift_sim.stepper.FlightStepper` at ``real_time_factor`` x wall-clock speed
+and publishes, per IMU sample, ``/clock``, ``/swift/imu``, ``/swift/odom`` and
+``/swift/actuators/state``. Applies the latest ``/swift/actuators/command`` (zero-order
+hold); without one for ``command_timeout_s`` it holds trim and says so in its status. The
+flight starts when the first command arrives (``wait_for_command``), so a controller that
+takes a second to start does not leave the aircraft flying open loop. Serves
+``/swift/inject_fault`` and publishes ``swift_sim: simulator`` with the injected faults as
+ground truth.
+
+``lockstep`` (default): at each control tick the simulator publishes the state the next
+sample starts from and waits for the command computed from it (the command carries the
+odometry's stamp) before flying that sample, as the offline simulation does; so the loop
+sees no transport delay at any real-time factor, which is then an upper bound. (Free
+running, a 2 ms hiccup at 10x real time is a sample of delay; the loop diverged at 10x in
+13 s.) A controller silent for ``command_timeout_s`` (wall time in lockstep, sim time
+otherwise) is given up on: trim is held and the status says so until commands come back.
+"""
+
+from __future__ import annotations
+
+from functools import partial
+import math
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry
+import numpy as np
+from rcl_interfaces.msg import SetParametersResult
+from rcl_interfaces.srv import SetParameters
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu, JointState
+from swift_msgs_py.frames import BODY_FRAME_FLU
+from swift_msgs_py.names import (
+    ACTUATOR_COMMAND_TOPIC,
+    ACTUATOR_STATE_TOPIC,
+    CLOCK_TOPIC,
+    DIAG_SIMULATOR,
+    DIAGNOSTICS_TOPIC,
+    HARDWARE_IDS,
+    IMU_TOPIC,
+    INJECT_FAULT_SERVICE,
+    ODOM_TOPIC,
+)
+from swift_msgs_py.node import declare, relative, spin_node
+from swift_msgs_py.qos import CLOCK_QOS, COMMAND_QOS, DIAGNOSTICS_QOS, SENSOR_QOS
+
+from swift_msgs_py import conversions as cv
+from swift_msgs_py import inject_fault as inj
+from swift_sim.actuators import Fault
+from swift_sim.dynamics import PD, PHI, PN, PSI, P, R, U, W
+from swift_sim.feedback import CONTROL_RATE_HZ
+from swift_sim.imu import SMALL_UAV_NOISE_STD, ImuModel
+from swift_sim.scenario import (
+    ALTITUDE_M,
+    CRUISE_SPEED_MPS,
+    OUTPUT_RATE_HZ,
+    PHYSICS_RATE_HZ,
+    Scenario,
+)
+
+#: Wall-clock period of the stepping loop (s): each tick flies the samples that are due.
+TICK_S = 0.002
+#: At most this many samples per tick, so service calls and commands are never starved.
+MAX_SAMPLES_PER_TICK = 50
+#: Before the flight starts, the initial state is published this often (wall s).
+REST_PERIOD_S = 0.1
+OK, WARN, ERROR = 0, 1, 2
+
+
+class Simulator(Node):
+    """Flies the SWIFT and publishes its sensors; see the module docstring."""
+
+    def __init__(self) -> None:
+        super().__init__('simulator')
+        p = partial(declare, self)
+        self.rtf = p('real_time_factor', 1.0)
+        physics_hz = p('physics_rate_hz', PHYSICS_RATE_HZ)
+        imu_hz = p('imu_rate_hz', OUTPUT_RATE_HZ)
+        duration_s = p('duration_s', 3600.0)
+        airspeed = p('airspeed_mps', CRUISE_SPEED_MPS)
+        altitude = p('altitude_m', ALTITUDE_M)
+        turbulence = p('turbulence', 'none')
+        excitation = p('excitation', 'default')
+        noise_std = list(p('imu_noise_std', list(SMALL_UAV_NOISE_STD)))
+        seed = p('seed', 0)
+        self.command_timeout_s = p('command_timeout_s', 0.5)
+        self.wait_for_command = p('wait_for_command', True)
+        self.lockstep = p('lockstep', True)
+        control_rate_hz = p('control_rate_hz', CONTROL_RATE_HZ)
+        self.frame_id = p('imu_frame_id', BODY_FRAME_FLU)
+        if not (math.isfinite(self.rtf) and self.rtf > 0):
+            raise ValueError(f'real_time_factor must be > 0, got {self.rtf}')
+        if excitation not in ('default', 'none'):
+            raise ValueError(f"excitation must be 'default' or 'none', got {excitation!r}")
+        if self.frame_id not in cv.IMU_FRAMES:
+            raise ValueError(f'imu_frame_id must be one of {list(cv.IMU_FRAMES)}')
+        from swift_sim.stepper import FlightStepper  # numba compile/cache load: ~1 s
+
+        scenario = Scenario(
+            duration_s=float(duration_s),
+            physics_rate_hz=float(physics_hz),
+            output_rate_hz=float(imu_hz),
+            airspeed_mps=float(airspeed),
+            altitude_m=float(altitude),
+            maneuvers=None if excitation == 'default' else (),
+            turbulence=turbulence,
+            imu=ImuModel(noise_std=tuple(float(x) for x in noise_std)),
+            seed=int(seed),
+            name='sil',
+        )
+        self.flight = FlightStepper(scenario)
+        self.dt_sample_s = 1.0 / float(imu_hz)
+
+        self.clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
+        self.imu_pub = self.create_publisher(Imu, relative(IMU_TOPIC), SENSOR_QOS)
+        self.odom_pub = self.create_publisher(Odometry, relative(ODOM_TOPIC), SENSOR_QOS)
+        self.state_pub = self.create_publisher(
+            JointState, relative(ACTUATOR_STATE_TOPIC), SENSOR_QOS
+        )
+        self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
+        self.create_subscription(
+            JointState, relative(ACTUATOR_COMMAND_TOPIC), self.command_callback, COMMAND_QOS
+        )
+        self.create_service(SetParameters, relative(INJECT_FAULT_SERVICE), self.inject_callback)
+
+        self.command: np.ndarray | None = None
+        self.command_t_s = -math.inf  # sim time the latest command arrived
+        self.command_stamp_s = -math.inf  # the state time it was computed for
+        self.control_period_s = 1.0 / control_rate_hz
+        self.awaiting_s: float | None = None  # lockstep: the tick whose command is due
+        self._wait_wall = 0.0
+        self._rest_wall = 0.0
+        self.bad_commands = 0
+        self.injections: list[dict] = []
+        self.holding_trim = False
+        self.running = not self.wait_for_command
+        self._wall0 = time.monotonic()
+        self._sim0 = 0.0
+        self._rtf_window = (time.monotonic(), 0.0)
+        self.achieved_rtf = math.nan
+        self._last_level = None
+        self.create_timer(TICK_S, self.tick_callback)
+        self.create_timer(1.0, self.status_callback)
+        self._publish_state_at_rest()
+        self.get_logger().info(
+            f'SWIFT at {airspeed:g} m/s, IMU {imu_hz:g} Hz, physics {physics_hz:g} Hz, '
+            f'real-time factor {self.rtf:g}, turbulence {turbulence}, seed {seed}'
+            + ('; waiting for the first command' if self.wait_for_command else '')
+        )
+
+    # --- inputs -----------------------------------------------------------------------
+    def command_callback(self, msg: JointState) -> None:
+        """Latest actuator command; a malformed one is counted and ignored."""
+        try:
+            stamp, u = cv.joint_state_to_array(msg)
+        except ValueError as exc:
+            self.bad_commands += 1
+            self.get_logger().warning(
+                f'actuator command ignored: {exc}', throttle_duration_sec=1.0
+            )
+            return
+        self.command = u
+        self.command_t_s = self.flight.t_s
+        self.command_stamp_s = stamp
+        if self.lockstep and self.holding_trim:
+            self._set_holding(False)  # commands are back
+        if self.awaiting_s is not None and stamp >= self.awaiting_s - 1e-6:
+            self.tick_callback()  # lockstep: fly on now, not at the next tick
+        if not self.running:
+            self.running = True
+            self._wall0, self._sim0 = time.monotonic(), self.flight.t_s
+            self.get_logger().info('first command received: flying')
+
+    def inject_callback(
+        self, request: SetParameters.Request, response: SetParameters.Response
+    ) -> SetParameters.Response:
+        """Validate the request field by field; apply it only when every field is valid."""
+        params = [(p.name, inj.parameter_value(p.value)) for p in request.parameters]
+        req, results = inj.validate(params, now_s=self.flight.t_s)
+        response.results = [SetParametersResult(successful=ok, reason=r) for ok, r in results]
+        if req is None:
+            self.get_logger().warning(f'inject_fault refused: {results[0][1]}')
+            return response
+        self.flight.set_fault(Fault(req.surface, req.kind, req.start_time_s, req.value))
+        self.injections.append(
+            {'t_s': self.flight.t_s, 'surface': req.surface, 'kind': req.kind,
+             'value': req.value, 'start_time': req.start_time_s}
+        )  # fmt: skip
+        self.get_logger().info(f'inject_fault: {results[0][1]}')
+        self.publish_status()
+        return response
+
+    # --- stepping -----------------------------------------------------------------------
+    def tick_callback(self) -> None:
+        """Fly the samples that are due at the real-time factor."""
+        if not self.running:
+            if time.monotonic() - self._rest_wall > REST_PERIOD_S:
+                self._rest_wall = time.monotonic()
+                self._publish_state_at_rest()
+            return
+        if self.flight.finished:
+            return
+        due = self._sim0 + self.rtf * (time.monotonic() - self._wall0)
+        n = 0
+        while self.flight.t_s <= due and n < MAX_SAMPLES_PER_TICK and not self.flight.finished:
+            if not self._command_ready():
+                return
+            self._step()
+            n += 1
+        if self.flight.t_s < due - 1.0:
+            # more than a second of sim time behind: fly on from here rather than race
+            self._wall0, self._sim0 = time.monotonic(), self.flight.t_s
+        if self.flight.finished:
+            self.get_logger().info(
+                f'flight over at t = {self.flight.t_s:.2f} s: {self.flight.status}'
+            )
+            self.publish_status()
+
+    def _command_ready(self) -> bool:
+        """Lockstep: has the command for the awaited tick come (or been given up on)?"""
+        if self.awaiting_s is None:
+            return True
+        if self.command_stamp_s >= self.awaiting_s - 1e-6:
+            self.awaiting_s = None
+            return True
+        if time.monotonic() - self._wait_wall > self.command_timeout_s:
+            self.awaiting_s = None
+            self._set_holding(True)
+            return True
+        return False
+
+    def _set_holding(self, holding: bool) -> None:
+        if holding != self.holding_trim:
+            self.holding_trim = holding
+            if holding:
+                self.get_logger().warning(
+                    f'no actuator command for {self.command_timeout_s:g} s: holding trim'
+                )
+            else:
+                self.get_logger().info('actuator commands are back')
+            self.publish_status()
+
+    def _step(self) -> None:
+        fl = self.flight
+        if not self.lockstep:
+            self._set_holding(fl.t_s - self.command_t_s > self.command_timeout_s)
+        s = fl.step(None if self.holding_trim or self.command is None else self.command)
+        self.clock_pub.publish(cv.clock(s.t_s))
+        self.imu_pub.publish(cv.imu_msg(s.t_s, s.imu, self.frame_id))
+        self.state_pub.publish(cv.joint_state(s.t_s, s.actual))
+        # the state the next sample starts from: the controller's input for it
+        t_next = fl.t_s
+        self.odom_pub.publish(self._odometry(t_next, fl.x))
+        tick_due = t_next >= self.command_stamp_s + self.control_period_s - 1e-6
+        if self.lockstep and tick_due and not self.holding_trim:
+            self.awaiting_s, self._wait_wall = t_next, time.monotonic()
+
+    def _odometry(self, t_s: float, x: np.ndarray) -> Odometry:
+        return cv.odometry(t_s, x[PN : PD + 1], x[PHI : PSI + 1], x[U : W + 1], x[P : R + 1])
+
+    def _publish_state_at_rest(self) -> None:
+        t = self.flight.t_s
+        self.clock_pub.publish(cv.clock(t))
+        self.odom_pub.publish(self._odometry(t, self.flight.x))
+
+    # --- status -------------------------------------------------------------------------
+    def status_callback(self) -> None:
+        """Once a second: the simulator's status and the real-time factor achieved."""
+        wall, sim = time.monotonic(), self.flight.t_s
+        w0, s0 = self._rtf_window
+        self.achieved_rtf = (sim - s0) / (wall - w0) if wall > w0 else math.nan
+        self._rtf_window = (wall, sim)
+        self.publish_status()
+
+    def publish_status(self) -> None:
+        """``swift_sim: simulator`` with the faults as ground truth."""
+        fl = self.flight
+        if fl.status != 'ok':
+            level, msg = ERROR, f'flight ended at t = {fl.t_s:.2f} s: {fl.status}'
+        elif not self.running:
+            level, msg = WARN, 'waiting for the first actuator command'
+        elif fl.finished:
+            level, msg = OK, f'flight complete at t = {fl.t_s:.2f} s'
+        elif self.holding_trim:
+            level, msg = (
+                WARN,
+                f'no actuator command for > {self.command_timeout_s:g} s: holding trim',
+            )
+        else:
+            level, msg = OK, 'flying'
+        faults = fl.faults()
+        active = [f for f in faults if fl.t_s >= f.start_s]
+        values = {
+            'sim_time': f'{fl.t_s:.3f}',
+            'real_time_factor': f'{self.rtf:g}',
+            'achieved_real_time_factor': f'{self.achieved_rtf:.3g}',
+            'faults': ';'.join(f'{f.surface}:{f.kind}:{f.value:g}@{f.start_s:g}' for f in faults),
+            'active_faults': ','.join(f.surface for f in active),
+            'injections': str(len(self.injections)),
+            'bad_commands': str(self.bad_commands),
+        }
+        status = cv.diagnostic_status(
+            DIAG_SIMULATOR, HARDWARE_IDS['simulator'], level, msg, values
+        )
+        self.diag_pub.publish(cv.diagnostic_array(fl.t_s, [status]))
+
+
+def main(args: list[str] | None = None) -> int:
+    """``ros2 run swift_sim simulator``."""
+    return spin_node(Simulator, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
