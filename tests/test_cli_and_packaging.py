@@ -78,8 +78,8 @@ def test_unknown_surface_is_refused_by_the_parser(tmp_path):
     assert r.returncode == 2 and 'flap' in r.stderr
 
 
-def test_demo_simulates_the_paper_flights(tmp_path):
-    r = _run('demo', '--out', str(tmp_path))
+def test_figures_simulates_the_paper_flights(tmp_path):
+    r = _run('figures', '--out', str(tmp_path))
     assert r.returncode == 0, r.stderr
     assert '+1.476' in r.stdout and '-10.824' in r.stdout
     for name in (
@@ -97,7 +97,7 @@ def test_pure_cores_do_not_import_rclpy():
     code = (
         'import sys\n'
         'import swift_sim.flight, swift_sim.batch, swift_control.lqr, swift_fdi.cli\n'
-        'import swift_msgs_py.frames, swift_msgs_py.names\n'
+        'import swift_msgs_py.frames, swift_msgs_py.names, swift_fdi.monitor, swift_sim.stepper\n'
         "print('rclpy' in sys.modules)\n"
     )
     r = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, check=True)

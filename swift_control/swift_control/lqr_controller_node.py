@@ -17,7 +17,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from swift_msgs_py.names import ACTUATOR_COMMAND_TOPIC, ODOM_TOPIC
 from swift_msgs_py.node import declare, relative, spin_node
-from swift_msgs_py.qos import COMMAND_QOS, SENSOR_QOS
+from swift_msgs_py.qos import COMMAND_QOS, SENSOR_SUBSCRIBER_QOS
 from swift_sim.airframe import SWIFT
 from swift_sim.dynamics import N_STATES, PD, PHI, PN, PSI, P, R, U, W
 from swift_sim.feedback import CONTROL_RATE_HZ
@@ -47,7 +47,9 @@ class LqrController(Node):
         self.last_t_s = -math.inf
         self.rejected = 0
         self.pub = self.create_publisher(JointState, relative(ACTUATOR_COMMAND_TOPIC), COMMAND_QOS)
-        self.create_subscription(Odometry, relative(ODOM_TOPIC), self.odom_callback, SENSOR_QOS)
+        self.create_subscription(
+            Odometry, relative(ODOM_TOPIC), self.odom_callback, SENSOR_SUBSCRIBER_QOS
+        )
         self.get_logger().info(
             f'{design} design at {airspeed:g} m/s, {rate_hz:g} Hz, loops {LOOPS[design]}'
         )

@@ -72,7 +72,8 @@ def run_demo(cfg: DemoConfig, out: Path, bag: Path, log=print) -> dict:
     graph = LaunchedGraph(
         sil_launch_file(),
         {'real_time_factor': cfg.real_time_factor, 'turbulence': cfg.turbulence,
-         'seed': cfg.seed, **({'model_dir': cfg.model_dir} if cfg.model_dir else {})},
+         'seed': cfg.seed, 'wait_for_imu_subscribers': 2,  # the filter and the recorder
+         **({'model_dir': cfg.model_dir} if cfg.model_dir else {})},
         log_path=out / 'graph.log',
     )  # fmt: skip
     observer = GraphObserver(record=writer, name='swift_demo', follow_clock=True)

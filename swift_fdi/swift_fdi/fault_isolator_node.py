@@ -19,7 +19,7 @@ from swift_msgs_py.names import (
     IMU_FILTERED_TOPIC,
 )
 from swift_msgs_py.node import declare, relative, spin_node
-from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_QOS
+from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_SUBSCRIBER_QOS
 
 from swift_fdi.artifacts import SHIPPED_MODEL_DIR, load_model
 from swift_fdi.monitor import ERROR, IsolatorMonitor
@@ -43,7 +43,9 @@ class FaultIsolator(Node):
         self.create_subscription(
             DiagnosticArray, DIAGNOSTICS_TOPIC, self.diagnostics_callback, DIAGNOSTICS_QOS
         )
-        self.create_subscription(Imu, relative(IMU_FILTERED_TOPIC), self.imu_callback, SENSOR_QOS)
+        self.create_subscription(
+            Imu, relative(IMU_FILTERED_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS
+        )
         self.create_timer(0.1, self.timer_callback)
         self.get_logger().info(f'model {loaded.artifact_id}')
 

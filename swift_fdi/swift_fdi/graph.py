@@ -21,13 +21,14 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.srv import SetParameters
 import rclpy
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from swift_msgs_py.bags import GRAPH_TOPICS, BagWriter, message_class
 from swift_msgs_py.launch_xml import package_share
 from swift_msgs_py.names import CLOCK_TOPIC, DIAGNOSTICS_TOPIC, INJECT_FAULT_SERVICE
-from swift_msgs_py.qos import CLOCK_QOS, DIAGNOSTICS_QOS
+from swift_msgs_py.qos import CLOCK_QOS, DIAGNOSTICS_QOS, SENSOR_QOS, SENSOR_SUBSCRIBER_QOS
 
 from swift_msgs_py import conversions as cv
 from swift_msgs_py import inject_fault as inj
@@ -137,10 +138,14 @@ class GraphObserver(Node):
         if record is not None:
             for topic in record.topics:
                 msgtype, qos = GRAPH_TOPICS[topic]
+                if qos.reliability == SENSOR_QOS.reliability:
+                    qos = SENSOR_SUBSCRIBER_QOS
                 self.create_subscription(
                     message_class(msgtype), topic, self._recorder_for(topic), qos, raw=True
                 )
         self.inject_client = self.create_client(SetParameters, INJECT_FAULT_SERVICE)
+        self._executor = EventsExecutor(context=self.context)  # keeps up with 1 kHz streams
+        self._executor.add_node(self)
 
     def _recorder_for(self, topic: str) -> Callable[[bytes], None]:
         def callback(data: bytes) -> None:
@@ -160,6 +165,10 @@ class GraphObserver(Node):
             rec = StatusRecord(t, cv.status_level(s), s.message, cv.status_values(s))
             self.statuses.setdefault(s.name, []).append(rec)
 
+    def spin_for(self, wall_s: float) -> None:
+        """Process callbacks for ``wall_s`` seconds."""
+        self.spin_until(lambda: False, wall_s)
+
     def latest(self, name: str) -> StatusRecord | None:
         """The last status of ``name`` received, if any."""
         got = self.statuses.get(name)
@@ -171,7 +180,7 @@ class GraphObserver(Node):
         while time.monotonic() < deadline:
             if condition():
                 return True
-            rclpy.spin_once(self, timeout_sec=0.02)
+            self._executor.spin_once(timeout_sec=0.02)
         return condition()
 
     def inject(

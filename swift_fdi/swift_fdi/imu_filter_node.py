@@ -19,7 +19,7 @@ from swift_msgs_py.names import (
     IMU_TOPIC,
 )
 from swift_msgs_py.node import declare, relative, spin_node
-from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_QOS
+from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_QOS, SENSOR_SUBSCRIBER_QOS
 
 from swift_fdi.features import CausalMovingMean
 from swift_fdi.monitor import OK, WARN
@@ -42,7 +42,9 @@ class ImuFilter(Node):
         self.last_problem = ''
         self.pub = self.create_publisher(Imu, relative(IMU_FILTERED_TOPIC), SENSOR_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
-        self.create_subscription(Imu, relative(IMU_TOPIC), self.imu_callback, SENSOR_QOS)
+        self.create_subscription(
+            Imu, relative(IMU_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS
+        )
         self.create_timer(1.0, self.status_callback)
         self.get_logger().info(f'causal moving mean over {window} samples')
 

@@ -16,7 +16,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import Imu
 from swift_msgs_py.names import DETECTOR_DIAG, DIAGNOSTICS_TOPIC, HARDWARE_IDS, IMU_FILTERED_TOPIC
 from swift_msgs_py.node import declare, relative, spin_node
-from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_QOS
+from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_SUBSCRIBER_QOS
 
 from swift_fdi.artifacts import SHIPPED_MODEL_DIR, load_model
 from swift_fdi.monitor import PERSISTENCE, STALE_AFTER_S, THRESHOLD, DetectorMonitor
@@ -54,7 +54,9 @@ class SvmDetector(Node):
         )
         self.last_published_s = -1e9
         self.pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
-        self.create_subscription(Imu, relative(IMU_FILTERED_TOPIC), self.imu_callback, SENSOR_QOS)
+        self.create_subscription(
+            Imu, relative(IMU_FILTERED_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS
+        )
         self.create_timer(STALE_CHECK_S, self.timer_callback)
         f = loaded.manifest.get('filter', {})
         self.get_logger().info(

@@ -97,9 +97,8 @@ def quaternion_flu_enu_to_euler_frd_ned(q_xyzw) -> tuple[float, float, float]:
     if not math.isfinite(norm) or norm < 1e-9:
         raise ValueError(f'orientation must be a finite, non-zero quaternion, got {q_xyzw}')
     x, y, z, w = x / norm, y / norm, z / norm, w / norm
-    # R_enu_flu from the quaternion, then R_ned_frd = T R F (T, F as above)
-    e00, e01, e02 = 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)
-    e10, e11, e12 = 2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)
+    # the entries of R_enu_flu the angles need, then those of R_ned_frd = T R F (as above)
+    e00, e10 = 1 - 2 * (y * y + z * z), 2 * (x * y + z * w)
     e20, e21, e22 = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
     n00, n10 = e10, e00
     n20, n21, n22 = -e20, e21, e22

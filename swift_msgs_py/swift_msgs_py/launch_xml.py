@@ -322,6 +322,11 @@ class Launcher:
                 break
             self._stop.wait(0.1)
         self.stop()
+        for label, p in self.procs.items():
+            if label not in reported:
+                code = p.returncode
+                how = 'finished cleanly' if code == 0 else f'stopped with exit code {code}'
+                self._print(f'[swift-launch] {label} {how} [pid {p.pid}]')
         return 1 if failed else 0
 
 

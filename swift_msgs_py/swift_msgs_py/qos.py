@@ -21,6 +21,15 @@ SENSOR_QOS = QoSProfile(
     reliability=ReliabilityPolicy.BEST_EFFORT,
     durability=DurabilityPolicy.VOLATILE,
 )
+#: What the graph's subscribers to sensor streams ask for: the same policies (so they match
+#: any sensor-data publisher) with a deeper queue, so that a process the OS holds back for a
+#: few milliseconds (at 10x real time, 5 samples are 10 ms) catches up instead of losing them.
+SENSOR_SUBSCRIBER_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=200,
+    reliability=ReliabilityPolicy.BEST_EFFORT,
+    durability=DurabilityPolicy.VOLATILE,
+)
 COMMAND_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
     depth=10,

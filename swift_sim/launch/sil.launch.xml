@@ -10,11 +10,12 @@
   <arg name="control_rate_hz" default="50.0" description="rate of the LQR controller's commands"/>
   <arg name="design" default="lqr" description="controller: lqr (elevator + lateral loops), elevator, lateral"/>
   <arg name="turbulence" default="none" description="Dryden turbulence: none, light, moderate"/>
-  <arg name="excitation" default="default" description="pilot inputs: default (3-2-1-1s and doublets) or none"/>
+  <arg name="excitation" default="default" description="pilot inputs: default (elevator 3-2-1-1s, aileron doublets), elevator (3-2-1-1s only, for design:=elevator) or none"/>
   <arg name="seed" default="0" description="seed of turbulence and IMU noise"/>
   <arg name="duration_s" default="3600.0" description="the flight ends after this many sim seconds"/>
   <arg name="model_dir" default="" description="models for the monitors; empty = shipped models"/>
   <arg name="fdi" default="true" description="start the health monitor too"/>
+  <arg name="wait_for_imu_subscribers" default="0" description="the flight starts when this many nodes subscribe to /swift/imu (e.g. a recorder)"/>
 
   <node pkg="swift_sim" exec="simulator" name="simulator" namespace="$(var namespace)" output="screen">
     <param name="real_time_factor" value="$(var real_time_factor)"/>
@@ -25,6 +26,7 @@
     <param name="excitation" value="$(var excitation)"/>
     <param name="seed" value="$(var seed)"/>
     <param name="duration_s" value="$(var duration_s)"/>
+    <param name="wait_for_imu_subscribers" value="$(var wait_for_imu_subscribers)"/>
   </node>
   <node pkg="swift_control" exec="lqr_controller" name="lqr_controller" namespace="$(var namespace)" output="screen">
     <param name="design" value="$(var design)"/>

@@ -51,6 +51,7 @@ from swift_msgs_py import conversions as cv
 from swift_msgs_py import inject_fault as inj
 from swift_sim.actuators import Fault
 from swift_sim.dynamics import PD, PHI, PN, PSI, P, R, U, W
+from swift_sim.excitation import default_maneuvers
 from swift_sim.feedback import CONTROL_RATE_HZ
 from swift_sim.imu import SMALL_UAV_NOISE_STD, ImuModel
 from swift_sim.scenario import (
@@ -65,6 +66,13 @@ from swift_sim.scenario import (
 TICK_S = 0.002
 #: At most this many samples per tick, so service calls and commands are never starved.
 MAX_SAMPLES_PER_TICK = 50
+#: Pilot excitation: both surfaces (the graph's controller closes both loops), the elevator
+#: alone (the paper's elevator-only loop; an aileron input would let the spiral diverge), none.
+EXCITATIONS = {
+    'default': lambda d: default_maneuvers(d, lateral=True),
+    'elevator': lambda d: default_maneuvers(d, lateral=False),
+    'none': lambda d: (),
+}
 #: Before the flight starts, the initial state is published this often (wall s).
 REST_PERIOD_S = 0.1
 OK, WARN, ERROR = 0, 1, 2
@@ -89,12 +97,13 @@ class Simulator(Node):
         self.command_timeout_s = p('command_timeout_s', 0.5)
         self.wait_for_command = p('wait_for_command', True)
         self.lockstep = p('lockstep', True)
+        self.min_imu_subscribers = p('wait_for_imu_subscribers', 0)
         control_rate_hz = p('control_rate_hz', CONTROL_RATE_HZ)
         self.frame_id = p('imu_frame_id', BODY_FRAME_FLU)
         if not (math.isfinite(self.rtf) and self.rtf > 0):
             raise ValueError(f'real_time_factor must be > 0, got {self.rtf}')
-        if excitation not in ('default', 'none'):
-            raise ValueError(f"excitation must be 'default' or 'none', got {excitation!r}")
+        if excitation not in EXCITATIONS:
+            raise ValueError(f'excitation must be one of {list(EXCITATIONS)}, got {excitation!r}')
         if self.frame_id not in cv.IMU_FRAMES:
             raise ValueError(f'imu_frame_id must be one of {list(cv.IMU_FRAMES)}')
         from swift_sim.stepper import FlightStepper  # numba compile/cache load: ~1 s
@@ -105,7 +114,7 @@ class Simulator(Node):
             output_rate_hz=float(imu_hz),
             airspeed_mps=float(airspeed),
             altitude_m=float(altitude),
-            maneuvers=None if excitation == 'default' else (),
+            maneuvers=EXCITATIONS[excitation](float(duration_s)),
             turbulence=turbulence,
             imu=ImuModel(noise_std=tuple(float(x) for x in noise_std)),
             seed=int(seed),
@@ -196,7 +205,7 @@ class Simulator(Node):
     # --- stepping -----------------------------------------------------------------------
     def tick_callback(self) -> None:
         """Fly the samples that are due at the real-time factor."""
-        if not self.running:
+        if not self.running or not self._subscribers_ready():
             if time.monotonic() - self._rest_wall > REST_PERIOD_S:
                 self._rest_wall = time.monotonic()
                 self._publish_state_at_rest()
@@ -218,6 +227,18 @@ class Simulator(Node):
                 f'flight over at t = {self.flight.t_s:.2f} s: {self.flight.status}'
             )
             self.publish_status()
+
+    def _subscribers_ready(self) -> bool:
+        """Hold the start until ``wait_for_imu_subscribers`` subscribers listen (a recorder,
+        say, that must not miss the first seconds)."""
+        if self.min_imu_subscribers <= 0:
+            return True
+        if self.imu_pub.get_subscription_count() < self.min_imu_subscribers:
+            return False
+        self.get_logger().info(f'{self.min_imu_subscribers} IMU subscribers: flying')
+        self.min_imu_subscribers = 0
+        self._wall0, self._sim0 = time.monotonic(), self.flight.t_s
+        return True
 
     def _command_ready(self) -> bool:
         """Lockstep: has the command for the awaited tick come (or been given up on)?"""

@@ -1,0 +1,332 @@
+"""The node graph as its users run it: real processes started by swift-launch, over DDS,
+each graph in its own ROS_DOMAIN_ID; faults go in through /swift/inject_fault (the service,
+and the swift-fdi inject command), verdicts come out on /diagnostics."""
+
+from __future__ import annotations
+
+import itertools
+import math
+import os
+from pathlib import Path
+import re
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu
+from swift_fdi.graph import GraphObserver, LaunchedGraph, fdi_launch_file, sil_launch_file
+from swift_fdi.monitor import ERROR, OK, STALE, WARN
+from swift_msgs_py.names import (
+    CLOCK_TOPIC,
+    DIAG_AILERON,
+    DIAG_ELEVATOR,
+    DIAG_IMU_FILTER,
+    DIAG_ISOLATION,
+    DIAG_SIMULATOR,
+    IMU_TOPIC,
+)
+from swift_msgs_py.qos import CLOCK_QOS, SENSOR_QOS
+
+from swift_msgs_py import conversions as cv
+from swift_msgs_py import inject_fault as inj
+
+pytestmark = pytest.mark.slow
+BIN = Path(sys.executable).parent
+MONITORS = (DIAG_ELEVATOR, DIAG_AILERON, DIAG_ISOLATION)
+#: Each graph gets its own DDS domain (tests running beside each other never hear each other).
+_DOMAINS = itertools.count(20 + os.getpid() % 40 * 2)
+#: The SIL graph's speed in the tests (an upper bound; two cores sustain about 12).
+RTF = 10
+
+
+class Graph:
+    """A launched graph, an observer in the same domain, and its log."""
+
+    def __init__(self, launch_file: Path, args: dict, log: Path) -> None:
+        self.domain = next(_DOMAINS)
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=self.domain)
+        self.observer = GraphObserver(context=self.context, name='test_observer')
+        env = {'ROS_DOMAIN_ID': str(self.domain)}
+        self.launched = LaunchedGraph(launch_file, args, log_path=log, env=env).start()
+        self.env = {**os.environ, **env}
+
+    def wait_for(self, names: tuple[str, ...], timeout_s: float = 60.0) -> None:
+        ok = self.observer.spin_until(
+            lambda: all(self.observer.latest(n) for n in names) or not self.launched.alive(),
+            timeout_s,
+        )
+        assert ok and self.launched.alive(), self.launched.log()[-3000:]
+
+    def fly_until(self, t_s: float) -> None:
+        budget = 4.0 * t_s / RTF + 30.0
+        ok = self.observer.spin_until(lambda: self.observer.sim_time_s >= t_s, budget)
+        assert ok, f'sim time {self.observer.sim_time_s:.1f} s\n{self.launched.log()[-3000:]}'
+
+    def records(self, name: str):
+        return self.observer.statuses.get(name, [])
+
+    def first_error(self, name: str, after_s: float = -math.inf):
+        return next((r for r in self.records(name) if r.level == ERROR and r.t_s >= after_s), None)
+
+    def close(self) -> int | None:
+        self.observer.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+        return self.launched.stop()
+
+
+def _sil(tmp_path_factory, name: str, **args) -> Graph:
+    log = tmp_path_factory.mktemp(name) / 'graph.log'
+    g = Graph(sil_launch_file(), {'real_time_factor': RTF, **args}, log)
+    g.wait_for((DIAG_SIMULATOR, *MONITORS))
+    # discovery of the filtered stream may take a moment more than the first status
+    ok = g.observer.spin_until(
+        lambda: all(g.observer.latest(n).level == OK for n in (DIAG_ELEVATOR, DIAG_AILERON)),
+        30,
+    )
+    assert ok, [g.observer.latest(n) for n in (DIAG_ELEVATOR, DIAG_AILERON)]
+    return g
+
+
+# --- SIL: elevator LOE, refused requests, the inject command ----------------------------------
+@pytest.fixture(scope='class')
+def elevator_graph(tmp_path_factory):
+    g = _sil(tmp_path_factory, 'sil_elevator', seed=1)
+    yield g
+    assert g.close() == 0, g.launched.log()[-3000:]
+
+
+BAD_REQUESTS = [
+    ('surface', dict(surface='flap', loss_of_effectiveness=0.5)),
+    ('loss_of_effectiveness', dict(surface='elevator', loss_of_effectiveness=1.5)),
+    ('loss_of_effectiveness', dict(surface='elevator', loss_of_effectiveness=math.nan)),
+    ('surface', dict(surface=None, loss_of_effectiveness=0.5)),
+    ('start_time', dict(surface='elevator', loss_of_effectiveness=0.5, start_time_s=0.5)),
+]
+
+
+def _params(surface=None, loss_of_effectiveness=None, start_time_s=None):
+    params = inj.to_parameters(surface or '', loss_of_effectiveness, start_time_s)
+    return params if surface else params[1:]
+
+
+def _inject_cli(g: Graph, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [str(BIN / 'swift-fdi'), 'inject', *args],
+        env=g.env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+
+
+class TestElevatorFlight:
+    """One SIL flight: bad requests first, then the fault through the command line."""
+
+    def test_refused_requests_name_the_field_and_change_nothing(self, elevator_graph):
+        g = elevator_graph
+        g.fly_until(3.0)  # so that a start time of 0.5 s is in the past
+        for field, request in BAD_REQUESTS:
+            results = g.observer.inject(None, parameters=_params(**request))
+            assert results and not any(ok for ok, _ in results), (request, results)
+            assert all(field in why for _, why in results), (request, results)
+        g.observer.spin_for(1.5)
+        sim = g.observer.latest(DIAG_SIMULATOR)
+        assert sim.values['faults'] == '' and sim.values['injections'] == '0'
+        assert sim.level == OK and sim.message == 'flying'
+        assert g.launched.alive() and 'died' not in g.launched.log()
+        for n in (DIAG_ELEVATOR, DIAG_AILERON):
+            recs = g.records(n)
+            assert recs[-1].level == OK, [(r.t_s, r.level, r.message) for r in recs][-20:]
+
+    def test_inject_command_refuses_then_injects(self, elevator_graph):
+        g = elevator_graph
+        r = _inject_cli(g, '--surface', 'flap', '--loe', '0.5')
+        assert r.returncode == 2
+        assert len(r.stderr.strip().splitlines()) == 1 and 'surface' in r.stderr, r.stderr
+        r = _inject_cli(g, '--surface', 'elevator', '--loe', '0.5', '--at', '120')
+        assert r.returncode == 0, r.stderr
+        assert 'elevator: loe 0.5 from t = 120.000 s' in r.stdout
+        g.observer.spin_for(1.5)
+        assert g.observer.latest(DIAG_SIMULATOR).values['faults'] == 'elevator:loe:0.5@120'
+
+    def test_elevator_loe_is_detected_and_isolated(self, elevator_graph):
+        g = elevator_graph
+        g.fly_until(130.0)
+        assert g.first_error(DIAG_ELEVATOR) is not None, 'the elevator monitor never raised'
+        hit = g.first_error(DIAG_ELEVATOR)
+        # no alarm in the nominal 120 s before the fault; offline the delay is 2.5-4.2 s
+        assert 120.0 <= hit.t_s <= 128.0, hit
+        assert float(hit.values['fault_detected_at']) >= 120.0
+        assert float(hit.values['p_fault']) > 0.7
+        assert g.first_error(DIAG_AILERON) is None
+        iso = g.observer.latest(DIAG_ISOLATION)
+        assert iso.values['isolated_surface'] == 'elevator', iso
+        assert float(iso.values['p_elevator']) > 0.5
+        assert g.observer.latest(DIAG_SIMULATOR).values['active_faults'] == 'elevator'
+
+
+# --- SIL: aileron LOE, nominal flight ------------------------------------------------------
+def test_aileron_loe_is_detected_and_isolated(tmp_path_factory):
+    g = _sil(tmp_path_factory, 'sil_aileron', seed=2)
+    try:
+        results = g.observer.inject('aileron', 0.5, 120.0)
+        assert all(ok for ok, _ in results), results
+        g.fly_until(142.0)
+        hit = g.first_error(DIAG_AILERON)
+        # the aileron only shows its LOE when it moves: the first doublet after the fault
+        # starts at 135 s (one every 20 s from 15 s); offline the alarm follows it by 1.6 s
+        assert hit is not None and 135.0 <= hit.t_s <= 140.0, (
+            g.observer.latest(DIAG_AILERON),
+            g.observer.latest(DIAG_SIMULATOR),
+        )
+        assert g.first_error(DIAG_ELEVATOR) is None
+        iso = g.observer.latest(DIAG_ISOLATION)
+        assert iso.values['isolated_surface'] == 'aileron', iso
+    finally:
+        assert g.close() == 0
+
+
+def test_a_nominal_flight_raises_no_fault(tmp_path_factory):
+    g = _sil(tmp_path_factory, 'sil_nominal', seed=7)
+    try:
+        g.fly_until(125.0)
+        for name in (DIAG_ELEVATOR, DIAG_AILERON):
+            assert g.first_error(name) is None, g.first_error(name)
+            assert g.observer.latest(name).values['fault_detected_at'] == ''
+        assert {r.level for r in g.records(DIAG_ISOLATION)} == {OK}
+        assert g.observer.latest(DIAG_SIMULATOR).values['active_faults'] == ''
+    finally:
+        assert g.close() == 0
+
+
+# --- the monitors against another IMU source: gaps, NaN, a stale stream, a restart -----------
+class ImuSource:
+    """The test's own IMU and clock, from an offline nominal flight, in the graph's domain."""
+
+    def __init__(self, g: Graph) -> None:
+        from swift_fdi.training import monitor_scenario
+        from swift_sim.flight import simulate
+
+        self.flight = simulate(monitor_scenario(None, 0.0, 11, 'none', duration_s=60.0))
+        self.node = Node('test_imu_source', context=g.context)
+        self.imu_pub = self.node.create_publisher(Imu, IMU_TOPIC, SENSOR_QOS)
+        self.clock_pub = self.node.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
+        self.g = g
+        self.i = 0
+        self.t_s = 0.0
+
+    def run(
+        self, sim_s: float, imu: bool = True, nan: bool = False, pace_s: float = 0.004
+    ) -> None:
+        """Publish ``sim_s`` of clock (and IMU), a sample every ``pace_s`` wall seconds at
+        most (0.004: up to 5x real time; 0.02: real time)."""
+        n = int(round(sim_s * 50))
+        for _ in range(n):
+            self.t_s = float(self.flight.t_s[self.i])
+            self.clock_pub.publish(cv.clock(self.t_s))
+            if imu:
+                row = np.full(6, np.nan) if nan else self.flight.imu[self.i]
+                self.imu_pub.publish(cv.imu_msg(self.t_s, row))
+            self.i += 1
+            self.g.observer.spin_for(pace_s)
+
+
+def _pid_of(log: str, label: str) -> int:
+    return int(re.search(rf'started {label} \[pid (\d+)\]', log).group(1))
+
+
+def test_monitors_on_an_external_imu_stale_nan_and_restart(tmp_path_factory):
+    log = tmp_path_factory.mktemp('fdi') / 'graph.log'
+    g = Graph(fdi_launch_file(), {}, log)
+    src = ImuSource(g)
+    try:
+        # clock only (the monitors' timers run on it) until every monitor has come up
+        names = (*MONITORS, DIAG_IMU_FILTER)
+        deadline = time.monotonic() + 60
+        while not all(g.observer.latest(n) for n in names) and time.monotonic() < deadline:
+            src.run(0.2, imu=False)
+        assert all(g.observer.latest(n) for n in names), g.launched.log()[-3000:]
+        g.observer.spin_until(
+            lambda: (
+                src.imu_pub.get_subscription_count() >= 1
+                and src.clock_pub.get_subscription_count() >= 4
+            ),
+            20,
+        )
+        # the IMU too, until the detectors see the filtered stream (discovery of the chain)
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and not all(
+            g.observer.latest(n).level == OK for n in (DIAG_ELEVATOR, DIAG_AILERON)
+        ):
+            src.run(0.2)
+        src.run(3.0)
+        for name in (DIAG_ELEVATOR, DIAG_AILERON):
+            last = g.observer.latest(name)
+            assert last.level == OK and int(last.values['samples']) > 50, (
+                [(r.t_s, r.level, r.values['samples']) for r in g.records(name)],
+                src.t_s,
+                g.launched.log()[-2000:],
+            )
+
+        # one NaN sample: the filter drops, counts and reports it; the detectors never see it
+        mark = {n: len(g.records(n)) for n in (DIAG_ELEVATOR, DIAG_AILERON)}
+        src.run(0.02, nan=True)
+        src.run(1.5)
+        filt = [r for r in g.records(DIAG_IMU_FILTER) if r.level == WARN]
+        assert filt and 'NaN' in filt[-1].message and filt[-1].values['dropped_samples'] == '1'
+        for name, k in mark.items():
+            assert all(r.level == OK for r in g.records(name)[k:]), g.records(name)[k:]
+
+        # the IMU stops, the clock goes on: STALE after stale_after (1 s); it resumes: OK
+        stop_t = src.t_s
+        src.run(2.0, imu=False)
+        for name in (DIAG_ELEVATOR, DIAG_AILERON):
+            stale = next((r for r in g.records(name) if r.level == STALE and r.t_s > stop_t), None)
+            assert stale is not None, [(r.t_s, r.level) for r in g.records(name)][-10:]
+            assert 1.0 - 0.03 <= stale.t_s - stop_t <= 1.5, stale  # a sample's tolerance
+        src.run(1.0)
+        assert {g.observer.latest(n).level for n in (DIAG_ELEVATOR, DIAG_AILERON)} == {OK}
+
+        # kill the elevator detector: the launcher reports it; a new one picks up at once
+        # (from here at real time: discovery takes wall time, the claim is about sim time)
+        pid = _pid_of(g.launched.log(), 'elevator_detector')
+        os.kill(pid, signal.SIGKILL)
+        g.observer.spin_until(lambda: 'elevator_detector died' in g.launched.log(), 10)
+        assert re.search(r'elevator_detector died \[pid \d+, exit code -9\]', g.launched.log())
+        assert g.launched.alive()
+        k = len(g.records(DIAG_ELEVATOR))
+        new = subprocess.Popen(
+            [str(BIN / 'svm_detector'), '--ros-args', '-r', '__node:=elevator_detector',
+             '-p', 'surface:=elevator', '-p', 'use_sim_time:=true'],
+            env=g.env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        )  # fmt: skip
+        try:
+            deadline = time.monotonic() + 30
+            while len(g.records(DIAG_ELEVATOR)) == k and time.monotonic() < deadline:
+                src.run(0.1, pace_s=0.02)
+            first = g.records(DIAG_ELEVATOR)[k]
+            src.run(5.0, pace_s=0.02)
+            back = next((r for r in g.records(DIAG_ELEVATOR)[k:] if r.level == OK), None)
+            assert back is not None, [(r.t_s, r.level) for r in g.records(DIAG_ELEVATOR)[k:]]
+            assert int(back.values['samples']) > 0
+            # it classifies from the first sample it receives (no warm-up: the window lives in
+            # the filter); before that, DDS discovery of the new process: 0 to 2.4 s at real
+            # time here
+            assert back.values['samples'] == '1', back
+            assert back.t_s - first.t_s <= 3.0, (first, back)
+        finally:
+            new.send_signal(signal.SIGINT)
+            assert new.wait(10) == 0
+    finally:
+        src.node.destroy_node()
+        code = g.close()
+    assert code == 1  # the launcher says a node died
+    for label in ('imu_filter', 'aileron_detector', 'fault_isolator'):
+        assert f'{label} finished cleanly' in log.read_text()
