@@ -10,7 +10,7 @@ SETUP_FILES := $(foreach p,$(PACKAGES),$(p)/setup.py $(p)/package.xml)
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export MPLBACKEND ?= Agg
 
-.PHONY: setup test test-fast demo reproduce models lint format bench colcon clean
+.PHONY: setup test test-fast demo figures launch reproduce models lint format bench colcon clean
 
 setup: $(STAMP)
 
@@ -29,16 +29,27 @@ test: $(STAMP)
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest -q -m "not slow"
 
+# The main job: the SIL graph over DDS, a 50% elevator LOE injected through the service at
+# 120 s sim time, a bag recorded under bags/, a summary and a plot in demo_out/.
 demo: $(STAMP)
 	$(BIN)/swift-fdi demo --out demo_out
+
+# The paper's flights and figures (open and closed loop), no ROS.
+figures: $(STAMP)
+	$(BIN)/swift-fdi figures --out figures_out
+
+# The SIL graph in real time until Ctrl-C (ARGS="real_time_factor:=5 turbulence:=light").
+launch: $(STAMP)
+	$(BIN)/swift-launch swift_sim sil.launch.xml $(ARGS)
 
 # The paper's five tests side by side with its tables, plus the flight-level evaluation.
 reproduce: $(STAMP)
 	$(BIN)/swift-fdi reproduce --out reproduce_out
 
-# The three models the monitor nodes load (joblib files + manifest.json).
+# The three models the monitor nodes load, shipped in swift_fdi/swift_fdi/models (joblib files
+# + manifest.json with their sha256); the same command writes the same model files.
 models: $(STAMP)
-	$(BIN)/swift-fdi train --out models
+	$(BIN)/swift-fdi train --out swift_fdi/swift_fdi/models
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
@@ -51,11 +62,12 @@ format: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python bench/sim_speed.py
 	$(BIN)/python bench/fdi_speed.py
+	$(BIN)/python bench/graph_latency.py
 
 # The ROS 2 way: build the four packages with colcon into build/ and install/.
 colcon: $(STAMP)
 	. $(BIN)/activate && colcon build --base-paths $(PACKAGES)
 
 clean:
-	rm -rf build install log demo_out reproduce_out .pytest_cache
+	rm -rf build install log demo_out figures_out reproduce_out .pytest_cache
 	find . -name '*.nbi' -o -name '*.nbc' | xargs rm -f  # numba caches

@@ -6,8 +6,8 @@ Prints a few readable lines, then, as its last line, one JSON object:
   loss on one 180 s paper flight at 21 Hz (80% of 3,780 samples), for the aileron 15% flight
   (the hard, non-separable case) and, as ``*_elevator``, the elevator 50% flight;
 * ``stack_us_per_sample``: the online path for one new IMU sample: causal moving mean, then
-  the elevator and aileron detectors and the isolator through their compiled
-  :class:`~swift_fdi.models.FastPosterior` (median over ``--samples``);
+  the elevator and aileron detectors and the isolator through their
+  :class:`~swift_fdi.posterior.FastPosterior` (median over ``--samples``);
 * ``naive_us_per_sample``: the same filter and the same three fitted models through
   scikit-learn's ``predict_proba`` one sample at a time, measured in the same run;
 * ``speedup_vs_naive`` (target >= 10) and ``max_posterior_diff`` between the two paths

@@ -16,7 +16,9 @@ setup(
         ('share/' + package_name + '/launch', glob('launch/*.launch.xml')),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
     ],
-    package_data={package_name: ['data/*.json', 'models/*.joblib', 'models/manifest.json']},
+    package_data={
+        package_name: ['data/*.json', 'models/*.joblib', 'models/*.npz', 'models/manifest.json']
+    },
     install_requires=['numpy', 'matplotlib', 'swift_sim', 'swift_control'],
     zip_safe=False,
     maintainer='SWIFT health monitor maintainers',

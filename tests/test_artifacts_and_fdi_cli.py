@@ -64,6 +64,45 @@ def test_a_tampered_file_is_never_unpickled(tmp_path, models):
     load_model(out, 'isolator')  # the untouched one still loads
 
 
+def test_the_posterior_file_gives_the_models_posterior_without_a_pickle(tmp_path, models):
+    from swift_fdi.posterior import load_posterior
+
+    fitted, X = models
+    out = save_models(fitted, tmp_path / 'm', {'sample_rate_hz': 50.0})
+    for name, model in fitted.items():
+        loaded = load_posterior(out, name)
+        fast = np.array([loaded.posterior.p1(x) for x in X])
+        assert np.abs(fast - model.predict_proba(X)[:, 1]).max() < 1e-9
+        assert loaded.artifact_id == load_model(out, name).artifact_id
+    with np.load(out / 'elevator.posterior.npz', allow_pickle=False) as z:
+        assert set(z.files) >= {'support_vectors', 'dual_coef', 'platt_a'}
+
+
+@pytest.mark.parametrize('damage', ['append', 'truncate'])
+def test_a_damaged_posterior_file_is_refused_by_digest(tmp_path, models, damage):
+    from swift_fdi.posterior import load_posterior
+
+    out = save_models(models[0], tmp_path / 'm', {})
+    path = out / 'isolator.posterior.npz'
+    data = path.read_bytes()
+    path.write_bytes(data + b'\0' if damage == 'append' else data[: len(data) // 2])
+    with pytest.raises(ArtifactError, match='isolator.posterior.npz: sha256'):
+        load_posterior(out, 'isolator')
+    load_posterior(out, 'elevator')
+
+
+def test_a_detector_node_with_a_tampered_model_exits_in_one_line(tmp_path, models):
+    out = save_models(models[0], tmp_path / 'm', {'sample_rate_hz': 50.0})
+    with open(out / 'elevator.posterior.npz', 'ab') as f:
+        f.write(b'\0')
+    r = subprocess.run(
+        [str(BIN / 'svm_detector'), '--ros-args', '-p', f'model_dir:={out}'],
+        capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert r.returncode == 2
+    assert r.stderr.strip().splitlines()[-1].startswith('error: ') and 'sha256' in r.stderr
+
+
 @pytest.mark.parametrize(
     ('change', 'msg'),
     [

@@ -146,3 +146,44 @@ def test_colcon_build_and_run_an_installed_executable(tmp_path):
     )
     assert run.returncode == 0, run.stdout + run.stderr
     assert Flight.load(out).ok
+
+    # swift-launch from the install finds the launch files in share/ (the ament index)
+    launcher = ws / 'install' / 'swift_msgs_py' / 'lib' / 'swift_msgs_py' / 'swift-launch'
+    script = f'source {ws}/install/setup.bash && {launcher} swift_sim sil.launch.xml --show-args'
+    run = subprocess.run(['bash', '-c', script], cwd=tmp_path, env=env, capture_output=True,
+                         text=True, timeout=120)  # fmt: skip
+    assert run.returncode == 0 and 'real_time_factor' in run.stdout, run.stderr
+
+    # an installed node runs and speaks over DDS, with the models installed beside it
+    import rclpy
+    from swift_fdi.graph import GraphObserver
+    from swift_msgs_py.names import DIAG_ELEVATOR
+
+    domain = 60 + os.getpid() % 30
+    detector = ws / 'install' / 'swift_fdi' / 'lib' / 'swift_fdi' / 'svm_detector'
+    script = f'source {ws}/install/setup.bash && exec {detector} --ros-args -p surface:=elevator'
+    node = subprocess.Popen(
+        ['bash', '-c', script],
+        cwd=tmp_path,
+        env={**env, 'ROS_DOMAIN_ID': str(domain)},
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    obs = GraphObserver(context=ctx, name='colcon_probe')
+    try:
+        up = obs.spin_until(
+            lambda: obs.latest(DIAG_ELEVATOR) is not None or node.poll() is not None, 60
+        )
+        assert up and node.poll() is None, node.communicate(timeout=10)[0]
+        status = obs.latest(DIAG_ELEVATOR)
+        assert status.values['model'].startswith('elevator@')
+        assert status.message == 'waiting for the first sample'
+    finally:
+        obs.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+        node.send_signal(2)
+        out_text = node.communicate(timeout=20)[0]
+    assert node.returncode == 0, out_text

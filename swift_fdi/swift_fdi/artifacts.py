@@ -10,7 +10,6 @@ failure leaves either the old artifacts or the new ones, never a mix.
 from __future__ import annotations
 
 from dataclasses import dataclass
-import hashlib
 import json
 import os
 from pathlib import Path
@@ -25,24 +24,22 @@ import sklearn
 
 from swift_fdi.features import FEATURE_FRAME, FEATURE_UNITS, FEATURES
 from swift_fdi.models import SVMClassifier
+from swift_fdi.posterior import (  # noqa: F401 - the artifact API, re-exported
+    FORMAT_VERSION,
+    MANIFEST,
+    SHIPPED_MODEL_DIR,
+    ArtifactError,
+    load_manifest,
+    sha256_of,
+    verified_file,
+)
 
-MANIFEST = 'manifest.json'
-FORMAT_VERSION = 1
 #: What label 1 means for each model (label 0 is nominal, or the elevator for the isolator).
 CLASS_MEANING: dict[str, list[str]] = {
     'elevator': ['nominal', 'elevator fault'],
     'aileron': ['nominal', 'aileron fault'],
     'isolator': ['elevator fault', 'aileron fault'],
 }
-
-
-#: The models shipped with the package (written by ``make models``), what the nodes load by
-#: default.
-SHIPPED_MODEL_DIR = Path(__file__).resolve().parent / 'models'
-
-
-class ArtifactError(ValueError):
-    """A model artifact that must not be loaded (missing, tampered, incompatible)."""
 
 
 def library_versions() -> dict[str, str]:
@@ -56,15 +53,6 @@ def library_versions() -> dict[str, str]:
     }
 
 
-def sha256_of(path: str | Path) -> str:
-    """Hex sha256 of a file's bytes."""
-    h = hashlib.sha256()
-    with open(path, 'rb') as f:
-        for block in iter(lambda: f.read(1 << 20), b''):
-            h.update(block)
-    return h.hexdigest()
-
-
 def save_models(models: dict[str, SVMClassifier], out_dir: str | Path, info: dict) -> Path:
     """Write ``<name>.joblib`` for each model and the manifest (``info`` adds the filter,
     sample rate, training data and evaluation) into ``out_dir``, replacing it whole."""
@@ -76,11 +64,14 @@ def save_models(models: dict[str, SVMClassifier], out_dir: str | Path, info: dic
         for name, model in models.items():
             if name not in CLASS_MEANING:
                 raise ArtifactError(f'unknown model name {name!r}, expected {list(CLASS_MEANING)}')
-            file = f'{name}.joblib'
+            file, post = f'{name}.joblib', f'{name}.posterior.npz'
             joblib.dump(model, tmp / file)
+            model.fast_posterior().save(tmp / post)
             entries[name] = {
                 'file': file,
                 'sha256': sha256_of(tmp / file),
+                'posterior_file': post,
+                'posterior_sha256': sha256_of(tmp / post),
                 'sigma': float(model.sigma),
                 'C': float(model.C),
                 'classes': [int(c) for c in model.classes_],
@@ -113,24 +104,6 @@ def save_models(models: dict[str, SVMClassifier], out_dir: str | Path, info: dic
     return out
 
 
-def load_manifest(model_dir: str | Path) -> dict:
-    """The manifest of ``model_dir``, or ArtifactError naming what is wrong with it."""
-    path = Path(model_dir) / MANIFEST
-    try:
-        manifest = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise ArtifactError(f'{path}: no manifest; train models with swift-fdi train') from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise ArtifactError(f'{path}: unreadable manifest ({e})') from None
-    if not isinstance(manifest, dict) or manifest.get('format_version') != FORMAT_VERSION:
-        raise ArtifactError(f'{path}: not a format-{FORMAT_VERSION} manifest')
-    if manifest.get('features') != list(FEATURES):
-        raise ArtifactError(
-            f'{path}: models use features {manifest.get("features")}, this code {list(FEATURES)}'
-        )
-    return manifest
-
-
 @dataclass
 class LoadedModel:
     """A verified model, its manifest entry and the whole manifest."""
@@ -152,15 +125,7 @@ def load_model(model_dir: str | Path, name: str) -> LoadedModel:
     entry = manifest.get('models', {}).get(name)
     if not isinstance(entry, dict) or not {'file', 'sha256'} <= entry.keys():
         raise ArtifactError(f'{model_dir}: the manifest lists no model {name!r}')
-    path = Path(model_dir) / entry['file']
-    if path.name != entry['file'] or not path.is_file():
-        raise ArtifactError(f'{path}: model file missing')
-    digest = sha256_of(path)
-    if digest != entry['sha256']:
-        raise ArtifactError(
-            f'{path}: sha256 {digest[:12]}... does not match the manifest '
-            f'({entry["sha256"][:12]}...); refusing to unpickle it'
-        )
+    path = verified_file(model_dir, entry, 'file', 'sha256')  # before unpickling it
     want = manifest.get('versions', {}).get('scikit-learn')
     if want != sklearn.__version__:
         raise ArtifactError(

@@ -21,8 +21,8 @@ from swift_msgs_py.names import (
 from swift_msgs_py.node import declare, relative, spin_node
 from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_SUBSCRIBER_QOS
 
-from swift_fdi.artifacts import SHIPPED_MODEL_DIR, load_model
 from swift_fdi.monitor import ERROR, IsolatorMonitor
+from swift_fdi.posterior import SHIPPED_MODEL_DIR, load_posterior
 from swift_msgs_py import conversions as cv
 
 
@@ -34,8 +34,8 @@ class FaultIsolator(Node):
         model_dir = declare(self, 'model_dir', '') or str(SHIPPED_MODEL_DIR)
         model_name = declare(self, 'model', 'isolator')
         self.status_period_s = declare(self, 'status_period_s', 1.0)
-        loaded = load_model(model_dir, model_name)
-        self.monitor = IsolatorMonitor(loaded.model.fast_posterior().p1, loaded.artifact_id)
+        loaded = load_posterior(model_dir, model_name)
+        self.monitor = IsolatorMonitor(loaded.posterior.p1, loaded.artifact_id)
         self.detector_names = {name: surface for surface, name in DETECTOR_DIAG.items()}
         self.in_alarm: set[str] = set()
         self.last_published_s = -1e9

@@ -10,10 +10,17 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-from swift_sim.flight import Flight
 from swift_sim.imu import IMU_CHANNELS
+
+if TYPE_CHECKING:  # the online filter (a node) must not pull in the simulator
+    from swift_sim.flight import Flight
+
+#: The monitors' causal moving-mean window, samples (0.5 s at 50 Hz): the filter node's
+#: default and what the models are trained on.
+MONITOR_WINDOW = 25
 
 #: Feature order, the order of columns in every X and of the manifest's ``features``.
 FEATURES: tuple[str, ...] = IMU_CHANNELS

@@ -21,9 +21,8 @@ from swift_msgs_py.names import (
 from swift_msgs_py.node import declare, relative, spin_node
 from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_QOS, SENSOR_SUBSCRIBER_QOS
 
-from swift_fdi.features import CausalMovingMean
+from swift_fdi.features import MONITOR_WINDOW, CausalMovingMean
 from swift_fdi.monitor import OK, WARN
-from swift_fdi.training import MONITOR_WINDOW
 from swift_msgs_py import conversions as cv
 
 

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import warnings
 
-import numba
 import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.calibration import CalibratedClassifierCV
@@ -23,7 +22,8 @@ from sklearn.model_selection import GroupKFold, StratifiedKFold, cross_val_predi
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
-from swift_sim.jit import JIT
+
+from swift_fdi.posterior import FastPosterior
 
 #: libsvm iteration budget per fit. MATLAB's fitcsvm stops at 1e6 iterations; on the
 #: non-separable aileron data an unbounded solve at large C takes 2M iterations (10 s), and
@@ -155,68 +155,6 @@ class SVMClassifier(ClassifierMixin, BaseEstimator):
             platt_a=float(calibrator.a_),
             platt_b=float(calibrator.b_),
             classes=self.classes_,
-        )
-
-
-@numba.njit(**{**JIT, 'fastmath': False})
-def _posterior_one(x, mean, scale, sv, coef, intercept, gamma, a, b):  # pragma: no cover
-    n_sv, n_f = sv.shape
-    z = np.empty(n_f)
-    for j in range(n_f):
-        z[j] = (x[j] - mean[j]) / scale[j]
-    f = intercept
-    for i in range(n_sv):
-        d2 = 0.0
-        for j in range(n_f):
-            d = sv[i, j] - z[j]
-            d2 += d * d
-        f += coef[i] * np.exp(-gamma * d2)
-    return 1.0 / (1.0 + np.exp(a * f + b))
-
-
-class FastPosterior:
-    """A fitted :class:`SVMClassifier` as arrays: scaler, support vectors, dual coefficients,
-    intercept, gamma and the sigmoid ``P(classes[1]) = 1 / (1 + exp(a f + b))``.
-    :meth:`p1` evaluates one sample in a compiled loop (microseconds)."""
-
-    def __init__(
-        self,
-        mean: np.ndarray,
-        scale: np.ndarray,
-        support_vectors: np.ndarray,
-        dual_coef: np.ndarray,
-        intercept: float,
-        gamma: float,
-        platt_a: float,
-        platt_b: float,
-        classes: np.ndarray,
-    ) -> None:
-        self.mean = np.ascontiguousarray(mean, dtype=float)
-        self.scale = np.ascontiguousarray(scale, dtype=float)
-        self.support_vectors = np.ascontiguousarray(support_vectors, dtype=float)
-        self.dual_coef = np.ascontiguousarray(dual_coef, dtype=float)
-        self.intercept = intercept
-        self.gamma = gamma
-        self.platt_a = platt_a
-        self.platt_b = platt_b
-        self.classes = np.asarray(classes)
-        self.n_features = len(self.mean)
-
-    def p1(self, x: np.ndarray) -> float:
-        """Posterior of ``classes[1]`` (a fault, or the aileron) for one finite sample."""
-        x = np.asarray(x, dtype=float)
-        if x.shape != (self.n_features,):
-            raise ValueError(f'sample must have shape ({self.n_features},), got {x.shape}')
-        return _posterior_one(
-            x,
-            self.mean,
-            self.scale,
-            self.support_vectors,
-            self.dual_coef,
-            self.intercept,
-            self.gamma,
-            self.platt_a,
-            self.platt_b,
         )
 
 

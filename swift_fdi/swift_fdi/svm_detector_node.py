@@ -18,8 +18,8 @@ from swift_msgs_py.names import DETECTOR_DIAG, DIAGNOSTICS_TOPIC, HARDWARE_IDS, 
 from swift_msgs_py.node import declare, relative, spin_node
 from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_SUBSCRIBER_QOS
 
-from swift_fdi.artifacts import SHIPPED_MODEL_DIR, load_model
 from swift_fdi.monitor import PERSISTENCE, STALE_AFTER_S, THRESHOLD, DetectorMonitor
+from swift_fdi.posterior import SHIPPED_MODEL_DIR, load_posterior
 from swift_msgs_py import conversions as cv
 
 #: How often (sim s) the node checks for a stale input.
@@ -43,9 +43,12 @@ class SvmDetector(Node):
         persistence = p('persistence', PERSISTENCE)
         stale_after = p('stale_after', STALE_AFTER_S)
         self.status_period_s = p('status_period_s', 1.0)
-        loaded = load_model(model_dir, model_name)
+        # a status for every sample (stamped with the sample's time): for latency benchmarks
+        # and debugging, not for flight (it is /diagnostics traffic at the IMU rate)
+        self.status_every_sample = p('status_every_sample', False)
+        loaded = load_posterior(model_dir, model_name)
         self.monitor = DetectorMonitor(
-            loaded.model.fast_posterior().p1,
+            loaded.posterior.p1,
             loaded.artifact_id,
             float(loaded.manifest['sample_rate_hz']),
             threshold,
@@ -76,7 +79,7 @@ class SvmDetector(Node):
             self.get_logger().warning(f'sample ignored: {exc}', throttle_duration_sec=1.0)
             t, row = cv.from_stamp(msg.header.stamp), None
         changed = self.monitor.update(t, row if row is not None else [])
-        if changed:
+        if changed or self.status_every_sample:
             self.publish(t)
 
     def timer_callback(self) -> None:

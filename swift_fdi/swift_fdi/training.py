@@ -26,14 +26,12 @@ from swift_sim.scenario import (
     Scenario,
 )
 
-from swift_fdi.features import Dataset, concatenate, flight_dataset
+from swift_fdi.features import MONITOR_WINDOW, Dataset, concatenate, flight_dataset
 from swift_fdi.models import SVMClassifier
 from swift_fdi.tuning import N_EVALUATIONS, TuneResult, tune
 
 #: IMU rate the monitors are trained for (the simulator node's default output rate).
 MONITOR_RATE_HZ = OUTPUT_RATE_HZ
-#: Causal moving-mean window, samples (0.5 s at 50 Hz).
-MONITOR_WINDOW = 25
 #: Every STRIDE-th filtered sample trains (2.5 Hz): neighbours at 50 Hz carry almost the same
 #: information, and the SVM's cost grows with the square of the sample count.
 TRAIN_STRIDE = 20

@@ -1,0 +1,246 @@
+"""Graph latency: from an Imu message's publication to the monitor's status for that sample.
+
+The monitor graph (``fdi.launch.xml``, wall clock) runs as separate processes; Imu samples go
+to ``/swift/imu`` at 100 Hz and at 1 kHz and the elevator detector's status for each sample
+comes back on ``/diagnostics`` (the detector runs with ``status_every_sample``, so each sample
+has its status, stamped with the sample's stamp): Imu -> imu_filter -> /swift/imu/filtered ->
+svm_detector -> /diagnostics, two hops through two processes. The samples come from
+``bench/imu_source.py`` (its own process), stamped with the wall clock at publication (after
+a second of warm-up samples); a status's latency is its receipt minus that stamp. The floor,
+measured in the same run: two bare rclpy relays in two processes (Imu -> Imu ->
+DiagnosticArray, same QoS, same executor), the same hops with no work.
+
+Prints readable lines, then, as its last line, one JSON object:
+
+* ``p50_ms``, ``p99_ms`` (at 100 Hz) and ``p50_ms_1khz``, ``p99_ms_1khz``;
+* ``floor_p99_ms`` (the relays at 1 kHz) and ``ratio_p99_vs_floor`` (1 kHz; target <= 2);
+  ``floor_p99_ms_100hz`` and ``ratio_p99_vs_floor_100hz`` beside them;
+* ``dropped_1khz``: samples of the 1 kHz phase (``--seconds``, 60 by default) without a status
+  (target 0);
+* ``cpu_percent_per_monitor`` (each monitor process during the 1 kHz phase: filter, two
+  detectors, isolator), ``rss_mb_per_monitor`` (the largest; target <= 200);
+* ``sil_rtf``: the real-time factor the whole SIL graph sustains (``sil.launch.xml``,
+  ``real_time_factor:=100`` as an upper bound, 50 Hz IMU, lockstep control loop).
+
+Run: ``.venv/bin/python bench/graph_latency.py [--seconds 60]``. Uses ROS_DOMAIN_ID 90-92.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from pathlib import Path
+import re
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray
+import numpy as np
+import rclpy
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from swift_fdi.graph import GraphObserver, LaunchedGraph, fdi_launch_file, sil_launch_file
+from swift_msgs_py.names import DIAG_ELEVATOR, DIAG_SIMULATOR, IMU_TOPIC
+from swift_msgs_py.qos import DIAGNOSTICS_QOS
+
+HERE = Path(__file__).resolve().parent
+MONITOR_LABELS = ('imu_filter', 'elevator_detector', 'aileron_detector', 'fault_isolator')
+
+
+class Probe:
+    """Receives the statuses; the latency of each is its receipt (wall clock) minus its
+    stamp, which is the wall-clock time the Imu sample was published (bench/imu_source.py,
+    another process: the publisher must not share this process's interpreter)."""
+
+    def __init__(self, context, status_name: str) -> None:
+        self.node = Node('latency_probe', context=context)
+        self.node.create_subscription(
+            DiagnosticArray, '/diagnostics', self.callback, DIAGNOSTICS_QOS
+        )
+        self.status_name = status_name
+        self.latency_ms: dict[int, float] = {}
+        self.executor = EventsExecutor(context=context)
+        self.executor.add_node(self.node)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        while not self._stop.is_set():
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def callback(self, msg: DiagnosticArray) -> None:
+        now = time.time_ns()
+        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        if stamp >= 1_000_000_000 and any(s.name == self.status_name for s in msg.status):
+            # the stamp went through float seconds in the node (about 0.2 us of rounding)
+            self.latency_ms.setdefault(stamp // 10_000, (now - stamp) * 1e-6)
+
+    def run(self, rate_hz: float, seconds: float, env: dict) -> tuple[list[float], int]:
+        """Publish for ``seconds`` at ``rate_hz``; latencies (ms) and the samples without a
+        status."""
+        self.latency_ms.clear()
+        src = subprocess.run(
+            [sys.executable, str(HERE / 'imu_source.py'), str(rate_hz), str(seconds)],
+            env=env, capture_output=True, text=True, timeout=seconds + 120, check=True,
+        )  # fmt: skip
+        time.sleep(1.0)  # the last statuses
+        sent = int(src.stdout.split()[-1])
+        return list(self.latency_ms.values()), max(0, sent - len(self.latency_ms))
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join()
+        self.node.destroy_node()
+
+
+def _cpu_s(pid: int) -> float:
+    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def _rss_mb(pid: int) -> float:
+    text = Path(f'/proc/{pid}/status').read_text()
+    return int(re.search(r'VmRSS:\s+(\d+)', text).group(1)) / 1024.0
+
+
+def _pids(log: str) -> dict[str, int]:
+    return {m.group(1): int(m.group(2)) for m in re.finditer(r'started (\S+) \[pid (\d+)\]', log)}
+
+
+def _pct(lat: list[float], q: float) -> float:
+    return float(np.percentile(lat, q)) if lat else float('nan')
+
+
+def _context(domain: int):
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    return ctx
+
+
+def measure_graph(seconds_1khz: float, log_dir: Path) -> dict:
+    """The monitor graph at 100 Hz and 1 kHz."""
+    domain = 90
+    ctx = _context(domain)
+    params = log_dir / 'latency.yaml'
+    params.write_text('/elevator_detector:\n  ros__parameters:\n    status_every_sample: true\n')
+    graph = LaunchedGraph(
+        fdi_launch_file(),
+        {'use_sim_time': 'false', 'params_file': params},
+        log_path=log_dir / 'fdi.log',
+        env={'ROS_DOMAIN_ID': str(domain)},
+    ).start()
+    probe = Probe(ctx, DIAG_ELEVATOR)
+    env = {**os.environ, 'ROS_DOMAIN_ID': str(domain)}
+    out: dict = {}
+    try:
+        lat, dropped = probe.run(100.0, 10.0, env)
+        out['p50_ms'], out['p99_ms'] = _pct(lat, 50), _pct(lat, 99)
+        out['dropped_100hz'] = dropped
+        pids = _pids(graph.log())
+        cpu0 = {k: _cpu_s(pids[k]) for k in MONITOR_LABELS}
+        w0 = time.perf_counter()
+        lat, dropped = probe.run(1000.0, seconds_1khz, env)
+        wall = time.perf_counter() - w0
+        cpu = {k: 100.0 * (_cpu_s(pids[k]) - cpu0[k]) / wall for k in MONITOR_LABELS}
+        out['p50_ms_1khz'], out['p99_ms_1khz'] = _pct(lat, 50), _pct(lat, 99)
+        out['dropped_1khz'] = dropped
+        out['cpu_percent_per_monitor'] = {k: round(v, 1) for k, v in cpu.items()}
+        out['rss_mb_per_monitor'] = round(max(_rss_mb(pids[k]) for k in MONITOR_LABELS), 1)
+    finally:
+        probe.close()
+        rclpy.try_shutdown(context=ctx)
+        graph.stop()
+    return out
+
+
+def measure_floor(seconds: float) -> dict:
+    """Two bare relays, the same hops."""
+    domain = 91
+    env = {**os.environ, 'ROS_DOMAIN_ID': str(domain)}
+    relays = [
+        subprocess.Popen([sys.executable, str(HERE / 'relay.py'), IMU_TOPIC, '/relay/imu', 'imu'],
+                         env=env),
+        subprocess.Popen([sys.executable, str(HERE / 'relay.py'), '/relay/imu', '/diagnostics',
+                          'diagnostics'], env=env),
+    ]  # fmt: skip
+    ctx = _context(domain)
+    probe = Probe(ctx, 'relay')
+    try:
+        lat100, _ = probe.run(100.0, 10.0, env)
+        lat, dropped = probe.run(1000.0, seconds, env)
+    finally:
+        probe.close()
+        rclpy.try_shutdown(context=ctx)
+        for r in relays:
+            r.send_signal(2)
+            r.wait(10)
+    return {
+        'floor_p50_ms': _pct(lat, 50),
+        'floor_p99_ms': _pct(lat, 99),
+        'floor_p99_ms_100hz': _pct(lat100, 99),
+        'floor_dropped_1khz': dropped,
+    }
+
+
+def measure_sil(seconds: float, log_dir: Path) -> float:
+    """The real-time factor the SIL graph sustains."""
+    domain = 92
+    ctx = _context(domain)
+    obs = GraphObserver(context=ctx, name='rtf_probe')
+    graph = LaunchedGraph(
+        sil_launch_file(),
+        {'real_time_factor': 100},
+        log_path=log_dir / 'sil.log',
+        env={'ROS_DOMAIN_ID': str(domain)},
+    ).start()
+    try:
+        if not obs.spin_until(lambda: obs.sim_time_s > 5.0, 60):
+            raise RuntimeError(f'the SIL graph did not fly; see {log_dir / "sil.log"}')
+        w0, s0 = time.monotonic(), obs.sim_time_s
+        obs.spin_for(seconds)
+        rtf = (obs.sim_time_s - s0) / (time.monotonic() - w0)
+        status = obs.latest(DIAG_SIMULATOR)
+        if status is None or status.message != 'flying':
+            raise RuntimeError(f'simulator: {status}')
+    finally:
+        obs.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+        graph.stop()
+    return rtf
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--seconds', type=float, default=60.0, help='length of the 1 kHz phase')
+    args = parser.parse_args()
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    log_dir = Path(tempfile.mkdtemp(prefix='graph_latency_'))
+    figures = measure_graph(args.seconds, log_dir)
+    print(f'monitor graph: p50 {figures["p50_ms"]:.3f} ms, p99 {figures["p99_ms"]:.3f} ms at '
+          f'100 Hz; p50 {figures["p50_ms_1khz"]:.3f} ms, p99 {figures["p99_ms_1khz"]:.3f} ms at '
+          f'1 kHz, {figures["dropped_1khz"]} dropped')  # fmt: skip
+    print(
+        f'CPU per monitor at 1 kHz (%): {figures["cpu_percent_per_monitor"]}; '
+        f'largest RSS {figures["rss_mb_per_monitor"]} MB'
+    )
+    floor = measure_floor(min(args.seconds, 20.0))
+    figures.update(floor)
+    figures['ratio_p99_vs_floor'] = figures['p99_ms_1khz'] / floor['floor_p99_ms']
+    figures['ratio_p99_vs_floor_100hz'] = figures['p99_ms'] / floor['floor_p99_ms_100hz']
+    print(f'floor (two bare relays): p50 {floor["floor_p50_ms"]:.3f} ms, p99 '
+          f'{floor["floor_p99_ms"]:.3f} ms at 1 kHz; ratio p99 {figures["ratio_p99_vs_floor"]:.2f}'
+          f' (target <= 2)')  # fmt: skip
+    figures['sil_rtf'] = measure_sil(20.0, log_dir)
+    print(f'SIL graph sustains {figures["sil_rtf"]:.1f}x real time (logs in {log_dir})')
+    print(
+        json.dumps({k: (round(v, 4) if isinstance(v, float) else v) for k, v in figures.items()})
+    )
+
+
+if __name__ == '__main__':
+    main()
