@@ -27,7 +27,7 @@ from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from swift_msgs_py.bags import GRAPH_TOPICS, BagWriter, message_class
 from swift_msgs_py.launch_xml import package_share
-from swift_msgs_py.names import CLOCK_TOPIC, DIAGNOSTICS_TOPIC, INJECT_FAULT_SERVICE
+from swift_msgs_py.names import CLOCK_TOPIC, DIAGNOSTICS_TOPIC, IMU_TOPIC, INJECT_FAULT_SERVICE
 from swift_msgs_py.qos import CLOCK_QOS, DIAGNOSTICS_QOS, SENSOR_QOS, SENSOR_SUBSCRIBER_QOS
 
 from swift_msgs_py import conversions as cv
@@ -135,17 +135,35 @@ class GraphObserver(Node):
         self.create_subscription(
             DiagnosticArray, DIAGNOSTICS_TOPIC, self.diagnostics_callback, DIAGNOSTICS_QOS
         )
-        if record is not None:
-            for topic in record.topics:
-                msgtype, qos = GRAPH_TOPICS[topic]
-                if qos.reliability == SENSOR_QOS.reliability:
-                    qos = SENSOR_SUBSCRIBER_QOS
-                self.create_subscription(
-                    message_class(msgtype), topic, self._recorder_for(topic), qos, raw=True
-                )
         self.inject_client = self.create_client(SetParameters, INJECT_FAULT_SERVICE)
+        self._record_subs = []
+        self._imu_pending = False
+        if record is not None:
+            # /swift/imu last, once every other recorded topic hears its publisher: the
+            # simulator (wait_for_imu_subscribers) then starts when nothing would be missed
+            for topic in record.topics:
+                if topic == IMU_TOPIC:
+                    self._imu_pending = True
+                else:
+                    self._record_subs.append(self._record(topic))
+            if self._imu_pending:
+                self._join_timer = self.create_timer(0.05, self._join_imu_callback)
         self._executor = EventsExecutor(context=self.context)  # keeps up with 1 kHz streams
         self._executor.add_node(self)
+
+    def _record(self, topic: str):
+        msgtype, qos = GRAPH_TOPICS[topic]
+        if qos.reliability == SENSOR_QOS.reliability:
+            qos = SENSOR_SUBSCRIBER_QOS
+        return self.create_subscription(
+            message_class(msgtype), topic, self._recorder_for(topic), qos, raw=True
+        )
+
+    def _join_imu_callback(self) -> None:
+        if self._imu_pending and all(s.get_publisher_count() > 0 for s in self._record_subs):
+            self._imu_pending = False
+            self._record_subs.append(self._record(IMU_TOPIC))
+            self._join_timer.cancel()
 
     def _recorder_for(self, topic: str) -> Callable[[bytes], None]:
         def callback(data: bytes) -> None:
