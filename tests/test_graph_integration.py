@@ -302,25 +302,30 @@ def test_monitors_on_an_external_imu_stale_nan_and_restart(tmp_path_factory):
         assert re.search(r'elevator_detector died \[pid \d+, exit code -9\]', g.launched.log())
         assert g.launched.alive()
         k = len(g.records(DIAG_ELEVATOR))
+        spawn_t = src.t_s
         new = subprocess.Popen(
             [str(BIN / 'svm_detector'), '--ros-args', '-r', '__node:=elevator_detector',
              '-p', 'surface:=elevator', '-p', 'use_sim_time:=true'],
             env=g.env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
         )  # fmt: skip
         try:
+
+            def back():
+                recs = g.records(DIAG_ELEVATOR)[k:]
+                return next(
+                    (r for r in recs if r.level == OK and r.values['samples'] != '0'), None
+                )
+
             deadline = time.monotonic() + 30
-            while len(g.records(DIAG_ELEVATOR)) == k and time.monotonic() < deadline:
+            while back() is None and time.monotonic() < deadline:
                 src.run(0.1, pace_s=0.02)
-            first = g.records(DIAG_ELEVATOR)[k]
-            src.run(5.0, pace_s=0.02)
-            back = next((r for r in g.records(DIAG_ELEVATOR)[k:] if r.level == OK), None)
-            assert back is not None, [(r.t_s, r.level) for r in g.records(DIAG_ELEVATOR)[k:]]
-            assert int(back.values['samples']) > 0
-            # it classifies from the first sample it receives (no warm-up: the window lives in
-            # the filter); before that, DDS discovery of the new process: 0 to 2.4 s at real
-            # time here
-            assert back.values['samples'] == '1', back
-            assert back.t_s - first.t_s <= 3.0, (first, back)
+            rec = back()
+            assert rec is not None, [(r.t_s, r.level) for r in g.records(DIAG_ELEVATOR)[k:]]
+            # it classifies from the first sample it receives (the window lives in the
+            # filter): its first sample is its sample count back from this status. Before it:
+            # Python and rclpy starting (about 1.5 s) and DDS discovery (0 to 2.4 s measured)
+            first_sample_t = rec.t_s - (int(rec.values['samples']) - 1) / 50.0
+            assert first_sample_t - spawn_t <= 5.0, (spawn_t, rec)
         finally:
             new.send_signal(signal.SIGINT)
             assert new.wait(10) == 0

@@ -311,6 +311,7 @@ def _demo(args: argparse.Namespace) -> int:
 
 def _inject(args: argparse.Namespace) -> int:
     import rclpy
+    from swift_msgs_py.inject_fault import refusal_reason
 
     from swift_fdi.graph import GraphObserver
 
@@ -326,7 +327,7 @@ def _inject(args: argparse.Namespace) -> int:
         rclpy.try_shutdown()
     refused = [why for ok, why in results if not ok]
     if refused:
-        print(f'swift-fdi inject: refused: {refused[0]}', file=sys.stderr)
+        print(f'swift-fdi inject: refused: {refusal_reason(refused)}', file=sys.stderr)
         return 2
     print(results[0][1])
     return 0

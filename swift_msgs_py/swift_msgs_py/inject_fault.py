@@ -34,6 +34,8 @@ VALUE = 'value'
 FIELDS = (SURFACE, LOSS_OF_EFFECTIVENESS, START_TIME, KIND, VALUE)
 #: Fault kinds the request may name (swift_sim.actuators.FAULT_KINDS without 'none').
 KINDS = ('loe', 'stuck', 'bias', 'hard_over')
+#: How the reason of a valid field in a refused request begins.
+NOT_APPLIED = 'not applied'
 #: A start time this much before now is still "now" (the request travelled).
 PAST_TOLERANCE_S = 0.05
 
@@ -175,7 +177,7 @@ def validate(
             if i in errors:
                 why = errors[i] + (f'; {note}' if note else '')
             else:
-                why = f'not applied: the request is refused ({", ".join(failed)})'
+                why = f'{NOT_APPLIED}: the request is refused ({", ".join(failed)})'
                 why += f'; {note}' if note else ''
             results.append((False, why))
         if not params:  # nothing to answer per parameter: one result says why
@@ -184,6 +186,11 @@ def validate(
     req = FaultRequest(surface, kind, float(value), start)
     what = 'cleared' if req.clears else f'{kind} {value:g} from t = {start:.3f} s'
     return req, [(True, f'{surface}: {what}') for _ in params]
+
+
+def refusal_reason(reasons: list[str]) -> str:
+    """The reason that names what is wrong (not a valid field's "not applied")."""
+    return next((r for r in reasons if not r.startswith(NOT_APPLIED)), reasons[0])
 
 
 def results_to_msgs(results: list[tuple[bool, str]]) -> list[SetParametersResult]:

@@ -27,7 +27,6 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 import numpy as np
-from rcl_interfaces.msg import SetParametersResult
 from rcl_interfaces.srv import SetParameters
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
@@ -189,9 +188,10 @@ class Simulator(Node):
         """Validate the request field by field; apply it only when every field is valid."""
         params = [(p.name, inj.parameter_value(p.value)) for p in request.parameters]
         req, results = inj.validate(params, now_s=self.flight.t_s)
-        response.results = [SetParametersResult(successful=ok, reason=r) for ok, r in results]
+        response.results = inj.results_to_msgs(results)
         if req is None:
-            self.get_logger().warning(f'inject_fault refused: {results[0][1]}')
+            why = inj.refusal_reason([r for _, r in results])
+            self.get_logger().warning(f'inject_fault refused: {why}')
             return response
         self.flight.set_fault(Fault(req.surface, req.kind, req.start_time_s, req.value))
         self.injections.append(
