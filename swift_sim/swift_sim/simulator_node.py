@@ -60,6 +60,7 @@ from swift_sim.scenario import (
     PHYSICS_RATE_HZ,
     Scenario,
 )
+from swift_sim.stepper import FlightStepper
 
 #: Wall-clock period of the stepping loop (s): each tick flies the samples that are due.
 TICK_S = 0.002
@@ -99,14 +100,14 @@ class Simulator(Node):
         self.min_imu_subscribers = p('wait_for_imu_subscribers', 0)
         control_rate_hz = p('control_rate_hz', CONTROL_RATE_HZ)
         self.frame_id = p('imu_frame_id', BODY_FRAME_FLU)
-        if not (math.isfinite(self.rtf) and self.rtf > 0):
-            raise ValueError(f'real_time_factor must be > 0, got {self.rtf}')
+        for name, value in (('real_time_factor', self.rtf), ('control_rate_hz', control_rate_hz),
+                            ('command_timeout_s', self.command_timeout_s)):  # fmt: skip
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f'{name} must be > 0, got {value}')
         if excitation not in EXCITATIONS:
             raise ValueError(f'excitation must be one of {list(EXCITATIONS)}, got {excitation!r}')
         if self.frame_id not in cv.IMU_FRAMES:
             raise ValueError(f'imu_frame_id must be one of {list(cv.IMU_FRAMES)}')
-        from swift_sim.stepper import FlightStepper  # numba compile/cache load: ~1 s
-
         scenario = Scenario(
             duration_s=float(duration_s),
             physics_rate_hz=float(physics_hz),
@@ -120,7 +121,6 @@ class Simulator(Node):
             name='sil',
         )
         self.flight = FlightStepper(scenario)
-        self.dt_sample_s = 1.0 / float(imu_hz)
 
         self.clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
         self.imu_pub = self.create_publisher(Imu, relative(IMU_TOPIC), SENSOR_QOS)
@@ -149,7 +149,6 @@ class Simulator(Node):
         self._sim0 = 0.0
         self._rtf_window = (time.monotonic(), 0.0)
         self.achieved_rtf = math.nan
-        self._last_level = None
         self.create_timer(TICK_S, self.tick_callback)
         self.create_timer(1.0, self.status_callback)
         self._publish_state_at_rest()
