@@ -335,3 +335,17 @@ def test_monitors_on_an_external_imu_stale_nan_and_restart(tmp_path_factory):
     assert code == 1  # the launcher says a node died
     for label in ('imu_filter', 'aileron_detector', 'fault_isolator'):
         assert f'{label} finished cleanly' in log.read_text()
+
+
+def test_sigterm_stops_every_node_cleanly(tmp_path):
+    log = tmp_path / 'graph.log'
+    g = Graph(fdi_launch_file(), {'use_sim_time': 'false'}, log)
+    try:
+        g.wait_for(MONITORS)  # wall-clock statuses: every monitor is up
+        g.launched.proc.send_signal(signal.SIGTERM)
+        assert g.launched.proc.wait(20) == 0
+    finally:
+        g.close()
+    text = log.read_text()
+    for label in ('imu_filter', 'elevator_detector', 'aileron_detector', 'fault_isolator'):
+        assert f'{label} finished cleanly' in text, text[-2000:]
