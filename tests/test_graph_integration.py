@@ -56,6 +56,7 @@ class Graph:
         env = {'ROS_DOMAIN_ID': str(self.domain)}
         self.launched = LaunchedGraph(launch_file, args, log_path=log, env=env).start()
         self.env = {**os.environ, **env}
+        self.rtf = float(args.get('real_time_factor', RTF))
 
     def wait_for(self, names: tuple[str, ...], timeout_s: float = 60.0) -> None:
         ok = self.observer.spin_until(
@@ -65,7 +66,7 @@ class Graph:
         assert ok and self.launched.alive(), self.launched.log()[-3000:]
 
     def fly_until(self, t_s: float) -> None:
-        budget = 4.0 * t_s / RTF + 30.0
+        budget = 4.0 * t_s / self.rtf + 30.0
         ok = self.observer.spin_until(lambda: self.observer.sim_time_s >= t_s, budget)
         assert ok, f'sim time {self.observer.sim_time_s:.1f} s\n{self.launched.log()[-3000:]}'
 
@@ -97,7 +98,8 @@ def _sil(tmp_path_factory, name: str, **args) -> Graph:
 # --- SIL: elevator LOE, refused requests, the inject command ----------------------------------
 @pytest.fixture(scope='class')
 def elevator_graph(tmp_path_factory):
-    g = _sil(tmp_path_factory, 'sil_elevator', seed=1)
+    # slower than the others: two command-line calls (a few seconds each) come before 120 s
+    g = _sil(tmp_path_factory, 'sil_elevator', seed=1, real_time_factor=5)
     yield g
     assert g.close() == 0, g.launched.log()[-3000:]
 
@@ -145,16 +147,17 @@ class TestElevatorFlight:
             recs = g.records(n)
             assert recs[-1].level == OK, [(r.t_s, r.level, r.message) for r in recs][-20:]
 
-    def test_inject_command_refuses_then_injects(self, elevator_graph):
+    def test_inject_command_injects_then_refuses(self, elevator_graph):
         g = elevator_graph
-        r = _inject_cli(g, '--surface', 'flap', '--loe', '0.5')
-        assert r.returncode == 2
-        assert len(r.stderr.strip().splitlines()) == 1 and 'surface' in r.stderr, r.stderr
         r = _inject_cli(g, '--surface', 'elevator', '--loe', '0.5', '--at', '120')
         assert r.returncode == 0, r.stderr
         assert 'elevator: loe 0.5 from t = 120.000 s' in r.stdout
-        g.observer.spin_for(1.5)
+        r = _inject_cli(g, '--surface', 'flap', '--loe', '0.5')
+        assert r.returncode == 2
+        assert len(r.stderr.strip().splitlines()) == 1 and 'surface' in r.stderr, r.stderr
+        g.observer.spin_for(1.5)  # the refusal left the scheduled fault as it was
         assert g.observer.latest(DIAG_SIMULATOR).values['faults'] == 'elevator:loe:0.5@120'
+        assert g.observer.sim_time_s < 120.0, 'the flight reached the fault before the test'
 
     def test_elevator_loe_is_detected_and_isolated(self, elevator_graph):
         g = elevator_graph
