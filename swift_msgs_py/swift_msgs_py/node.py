@@ -30,7 +30,14 @@ def spin_node(make_node: Callable[[], Node], args: list[str] | None = None) -> i
         executor = EventsExecutor()
         executor.add_node(node)
         while rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
+            try:
+                executor.spin_once(timeout_sec=0.1)
+            except RuntimeError:
+                # the events executor can raise from a callback racing a shutdown signal
+                # ("Unable to convert call argument"): a clean stop, not a failure
+                if rclpy.ok():
+                    raise
+                break
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ValueError, OSError, InvalidParameterTypeException) as exc:
