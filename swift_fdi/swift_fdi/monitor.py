@@ -85,7 +85,7 @@ class DetectorMonitor:
         if not sample_rate_hz > 0.0:
             raise ValueError(f'sample_rate_hz must be > 0, got {sample_rate_hz}')
         self._p_fault = p_fault
-        p_fault(np.zeros(6))  # compile (or load) the posterior now, not at the first sample
+        p_fault(np.zeros(6))  # a posterior that cannot take a sample fails here, not in flight
         self.model_id = model_id
         self.threshold = float(threshold)
         self.persistence = int(persistence)
@@ -193,7 +193,7 @@ class IsolatorMonitor:
 
     def __init__(self, p_aileron: Callable[[np.ndarray], float], model_id: str) -> None:
         self._p_aileron = p_aileron
-        p_aileron(np.zeros(6))  # compile now: the first fault must not wait for it
+        p_aileron(np.zeros(6))  # the same check at start-up, not at the first fault
         self.model_id = model_id
         self.active: tuple[str, ...] = ()
         self.samples = 0
