@@ -175,6 +175,9 @@ def test_nan_is_rejected_counted_and_warned_then_recovers():
     assert m.update(0.08, np.zeros(6)) and m.level == OK
     m.update(0.10, np.zeros(5))
     assert m.level == WARN and 'shape' in m.message
+    assert m.update(0.12, np.zeros(6)) and m.level == OK
+    assert m.reject("imu frame_id 'imu_link'") and m.level == WARN and 'imu_link' in m.message
+    assert m.rejected == 3 and m.samples == 5
 
 
 def test_gap_warns_and_stale_after_silence():

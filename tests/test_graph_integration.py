@@ -20,8 +20,9 @@ import rclpy
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
+from swift_fdi.demo import first_error
 from swift_fdi.graph import GraphObserver, LaunchedGraph, fdi_launch_file, sil_launch_file
-from swift_fdi.monitor import ERROR, OK, STALE, WARN
+from swift_fdi.monitor import OK, STALE, WARN
 from swift_msgs_py.names import (
     CLOCK_TOPIC,
     DIAG_AILERON,
@@ -73,8 +74,8 @@ class Graph:
     def records(self, name: str):
         return self.observer.statuses.get(name, [])
 
-    def first_error(self, name: str, after_s: float = -math.inf):
-        return next((r for r in self.records(name) if r.level == ERROR and r.t_s >= after_s), None)
+    def first_error(self, name: str):
+        return first_error(self.records(name))
 
     def close(self) -> int | None:
         self.observer.destroy_node()
@@ -162,7 +163,12 @@ class TestElevatorFlight:
     def test_elevator_loe_is_detected_and_isolated(self, elevator_graph):
         g = elevator_graph
         g.fly_until(130.0)
-        assert g.first_error(DIAG_ELEVATOR) is not None, 'the elevator monitor never raised'
+        assert g.first_error(DIAG_ELEVATOR) is not None, (
+            'the elevator monitor never raised',
+            g.observer.latest(DIAG_ELEVATOR),
+            g.observer.latest(DIAG_SIMULATOR),
+            g.observer.latest(DIAG_IMU_FILTER),
+        )
         hit = g.first_error(DIAG_ELEVATOR)
         # no alarm in the nominal 120 s before the fault; offline the delay is 2.5-4.2 s
         assert 120.0 <= hit.t_s <= 128.0, hit

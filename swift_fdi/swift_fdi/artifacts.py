@@ -29,7 +29,9 @@ from swift_fdi.posterior import (  # noqa: F401 - the artifact API, re-exported
     MANIFEST,
     SHIPPED_MODEL_DIR,
     ArtifactError,
+    artifact_id,
     load_manifest,
+    model_entry,
     sha256_of,
     verified_file,
 )
@@ -116,15 +118,12 @@ class LoadedModel:
     @property
     def artifact_id(self) -> str:
         """``name@sha256-prefix``, what the monitors report as their ``model``."""
-        return f'{self.name}@{self.entry["sha256"][:12]}'
+        return artifact_id(self.name, self.entry)
 
 
 def load_model(model_dir: str | Path, name: str) -> LoadedModel:
     """Model ``name`` of ``model_dir`` after checking digest, versions and features."""
-    manifest = load_manifest(model_dir)
-    entry = manifest.get('models', {}).get(name)
-    if not isinstance(entry, dict) or not {'file', 'sha256'} <= entry.keys():
-        raise ArtifactError(f'{model_dir}: the manifest lists no model {name!r}')
+    manifest, entry = model_entry(model_dir, name)
     path = verified_file(model_dir, entry, 'file', 'sha256')  # before unpickling it
     want = manifest.get('versions', {}).get('scikit-learn')
     if want != sklearn.__version__:

@@ -79,16 +79,16 @@ class FaultIsolator(Node):
     def timer_callback(self) -> None:
         """The periodic status."""
         now = self._now_s()
-        if not 0.0 <= now - self.last_published_s < self.status_period_s:
+        if not 0.0 <= now - self.last_published_s < self.status_period_s:  # or time went back
             self.publish(now)
 
     def publish(self, t_s: float) -> None:
         """The isolation status as a one-status DiagnosticArray."""
         s = self.monitor.status()
-        status = cv.diagnostic_status(
-            DIAG_ISOLATION, HARDWARE_IDS['isolator'], s.level, s.message, s.values
-        )
-        self.pub.publish(cv.diagnostic_array(t_s, [status]))
+        self.pub.publish(
+            cv.status_array(t_s, DIAG_ISOLATION, HARDWARE_IDS['isolator'], s.level, s.message,
+                            s.values)
+        )  # fmt: skip
         self.last_published_s = t_s
 
 

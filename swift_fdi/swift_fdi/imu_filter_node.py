@@ -73,17 +73,19 @@ class ImuFilter(Node):
     def status_callback(self) -> None:
         """Once a second: samples filtered, dropped, restarts."""
         level = WARN if self.last_problem else OK
-        status = cv.diagnostic_status(
-            DIAG_IMU_FILTER,
-            HARDWARE_IDS['imu'],
-            level,
-            self.last_problem or f'moving mean over {self.mean.window} samples',
-            {'samples': str(self.samples), 'dropped_samples': str(self.dropped),
-             'restarts': str(self.resets), 'window': str(self.mean.window)},
+        t = self.get_clock().now().nanoseconds * 1e-9
+        self.diag_pub.publish(
+            cv.status_array(
+                t,
+                DIAG_IMU_FILTER,
+                HARDWARE_IDS['imu'],
+                level,
+                self.last_problem or f'moving mean over {self.mean.window} samples',
+                {'samples': str(self.samples), 'dropped_samples': str(self.dropped),
+                 'restarts': str(self.resets), 'window': str(self.mean.window)},
+            )
         )  # fmt: skip
         self.last_problem = ''
-        t = self.get_clock().now().nanoseconds * 1e-9
-        self.diag_pub.publish(cv.diagnostic_array(t, [status]))
 
 
 def main(args: list[str] | None = None) -> int:

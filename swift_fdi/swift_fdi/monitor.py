@@ -112,12 +112,9 @@ class DetectorMonitor:
         level WARN until the next good sample.
         """
         x = np.asarray(x, dtype=float)
-        self._stale = False
         if x.shape != (6,) or not np.isfinite(x).all():
-            self.rejected += 1
-            what = 'NaN/Inf' if x.shape == (6,) else f'shape {x.shape}'
-            self._degraded = f'input sample rejected ({what}), {self.rejected} so far'
-            return self._set_level()
+            return self.reject('NaN/Inf' if x.shape == (6,) else f'shape {x.shape}')
+        self._stale = False
         gap = self._last_t_s is not None and t_s - self._last_t_s > self.gap_s
         if gap:
             self.gaps += 1
@@ -137,6 +134,14 @@ class DetectorMonitor:
                 self.alarms += 1
                 if self.fault_detected_at_s is None:
                     self.fault_detected_at_s = t_s
+        return self._set_level()
+
+    def reject(self, why: str) -> bool:
+        """Count a sample that cannot be classified (NaN/Inf, a wrong shape or frame): WARN
+        until the next good sample. True when the level changed."""
+        self._stale = False
+        self.rejected += 1
+        self._degraded = f'input sample rejected ({why}), {self.rejected} so far'
         return self._set_level()
 
     def check_stale(self, now_s: float) -> bool:

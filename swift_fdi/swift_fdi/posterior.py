@@ -62,6 +62,20 @@ def load_manifest(model_dir: str | Path) -> dict:
     return manifest
 
 
+def model_entry(model_dir: str | Path, name: str) -> tuple[dict, dict]:
+    """(manifest, entry of model ``name``) of ``model_dir``; ArtifactError when it has none."""
+    manifest = load_manifest(model_dir)
+    entry = manifest.get('models', {}).get(name)
+    if not isinstance(entry, dict) or 'sha256' not in entry:
+        raise ArtifactError(f'{model_dir}: the manifest lists no model {name!r}')
+    return manifest, entry
+
+
+def artifact_id(name: str, entry: dict) -> str:
+    """``name@sha256-prefix`` of the model file: what the monitors report as their ``model``."""
+    return f'{name}@{entry["sha256"][:12]}'
+
+
 def verified_file(model_dir: str | Path, entry: dict, file_key: str, sha_key: str) -> Path:
     """The file a manifest entry names, after checking its sha256; ArtifactError if not."""
     path = Path(model_dir) / str(entry.get(file_key, ''))
@@ -153,15 +167,12 @@ class LoadedPosterior:
 
     @property
     def artifact_id(self) -> str:
-        """``name@sha256-prefix`` of the model it was cut from (what the monitors report)."""
-        return f'{self.name}@{self.entry["sha256"][:12]}'
+        """The id of the model it was cut from (:func:`artifact_id`)."""
+        return artifact_id(self.name, self.entry)
 
 
 def load_posterior(model_dir: str | Path, name: str) -> LoadedPosterior:
     """Model ``name``'s posterior from ``model_dir`` after checking manifest and digest."""
-    manifest = load_manifest(model_dir)
-    entry = manifest.get('models', {}).get(name)
-    if not isinstance(entry, dict) or 'sha256' not in entry:
-        raise ArtifactError(f'{model_dir}: the manifest lists no model {name!r}')
+    manifest, entry = model_entry(model_dir, name)
     path = verified_file(model_dir, entry, 'posterior_file', 'posterior_sha256')
     return LoadedPosterior(name, FastPosterior.load(path), entry, manifest)

@@ -75,28 +75,30 @@ class SvmDetector(Node):
         """Classify one filtered sample; publish at once if the level changed."""
         try:
             t, row = cv.imu_to_array(msg)
-        except ValueError as exc:
-            self.get_logger().warning(f'sample ignored: {exc}', throttle_duration_sec=1.0)
-            t, row = cv.from_stamp(msg.header.stamp), None
-        changed = self.monitor.update(t, row if row is not None else [])
+        except ValueError as exc:  # a frame it cannot convert: counted like a NaN sample
+            self.get_logger().warning(f'sample rejected: {exc}', throttle_duration_sec=1.0)
+            t = cv.from_stamp(msg.header.stamp)
+            changed = self.monitor.reject(str(exc))
+        else:
+            changed = self.monitor.update(t, row)
         if changed or self.status_every_sample:
             self.publish(t)
 
     def timer_callback(self) -> None:
         """Stale check, and the periodic status."""
         now = self._now_s()
-        if self.monitor.check_stale(now) or now - self.last_published_s >= self.status_period_s:
-            self.publish(now)
-        elif now < self.last_published_s:  # time went back: a new flight
+        # due after a period, or at once when time went back (a new flight, a looped bag)
+        due = not 0.0 <= now - self.last_published_s < self.status_period_s
+        if self.monitor.check_stale(now) or due:
             self.publish(now)
 
     def publish(self, t_s: float) -> None:
         """The monitor's status as a one-status DiagnosticArray."""
         s = self.monitor.status()
-        status = cv.diagnostic_status(
-            self.monitor_name, self.hardware_id, s.level, s.message, s.values
-        )
-        self.pub.publish(cv.diagnostic_array(t_s, [status]))
+        self.pub.publish(
+            cv.status_array(t_s, self.monitor_name, self.hardware_id, s.level, s.message,
+                            s.values)
+        )  # fmt: skip
         self.last_published_s = t_s
 
 

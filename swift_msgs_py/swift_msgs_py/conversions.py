@@ -93,8 +93,11 @@ def imu_to_array(msg: Imu) -> tuple[float, np.ndarray]:
 
 
 def imu_like(template: Imu, imu_frd: np.ndarray) -> Imu:
-    """An Imu with ``template``'s header and frame but other values (the filtered stream)."""
-    return imu_msg(from_stamp(template.header.stamp), imu_frd, template.header.frame_id)
+    """An Imu with ``template``'s header (its exact stamp and frame) but other values (the
+    filtered stream)."""
+    msg = imu_msg(0.0, imu_frd, template.header.frame_id)
+    msg.header.stamp = template.header.stamp
+    return msg
 
 
 def odometry(
@@ -183,9 +186,12 @@ def diagnostic_status(
     )
 
 
-def diagnostic_array(t_s: float, statuses: list[DiagnosticStatus]) -> DiagnosticArray:
-    """diagnostic_msgs/DiagnosticArray stamped at sim time ``t_s``."""
-    msg = DiagnosticArray(status=statuses)
+def status_array(
+    t_s: float, name: str, hardware_id: str, level: int, message: str, values: dict[str, str]
+) -> DiagnosticArray:
+    """A one-status diagnostic_msgs/DiagnosticArray stamped at ``t_s``: what every node of the
+    graph publishes on /diagnostics."""
+    msg = DiagnosticArray(status=[diagnostic_status(name, hardware_id, level, message, values)])
     msg.header.stamp = to_stamp(t_s)
     return msg
 

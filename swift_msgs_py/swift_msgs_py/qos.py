@@ -15,36 +15,21 @@ from rclpy.qos import (
     ReliabilityPolicy,
 )
 
-SENSOR_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=5,
-    reliability=ReliabilityPolicy.BEST_EFFORT,
-    durability=DurabilityPolicy.VOLATILE,
-)
+
+def _volatile_keep_last(depth: int, reliability: ReliabilityPolicy) -> QoSProfile:
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=depth,
+        reliability=reliability,
+        durability=DurabilityPolicy.VOLATILE,
+    )
+
+
+SENSOR_QOS = _volatile_keep_last(5, ReliabilityPolicy.BEST_EFFORT)
 #: What the graph's subscribers to sensor streams ask for: the same policies (so they match
 #: any sensor-data publisher) with a deeper queue, so that a process the OS holds back for a
 #: few milliseconds (at 10x real time, 5 samples are 10 ms) catches up instead of losing them.
-SENSOR_SUBSCRIBER_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=200,
-    reliability=ReliabilityPolicy.BEST_EFFORT,
-    durability=DurabilityPolicy.VOLATILE,
-)
-COMMAND_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=10,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.VOLATILE,
-)
-DIAGNOSTICS_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=100,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.VOLATILE,
-)
-CLOCK_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=1,
-    reliability=ReliabilityPolicy.BEST_EFFORT,
-    durability=DurabilityPolicy.VOLATILE,
-)
+SENSOR_SUBSCRIBER_QOS = _volatile_keep_last(200, ReliabilityPolicy.BEST_EFFORT)
+COMMAND_QOS = _volatile_keep_last(10, ReliabilityPolicy.RELIABLE)
+DIAGNOSTICS_QOS = _volatile_keep_last(100, ReliabilityPolicy.RELIABLE)
+CLOCK_QOS = _volatile_keep_last(1, ReliabilityPolicy.BEST_EFFORT)

@@ -142,7 +142,7 @@ class Simulator(Node):
         self._wait_wall = 0.0
         self._rest_wall = 0.0
         self.bad_commands = 0
-        self.injections: list[dict] = []
+        self.injections = 0
         self.holding_trim = False
         self.running = not self.wait_for_command
         self._wall0 = time.monotonic()
@@ -193,10 +193,7 @@ class Simulator(Node):
             self.get_logger().warning(f'inject_fault refused: {why}')
             return response
         self.flight.set_fault(Fault(req.surface, req.kind, req.start_time_s, req.value))
-        self.injections.append(
-            {'t_s': self.flight.t_s, 'surface': req.surface, 'kind': req.kind,
-             'value': req.value, 'start_time': req.start_time_s}
-        )  # fmt: skip
+        self.injections += 1
         self.get_logger().info(f'inject_fault: {results[0][1]}')
         self.publish_status()
         return response
@@ -319,13 +316,11 @@ class Simulator(Node):
             'achieved_real_time_factor': f'{self.achieved_rtf:.3g}',
             'faults': ';'.join(f'{f.surface}:{f.kind}:{f.value:g}@{f.start_s:g}' for f in faults),
             'active_faults': ','.join(f.surface for f in active),
-            'injections': str(len(self.injections)),
+            'injections': str(self.injections),
             'bad_commands': str(self.bad_commands),
         }
-        status = cv.diagnostic_status(
-            DIAG_SIMULATOR, HARDWARE_IDS['simulator'], level, msg, values
-        )
-        self.diag_pub.publish(cv.diagnostic_array(fl.t_s, [status]))
+        hw = HARDWARE_IDS['simulator']
+        self.diag_pub.publish(cv.status_array(fl.t_s, DIAG_SIMULATOR, hw, level, msg, values))
 
 
 def main(args: list[str] | None = None) -> int:
