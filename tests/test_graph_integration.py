@@ -358,3 +358,24 @@ def test_sigterm_stops_every_node_cleanly(tmp_path):
     text = log.read_text()
     for label in ('imu_filter', 'elevator_detector', 'aileron_detector', 'fault_isolator'):
         assert f'{label} finished cleanly' in text, text[-2000:]
+
+
+def test_without_commands_the_simulator_holds_trim_and_says_so(tmp_path):
+    g = Graph(sil_launch_file(), {'real_time_factor': RTF, 'fdi': 'false'}, tmp_path / 'g.log')
+    try:
+        g.wait_for((DIAG_SIMULATOR,))
+        assert g.observer.spin_until(
+            lambda: g.observer.latest(DIAG_SIMULATOR).message == 'flying', 30
+        )
+        os.kill(_pid_of(g.launched.log(), 'lqr_controller'), signal.SIGKILL)
+        ok = g.observer.spin_until(
+            lambda: 'holding trim' in g.observer.latest(DIAG_SIMULATOR).message, 20
+        )
+        sim = g.observer.latest(DIAG_SIMULATOR)
+        assert ok and sim.level == WARN, sim
+        t = g.observer.sim_time_s
+        g.observer.spin_for(2.0)  # the flight goes on, on trim
+        assert g.observer.sim_time_s > t + 1.0
+        assert g.observer.latest(DIAG_SIMULATOR).level == WARN
+    finally:
+        g.close()

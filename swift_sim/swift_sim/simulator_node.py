@@ -14,8 +14,10 @@ sample starts from and waits for the command computed from it (the command carri
 odometry's stamp) before flying that sample, as the offline simulation does; so the loop
 sees no transport delay at any real-time factor, which is then an upper bound. (Free
 running, a 2 ms hiccup at 10x real time is a sample of delay; the loop diverged at 10x in
-13 s.) A controller silent for ``command_timeout_s`` (wall time in lockstep, sim time
-otherwise) is given up on: trim is held and the status says so until commands come back.
+13 s.) A controller silent for ``lockstep_timeout_s`` of wall time in lockstep (5 s: waiting
+costs no sim time, and a loaded machine can hold a process back for half a second), or
+``command_timeout_s`` of sim time free running, is given up on: trim is held and the status
+says so until commands come back.
 """
 
 from __future__ import annotations
@@ -97,11 +99,13 @@ class Simulator(Node):
         self.command_timeout_s = p('command_timeout_s', 0.5)
         self.wait_for_command = p('wait_for_command', True)
         self.lockstep = p('lockstep', True)
+        self.lockstep_timeout_s = p('lockstep_timeout_s', 5.0)
         self.min_imu_subscribers = p('wait_for_imu_subscribers', 0)
         control_rate_hz = p('control_rate_hz', CONTROL_RATE_HZ)
         self.frame_id = p('imu_frame_id', BODY_FRAME_FLU)
         for name, value in (('real_time_factor', self.rtf), ('control_rate_hz', control_rate_hz),
-                            ('command_timeout_s', self.command_timeout_s)):  # fmt: skip
+                            ('command_timeout_s', self.command_timeout_s),
+                            ('lockstep_timeout_s', self.lockstep_timeout_s)):  # fmt: skip
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f'{name} must be > 0, got {value}')
         if excitation not in EXCITATIONS:
@@ -243,7 +247,7 @@ class Simulator(Node):
         if self.command_stamp_s >= self.awaiting_s - 1e-6:
             self.awaiting_s = None
             return True
-        if time.monotonic() - self._wait_wall > self.command_timeout_s:
+        if time.monotonic() - self._wait_wall > self.lockstep_timeout_s:
             self.awaiting_s = None
             self._set_holding(True)
             return True
@@ -254,11 +258,16 @@ class Simulator(Node):
             self.holding_trim = holding
             if holding:
                 self.get_logger().warning(
-                    f'no actuator command for {self.command_timeout_s:g} s: holding trim'
+                    f'no actuator command for {self._timeout_text()}: holding trim'
                 )
             else:
                 self.get_logger().info('actuator commands are back')
             self.publish_status()
+
+    def _timeout_text(self) -> str:
+        if self.lockstep:
+            return f'{self.lockstep_timeout_s:g} s (wall, lockstep)'
+        return f'{self.command_timeout_s:g} s'
 
     def _step(self) -> None:
         fl = self.flight
@@ -304,7 +313,7 @@ class Simulator(Node):
         elif self.holding_trim:
             level, msg = (
                 WARN,
-                f'no actuator command for > {self.command_timeout_s:g} s: holding trim',
+                f'no actuator command for > {self._timeout_text()}: holding trim',
             )
         else:
             level, msg = OK, 'flying'
