@@ -34,6 +34,7 @@ setup(
             'imu_filter = swift_fdi.imu_filter_node:main',
             'svm_detector = swift_fdi.svm_detector_node:main',
             'fault_isolator = swift_fdi.fault_isolator_node:main',
+            'bag_recorder = swift_fdi.recorder_node:main',
         ],
     },
 )

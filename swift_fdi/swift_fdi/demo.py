@@ -37,6 +37,8 @@ from swift_msgs_py import conversions as cv
 
 #: What the demo records (every graph topic but the 50 Hz odometry and clock).
 DEMO_TOPICS = [t for t in GRAPH_TOPICS if t not in ('/swift/odom', '/clock')]
+#: The bag closes a piece every this many sim seconds: a crash loses at most that much.
+DEMO_SPLIT_S = 30.0
 
 
 @dataclass
@@ -68,7 +70,7 @@ def run_demo(cfg: DemoConfig, out: Path, bag: Path, log=print) -> dict:
     bag.parent.mkdir(parents=True, exist_ok=True)
     wall0 = time.monotonic()
     rclpy.init()
-    writer = BagWriter(bag, DEMO_TOPICS)
+    writer = BagWriter(bag, DEMO_TOPICS, split_duration_s=DEMO_SPLIT_S)
     graph = LaunchedGraph(
         sil_launch_file(),
         {'real_time_factor': cfg.real_time_factor, 'turbulence': cfg.turbulence,

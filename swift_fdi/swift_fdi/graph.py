@@ -25,11 +25,12 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
-from swift_msgs_py.bags import GRAPH_TOPICS, BagWriter, message_class
+from swift_msgs_py.bags import BagWriter, message_class
 from swift_msgs_py.launch_xml import package_share
 from swift_msgs_py.names import CLOCK_TOPIC, DIAGNOSTICS_TOPIC, IMU_TOPIC, INJECT_FAULT_SERVICE
-from swift_msgs_py.qos import CLOCK_QOS, DIAGNOSTICS_QOS, SENSOR_QOS, SENSOR_SUBSCRIBER_QOS
+from swift_msgs_py.qos import CLOCK_QOS, DIAGNOSTICS_QOS
 
+from swift_fdi.recorder_node import subscribe_raw
 from swift_msgs_py import conversions as cv
 from swift_msgs_py import inject_fault as inj
 
@@ -152,12 +153,7 @@ class GraphObserver(Node):
         self._executor.add_node(self)
 
     def _record(self, topic: str):
-        msgtype, qos = GRAPH_TOPICS[topic]
-        if qos.reliability == SENSOR_QOS.reliability:
-            qos = SENSOR_SUBSCRIBER_QOS
-        return self.create_subscription(
-            message_class(msgtype), topic, self._recorder_for(topic), qos, raw=True
-        )
+        return subscribe_raw(self, topic, self._recorder_for(topic))
 
     def _join_imu_callback(self) -> None:
         if self._imu_pending and all(s.get_publisher_count() > 0 for s in self._record_subs):

@@ -1,15 +1,25 @@
-"""rosbag2 files of the graph's topics, with rosbags: the typestore, the topics and their types.
+"""rosbag2 files with rosbags: the typestore, the graph's topics and their types, the writer.
 
-:class:`BagWriter` writes serialized CDR messages as they come from a raw rclpy
-subscription, with the message definitions and the offered QoS profiles, so ``ros2 bag
-info`` and ``ros2 bag play`` read the bag. rosbags finalises a bag only at ``close()``; the
-crash-safe, split recorder builds on this (issue 5).
+:class:`BagWriter` writes serialized CDR messages (as they come from a raw rclpy
+subscription, or serialized with :data:`TYPESTORE`) with the message definitions and the
+offered QoS profiles, so ``ros2 bag info`` and ``ros2 bag play`` read the bag.
+
+rosbags finalises a storage file only at ``close()`` (the sqlite commit, the MCAP footer and
+``metadata.yaml``), so a writer killed mid-file leaves nothing readable. :class:`BagWriter`
+therefore splits, as rosbag2's ``--max-bag-duration`` / ``--max-bag-size`` do: it writes one
+piece at a time in ``<bag>/.open/``, and when a piece is full it closes it, moves its file
+into ``<bag>/`` and rewrites ``<bag>/metadata.yaml`` (atomically) to list every closed piece.
+After a SIGKILL the bag holds every closed piece and only those; the open one is lost.
 """
 
 from __future__ import annotations
 
 import importlib
+from io import StringIO
+import os
 from pathlib import Path
+import shutil
+from typing import NamedTuple
 
 from rclpy.qos import QoSProfile
 from rosbags.interfaces import (
@@ -20,7 +30,7 @@ from rosbags.interfaces import (
     QosReliability,
     QosTime,
 )
-from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from swift_msgs_py.names import (
@@ -32,7 +42,7 @@ from swift_msgs_py.names import (
     IMU_TOPIC,
     ODOM_TOPIC,
 )
-from swift_msgs_py.qos import CLOCK_QOS, COMMAND_QOS, DIAGNOSTICS_QOS, SENSOR_QOS
+from swift_msgs_py.qos import CLOCK_QOS, COMMAND_QOS, DEFAULT_QOS, DIAGNOSTICS_QOS, SENSOR_QOS
 
 #: The message definitions of ROS 2 Kilted, what the graph runs.
 TYPESTORE = get_typestore(Stores.ROS2_KILTED)
@@ -47,6 +57,8 @@ GRAPH_TOPICS: dict[str, tuple[str, QoSProfile]] = {
     CLOCK_TOPIC: ('rosgraph_msgs/msg/Clock', CLOCK_QOS),
 }
 STORAGE = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
+#: Where the piece being written lives until it is closed.
+OPEN_DIR = '.open'
 
 
 def message_class(msgtype: str) -> type:
@@ -75,34 +87,178 @@ def bag_qos(profile: QoSProfile) -> Qos:
     )
 
 
-class BagWriter:
-    """A rosbag2 (version 9) of some of :data:`GRAPH_TOPICS`; write serialized messages."""
+class TopicSpec(NamedTuple):
+    """A topic to record: its type (``pkg/msg/Name``) and the QoS its publishers offer."""
 
-    def __init__(self, path: str | Path, topics: list[str], storage: str = 'mcap') -> None:
+    msgtype: str
+    qos: QoSProfile = DEFAULT_QOS
+
+
+def graph_topics(topics: list[str]) -> dict[str, TopicSpec]:
+    """:class:`TopicSpec` of some of :data:`GRAPH_TOPICS`; ValueError naming the others."""
+    unknown = [t for t in topics if t not in GRAPH_TOPICS]
+    if unknown:
+        raise ValueError(f'not graph topics: {unknown} (known: {list(GRAPH_TOPICS)})')
+    return {t: TopicSpec(*GRAPH_TOPICS[t]) for t in topics}
+
+
+def _yaml():
+    from ruamel.yaml import YAML
+
+    yaml = YAML(typ='safe')
+    yaml.default_flow_style = False
+    return yaml
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + '.tmp')
+    with tmp.open('w', encoding='utf8') as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
+    tmp.replace(path)
+
+
+def merge_metadata(pieces: list[dict]) -> dict:
+    """One bag's ``rosbag2_bagfile_information`` from its pieces' (each a one-file bag with the
+    same topics): files, counts, start and duration over all of them."""
+    first = pieces[0]
+    start = min(p['starting_time']['nanoseconds_since_epoch'] for p in pieces)
+    end = max(
+        p['starting_time']['nanoseconds_since_epoch'] + p['duration']['nanoseconds']
+        for p in pieces
+    )
+    counts: dict[str, int] = {}
+    for p in pieces:
+        for t in p['topics_with_message_count']:
+            name = t['topic_metadata']['name']
+            counts[name] = counts.get(name, 0) + t['message_count']
+    topics = [
+        {
+            'topic_metadata': t['topic_metadata'],
+            'message_count': counts[t['topic_metadata']['name']],
+        }
+        for t in first['topics_with_message_count']
+    ]
+    return {
+        **first,
+        'relative_file_paths': [f for p in pieces for f in p['relative_file_paths']],
+        'duration': {'nanoseconds': end - start},
+        'starting_time': {'nanoseconds_since_epoch': start},
+        'message_count': sum(p['message_count'] for p in pieces),
+        'topics_with_message_count': topics,
+        'files': [f for p in pieces for f in p['files']],
+    }
+
+
+class BagWriter:
+    """A rosbag2 (version 9) written in closed pieces; see the module docstring.
+
+    ``topics`` are names of :data:`GRAPH_TOPICS` or a mapping topic -> :class:`TopicSpec`.
+    A piece closes after ``split_duration_s`` of log time or ``split_size_bytes`` of messages
+    (None: never, so one piece at :meth:`close`). MCAP pieces are zstd-compressed per chunk
+    unless ``compress`` is False (rosbag2's MCAP plugin reads them as they are).
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        topics: list[str] | dict[str, TopicSpec],
+        storage: str = 'mcap',
+        split_duration_s: float | None = None,
+        split_size_bytes: int | None = None,
+        compress: bool = True,
+    ) -> None:
         if storage not in STORAGE:
             raise ValueError(f'storage must be one of {list(STORAGE)}, got {storage!r}')
-        unknown = [t for t in topics if t not in GRAPH_TOPICS]
-        if unknown:
-            raise ValueError(f'not graph topics: {unknown}')
+        if split_duration_s is not None and not split_duration_s > 0:
+            raise ValueError(f'split duration must be > 0 s, got {split_duration_s}')
+        if split_size_bytes is not None and not split_size_bytes > 0:
+            raise ValueError(f'split size must be > 0 bytes, got {split_size_bytes}')
+        self.specs = graph_topics(topics) if isinstance(topics, list) else dict(topics)
+        for topic, spec in self.specs.items():
+            if spec.msgtype not in TYPESTORE.fielddefs:
+                raise ValueError(f'{topic}: message type {spec.msgtype!r} is not in ROS 2 Kilted')
         self.path = Path(path)
         if self.path.exists():
             raise ValueError(f'{self.path} exists; rosbag2 writes a new folder')
-        self._writer = Writer(self.path, version=9, storage_plugin=STORAGE[storage])
-        self._writer.open()
-        self._connections = {}
-        for topic in topics:
-            msgtype, qos = GRAPH_TOPICS[topic]
-            self._connections[topic] = self._writer.add_connection(
-                topic, msgtype, typestore=TYPESTORE, offered_qos_profiles=[bag_qos(qos)]
-            )
-        self.topics = list(topics)
+        self.storage = storage
+        self.split_duration_ns = None if split_duration_s is None else int(split_duration_s * 1e9)
+        self.split_size_bytes = split_size_bytes
+        self.compress = compress and storage == 'mcap'
+        self.topics = list(self.specs)
         self.count = 0
+        self.pieces: list[Path] = []  # closed storage files
+        self._metadata: list[dict] = []
+        self.path.mkdir(parents=True)
+        (self.path / OPEN_DIR).mkdir()
+        self._writer: Writer | None = None
+        self._open_piece()
+
+    def _open_piece(self) -> None:
+        piece = self.path / OPEN_DIR / f'{self.path.name}_{len(self.pieces)}'
+        writer = Writer(piece, version=9, storage_plugin=STORAGE[self.storage])
+        if self.compress:
+            writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+        writer.open()
+        self._connections = {
+            topic: writer.add_connection(
+                topic, spec.msgtype, typestore=TYPESTORE, offered_qos_profiles=[bag_qos(spec.qos)]
+            )
+            for topic, spec in self.specs.items()
+        }
+        self._writer, self._piece = writer, piece
+        self._piece_start_ns: int | None = None
+        self._piece_bytes = 0
+
+    def _close_piece(self) -> None:
+        writer, self._writer = self._writer, None
+        writer.close()
+        info = _yaml().load((self._piece / 'metadata.yaml').read_text())
+        info = info['rosbag2_bagfile_information']
+        (name,) = info['relative_file_paths']
+        dst = self.path / name
+        (self._piece / name).replace(dst)
+        with dst.open('rb') as f:
+            os.fsync(f.fileno())
+        shutil.rmtree(self._piece)
+        self.pieces.append(dst)
+        self._metadata.append(info)
+        text = StringIO()
+        _yaml().dump({'rosbag2_bagfile_information': merge_metadata(self._metadata)}, text)
+        _atomic_write(self.path / 'metadata.yaml', text.getvalue())
 
     def write(self, topic: str, t_ns: int, data: bytes) -> None:
         """One serialized message received at ``t_ns`` (the bag's log time, ns)."""
+        if self._writer is None:
+            raise ValueError(f'{self.path} is closed')
+        if self._piece_start_ns is None:
+            self._piece_start_ns = t_ns
+        elif (
+            self.split_duration_ns is not None
+            and t_ns - self._piece_start_ns >= self.split_duration_ns
+        ) or (self.split_size_bytes is not None and self._piece_bytes >= self.split_size_bytes):
+            self._close_piece()
+            self._open_piece()
+            self._piece_start_ns = t_ns
         self._writer.write(self._connections[topic], t_ns, data)
+        self._piece_bytes += len(data)
         self.count += 1
 
     def close(self) -> None:
-        """Finalise the bag (metadata.yaml, the storage's index)."""
-        self._writer.close()
+        """Close the open piece (it joins the bag) and remove the work folder."""
+        if self._writer is None:
+            return
+        if self._piece_start_ns is None and self.pieces:
+            self._writer.close()  # an empty piece after a split adds nothing
+            self._writer = None
+            shutil.rmtree(self._piece)
+        else:
+            self._close_piece()
+        shutil.rmtree(self.path / OPEN_DIR, ignore_errors=True)
+
+    def __enter__(self) -> BagWriter:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

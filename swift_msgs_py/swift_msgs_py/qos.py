@@ -33,3 +33,6 @@ SENSOR_SUBSCRIBER_QOS = _volatile_keep_last(200, ReliabilityPolicy.BEST_EFFORT)
 COMMAND_QOS = _volatile_keep_last(10, ReliabilityPolicy.RELIABLE)
 DIAGNOSTICS_QOS = _volatile_keep_last(100, ReliabilityPolicy.RELIABLE)
 CLOCK_QOS = _volatile_keep_last(1, ReliabilityPolicy.BEST_EFFORT)
+#: rclpy's default for a publisher of depth 10: topics with no profile of their own (in bags
+#: converted from ROS 1 logs, or played back when the bag names none).
+DEFAULT_QOS = _volatile_keep_last(10, ReliabilityPolicy.RELIABLE)
