@@ -93,6 +93,33 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     _common(tune)
 
+    replay = sub.add_parser(
+        'replay', help="a recorded bag's Imu stream through the monitors, offline (no DDS)"
+    )
+    replay.add_argument('bag', help='rosbag2 folder (MCAP or sqlite3) or ROS 1 .bag file')
+    replay.add_argument('--topic', help='the sensor_msgs/Imu topic (default: the only one, '
+                        'or /swift/imu)')  # fmt: skip
+    replay.add_argument('--models', help='model folder (default: the shipped models)')
+    replay.add_argument('--out', help='write replay.csv, replay.png and a diagnostics bag here')
+    replay.add_argument(
+        '--frame', choices=('flu', 'frd'), help='the axes of an Imu frame_id other than '
+        'base_link (FLU) or base_link_frd (FRD), e.g. imu_link'
+    )  # fmt: skip
+    replay.add_argument('--resample', action='store_true', help="interpolate to the models' rate")
+
+    record = sub.add_parser(
+        'record', help="record the graph's topics to a crash-safe split rosbag2 (Ctrl-C stops)"
+    )
+    record.add_argument('bag', help='rosbag2 folder to create')
+    record.add_argument('--topics', nargs='+', help='graph topics (default: all but /clock)')
+    record.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
+    record.add_argument('--split-duration', type=float, default=10.0,
+                        help='close a piece every this many seconds (default 10)')  # fmt: skip
+    record.add_argument(
+        '--split-size', type=float, default=0.0, help='... or every this many MB (default: none)'
+    )
+    record.add_argument('--use-sim-time', action='store_true', help='stamp with /clock')
+
     rep = sub.add_parser('reproduce', help="rerun the paper's five tests, report side by side")
     rep.add_argument('--out', required=True, help='output folder')
     rep.add_argument('--quick', action='store_true', help='short flights, 5 BO evaluations')
@@ -333,6 +360,38 @@ def _inject(args: argparse.Namespace) -> int:
     return 0
 
 
+def _replay(args: argparse.Namespace) -> int:
+    from swift_fdi.replay import replay_bag, write_outputs
+
+    t0 = time.perf_counter()
+    replay = replay_bag(args.bag, args.topic, args.models, args.frame, args.resample)
+    wall = time.perf_counter() - t0
+    for line in replay.summary_lines():
+        print(line)
+    print(f'  replayed in {wall:.2f} s ({len(replay.t_s) / wall:,.0f} samples/s)')
+    if args.out:
+        for kind, path in write_outputs(replay, Path(args.out)).items():
+            print(f'{kind}: {path}')
+    return 0
+
+
+def _record(args: argparse.Namespace) -> int:
+    from swift_fdi.recorder_node import DEFAULT_TOPICS
+    from swift_fdi.recorder_node import main as recorder_main
+
+    topics = args.topics or DEFAULT_TOPICS
+    ros_args = [
+        '--ros-args',
+        '-p', f'path:={args.bag}',
+        '-p', f'topics:={json.dumps(topics)}',
+        '-p', f'storage:={args.storage}',
+        '-p', f'split_duration_s:={float(args.split_duration)}',
+        '-p', f'split_size_mb:={float(args.split_size)}',
+        '-p', f'use_sim_time:={str(args.use_sim_time).lower()}',
+    ]  # fmt: skip
+    return recorder_main(ros_args)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``swift-fdi``."""
     args = _build_parser().parse_args(argv)
@@ -351,6 +410,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _tune(args)
         if args.command == 'reproduce':
             return _reproduce(args)
+        if args.command == 'replay':
+            return _replay(args)
+        if args.command == 'record':
+            return _record(args)
     except (ValueError, RuntimeError, OSError) as exc:
         print(f'swift-fdi {args.command}: error: {exc}', file=sys.stderr)
         return 2

@@ -146,6 +146,38 @@ class CausalMovingMean:
         return self._sum / len(self._buffer)
 
 
+#: A step between IMU samples longer than this (s), or time going back, restarts the filter.
+RESET_AFTER_S = 0.5
+
+
+class StreamFilter:
+    """The imu_filter stage on a stream: the causal moving mean, restarted after a gap longer
+    than ``reset_after_s`` or when time goes back (a new flight, a looped bag), so samples
+    from before are not mixed with those after. The node and the offline replay share it."""
+
+    def __init__(self, window: int = MONITOR_WINDOW, reset_after_s: float = RESET_AFTER_S):
+        if not reset_after_s > 0.0:
+            raise ValueError(f'reset_after must be > 0 s, got {reset_after_s}')
+        self.mean = CausalMovingMean(window)
+        self.reset_after_s = float(reset_after_s)
+        self.last_t_s: float | None = None
+        self.samples = 0
+        self.resets = 0
+
+    def update(self, t_s: float, sample: np.ndarray) -> np.ndarray:
+        """The filtered sample at ``t_s``; ValueError for a NaN/Inf or mis-shaped one, which
+        changes nothing."""
+        mean = self.mean.update(sample)
+        last = self.last_t_s
+        if last is not None and not 0.0 < t_s - last <= self.reset_after_s:
+            self.resets += 1
+            self.mean.reset()
+            mean = self.mean.update(sample)
+        self.last_t_s = t_s
+        self.samples += 1
+        return mean
+
+
 def flight_dataset(
     flight: Flight,
     filter_kind: str = 'none',

@@ -21,7 +21,7 @@ from swift_msgs_py.names import (
 from swift_msgs_py.node import declare, relative, spin_node
 from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_QOS, SENSOR_SUBSCRIBER_QOS
 
-from swift_fdi.features import MONITOR_WINDOW, CausalMovingMean
+from swift_fdi.features import MONITOR_WINDOW, RESET_AFTER_S, StreamFilter
 from swift_fdi.monitor import OK, WARN
 from swift_msgs_py import conversions as cv
 
@@ -32,12 +32,8 @@ class ImuFilter(Node):
     def __init__(self) -> None:
         super().__init__('imu_filter')
         window = declare(self, 'window', MONITOR_WINDOW)
-        self.reset_after_s = declare(self, 'reset_after_s', 0.5)
-        self.mean = CausalMovingMean(window)
-        self.last_t_s: float | None = None
-        self.samples = 0
+        self.filter = StreamFilter(window, declare(self, 'reset_after_s', RESET_AFTER_S))
         self.dropped = 0
-        self.resets = 0
         self.last_problem = ''
         self.pub = self.create_publisher(Imu, relative(IMU_FILTERED_TOPIC), SENSOR_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
@@ -51,7 +47,7 @@ class ImuFilter(Node):
         """Filter one sample; drop and count a bad one."""
         try:
             t, row = cv.imu_to_array(msg)
-            self.mean.update(row)  # ValueError for NaN/Inf, state unchanged
+            filtered = self.filter.update(t, row)  # ValueError for NaN/Inf, state unchanged
         except ValueError as exc:
             self.dropped += 1
             first = not self.last_problem
@@ -62,17 +58,12 @@ class ImuFilter(Node):
             if first:
                 self.status_callback()
             return
-        if self.last_t_s is not None and not 0.0 < t - self.last_t_s <= self.reset_after_s:
-            self.resets += 1
-            self.mean.reset()
-            self.mean.update(row)
-        self.last_t_s = t
-        self.samples += 1
-        self.pub.publish(cv.imu_like(msg, self.mean.value))
+        self.pub.publish(cv.imu_like(msg, filtered))
 
     def status_callback(self) -> None:
         """Once a second: samples filtered, dropped, restarts."""
         level = WARN if self.last_problem else OK
+        f = self.filter
         t = self.get_clock().now().nanoseconds * 1e-9
         self.diag_pub.publish(
             cv.status_array(
@@ -80,9 +71,9 @@ class ImuFilter(Node):
                 DIAG_IMU_FILTER,
                 HARDWARE_IDS['imu'],
                 level,
-                self.last_problem or f'moving mean over {self.mean.window} samples',
-                {'samples': str(self.samples), 'dropped_samples': str(self.dropped),
-                 'restarts': str(self.resets), 'window': str(self.mean.window)},
+                self.last_problem or f'moving mean over {f.mean.window} samples',
+                {'samples': str(f.samples), 'dropped_samples': str(self.dropped),
+                 'restarts': str(f.resets), 'window': str(f.mean.window)},
             )
         )  # fmt: skip
         self.last_problem = ''

@@ -114,6 +114,11 @@ class DetectorMonitor:
         x = np.asarray(x, dtype=float)
         if x.shape != (6,) or not np.isfinite(x).all():
             return self.reject('NaN/Inf' if x.shape == (6,) else f'shape {x.shape}')
+        return self.update_posterior(t_s, self._p_fault(x))
+
+    def update_posterior(self, t_s: float, p_fault: float) -> bool:
+        """:meth:`update` with the sample's posterior already computed (the offline replay
+        evaluates a whole bag's posteriors at once); the decision is the same."""
         self._stale = False
         gap = self._last_t_s is not None and t_s - self._last_t_s > self.gap_s
         if gap:
@@ -124,7 +129,7 @@ class DetectorMonitor:
             self._degraded = ''
         self._last_t_s = t_s
         self.samples += 1
-        self.p_fault = float(self._p_fault(x))
+        self.p_fault = float(p_fault)
         above = self.p_fault > self.threshold
         self._run = self._run + 1 if above != self.alarm else 0
         if self._run >= self.persistence:
@@ -232,7 +237,13 @@ class IsolatorMonitor:
         if x.shape != (6,) or not np.isfinite(x).all():
             self.rejected += 1
             return False
-        self.p_aileron_now = float(self._p_aileron(x))
+        return self.update_posterior(t_s, self._p_aileron(x))
+
+    def update_posterior(self, t_s: float, p_aileron: float) -> bool:
+        """:meth:`update` with the sample's P(aileron) already computed (offline replay)."""
+        if not self.active:
+            return False
+        self.p_aileron_now = float(p_aileron)
         self._sum += self.p_aileron_now
         self.samples += 1
         surface = 'aileron' if self.p_aileron >= 0.5 else 'elevator'

@@ -18,7 +18,7 @@ from sensor_msgs.msg import Imu, JointState
 
 from swift_msgs_py.frames import (
     BODY_FRAME_FLU,
-    BODY_FRAME_FRD,
+    IMU_FRAMES,
     euler_frd_ned_to_quaternion_flu_enu,
     flu_to_frd,
     frd_to_flu,
@@ -28,9 +28,6 @@ from swift_msgs_py.frames import (
     quaternion_flu_enu_to_euler_frd_ned,
 )
 from swift_msgs_py.names import ACTUATOR_NAMES, ODOM_FRAME
-
-#: Frames an Imu message may come in, and whether it is FLU.
-IMU_FRAMES = {BODY_FRAME_FLU: True, BODY_FRAME_FRD: False}
 
 
 def to_stamp(t_s: float) -> Time:

@@ -14,6 +14,9 @@ BODY_FRAME_FLU = 'base_link'
 BODY_FRAME_FRD = 'base_link_frd'
 _FLIP = np.array([1.0, -1.0, -1.0])
 
+#: Frames an Imu message may come in, and whether it is FLU.
+IMU_FRAMES = {BODY_FRAME_FLU: True, BODY_FRAME_FRD: False}
+
 
 def frd_to_flu(vec: np.ndarray) -> np.ndarray:
     """Body vector(s) (..., 3) from FRD to FLU."""

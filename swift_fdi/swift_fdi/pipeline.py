@@ -1,0 +1,157 @@
+"""The monitor graph offline: filter, detectors and isolator over a recorded IMU stream.
+
+The same classes the nodes run (:class:`~swift_fdi.features.StreamFilter`,
+:class:`~swift_fdi.monitor.DetectorMonitor`, :class:`~swift_fdi.monitor.IsolatorMonitor`)
+in the order the graph applies them, with the posteriors of the whole stream computed at
+once (:meth:`~swift_fdi.posterior.FastPosterior.p1_batch`), so a bag replays as fast as it
+reads. What the nodes would have published on ``/diagnostics`` comes out as
+:class:`StatusEvent` records: on every level change and every ``status_period_s``.
+
+Ordering: a detector's alarm reaches the live isolator through ``/diagnostics`` after the
+isolator has usually taken the same sample, so here the isolator starts with the sample after
+the alarm. Its episode mean can differ from the live node's by a sample at the episode's
+ends; the detectors' decisions are the same sample for sample.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import math
+
+import numpy as np
+from swift_msgs_py.names import DETECTOR_DIAG, DIAG_ISOLATION, HARDWARE_IDS
+
+from swift_fdi.features import MONITOR_WINDOW, RESET_AFTER_S, StreamFilter
+from swift_fdi.monitor import (
+    ERROR,
+    PERSISTENCE,
+    STALE_AFTER_S,
+    THRESHOLD,
+    DetectorMonitor,
+    IsolatorMonitor,
+    Status,
+)
+from swift_fdi.posterior import LoadedPosterior
+
+
+@dataclass
+class StatusEvent:
+    """One status as a node would publish it: sim time, name, hardware id and the status."""
+
+    t_s: float
+    name: str
+    hardware_id: str
+    status: Status
+
+
+@dataclass
+class OfflineResult:
+    """Per-sample traces (NaN/-1 where a sample was dropped) and the final monitors."""
+
+    t_s: np.ndarray  # (n,) s, every input sample
+    kept: np.ndarray  # (n,) bool, the samples the filter passed (finite, in a known frame)
+    filtered: np.ndarray  # (n, 6) the filter's output, FRD
+    p_fault: dict[str, np.ndarray]  # surface -> (n,) P(fault)
+    level: dict[str, np.ndarray]  # surface or 'isolation' -> (n,) level after the sample
+    p_aileron: np.ndarray  # (n,) the isolator's episode-mean P(aileron), NaN outside one
+    detectors: dict[str, DetectorMonitor]
+    isolator: IsolatorMonitor
+    filter_resets: int
+    events: list[StatusEvent] = field(default_factory=list)
+
+    @property
+    def dropped(self) -> int:
+        """Samples the filter dropped (NaN/Inf, unknown frame)."""
+        return int((~self.kept).sum())
+
+
+class _Publisher:
+    """A node's publication rule: on a change, and every ``period_s`` in any case."""
+
+    def __init__(self, name: str, hardware_id: str, period_s: float, events: list) -> None:
+        self.name, self.hardware_id, self.period_s = name, hardware_id, period_s
+        self.last_s = -math.inf
+        self.events = events
+
+    def __call__(self, t_s: float, status: Status, changed: bool) -> None:
+        if changed or not 0.0 <= t_s - self.last_s < self.period_s:
+            self.events.append(StatusEvent(t_s, self.name, self.hardware_id, status))
+            self.last_s = t_s
+
+
+def run_offline(
+    t_s: np.ndarray,
+    imu_frd: np.ndarray,
+    detectors: dict[str, LoadedPosterior],
+    isolator: LoadedPosterior,
+    window: int = MONITOR_WINDOW,
+    reset_after_s: float = RESET_AFTER_S,
+    threshold: float = THRESHOLD,
+    persistence: int = PERSISTENCE,
+    stale_after_s: float = STALE_AFTER_S,
+    status_period_s: float = 1.0,
+) -> OfflineResult:
+    """Replay samples ``imu_frd`` (n, 6; a NaN row is a sample the filter drops) stamped
+    ``t_s`` (n,) through the monitor graph; ``detectors`` maps surface -> its posterior."""
+    t_s = np.asarray(t_s, dtype=float)
+    imu_frd = np.asarray(imu_frd, dtype=float)
+    n = len(t_s)
+    if imu_frd.shape != (n, 6):
+        raise ValueError(f'IMU samples must have shape ({n}, 6), got {imu_frd.shape}')
+    unknown = [s for s in detectors if s not in DETECTOR_DIAG]
+    if unknown:
+        raise ValueError(f'no detector for {unknown}; surfaces are {list(DETECTOR_DIAG)}')
+
+    # the imu_filter node: drop what is not finite, restart after gaps
+    stream = StreamFilter(window, reset_after_s)
+    kept = np.isfinite(imu_frd).all(axis=1)
+    filtered = np.full((n, 6), np.nan)
+    for i in np.flatnonzero(kept):
+        filtered[i] = stream.update(t_s[i], imu_frd[i])
+
+    p_fault = {s: np.full(n, np.nan) for s in detectors}
+    for s, loaded in detectors.items():
+        p_fault[s][kept] = loaded.posterior.p1_batch(filtered[kept])
+    p_iso = np.full(n, np.nan)
+    p_iso[kept] = isolator.posterior.p1_batch(filtered[kept])
+
+    events: list[StatusEvent] = []
+    mons = {
+        s: DetectorMonitor(
+            loaded.posterior.p1,
+            loaded.artifact_id,
+            float(loaded.manifest['sample_rate_hz']),
+            threshold,
+            persistence,
+            stale_after_s,
+        )
+        for s, loaded in detectors.items()
+    }
+    pubs = {
+        s: _Publisher(DETECTOR_DIAG[s], HARDWARE_IDS[s], status_period_s, events) for s in mons
+    }
+    iso = IsolatorMonitor(isolator.posterior.p1, isolator.artifact_id)
+    iso_pub = _Publisher(DIAG_ISOLATION, HARDWARE_IDS['isolator'], status_period_s, events)
+    level = {s: np.full(n, -1, dtype=int) for s in [*mons, 'isolation']}
+    p_aileron = np.full(n, np.nan)
+    last_t = None
+    for i in np.flatnonzero(kept):
+        t = float(t_s[i])
+        for s, mon in mons.items():
+            if last_t is not None and t - last_t > stale_after_s and mon.check_stale(t):
+                pubs[s](last_t + stale_after_s, mon.status(), True)
+        if iso.update_posterior(t, p_iso[i]):  # with the detectors' levels before this sample
+            iso_pub(t, iso.status(), True)
+        for s, mon in mons.items():
+            changed = mon.update_posterior(t, p_fault[s][i])
+            pubs[s](t, mon.status(), changed)
+            level[s][i] = mon.level
+        in_alarm = tuple(sorted(s for s, mon in mons.items() if mon.level == ERROR))
+        changed = in_alarm != iso.active and iso.set_detectors(in_alarm)
+        iso_pub(t, iso.status(), changed)
+        level['isolation'][i] = iso.level
+        p_aileron[i] = iso.p_aileron if iso.active else np.nan
+        last_t = t
+    return OfflineResult(
+        t_s, kept, filtered, p_fault, level, p_aileron, mons, iso, stream.resets, events
+    )
