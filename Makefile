@@ -10,7 +10,7 @@ SETUP_FILES := $(foreach p,$(PACKAGES),$(p)/setup.py $(p)/package.xml)
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export MPLBACKEND ?= Agg
 
-.PHONY: setup test test-fast demo figures launch reproduce models lint format bench colcon clean
+.PHONY: setup test test-fast demo figures launch reproduce models bags lint format bench colcon clean
 
 setup: $(STAMP)
 
@@ -51,6 +51,13 @@ reproduce: $(STAMP)
 models: $(STAMP)
 	$(BIN)/swift-fdi train --out swift_fdi/swift_fdi/models
 
+# The sample bags under bags/: four SIL flights recorded from the graph, and three real ALFA
+# flights converted (ALFA=path/to/alfa; the default is the development copy beside the repo).
+# Existing bags are kept: remove one to record it again.
+ALFA ?= ../shared/data/alfa
+bags: $(STAMP)
+	$(BIN)/swift-fdi sample-bags --out bags $(if $(wildcard $(ALFA)),--alfa $(ALFA))
+
 lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
@@ -63,6 +70,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/sim_speed.py
 	$(BIN)/python bench/fdi_speed.py
 	$(BIN)/python bench/graph_latency.py
+	$(BIN)/python bench/replay_speed.py
 
 # The ROS 2 way: build the four packages with colcon into build/ and install/.
 colcon: $(STAMP)

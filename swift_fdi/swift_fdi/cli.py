@@ -107,6 +107,33 @@ def _build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     replay.add_argument('--resample', action='store_true', help="interpolate to the models' rate")
 
+    play = sub.add_parser(
+        'play', help='publish a rosbag2 into a running graph with its timing and /clock'
+    )
+    play.add_argument('bag', help='rosbag2 folder (MCAP or sqlite3)')
+    play.add_argument('--rate', type=float, default=1.0, help='playback speed (default 1)')
+    play.add_argument('--topics', nargs='+', help='topics to play (default: all)')
+    play.add_argument('--remap', nargs='+', default=[], metavar='FROM:=TO',
+                      help='publish a recorded topic under another name')  # fmt: skip
+    play.add_argument('--no-clock', action='store_true', help='do not publish /clock')
+    play.add_argument('--wait-for-subscribers', nargs='+', default=[], metavar='TOPIC',
+                      help='start once these recorded topics have a subscriber')  # fmt: skip
+    play.add_argument('--wait-timeout', type=float, default=30.0, help='s (default 30)')
+
+    imp = sub.add_parser(
+        'import-alfa', help='convert ALFA flights (CSV folders) into rosbag2 folders'
+    )
+    imp.add_argument('path', help='one ALFA flight folder, or a folder of them')
+    imp.add_argument('--out', required=True, help='folder for the bags (one per flight)')
+    imp.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
+
+    samples = sub.add_parser(
+        'sample-bags', help='record the SIL sample bags (and convert ALFA flights) into a folder'
+    )
+    samples.add_argument('--out', default='bags', help='folder (default bags/); existing '
+                         'bags are kept')  # fmt: skip
+    samples.add_argument('--alfa', help='the ALFA data folder, to convert the shipped flights')
+
     record = sub.add_parser(
         'record', help="record the graph's topics to a crash-safe split rosbag2 (Ctrl-C stops)"
     )
@@ -375,6 +402,45 @@ def _replay(args: argparse.Namespace) -> int:
     return 0
 
 
+def _play(args: argparse.Namespace) -> int:
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+
+    from swift_fdi.player import BagPlayer, parse_remaps
+
+    remap = parse_remaps(args.remap)
+    rclpy.init()
+    player = None
+    try:
+        player = BagPlayer(args.bag, args.rate, args.topics, remap, not args.no_clock)
+        player.wait_for_subscribers(args.wait_for_subscribers, args.wait_timeout)
+        t0 = time.monotonic()
+        n = player.play(should_stop=lambda: not rclpy.ok())
+        print(f'{args.bag}: {n} messages in {time.monotonic() - t0:.1f} s')
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if player is not None:
+            player.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def _import_alfa(args: argparse.Namespace) -> int:
+    from swift_fdi.alfa import CITATION, import_flights
+
+    import_flights(args.path, args.out, args.storage)
+    print(f'data: the ALFA dataset; cite {CITATION}')
+    return 0
+
+
+def _sample_bags(args: argparse.Namespace) -> int:
+    from swift_fdi.sample_bags import make_sample_bags
+
+    make_sample_bags(Path(args.out), Path(args.alfa) if args.alfa else None)
+    return 0
+
+
 def _record(args: argparse.Namespace) -> int:
     from swift_fdi.recorder_node import DEFAULT_TOPICS
     from swift_fdi.recorder_node import main as recorder_main
@@ -414,6 +480,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _replay(args)
         if args.command == 'record':
             return _record(args)
+        if args.command == 'play':
+            return _play(args)
+        if args.command == 'import-alfa':
+            return _import_alfa(args)
+        if args.command == 'sample-bags':
+            return _sample_bags(args)
     except (ValueError, RuntimeError, OSError) as exc:
         print(f'swift-fdi {args.command}: error: {exc}', file=sys.stderr)
         return 2

@@ -15,14 +15,13 @@ import math
 from pathlib import Path
 import time
 
-import numpy as np
 import rclpy
 from swift_msgs_py.bags import GRAPH_TOPICS, BagWriter
 from swift_msgs_py.names import (
     DETECTOR_DIAG,
     DIAG_ISOLATION,
     DIAG_SIMULATOR,
-    IMU_FILTERED_TOPIC,
+    IMU_TOPIC,
     KEY_FAULT_DETECTED_AT,
     KEY_ISOLATED_SURFACE,
     KEY_P_AILERON,
@@ -33,7 +32,6 @@ from swift_sim.scenario import PAPER_FAULT_TIME_S
 
 from swift_fdi.graph import GraphObserver, LaunchedGraph, StatusRecord, sil_launch_file
 from swift_fdi.monitor import ERROR, LEVEL_NAMES
-from swift_msgs_py import conversions as cv
 
 #: What the demo records (every graph topic but the 50 Hz odometry and clock).
 DEMO_TOPICS = [t for t in GRAPH_TOPICS if t not in ('/swift/odom', '/clock')]
@@ -55,6 +53,8 @@ class DemoConfig:
     seed: int = 0
     model_dir: str = ''
     startup_timeout_s: float = 60.0
+    open_loop: bool = False  # no controller: trim plus the pilot's inputs
+    excitation: str = 'default'  # the simulator's pilot inputs (elevator for open loop)
 
 
 def first_error(records: list[StatusRecord], after_s: float = -math.inf) -> StatusRecord | None:
@@ -62,19 +62,23 @@ def first_error(records: list[StatusRecord], after_s: float = -math.inf) -> Stat
     return next((r for r in records if r.level == ERROR and r.t_s >= after_s), None)
 
 
-def run_demo(cfg: DemoConfig, out: Path, bag: Path, log=print) -> dict:
-    """Fly the demo; write the summary, the plot and the bag; return the summary."""
+def run_demo(
+    cfg: DemoConfig, out: Path, bag: Path, log=print, topics: list[str] = DEMO_TOPICS
+) -> dict:
+    """Fly the demo; write the summary, the plot and the bag (of ``topics``); return the
+    summary."""
     out.mkdir(parents=True, exist_ok=True)
     if bag.exists():
         raise ValueError(f'{bag} exists: remove it or give another --bag')
     bag.parent.mkdir(parents=True, exist_ok=True)
     wall0 = time.monotonic()
     rclpy.init()
-    writer = BagWriter(bag, DEMO_TOPICS, split_duration_s=DEMO_SPLIT_S)
+    writer = BagWriter(bag, topics, split_duration_s=DEMO_SPLIT_S)
     graph = LaunchedGraph(
         sil_launch_file(),
         {'real_time_factor': cfg.real_time_factor, 'turbulence': cfg.turbulence,
          'seed': cfg.seed, 'wait_for_imu_subscribers': 2,  # the filter and the recorder
+         'open_loop': str(cfg.open_loop).lower(), 'excitation': cfg.excitation,
          **({'model_dir': cfg.model_dir} if cfg.model_dir else {})},
         log_path=out / 'graph.log',
     )  # fmt: skip
@@ -188,44 +192,26 @@ def _float(text: str | None) -> float | None:
         return None
 
 
-def recorded_filtered_imu(bag: Path) -> tuple[np.ndarray, np.ndarray]:
-    """(stamps s, rows FRD) of the filtered IMU stream recorded in ``bag``."""
-    from rosbags.rosbag2 import Reader
-
-    from swift_fdi.graph import decode
-
-    t, rows = [], []
-    with Reader(bag) as reader:
-        conns = [c for c in reader.connections if c.topic == IMU_FILTERED_TOPIC]
-        for conn, _, data in reader.messages(connections=conns):
-            ts, row = cv.imu_to_array(decode(conn.msgtype, data))
-            t.append(ts)
-            rows.append(row)
-    return np.asarray(t), np.asarray(rows).reshape(-1, 6)
-
-
 def plot_demo(bag: Path, obs: GraphObserver, cfg: DemoConfig, path: Path) -> Path:
-    """Posteriors per sample (recomputed from the recorded filtered IMU with the same models)
-    and the nodes' decisions, around the fault."""
+    """Posteriors per sample (the recorded IMU replayed offline through the same models) and
+    the nodes' decisions, around the fault."""
     import matplotlib
 
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
-    from swift_fdi.artifacts import SHIPPED_MODEL_DIR, load_model
     from swift_fdi.monitor import THRESHOLD
+    from swift_fdi.replay import replay_bag
 
-    t, X = recorded_filtered_imu(bag)
-    model_dir = cfg.model_dir or SHIPPED_MODEL_DIR
+    offline = replay_bag(bag, IMU_TOPIC, cfg.model_dir or None).result
+    t, X = offline.t_s, offline.filtered
     fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
     axes[0].plot(t, X[:, 4], lw=0.8, label='q (filtered)')
     axes[0].plot(t, X[:, 3], lw=0.8, label='p (filtered)')
     axes[0].set_ylabel('rad/s')
     axes[0].legend(loc='upper left')
     for surface, name in DETECTOR_DIAG.items():
-        if len(t):
-            p = load_model(model_dir, surface).model.predict_proba(X)[:, 1]
-            axes[1].plot(t, p, lw=0.8, label=f'P({surface} fault)')
+        axes[1].plot(t, offline.p_fault[surface], lw=0.8, label=f'P({surface} fault)')
         hit = first_error(obs.statuses.get(name, []), cfg.fault_time_s)
         if hit:
             axes[1].axvline(hit.t_s, ls=':', color='k')

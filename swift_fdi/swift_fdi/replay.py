@@ -52,7 +52,12 @@ class Replay:
             lines.append(f'  imu filter: {r.dropped} samples dropped (NaN/Inf)')
         for surface, mon in r.detectors.items():
             at = mon.fault_detected_at_s
-            found = f'fault detected at {at:.2f} s' if at is not None else 'no fault detected'
+            t0 = self.t_s[0]
+            found = (
+                f'fault detected at {at:.2f} s ({at - t0:.2f} s into the bag)'
+                if at is not None
+                else 'no fault detected'
+            )
             lines.append(
                 f'  {DETECTOR_DIAG[surface]}: {found}; {mon.alarms} alarm(s); now '
                 f'{LEVEL_NAMES[mon.level]} (p_fault {mon.p_fault:.3f})'

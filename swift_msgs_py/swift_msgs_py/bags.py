@@ -87,6 +87,17 @@ def bag_qos(profile: QoSProfile) -> Qos:
     )
 
 
+def rclpy_qos(qos: Qos) -> QoSProfile:
+    """A bag's offered-QoS record as an rclpy profile (for playing it back)."""
+    return QoSProfile(
+        history=int(qos.history),
+        depth=max(int(qos.depth), 1),
+        reliability=int(qos.reliability),
+        durability=int(qos.durability),
+        liveliness=int(qos.liveliness),
+    )
+
+
 class TopicSpec(NamedTuple):
     """A topic to record: its type (``pkg/msg/Name``) and the QoS its publishers offer."""
 
@@ -157,7 +168,8 @@ class BagWriter:
     ``topics`` are names of :data:`GRAPH_TOPICS` or a mapping topic -> :class:`TopicSpec`.
     A piece closes after ``split_duration_s`` of log time or ``split_size_bytes`` of messages
     (None: never, so one piece at :meth:`close`). MCAP pieces are zstd-compressed per chunk
-    unless ``compress`` is False (rosbag2's MCAP plugin reads them as they are).
+    unless ``compress`` is False (rosbag2's MCAP plugin reads them as they are). The pieces
+    are named ``<name>_<i>`` (``name`` defaults to the folder's).
     """
 
     def __init__(
@@ -168,6 +180,7 @@ class BagWriter:
         split_duration_s: float | None = None,
         split_size_bytes: int | None = None,
         compress: bool = True,
+        name: str | None = None,
     ) -> None:
         if storage not in STORAGE:
             raise ValueError(f'storage must be one of {list(STORAGE)}, got {storage!r}')
@@ -183,6 +196,7 @@ class BagWriter:
         if self.path.exists():
             raise ValueError(f'{self.path} exists; rosbag2 writes a new folder')
         self.storage = storage
+        self.name = name or self.path.name  # the pieces are <name>_<i>.<ext>, as in rosbag2
         self.split_duration_ns = None if split_duration_s is None else int(split_duration_s * 1e9)
         self.split_size_bytes = split_size_bytes
         self.compress = compress and storage == 'mcap'
@@ -196,7 +210,7 @@ class BagWriter:
         self._open_piece()
 
     def _open_piece(self) -> None:
-        piece = self.path / OPEN_DIR / f'{self.path.name}_{len(self.pieces)}'
+        piece = self.path / OPEN_DIR / f'{self.name}_{len(self.pieces)}'
         writer = Writer(piece, version=9, storage_plugin=STORAGE[self.storage])
         if self.compress:
             writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)

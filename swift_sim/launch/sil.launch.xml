@@ -14,6 +14,7 @@
   <arg name="seed" default="0" description="seed of turbulence and IMU noise"/>
   <arg name="duration_s" default="3600.0" description="the flight ends after this many sim seconds"/>
   <arg name="model_dir" default="" description="models for the monitors; empty = shipped models"/>
+  <arg name="open_loop" default="false" description="no controller: the surfaces hold trim plus the excitation (use excitation:=elevator; the spiral mode is unstable)"/>
   <arg name="fdi" default="true" description="start the health monitor too"/>
   <arg name="wait_for_imu_subscribers" default="0" description="the flight starts when this many nodes subscribe to /swift/imu (e.g. a recorder)"/>
 
@@ -27,8 +28,9 @@
     <param name="seed" value="$(var seed)"/>
     <param name="duration_s" value="$(var duration_s)"/>
     <param name="wait_for_imu_subscribers" value="$(var wait_for_imu_subscribers)"/>
+    <param name="open_loop" value="$(var open_loop)"/>
   </node>
-  <node pkg="swift_control" exec="lqr_controller" name="lqr_controller" namespace="$(var namespace)" output="screen">
+  <node pkg="swift_control" exec="lqr_controller" name="lqr_controller" namespace="$(var namespace)" output="screen" unless="$(var open_loop)">
     <param name="design" value="$(var design)"/>
     <param name="control_rate_hz" value="$(var control_rate_hz)"/>
     <param name="use_sim_time" value="true"/>

@@ -97,8 +97,10 @@ class Simulator(Node):
         noise_std = list(p('imu_noise_std', list(SMALL_UAV_NOISE_STD)))
         seed = p('seed', 0)
         self.command_timeout_s = p('command_timeout_s', 0.5)
-        self.wait_for_command = p('wait_for_command', True)
-        self.lockstep = p('lockstep', True)
+        # open loop: no controller; the surfaces hold trim plus the pilot's excitation
+        self.open_loop = p('open_loop', False)
+        self.wait_for_command = p('wait_for_command', True) and not self.open_loop
+        self.lockstep = p('lockstep', True) and not self.open_loop
         self.lockstep_timeout_s = p('lockstep_timeout_s', 5.0)
         self.min_imu_subscribers = p('wait_for_imu_subscribers', 0)
         control_rate_hz = p('control_rate_hz', CONTROL_RATE_HZ)
@@ -160,6 +162,7 @@ class Simulator(Node):
             f'SWIFT at {airspeed:g} m/s, IMU {imu_hz:g} Hz, physics {physics_hz:g} Hz, '
             f'real-time factor {self.rtf:g}, turbulence {turbulence}, seed {seed}'
             + ('; waiting for the first command' if self.wait_for_command else '')
+            + ('; open loop (trim and the excitation, no commands)' if self.open_loop else '')
         )
 
     # --- inputs -----------------------------------------------------------------------
@@ -271,9 +274,10 @@ class Simulator(Node):
 
     def _step(self) -> None:
         fl = self.flight
-        if not self.lockstep:
+        if not self.lockstep and not self.open_loop:
             self._set_holding(fl.t_s - self.command_t_s > self.command_timeout_s)
-        s = fl.step(None if self.holding_trim or self.command is None else self.command)
+        hold = self.open_loop or self.holding_trim or self.command is None
+        s = fl.step(None if hold else self.command)
         self.clock_pub.publish(cv.clock(s.t_s))
         self.imu_pub.publish(cv.imu_msg(s.t_s, s.imu, self.frame_id))
         self.state_pub.publish(cv.joint_state(s.t_s, s.actual))
