@@ -257,7 +257,7 @@ def flight_folders(path: str | Path) -> list[Path]:
 
 
 def _is_flight(p: Path) -> bool:
-    return (p / 'metadata.yaml').exists() or any(p.glob('*-mavros-imu-data_raw.csv'))
+    return (p / 'metadata.yaml').exists() or any(p.glob(f'{p.name}-*.csv'))
 
 
 def load_flight(path: str | Path) -> AlfaFlight:

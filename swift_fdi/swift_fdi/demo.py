@@ -226,7 +226,8 @@ def plot_demo(bag: Path, obs: GraphObserver, cfg: DemoConfig, path: Path) -> Pat
     axes[2].set_ylim(-0.05, 1.05)
     axes[2].set_ylabel('isolator')
     axes[2].set_xlabel('sim time, s')
-    axes[2].legend(loc='upper left')
+    if iso:
+        axes[2].legend(loc='upper left')
     for ax in axes:
         ax.axvline(cfg.fault_time_s, color='r', lw=1.0)
         ax.grid(alpha=0.3)

@@ -54,8 +54,10 @@ def make_sample_bags(out: Path, alfa: Path | None = None, log=print) -> dict:
             log(f'{bag} exists: kept (remove it to record it again)')
             continue
         log(f'recording {bag} ...')
+        # open loop: no controller, so no commands to record (nor to wait for)
+        topics = [t for t in SAMPLE_TOPICS if not (cfg.open_loop and t == ACTUATOR_COMMAND_TOPIC)]
         with tempfile.TemporaryDirectory() as work:
-            summary = run_demo(cfg, Path(work), bag, log=lambda _: None, topics=SAMPLE_TOPICS)
+            summary = run_demo(cfg, Path(work), bag, log=lambda _: None, topics=topics)
         index[name] = {
             'config': summary['config'],
             'monitors': summary['monitors'],
