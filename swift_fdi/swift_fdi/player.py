@@ -97,34 +97,45 @@ class BagPlayer(Node):
                 raise RuntimeError(f'no subscriber on {", ".join(topics)} after {timeout_s:g} s')
             time.sleep(0.02)
 
-    def _clock(self, t_ns: int) -> None:
+    def _publish_clock(self, t_ns: int) -> None:
         if self.clock_pub is not None:
             self.clock_pub.publish(cv.clock(t_ns * 1e-9))
+
+    def _messages(self):
+        """The bag's messages in time order; a damaged file is a BagError, not a traceback."""
+        it = self.reader.messages(connections=self.connections)
+        while True:
+            try:
+                item = next(it)
+            except StopIteration:
+                return
+            except Exception as exc:  # rosbags raises several kinds for a damaged file
+                raise BagError(
+                    f'{self.bag}: damaged after {self.published} messages: {exc}'
+                ) from None
+            yield item
 
     def play(self, should_stop: Callable[[], bool] = lambda: False) -> int:
         """Publish the bag in time order; the number of messages published."""
         wall0 = t0 = None
         period = 1.0 / CLOCK_HZ
         last_clock = None
-        try:
-            for conn, t_ns, raw in self.reader.messages(connections=self.connections):
-                if should_stop():
-                    break
-                if t0 is None:
-                    wall0, t0 = time.monotonic(), t_ns
-                due = wall0 + (t_ns - t0) * 1e-9 / self.rate
-                while (wait := due - time.monotonic()) > 0:
-                    time.sleep(min(wait, period))
-                    if last_clock is not None and wait > period:  # keep time going in gaps
-                        now_ns = t0 + int((time.monotonic() - wall0) * self.rate * 1e9)
-                        self._clock(min(now_ns, t_ns))
-                if t_ns != last_clock:
-                    self._clock(t_ns)
-                    last_clock = t_ns
-                self.publishers_by_topic[conn.topic].publish(bytes(raw))
-                self.published += 1
-        except Exception as exc:  # rosbags raises several kinds for a damaged file
-            raise BagError(f'{self.bag}: damaged after {self.published} messages: {exc}') from None
+        for conn, t_ns, raw in self._messages():
+            if should_stop():
+                break
+            if t0 is None:
+                wall0, t0 = time.monotonic(), t_ns
+            due = wall0 + (t_ns - t0) * 1e-9 / self.rate
+            while (wait := due - time.monotonic()) > 0:
+                time.sleep(min(wait, period))
+                if last_clock is not None and wait > period:  # keep time going in gaps
+                    now_ns = t0 + int((time.monotonic() - wall0) * self.rate * 1e9)
+                    self._publish_clock(min(now_ns, t_ns))
+            if t_ns != last_clock:
+                self._publish_clock(t_ns)
+                last_clock = t_ns
+            self.publishers_by_topic[conn.topic].publish(bytes(raw))
+            self.published += 1
         return self.published
 
     def destroy_node(self) -> None:

@@ -90,11 +90,11 @@ def bag_qos(profile: QoSProfile) -> Qos:
 def rclpy_qos(qos: Qos) -> QoSProfile:
     """A bag's offered-QoS record as an rclpy profile (for playing it back)."""
     return QoSProfile(
-        history=int(qos.history),
+        history=qos.history.value,
         depth=max(int(qos.depth), 1),
-        reliability=int(qos.reliability),
-        durability=int(qos.durability),
-        liveliness=int(qos.liveliness),
+        reliability=qos.reliability.value,
+        durability=qos.durability.value,
+        liveliness=qos.liveliness.value,
     )
 
 

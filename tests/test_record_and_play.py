@@ -1,0 +1,162 @@
+"""The recorder and the player as users run them: separate processes over DDS.
+
+``swift-fdi record`` killed mid-flight leaves every closed piece readable; ``swift-fdi play``
+feeds a recorded flight to the live monitor nodes, which reach the offline replay's decisions.
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from rclpy.node import Node
+from rosbags.highlevel import AnyReader
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu
+from swift_fdi.graph import GraphObserver, LaunchedGraph, fdi_launch_file
+from swift_fdi.monitor import STALE
+from swift_fdi.replay import replay_bag
+from swift_msgs_py.bags import TYPESTORE
+from swift_msgs_py.names import (
+    CLOCK_TOPIC,
+    DETECTOR_DIAG,
+    DIAG_ISOLATION,
+    IMU_FILTERED_TOPIC,
+    IMU_TOPIC,
+)
+from swift_msgs_py.qos import CLOCK_QOS, SENSOR_QOS
+
+from swift_msgs_py import conversions as cv
+
+pytestmark = pytest.mark.slow
+BIN = Path(sys.executable).parent
+BAGS = Path(__file__).resolve().parents[1] / 'bags'
+_DOMAINS = itertools.count(110 + os.getpid() % 40 * 2)
+
+
+class Context:
+    """An rclpy context in a domain of its own, and that domain's environment."""
+
+    def __init__(self) -> None:
+        self.domain = next(_DOMAINS)
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=self.domain)
+        self.env = {**os.environ, 'ROS_DOMAIN_ID': str(self.domain)}
+
+    def close(self) -> None:
+        rclpy.try_shutdown(context=self.context)
+
+
+@pytest.mark.parametrize('sig', [signal.SIGKILL, signal.SIGTERM])
+def test_recorder_killed_mid_flight_leaves_its_closed_pieces(tmp_path, sig):
+    ctx = Context()
+    bag = tmp_path / 'flight'
+    rec = subprocess.Popen(
+        [str(BIN / 'swift-fdi'), 'record', str(bag), '--topics', IMU_TOPIC, CLOCK_TOPIC,
+         '--split-duration', '1', '--use-sim-time'],
+        env=ctx.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+    )  # fmt: skip
+    node = Node('test_imu_source', context=ctx.context)
+    imu_pub = node.create_publisher(Imu, IMU_TOPIC, SENSOR_QOS)
+    clock_pub = node.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
+    try:
+        deadline = time.monotonic() + 30
+        while imu_pub.get_subscription_count() < 1 or clock_pub.get_subscription_count() < 1:
+            assert time.monotonic() < deadline and rec.poll() is None, 'recorder did not subscribe'
+            time.sleep(0.05)
+        time.sleep(0.5)
+        sent = []
+        for i in range(600):  # 12 s of sim time in about 3 s
+            t = i * 0.02
+            clock_pub.publish(cv.clock(t))
+            imu_pub.publish(cv.imu_msg(t, np.array([0.5, 0.0, -9.8, 0.01 * i, 0.0, 0.0])))
+            sent.append(t)
+            time.sleep(0.005)
+        time.sleep(1.0)  # let the recorder take the last messages
+        rec.send_signal(sig)
+        rec.wait(timeout=20)
+    finally:
+        node.destroy_node()
+        ctx.close()
+        if rec.poll() is None:
+            rec.kill()
+    log = rec.stdout.read()
+    with AnyReader([bag], default_typestore=TYPESTORE) as r:
+        conns = [c for c in r.connections if c.topic == IMU_TOPIC]
+        stamps = [
+            round(cv.from_stamp(r.deserialize(raw, c.msgtype).header.stamp), 6)
+            for c, _, raw in r.messages(connections=conns)
+        ]
+        listed, total = r.message_count, sum(1 for _ in r.messages())
+    assert stamps == sorted(stamps) and set(stamps) <= {round(t, 6) for t in sent}
+    pieces = sorted(bag.glob('*.mcap'))
+    if sig == signal.SIGKILL:
+        assert rec.returncode == -signal.SIGKILL
+        # the open piece is lost (at most a second of sim time), every closed one is there
+        assert len(pieces) >= 8 and (bag / '.open').exists(), (pieces, log)
+        assert len(stamps) >= 0.95 * 550 and stamps[-1] >= 10.0, (len(stamps), log)
+    else:
+        assert rec.returncode == 0, log
+        assert not (bag / '.open').exists() and len(pieces) >= 11
+        assert len(stamps) >= 0.95 * len(sent) and stamps[-1] >= 11.9, (len(stamps), log)
+    assert listed == total  # metadata.yaml counts what the listed pieces hold
+
+
+def test_played_bag_drives_the_live_monitors_to_the_offline_decisions(tmp_path):
+    """``swift-fdi play`` of a recorded SIL flight into fdi.launch.xml (use_sim_time): the
+    nodes change level at the sample times the offline replay does."""
+    bag = BAGS / 'sil_elevator_loe50_closed_loop'
+    ctx = Context()
+    observer = GraphObserver(context=ctx.context, name='test_play_observer')
+    graph = LaunchedGraph(fdi_launch_file(), {}, log_path=tmp_path / 'graph.log', env=ctx.env)
+    graph.start()
+    player = None
+    try:
+        ok = observer.spin_until(
+            lambda: (
+                observer.count_subscribers(IMU_TOPIC) >= 1
+                and observer.count_subscribers(IMU_FILTERED_TOPIC) >= 3
+                and observer.count_publishers(IMU_FILTERED_TOPIC) >= 1
+            ),
+            60,
+        )
+        assert ok, graph.log()[-3000:]
+        observer.spin_for(2.0)  # the nodes find each other as the observer found them
+        player = subprocess.Popen(
+            [str(BIN / 'swift-fdi'), 'play', str(bag), '--topics', IMU_TOPIC, '--rate', '6',
+             '--wait-for-subscribers', IMU_TOPIC],
+            env=ctx.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        )  # fmt: skip
+        done = observer.spin_until(lambda: player.poll() is not None, 120)
+        assert done and player.returncode == 0, player.stdout.read()
+        observer.spin_for(2.0)
+    finally:
+        if player is not None and player.poll() is None:
+            player.kill()
+        observer.destroy_node()
+        ctx.close()
+        assert graph.stop() == 0, graph.log()[-3000:]
+    rp = replay_bag(bag, IMU_TOPIC)
+    for surface, name in DETECTOR_DIAG.items():
+        live, missed, index = [], set(), {round(t, 6): i for i, t in enumerate(rp.t_s)}
+        for rec in observer.statuses[name]:
+            if not live or live[-1][1] != rec.level:
+                live.append((round(rec.t_s, 6), rec.level))
+                if rec.level != STALE:  # published on the sample that changed it
+                    missed.add(index[round(rec.t_s, 6)] + 1 - int(rec.values['samples']))
+        # the first samples may go before discovery completes between filter and detector;
+        # after that, none is lost: the same number missing at every change
+        assert len(missed) == 1 and missed <= set(range(6)), (surface, missed)
+        lv = rp.result.level[surface]
+        offline = [(round(rp.t_s[i], 6), int(lv[i])) for i in np.flatnonzero(np.diff(lv)) + 1]
+        assert [c for c in live if c[1] != STALE][1:] == offline, surface
+    iso = observer.statuses[DIAG_ISOLATION][-1]
+    assert iso.values['isolated_surface'] == rp.result.isolator.surface == 'elevator'
