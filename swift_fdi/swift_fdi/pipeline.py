@@ -21,7 +21,7 @@ import math
 import numpy as np
 from swift_msgs_py.names import DETECTOR_DIAG, DIAG_ISOLATION, HARDWARE_IDS
 
-from swift_fdi.features import MONITOR_WINDOW, RESET_AFTER_S, StreamFilter
+from swift_fdi.features import MONITOR_WINDOW, RESET_AFTER_S, stream_filter_batch
 from swift_fdi.monitor import (
     ERROR,
     PERSISTENCE,
@@ -73,10 +73,12 @@ class _Publisher:
         self.last_s = -math.inf
         self.events = events
 
-    def __call__(self, t_s: float, status: Status, changed: bool) -> None:
-        if changed or not 0.0 <= t_s - self.last_s < self.period_s:
-            self.events.append(StatusEvent(t_s, self.name, self.hardware_id, status))
-            self.last_s = t_s
+    def due(self, t_s: float) -> bool:
+        return not 0.0 <= t_s - self.last_s < self.period_s
+
+    def __call__(self, t_s: float, status: Status) -> None:
+        self.events.append(StatusEvent(t_s, self.name, self.hardware_id, status))
+        self.last_s = t_s
 
 
 def run_offline(
@@ -103,21 +105,16 @@ def run_offline(
         raise ValueError(f'no detector for {unknown}; surfaces are {list(DETECTOR_DIAG)}')
 
     # the imu_filter node: drop what is not finite, restart after gaps
-    stream = StreamFilter(window, reset_after_s)
     kept = np.isfinite(imu_frd).all(axis=1)
+    idx = np.flatnonzero(kept)
     filtered = np.full((n, 6), np.nan)
-    for i in np.flatnonzero(kept):
-        filtered[i] = stream.update(t_s[i], imu_frd[i])
-
-    p_fault = {s: np.full(n, np.nan) for s in detectors}
-    for s, loaded in detectors.items():
-        p_fault[s][kept] = loaded.posterior.p1_batch(filtered[kept])
-    p_iso = np.full(n, np.nan)
-    p_iso[kept] = isolator.posterior.p1_batch(filtered[kept])
+    filtered[idx], resets = stream_filter_batch(t_s[idx], imu_frd[idx], window, reset_after_s)
+    times = t_s[idx].tolist()
 
     events: list[StatusEvent] = []
-    mons = {
-        s: DetectorMonitor(
+    p_fault, level, mons = {}, {}, {}
+    for s, loaded in detectors.items():  # each detector node on its own
+        mon = DetectorMonitor(
             loaded.posterior.p1,
             loaded.artifact_id,
             float(loaded.manifest['sample_rate_hz']),
@@ -125,33 +122,43 @@ def run_offline(
             persistence,
             stale_after_s,
         )
-        for s, loaded in detectors.items()
-    }
-    pubs = {
-        s: _Publisher(DETECTOR_DIAG[s], HARDWARE_IDS[s], status_period_s, events) for s in mons
-    }
+        pub = _Publisher(DETECTOR_DIAG[s], HARDWARE_IDS[s], status_period_s, events)
+        p_fault[s] = np.full(n, np.nan)
+        p_fault[s][idx] = loaded.posterior.p1_batch(filtered[idx])
+        levels, last_t = [], None
+        for t, p in zip(times, p_fault[s][idx].tolist(), strict=True):
+            if last_t is not None and t - last_t > stale_after_s and mon.check_stale(t):
+                pub(last_t + stale_after_s, mon.status())
+            if mon.update_posterior(t, p) or pub.due(t):
+                pub(t, mon.status())
+            levels.append(mon.level)
+            last_t = t
+        level[s] = np.full(n, -1, dtype=int)
+        level[s][idx] = levels
+        mons[s] = mon
+
+    # the isolator, with the detectors' levels before each sample (see the module docstring)
     iso = IsolatorMonitor(isolator.posterior.p1, isolator.artifact_id)
     iso_pub = _Publisher(DIAG_ISOLATION, HARDWARE_IDS['isolator'], status_period_s, events)
-    level = {s: np.full(n, -1, dtype=int) for s in [*mons, 'isolation']}
-    p_aileron = np.full(n, np.nan)
-    last_t = None
-    for i in np.flatnonzero(kept):
-        t = float(t_s[i])
-        for s, mon in mons.items():
-            if last_t is not None and t - last_t > stale_after_s and mon.check_stale(t):
-                pubs[s](last_t + stale_after_s, mon.status(), True)
-        if iso.update_posterior(t, p_iso[i]):  # with the detectors' levels before this sample
-            iso_pub(t, iso.status(), True)
-        for s, mon in mons.items():
-            changed = mon.update_posterior(t, p_fault[s][i])
-            pubs[s](t, mon.status(), changed)
-            level[s][i] = mon.level
-        in_alarm = tuple(sorted(s for s, mon in mons.items() if mon.level == ERROR))
-        changed = in_alarm != iso.active and iso.set_detectors(in_alarm)
-        iso_pub(t, iso.status(), changed)
-        level['isolation'][i] = iso.level
-        p_aileron[i] = iso.p_aileron if iso.active else np.nan
-        last_t = t
-    return OfflineResult(
-        t_s, kept, filtered, p_fault, level, p_aileron, mons, iso, stream.resets, events
-    )
+    names = sorted(mons)
+    alarm = np.column_stack([level[s][idx] == ERROR for s in names])
+    before = np.vstack([np.zeros((1, len(names)), dtype=bool), alarm[:-1]])
+    p_iso = np.full(len(idx), np.nan)
+    if before.any():
+        rows = before.any(axis=1)
+        p_iso[rows] = isolator.posterior.p1_batch(filtered[idx[rows]])
+    iso_level, p_aileron = [], []
+    for j, t in enumerate(times):
+        if iso.update_posterior(t, p_iso[j]) or iso_pub.due(t):
+            iso_pub(t, iso.status())
+        in_alarm = tuple(s for s, on in zip(names, alarm[j], strict=True) if on)
+        if in_alarm != iso.active and iso.set_detectors(in_alarm):
+            iso_pub(t, iso.status())
+        iso_level.append(iso.level)
+        p_aileron.append(iso.p_aileron if iso.active else math.nan)
+    level['isolation'] = np.full(n, -1, dtype=int)
+    level['isolation'][idx] = iso_level
+    p_ail = np.full(n, np.nan)
+    p_ail[idx] = p_aileron
+    events.sort(key=lambda e: e.t_s)  # stable: at one time, detectors before the isolator
+    return OfflineResult(t_s, kept, filtered, p_fault, level, p_ail, mons, iso, resets, events)

@@ -142,10 +142,14 @@ class FastPosterior:
         out = np.empty(len(X))
         for i in range(0, len(X), chunk):
             z = (X[i : i + chunk] - self.mean) / self.scale
-            d2 = np.maximum(
-                sv2[None, :] - 2.0 * (z @ sv.T) + np.einsum('ij,ij->i', z, z)[:, None], 0.0
-            )
-            f = self.intercept + np.exp(-self.gamma * d2) @ self.dual_coef
+            k = z @ sv.T  # becomes the kernel in place: -gamma * |sv - z|^2, then exp
+            k *= -2.0
+            k += sv2
+            k += np.einsum('ij,ij->i', z, z)[:, None]
+            np.maximum(k, 0.0, out=k)
+            k *= -self.gamma
+            np.exp(k, out=k)
+            f = self.intercept + k @ self.dual_coef
             out[i : i + chunk] = 1.0 / (1.0 + np.exp(self.platt_a * f + self.platt_b))
         return out
 
