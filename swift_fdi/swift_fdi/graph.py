@@ -107,6 +107,10 @@ class LaunchedGraph:
         self.stop()
 
 
+#: An inject_fault request unanswered for this long (wall s) is sent again.
+RESEND_AFTER_S = 2.0
+
+
 @dataclass
 class StatusRecord:
     """One DiagnosticStatus as received: sim time of its array, level, message, values."""
@@ -219,10 +223,19 @@ class GraphObserver(Node):
             req.parameters = inj.to_parameters(
                 surface, loss_of_effectiveness, start_time_s, kind, value
             )
-        future = self.inject_client.call_async(req)
-        if not self.spin_until(future.done, timeout_s):
-            raise TimeoutError(f'{INJECT_FAULT_SERVICE} did not answer in {timeout_s:g} s')
-        return [(r.successful, r.reason) for r in future.result().results]
+        # wait_for_service says the server exists, not that it has matched this client's
+        # reply reader yet: on a loaded machine the first answer can be lost to that DDS
+        # discovery race, so an unanswered request is sent again (applied twice, the same
+        # fault results; without a start time it starts at the later request's time)
+        deadline = time.monotonic() + timeout_s
+        while True:
+            future = self.inject_client.call_async(req)
+            left = deadline - time.monotonic()
+            if self.spin_until(future.done, min(RESEND_AFTER_S, max(left, 0.0))):
+                return [(r.successful, r.reason) for r in future.result().results]
+            self.inject_client.remove_pending_request(future)
+            if time.monotonic() >= deadline:
+                raise TimeoutError(f'{INJECT_FAULT_SERVICE} did not answer in {timeout_s:g} s')
 
 
 def decode(msgtype: str, data: bytes):
