@@ -98,6 +98,7 @@ def test_pure_cores_do_not_import_rclpy():
         'import sys\n'
         'import swift_sim.flight, swift_sim.batch, swift_control.lqr, swift_fdi.cli\n'
         'import swift_msgs_py.frames, swift_msgs_py.names, swift_fdi.monitor, swift_sim.stepper\n'
+        'import swift_fdi.pipeline, swift_fdi.features, swift_fdi.alfa\n'
         "print('rclpy' in sys.modules)\n"
     )
     r = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, check=True)

@@ -11,7 +11,8 @@ per topic the receipt times, header stamps and named columns in SI units (the CS
 become radians). :func:`write_bag` writes it as rosbag2 with ROS 2 standard messages only,
 so a stock ROS 2 install plays it (no custom interfaces; ALFA's own mavros types have no
 ROS 2 counterpart); the mapping is :data:`TOPICS`. A malformed or incomplete CSV is refused
-with the file and line named.
+with the file and line named. Reading CSVs needs no ROS (the bag functions import rosbags'
+side when called).
 """
 
 from __future__ import annotations
@@ -22,7 +23,6 @@ import math
 from pathlib import Path
 
 import numpy as np
-from swift_msgs_py.bags import TYPESTORE, BagWriter, TopicSpec
 from swift_msgs_py.frames import BODY_FRAME_FLU, imu_flu_to_frd
 
 CITATION = (
@@ -269,6 +269,8 @@ def load_flight(path: str | Path) -> AlfaFlight:
 # --- rosbag2 -----------------------------------------------------------------------------
 def _messages(topic: AlfaTopic):
     """(t_ns, message) of one topic, built with the rosbags Kilted types."""
+    from swift_msgs_py.bags import TYPESTORE
+
     T = TYPESTORE.types
     fmt = TOPICS[topic.name]
     Time, Header = T['builtin_interfaces/msg/Time'], T['std_msgs/msg/Header']
@@ -309,6 +311,8 @@ def write_bag(
 ) -> Path:
     """The flight as a rosbag2 folder ``out`` (log time = the CSVs' receipt times; files
     named after ``name``, default the folder)."""
+    from swift_msgs_py.bags import TYPESTORE, BagWriter, TopicSpec
+
     out = Path(out)
     specs = {name: TopicSpec(TOPICS[name].msgtype) for name in flight.topics}
     stream = sorted(
