@@ -243,14 +243,17 @@ def read_csv_flight(folder: str | Path) -> AlfaFlight:
     return AlfaFlight(folder.name, folder, topics, skipped)
 
 
-def flight_folders(path: str | Path) -> list[Path]:
-    """``path`` if it is a flight folder (CSV or bag), else the flight folders in it."""
+def flight_folders(path: str | Path, alfa_only: bool = False) -> list[Path]:
+    """``path`` if it is a flight folder (CSV or bag), else the flight folders in it;
+    ``alfa_only`` leaves out bags that are not converted ALFA flights (a SIL recording)."""
     path = Path(path)
     if not path.is_dir():
         raise AlfaError(f'{path}: no such folder')
     if _is_flight(path):
         return [path]
     found = sorted(p for p in path.iterdir() if p.is_dir() and _is_flight(p))
+    if alfa_only:
+        found = [p for p in found if _is_alfa(p)]
     if not found:
         raise AlfaError(f'{path}: neither an ALFA flight folder nor a folder of them')
     return found
@@ -258,6 +261,11 @@ def flight_folders(path: str | Path) -> list[Path]:
 
 def _is_flight(p: Path) -> bool:
     return (p / 'metadata.yaml').exists() or any(p.glob(f'{p.name}-*.csv'))
+
+
+def _is_alfa(p: Path) -> bool:
+    meta = p / 'metadata.yaml'
+    return not meta.exists() or IMU_RAW_TOPIC in meta.read_text()
 
 
 def load_flight(path: str | Path) -> AlfaFlight:

@@ -127,6 +127,13 @@ def _build_parser() -> argparse.ArgumentParser:
     imp.add_argument('--out', required=True, help='folder for the bags (one per flight)')
     imp.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
 
+    ae = sub.add_parser(
+        'alfa-eval', help='the control-response monitor on ALFA flights, leave one flight out'
+    )
+    ae.add_argument('path', help='ALFA flights: CSV folders or converted bags (or one flight)')
+    ae.add_argument('--out', default='alfa_eval_out', help='report, JSON and plots')
+    ae.add_argument('--no-baseline', action='store_true', help="skip the paper's SVM row")
+
     samples = sub.add_parser(
         'sample-bags', help='record the SIL sample bags (and convert ALFA flights) into a folder'
     )
@@ -434,6 +441,22 @@ def _import_alfa(args: argparse.Namespace) -> int:
     return 0
 
 
+def _alfa_eval(args: argparse.Namespace) -> int:
+    from swift_fdi.alfa import flight_folders, load_flight
+    from swift_fdi.alfa_eval import evaluate, svm_baseline, write_report
+
+    report, results = evaluate(args.path)
+    baseline = None
+    if not args.no_baseline:
+        flights = [load_flight(p) for p in flight_folders(args.path, alfa_only=True)]
+        baseline = svm_baseline(flights)
+    paths = write_report(report, results, baseline, Path(args.out))
+    print(paths['markdown'].read_text().split('\n\nHeadline')[0])
+    for kind, path in paths.items():
+        print(f'{kind}: {path}')
+    return 0
+
+
 def _sample_bags(args: argparse.Namespace) -> int:
     from swift_fdi.sample_bags import make_sample_bags
 
@@ -486,6 +509,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _import_alfa(args)
         if args.command == 'sample-bags':
             return _sample_bags(args)
+        if args.command == 'alfa-eval':
+            return _alfa_eval(args)
     except (ValueError, RuntimeError, OSError) as exc:
         print(f'swift-fdi {args.command}: error: {exc}', file=sys.stderr)
         return 2

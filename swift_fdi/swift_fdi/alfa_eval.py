@@ -1,0 +1,478 @@
+"""``swift-fdi alfa-eval``: the control-response monitor on real ALFA flights, scored as the
+published detector was (Keipour, Mousaei, Scherer, ICRA 2019, arXiv:1907.00511).
+
+Leave one flight out: for each flight, the monitor's scales, thresholds and hyperparameters
+are chosen on the other flights only, then it runs over the held-out flight sample by sample
+(:class:`swift_fdi.residual.ResponseMonitor`, the class the node runs). A fault flight is
+correct when the first alarm comes after the onset; a fault-free flight when it raises none.
+Surface failures (elevator, aileron, rudder) and fault-free flights make the headline figures,
+as in the anchor; engine failures are scored as their own group.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import itertools
+import math
+from pathlib import Path
+
+import numpy as np
+
+from swift_fdi.alfa import CITATION, AlfaFlight, flight_folders, load_flight
+from swift_fdi.residual import (
+    ResponseChannel,
+    ResponseMonitor,
+    ResponseParams,
+    cusum,
+    first_alarm,
+    normalised_errors,
+)
+
+#: The anchor's figures (ICRA 2019, 22 flights): accuracy, precision = recall, delays (s).
+ANCHOR = {'accuracy': 0.8636, 'precision': 0.8823, 'recall': 0.8823, 'mean_delay_s': 2.02,
+          'max_delay_s': 5.6}  # fmt: skip
+#: The grid the monitor works on (the autopilot's nav_info topics come at about 20 Hz, their
+#: measured values change at about 5 Hz).
+RATE_HZ = 10.0
+#: Command/response pairs of the ALFA autopilot (ArduPlane's nav_info), ARX orders at 10 Hz.
+CHANNELS = [
+    ResponseChannel('roll', na=2, nb=2, delay=1),
+    ResponseChannel('pitch', na=2, nb=2, delay=1),
+    ResponseChannel('yaw', na=2, nb=2, delay=1),
+]
+SURFACE_KINDS = ('elevator', 'aileron', 'rudder')
+#: Hyperparameters searched on the training flights: RLS forgetting, simulation horizon
+#: (samples), CUSUM drift, persistence (samples).
+GRID = {
+    'forgetting': (0.99, 0.995),
+    'horizon': (10, 20),
+    'drift': (2.0, 3.0, 4.0),
+    'persistence': (1, 3),
+}
+#: The first seconds only train the models; the error scale is a running RMS over this long.
+WARMUP_S = 30.0
+SCALE_WINDOW_S = 30.0
+#: Margins over the largest fault-free training score that a threshold may take (see fit).
+MARGINS = (1.0, 1.1, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0)
+
+
+@dataclass
+class FlightSignals:
+    """One flight on the uniform grid: time since the first message (s), (command, response)
+    per channel (NaN where a stream is missing or its sensor dead), the failure."""
+
+    name: str
+    t_s: np.ndarray
+    pairs: dict[str, tuple[np.ndarray, np.ndarray]]
+    kind: str  # 'none' or the failure kind
+    onset_s: float | None
+
+
+def _zoh(t_src: np.ndarray, v: np.ndarray, grid: np.ndarray) -> np.ndarray:
+    """The latest value at or before each grid time (causal), NaN before the first."""
+    i = np.searchsorted(t_src, grid, side='right') - 1
+    out = np.where(i >= 0, v[np.clip(i, 0, None)], np.nan)
+    return out
+
+
+def flight_signals(flight: AlfaFlight) -> FlightSignals:
+    """The command/response pairs of ``flight`` on the :data:`RATE_HZ` grid."""
+    t0 = flight.start_s
+    ref = flight.topics.get('/mavros/nav_info/roll') or flight.topics['/mavros/imu/data_raw']
+    end = ref.t_ns[-1] * 1e-9 - t0
+    grid = np.arange(0.0, end, 1.0 / RATE_HZ)
+    pairs = {}
+    for ch in CHANNELS:
+        topic = flight.topics.get(f'/mavros/nav_info/{ch.name}')
+        if topic is None:
+            pairs[ch.name] = (np.full(len(grid), np.nan),) * 2
+            continue
+        unit = 'mps' if ch.name == 'airspeed' else 'rad'
+        t = topic.t_ns * 1e-9 - t0
+        u, y = topic.columns[f'commanded_{unit}'], topic.columns[f'measured_{unit}']
+        if ch.name == 'yaw':  # continuous heading: the command relative to the measurement
+            y = np.unwrap(y)
+            u = y + (u - y + np.pi) % (2 * np.pi) - np.pi
+        if np.ptp(y) < 1e-6:  # a dead sensor (ALFA's airspeed reads 0 in most flights)
+            y = np.full(len(y), np.nan)
+        pairs[ch.name] = (_zoh(t, u, grid), _zoh(t, y, grid))
+    failures = flight.failures
+    kind = next(iter(failures), 'none')
+    onset = failures[kind] - t0 if failures else None
+    return FlightSignals(flight.name, grid, pairs, kind, onset)
+
+
+@dataclass
+class Prepared:
+    """A flight's CUSUM scores for every grid point: they do not depend on the training
+    flights, so leave-one-out computes them once."""
+
+    signals: FlightSignals
+    scores: dict[tuple[float, int, float], dict[str, np.ndarray]] = field(default_factory=dict)
+
+    @property
+    def fault_free(self) -> np.ndarray:
+        """Grid samples before the onset (all of a fault-free flight)."""
+        s = self.signals
+        return np.ones(len(s.t_s), bool) if s.onset_s is None else s.t_s < s.onset_s
+
+    def peak(self, key: tuple, persistence: int) -> dict[str, float]:
+        """Per channel, the largest score held for ``persistence`` samples while fault-free."""
+        out = {}
+        for n, score in self.scores[key].items():
+            free = score[self.fault_free]
+            if len(free) >= persistence:
+                held = np.lib.stride_tricks.sliding_window_view(free, persistence).min(axis=1)
+                out[n] = float(held.max())
+            else:
+                out[n] = 0.0
+        return out
+
+
+def prepare(signals: FlightSignals) -> Prepared:
+    prep = Prepared(signals)
+    warm = int(WARMUP_S * RATE_HZ)
+    for lam, horizon in itertools.product(GRID['forgetting'], GRID['horizon']):
+        z = {}
+        for ch in CHANNELS:
+            u, y = signals.pairs[ch.name]
+            z[ch.name] = normalised_errors(ch, u, y, lam, horizon, int(SCALE_WINDOW_S * RATE_HZ))
+            z[ch.name][:warm] = np.nan
+        for drift in GRID['drift']:
+            prep.scores[(lam, horizon, drift)] = {n: cusum(v, drift) for n, v in z.items()}
+    return prep
+
+
+def fit(train: list[Prepared]) -> ResponseParams:
+    """Thresholds and hyperparameters from training flights only.
+
+    For each grid point, a channel's threshold is ``margin`` times the largest score any
+    training flight held while fault-free (plus a floor of 1), with the smallest ``margin``
+    of :data:`MARGINS` at which leaving each training flight out of that maximum would not
+    have made it raise a false alarm (flights differ: the margin is what the training
+    flights say the next flight may need). The grid point detecting most training surface
+    faults after their onset, then with the least mean delay, wins.
+    """
+    best = None
+    names = [c.name for c in CHANNELS]
+    for key, persistence in itertools.product(train[0].scores, GRID['persistence']):
+        peaks = np.array([[p.peak(key, persistence)[n] for n in names] for p in train])
+        margin = MARGINS[-1]
+        for m in MARGINS:
+            ok = True
+            for j in range(len(train)):
+                others = np.delete(peaks, j, axis=0).max(axis=0)
+                if (peaks[j] > m * others + 1.0).any():
+                    ok = False
+                    break
+            if ok:
+                margin = m
+                break
+        threshold = dict(zip(names, (margin * peaks.max(axis=0) + 1.0).tolist(), strict=True))
+        found, delays = 0, []
+        for p in train:
+            if p.signals.kind not in SURFACE_KINDS:
+                continue
+            k = first_alarm(p.scores[key], threshold, persistence)
+            if k is not None and p.signals.t_s[k] >= p.signals.onset_s:
+                found += 1
+                delays.append(p.signals.t_s[k] - p.signals.onset_s)
+        rank = (found, -np.mean(delays) if delays else -math.inf)
+        if best is None or rank > best[0]:
+            lam, horizon, drift = key
+            params = ResponseParams(
+                threshold, drift, persistence, int(WARMUP_S * RATE_HZ), lam, horizon,
+                int(SCALE_WINDOW_S * RATE_HZ),
+            )  # fmt: skip
+            best = (rank, params)
+    return best[1]
+
+
+@dataclass
+class FlightResult:
+    name: str
+    kind: str
+    onset_s: float | None
+    first_alarm_s: float | None
+    false_alarms: int  # alarm episodes before the onset (the whole flight if fault-free)
+    fault_free_s: float
+    correct: bool
+    scores: dict[str, np.ndarray]
+    t_s: np.ndarray
+    params: ResponseParams | None
+    signals: FlightSignals | None = None
+
+    @property
+    def delay_s(self) -> float | None:
+        if self.onset_s is None or self.first_alarm_s is None:
+            return None
+        return self.first_alarm_s - self.onset_s if self.first_alarm_s >= self.onset_s else None
+
+
+def run_flight(signals: FlightSignals, params: ResponseParams) -> FlightResult:
+    """The monitor over a held-out flight, sample by sample, as the node runs it."""
+    mon = ResponseMonitor(CHANNELS, params)
+    scores = {c.name: np.zeros(len(signals.t_s)) for c in CHANNELS}
+    episodes_before, was = 0, False
+    for k, t in enumerate(signals.t_s.tolist()):
+        mon.update(t, {n: (u[k], y[k]) for n, (u, y) in signals.pairs.items()})
+        for n in scores:
+            scores[n][k] = mon.score[n] / params.threshold[n]
+        if mon.alarm and not was and (signals.onset_s is None or t < signals.onset_s):
+            episodes_before += 1
+        was = mon.alarm
+    first = mon.fault_detected_at_s
+    if signals.onset_s is None:
+        correct = first is None
+        free = float(signals.t_s[-1])
+    else:
+        correct = first is not None and first >= signals.onset_s
+        free = float(signals.onset_s)
+    return FlightResult(signals.name, signals.kind, signals.onset_s, first, episodes_before,
+                        free, correct, scores, signals.t_s, params, signals)  # fmt: skip
+
+
+def totals(results: list[FlightResult]) -> dict:
+    """Accuracy, precision, recall, delays, false alarms per hour. A fault flight detected
+    after its onset with no alarm before is a true positive; a flight with an alarm before
+    its onset (or any, if fault-free) a false positive; recall is TP over the fault flights."""
+    n = len(results)
+    tp = sum(1 for r in results if r.onset_s is not None and r.correct)
+    fp = sum(1 for r in results if r.false_alarms > 0)
+    faults = sum(1 for r in results if r.onset_s is not None)
+    delays = [r.delay_s for r in results if r.correct and r.delay_s is not None]
+    hours = sum(r.fault_free_s for r in results) / 3600.0
+    return {
+        'flights': n,
+        'accuracy': float(sum(r.correct for r in results) / n) if n else math.nan,
+        'precision': tp / (tp + fp) if tp + fp else math.nan,
+        'recall': tp / faults if faults else math.nan,
+        'mean_delay_s': float(np.mean(delays)) if delays else math.nan,
+        'max_delay_s': float(np.max(delays)) if delays else math.nan,
+        'false_alarm_flights': sum(1 for r in results if r.false_alarms and r.onset_s is None),
+        'false_alarms_per_hour': sum(r.false_alarms for r in results) / hours if hours else 0.0,
+    }
+
+
+def evaluate(path: str | Path) -> tuple[dict, list[FlightResult]]:
+    """Leave-one-flight-out over the flights in ``path``: the report (per flight, totals)
+    and the per-flight results."""
+    from tqdm import tqdm
+
+    flights = [load_flight(p) for p in flight_folders(path, alfa_only=True)]
+    prepared = [prepare(flight_signals(f)) for f in tqdm(flights, desc='innovations')]
+    results = []
+    for i, held in enumerate(tqdm(prepared, desc='leave one flight out')):
+        params = fit([p for j, p in enumerate(prepared) if j != i])
+        results.append(run_flight(held.signals, params))
+    main = [r for r in results if r.kind in (*SURFACE_KINDS, 'none')]
+    report = {
+        'dataset': f'ALFA ({CITATION})',
+        'path': str(path),
+        'totals': totals(main),
+        'by_kind': {
+            k: totals([r for r in results if r.kind == k])
+            for k in (*SURFACE_KINDS, 'none', 'engines')
+            if any(r.kind == k for r in results)
+        },  # fmt: skip
+        'anchor': ANCHOR,
+        'flights': [
+            {
+                'name': r.name,
+                'kind': r.kind,
+                'onset_s': r.onset_s,
+                'first_alarm_s': r.first_alarm_s,
+                'delay_s': r.delay_s,
+                'false_alarms': r.false_alarms,
+                'correct': r.correct,
+                'params': r.params.to_dict(),
+            }
+            for r in results
+        ],  # fmt: skip
+    }
+    return report, results
+
+
+# --- the paper's pipeline as the baseline --------------------------------------------------
+#: The baseline's moving mean (the paper's 10 samples) and its alarm rule (the nodes' 0.5 s).
+BASELINE_WINDOW = 10
+BASELINE_PERSISTENCE = 5
+BASELINE_MAX_TRAIN = 6000
+
+
+def svm_baseline(flights: list[AlfaFlight], seed: int = 0) -> list[FlightResult]:
+    """The paper's method on the same flights, leave one flight out: an RBF SVM (scaled
+    features, balanced classes) on the six raw IMU signals (10 Hz, FRD) after a causal
+    moving mean, labelled faulty from a surface failure's onset on; an alarm is the SVM
+    saying fault for :data:`BASELINE_PERSISTENCE` consecutive samples."""
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+    from sklearn.svm import SVC
+
+    from swift_fdi.features import moving_mean
+
+    data = []
+    for f in flights:
+        t, X = f.imu()
+        t = t - t[0]
+        X = moving_mean(X, BASELINE_WINDOW, 'causal')
+        fails = f.failures
+        kind = next(iter(fails), 'none')
+        onset = fails[kind] - f.imu()[0][0] if fails else None
+        y = np.zeros(len(t), int) if onset is None else (t >= onset).astype(int)
+        data.append((f.name, kind, onset, t, X, y))
+    rng = np.random.default_rng(seed)
+    results = []
+    for i, (name, kind, onset, t, X, _) in enumerate(data):
+        train = [d for j, d in enumerate(data) if j != i and d[1] in (*SURFACE_KINDS, 'none')]
+        Xt = np.concatenate([d[4] for d in train])
+        yt = np.concatenate([d[5] for d in train])
+        if len(Xt) > BASELINE_MAX_TRAIN:
+            keep = rng.choice(len(Xt), BASELINE_MAX_TRAIN, replace=False)
+            Xt, yt = Xt[keep], yt[keep]
+        model = make_pipeline(StandardScaler(), SVC(kernel='rbf', class_weight='balanced'))
+        model.fit(Xt, yt)
+        flagged = model.predict(X) == 1
+        run, first, episodes, was = 0, None, 0, False
+        for k, on in enumerate(flagged.tolist()):
+            run = run + 1 if on else 0
+            alarm = run >= BASELINE_PERSISTENCE
+            if alarm and first is None:
+                first = float(t[k])
+            if alarm and not was and (onset is None or t[k] < onset):
+                episodes += 1
+            was = alarm if alarm or run == 0 else was
+        correct = first is None if onset is None else first is not None and first >= onset
+        free = float(t[-1]) if onset is None else float(onset)
+        results.append(FlightResult(name, kind, onset, first, episodes, free, correct, {},
+                                    t, None))  # fmt: skip
+    return results
+
+
+# --- the report ------------------------------------------------------------------------------
+def _clean(x):
+    """JSON-safe: NaN -> None, numpy scalars -> float."""
+    if isinstance(x, dict):
+        return {k: _clean(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_clean(v) for v in x]
+    if isinstance(x, np.generic):
+        x = x.item()
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def _fmt(x, spec: str = '.2f') -> str:
+    return '' if x is None or (isinstance(x, float) and not math.isfinite(x)) else f'{x:{spec}}'
+
+
+def write_report(
+    report: dict, results: list[FlightResult], baseline: list[FlightResult] | None, out: Path
+) -> dict[str, Path]:
+    """``report.json``, ``report.md`` and a plot per flight in ``out``; their paths."""
+    import json
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    if baseline is not None:
+        main = [r for r in baseline if r.kind in (*SURFACE_KINDS, 'none')]
+        report['baseline_svm'] = {
+            'totals': totals(main),
+            'by_kind': {
+                k: totals([r for r in baseline if r.kind == k])
+                for k in (*SURFACE_KINDS, 'none', 'engines')
+                if any(r.kind == k for r in baseline)
+            },  # fmt: skip
+        }
+    (out / 'report.json').write_text(json.dumps(_clean(report), indent=1) + '\n')
+    t = report['totals']
+    lines = [
+        '# Control-response monitor on ALFA flights, leave one flight out',
+        '',
+        f'Data: {report["dataset"]}, `{report["path"]}`. Command: `swift-fdi alfa-eval`.',
+        '',
+        '| method | flights | accuracy | precision | recall | mean delay (s) | max delay (s) '
+        '| fault-free flights with a false alarm | false alarms per flight-hour |',
+        '|---|---|---|---|---|---|---|---|---|',
+        f'| RLS response monitor (ours) | {t["flights"]} | {_fmt(t["accuracy"])} | '
+        f'{_fmt(t["precision"])} | {_fmt(t["recall"])} | {_fmt(t["mean_delay_s"])} | '
+        f'{_fmt(t["max_delay_s"])} | {t["false_alarm_flights"]} | '
+        f'{_fmt(t["false_alarms_per_hour"], ".1f")} |',
+    ]
+    if 'baseline_svm' in report:
+        b = report['baseline_svm']['totals']
+        lines.append(
+            f"| the paper's SVM on the IMU (baseline) | {b['flights']} | {_fmt(b['accuracy'])} |"
+            f' {_fmt(b["precision"])} | {_fmt(b["recall"])} | {_fmt(b["mean_delay_s"])} | '
+            f'{_fmt(b["max_delay_s"])} | {b["false_alarm_flights"]} | '
+            f'{_fmt(b["false_alarms_per_hour"], ".1f")} |'
+        )
+    a = ANCHOR
+    lines += [
+        f'| Keipour et al. 2019 (anchor, 22 flights) | 22 | {a["accuracy"]} | {a["precision"]} '
+        f'| {a["recall"]} | {a["mean_delay_s"]} | {a["max_delay_s"]} | | |',
+        '',
+        'Headline rows: surface failures (elevator, aileron, rudder) and fault-free flights. '
+        'A fault flight is correct when the first alarm follows the onset; a fault-free one '
+        'when it raises none.',
+        '',
+        '| group | flights | accuracy | mean delay (s) | max delay (s) |',
+        '|---|---|---|---|---|',
+    ]
+    for kind, g in report['by_kind'].items():
+        lines.append(f'| {kind} | {g["flights"]} | {_fmt(g["accuracy"])} | '
+                     f'{_fmt(g["mean_delay_s"])} | {_fmt(g["max_delay_s"])} |')  # fmt: skip
+    lines += [
+        '',
+        '| flight | failure | onset (s) | first alarm (s) | delay (s) | false alarms | correct '
+        '| chosen on the other flights |',
+        '|---|---|---|---|---|---|---|---|',
+    ]
+    for r in results:
+        p = r.params
+        lines.append(
+            f'| {r.name} | {r.kind} | {_fmt(r.onset_s, ".1f")} | {_fmt(r.first_alarm_s, ".1f")}'
+            f' | {_fmt(r.delay_s)} | {r.false_alarms} | {"yes" if r.correct else "no"} | '
+            f'drift {p.drift:g}, forgetting {p.forgetting:g}, horizon {p.horizon}, '
+            f'persistence {p.persistence} |'
+        )
+    (out / 'report.md').write_text('\n'.join(lines) + '\n')
+    plots = out / 'flights'
+    plots.mkdir(exist_ok=True)
+    return {'json': out / 'report.json', 'markdown': out / 'report.md',
+            'plots': plot_flights(results, plots)}  # fmt: skip
+
+
+def plot_flights(results: list[FlightResult], folder: Path) -> Path:
+    """One PNG per flight: commanded vs measured attitude, each channel's score over its
+    threshold, the onset and the first alarm."""
+    import matplotlib
+
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    for r in results:
+        fig, axes = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
+        sig = r.signals
+        for name, (u, y) in sig.pairs.items():
+            (line,) = axes[0].plot(sig.t_s, y, lw=0.8, label=f'{name} measured')
+            axes[0].plot(sig.t_s, u, lw=0.6, ls='--', color=line.get_color())
+        axes[0].set_ylabel('rad (dashed: commanded)')
+        axes[0].legend(loc='upper left', fontsize=7)
+        for name, score in r.scores.items():
+            axes[1].plot(r.t_s, score, lw=0.8, label=f'{name} score / threshold')
+        axes[1].axhline(1.0, color='k', ls=':', lw=0.8, label='threshold')
+        axes[1].set_ylabel('CUSUM / threshold')
+        axes[1].set_xlabel('time since the first message, s')
+        axes[1].legend(loc='upper left', fontsize=7)
+        for ax in axes:
+            if r.onset_s is not None:
+                ax.axvline(r.onset_s, color='r', lw=1.0)
+            if r.first_alarm_s is not None:
+                ax.axvline(r.first_alarm_s, color='m', ls='--', lw=1.0)
+        axes[0].set_title(f'{r.name}: {r.kind} (red onset, magenta first alarm)', fontsize=9)
+        fig.tight_layout()
+        fig.savefig(folder / f'{r.name}.png', dpi=90)
+        plt.close(fig)
+    return folder

@@ -1,0 +1,292 @@
+"""Control-response monitor: how the aircraft answers its commands, modelled online.
+
+For each command/response pair (commanded vs measured roll, pitch, yaw on a real autopilot;
+surface command vs body rate in the simulator) an ARX model
+
+    y_k = a_1 y_{k-1} + ... + a_na y_{k-na} + b_1 u_{k-d} + ... + b_nb u_{k-d-nb+1} + c
+
+is adapted online by recursive least squares with forgetting (:mod:`swift_fdi.rls`), so it
+follows this flight and this aircraft rather than one model fitted once. A stuck or weakened
+surface changes how the aircraft answers; what shows it is the *simulation error over a
+horizon*: the model as it was ``horizon`` samples ago, driven by the commands since and its
+own predictions, against what the aircraft did. (The one-step innovation mostly measures the
+autoregressive part, ``y_k`` close to ``y_{k-1}``, and hides a lost control gain.) Each
+error is normalised by the flight's own running RMS of it (flights differ too much for one
+fixed scale) and feeds a one-sided CUSUM ``S_k = max(0, S_{k-1} + |z_k| - drift)``; the
+monitor raises a fault when some channel's ``S`` stays above its threshold for
+``persistence`` samples (one outlier raises nothing) and clears it after as many below. The
+first ``warmup`` samples only train the models.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Mapping
+from dataclasses import dataclass
+import math
+
+import numpy as np
+from swift_msgs_py.names import KEY_FAULT_DETECTED_AT, KEY_SAMPLES
+
+from swift_fdi.monitor import ERROR, OK, STALE, WARN, Status, _fmt
+from swift_fdi.rls import RecursiveLeastSquares
+
+
+@dataclass(frozen=True)
+class ResponseChannel:
+    """One command/response pair and its ARX orders (``delay`` in samples, >= 1)."""
+
+    name: str
+    na: int = 2
+    nb: int = 2
+    delay: int = 1
+
+    def __post_init__(self) -> None:
+        if self.na < 1 or self.nb < 1 or self.delay < 1:
+            raise ValueError(f'channel {self.name}: need na >= 1, nb >= 1, delay >= 1')
+
+    @property
+    def n_params(self) -> int:
+        return self.na + self.nb + 1
+
+    @property
+    def history(self) -> int:
+        """Samples of the past a regressor needs."""
+        return max(self.na, self.delay + self.nb - 1)
+
+
+class ChannelModel:
+    """One channel: the RLS ARX model, its ``horizon``-step simulation error and that
+    error's running RMS over about ``scale_window`` samples; one grid sample at a time."""
+
+    def __init__(
+        self, channel: ResponseChannel, forgetting: float, horizon: int, scale_window: int
+    ) -> None:
+        if int(horizon) != horizon or horizon < 1:
+            raise ValueError(f'horizon must be a whole number >= 1, got {horizon}')
+        if not scale_window >= 1:
+            raise ValueError(f'scale_window must be >= 1 sample, got {scale_window}')
+        self.channel = channel
+        self.horizon = int(horizon)
+        self.rls = RecursiveLeastSquares(channel.n_params, forgetting)
+        self._alpha = 1.0 / scale_window
+        keep = channel.history + self.horizon + 1
+        self._y: deque[float] = deque(maxlen=keep)
+        self._u: deque[float] = deque(maxlen=keep)
+        self._theta: deque[np.ndarray] = deque(maxlen=self.horizon + 1)
+        self._ms = math.nan  # running mean square of the error
+
+    def reset(self) -> None:
+        """Start again (after a gap: NaN input)."""
+        self.rls.reset()
+        self._y.clear()
+        self._u.clear()
+        self._theta.clear()
+        self._ms = math.nan
+
+    def _phi(self, y: list[float], u: list[float], k: int) -> np.ndarray:
+        ch = self.channel
+        return np.array(
+            [*(y[k - i] for i in range(1, ch.na + 1)),
+             *(u[k - ch.delay - j] for j in range(ch.nb)), 1.0]
+        )  # fmt: skip
+
+    def update(self, u: float, y: float) -> float:
+        """The normalised simulation error at this sample (NaN until the history is full,
+        and for a non-finite ``u`` or ``y``, which restarts the model)."""
+        if not (math.isfinite(u) and math.isfinite(y)):
+            self.reset()
+            return math.nan
+        self._u.append(u)
+        self._y.append(y)
+        ys, us = list(self._y), list(self._u)
+        k = len(ys) - 1
+        z = math.nan
+        if len(self._theta) > self.horizon:  # the model of `horizon` samples ago
+            theta = self._theta[0]
+            start = k - self.horizon
+            sim = ys[: start + 1]
+            for j in range(start + 1, k + 1):
+                sim.append(float(self._phi(sim, us, j) @ theta))
+            err = y - sim[-1]
+            if self._ms == self._ms and self._ms > 0.0:
+                z = err / math.sqrt(self._ms)
+            self._ms = err * err if self._ms != self._ms else (
+                (1.0 - self._alpha) * self._ms + self._alpha * err * err
+            )  # fmt: skip
+        if k >= self.channel.history:
+            self.rls.update(self._phi(ys, us, k), y)
+            self._theta.append(self.rls.theta.copy())
+        return z
+
+
+def normalised_errors(
+    channel: ResponseChannel,
+    u: np.ndarray,
+    y: np.ndarray,
+    forgetting: float,
+    horizon: int,
+    scale_window: int,
+) -> np.ndarray:
+    """:meth:`ChannelModel.update` over a whole record (what :class:`ResponseMonitor`
+    computes sample by sample), for tuning and evaluation."""
+    model = ChannelModel(channel, forgetting, horizon, scale_window)
+    return np.array([model.update(a, b) for a, b in zip(u.tolist(), y.tolist(), strict=True)])
+
+
+def cusum(z: np.ndarray, drift: float) -> np.ndarray:
+    """``S_k = max(0, S_{k-1} + |z_k| - drift)``; a NaN sample leaves ``S`` as it was."""
+    out = np.empty(len(z))
+    s = 0.0
+    for k, v in enumerate(np.abs(z).tolist()):
+        if v == v:  # not NaN
+            s = max(0.0, s + v - drift)
+        out[k] = s
+    return out
+
+
+@dataclass
+class ResponseParams:
+    """What the monitor is tuned with (on training flights): the CUSUM threshold per
+    channel and drift, persistence and warm-up (samples), RLS forgetting, the simulation
+    horizon and the error-scale window (samples)."""
+
+    threshold: dict[str, float]
+    drift: float = 3.0
+    persistence: int = 1
+    warmup: int = 300
+    forgetting: float = 0.99
+    horizon: int = 10
+    scale_window: int = 300
+
+    def to_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+class ResponseMonitor:
+    """The decision over every channel; see the module docstring."""
+
+    def __init__(
+        self,
+        channels: list[ResponseChannel],
+        params: ResponseParams,
+        model_id: str = 'rls-arx',
+        stale_after_s: float = 1.0,
+    ) -> None:
+        names = [c.name for c in channels]
+        missing = [n for n in names if n not in params.threshold]
+        if missing:
+            raise ValueError(f'no threshold for channels {missing}')
+        bad = [n for n in names if not params.threshold[n] > 0]
+        if bad:
+            raise ValueError(f'thresholds must be > 0 (channels {bad})')
+        if int(params.persistence) != params.persistence or params.persistence < 1:
+            raise ValueError(f'persistence must be a whole number >= 1, got {params.persistence}')
+        self.channels = channels
+        self.params = params
+        self.model_id = model_id
+        self.stale_after_s = stale_after_s
+        self.models = {
+            c.name: ChannelModel(c, params.forgetting, params.horizon, params.scale_window)
+            for c in channels
+        }
+        self.score = dict.fromkeys(names, 0.0)  # CUSUM S per channel
+        self.samples = 0
+        self.alarm = False
+        self.alarms = 0
+        self.fault_detected_at_s: float | None = None
+        self.worst = ''
+        self._run = 0
+        self._last_t_s: float | None = None
+        self._stale = False
+        self._degraded = ''
+        self.level = STALE
+        self.message = 'waiting for the first sample'
+
+    def update(self, t_s: float, pairs: Mapping[str, tuple[float, float]]) -> bool:
+        """One grid sample: (command, response) per channel; True when the level changed.
+        A channel missing or not finite this sample is skipped (and says so in WARN)."""
+        self._stale = False
+        self._last_t_s = t_s
+        self.samples += 1
+        p = self.params
+        above, skipped = False, []
+        for name, model in self.models.items():
+            u, y = pairs.get(name, (math.nan, math.nan))
+            e = model.update(float(u), float(y))
+            if not math.isfinite(e):
+                skipped.append(name)
+                continue
+            if self.samples <= p.warmup:
+                continue
+            s = max(0.0, self.score[name] + abs(e) - p.drift)
+            self.score[name] = s
+            if s > p.threshold[name]:
+                above = True
+        self._degraded = (
+            f'no usable {", ".join(skipped)} this sample'
+            if skipped and self.samples > p.warmup
+            else ''
+        )
+        self._run = self._run + 1 if above != self.alarm else 0
+        if self._run >= p.persistence:
+            self.alarm, self._run = above, 0
+            if above:
+                self.alarms += 1
+                if self.fault_detected_at_s is None:
+                    self.fault_detected_at_s = t_s
+        self.worst = max(self.score, key=lambda n: self.score[n] / p.threshold[n])
+        return self._set_level()
+
+    def check_stale(self, now_s: float) -> bool:
+        """STALE when no sample came for ``stale_after_s``; True on a change."""
+        last = self._last_t_s
+        if last is not None and now_s - last > self.stale_after_s and not self._stale:
+            self._stale, self.alarm, self._run = True, False, 0
+            return self._set_level()
+        return False
+
+    def _set_level(self) -> bool:
+        if self._stale:
+            level, msg = STALE, f'no input for more than {self.stale_after_s:g} s'
+        elif self.alarm:
+            level, msg = ERROR, f'response to commands changed ({self.worst})'
+        elif self.samples <= self.params.warmup:
+            level, msg = OK, f'learning the response ({self.samples}/{self.params.warmup})'
+        elif self._degraded:
+            level, msg = WARN, self._degraded
+        else:
+            level, msg = OK, 'nominal'
+        changed = level != self.level
+        self.level, self.message = level, msg
+        return changed
+
+    def status(self) -> Status:
+        """Level, message and the figures: each channel's score / threshold."""
+        values = {f'score_{n}': _fmt(s / self.params.threshold[n]) for n, s in self.score.items()}
+        values.update(
+            {
+                KEY_FAULT_DETECTED_AT: _fmt(self.fault_detected_at_s),
+                KEY_SAMPLES: str(self.samples),
+                'model': self.model_id,
+                'alarms': str(self.alarms),
+                'worst_channel': self.worst,
+            }
+        )
+        return Status(self.level, self.message, values)
+
+
+def first_alarm(
+    scores: dict[str, np.ndarray], threshold: Mapping[str, float], persistence: int
+) -> int | None:
+    """Index of the first sample at which :class:`ResponseMonitor` raises its alarm, from
+    whole-record CUSUM scores (the same rule, vectorised for the evaluation)."""
+    above = np.zeros(len(next(iter(scores.values()))), dtype=bool)
+    for name, s in scores.items():
+        above |= s > threshold[name]
+    run = 0
+    for k, a in enumerate(above.tolist()):
+        run = run + 1 if a else 0
+        if run >= persistence:
+            return k
+    return None
