@@ -25,7 +25,8 @@ from swift_fdi.residual import (
     ResponseParams,
     cusum,
     first_alarm,
-    normalised_errors,
+    residual_series,
+    statistic,
 )
 
 #: The anchor's figures (ICRA 2019, 22 flights): accuracy, precision = recall, delays (s).
@@ -48,6 +49,7 @@ GRID = {
     'horizon': (10, 20),
     'drift': (2.0, 3.0, 4.0),
     'persistence': (1, 3),
+    'use_gain': (False, True),
 }
 #: The first seconds only train the models; the error scale is a running RMS over this long.
 WARMUP_S = 30.0
@@ -130,16 +132,23 @@ class Prepared:
 
 
 def prepare(signals: FlightSignals) -> Prepared:
+    """Every grid point's CUSUM scores of one flight."""
     prep = Prepared(signals)
     warm = int(WARMUP_S * RATE_HZ)
     for lam, horizon in itertools.product(GRID['forgetting'], GRID['horizon']):
-        z = {}
+        series = {}
         for ch in CHANNELS:
             u, y = signals.pairs[ch.name]
-            z[ch.name] = normalised_errors(ch, u, y, lam, horizon, int(SCALE_WINDOW_S * RATE_HZ))
-            z[ch.name][:warm] = np.nan
-        for drift in GRID['drift']:
-            prep.scores[(lam, horizon, drift)] = {n: cusum(v, drift) for n, v in z.items()}
+            series[ch.name] = residual_series(
+                ch, u, y, lam, horizon, int(SCALE_WINDOW_S * RATE_HZ)
+            )
+        for use_gain, drift in itertools.product(GRID['use_gain'], GRID['drift']):
+            scores = {}
+            for n, (ze, zg) in series.items():
+                z = statistic(ze, zg, use_gain)
+                z[:warm] = np.nan
+                scores[n] = cusum(z, drift)
+            prep.scores[(lam, horizon, use_gain, drift)] = scores
     return prep
 
 
@@ -179,10 +188,10 @@ def fit(train: list[Prepared]) -> ResponseParams:
                 delays.append(p.signals.t_s[k] - p.signals.onset_s)
         rank = (found, -np.mean(delays) if delays else -math.inf)
         if best is None or rank > best[0]:
-            lam, horizon, drift = key
+            lam, horizon, use_gain, drift = key
             params = ResponseParams(
                 threshold, drift, persistence, int(WARMUP_S * RATE_HZ), lam, horizon,
-                int(SCALE_WINDOW_S * RATE_HZ),
+                int(SCALE_WINDOW_S * RATE_HZ), use_gain,
             )  # fmt: skip
             best = (rank, params)
     return best[1]
@@ -435,7 +444,7 @@ def write_report(
             f'| {r.name} | {r.kind} | {_fmt(r.onset_s, ".1f")} | {_fmt(r.first_alarm_s, ".1f")}'
             f' | {_fmt(r.delay_s)} | {r.false_alarms} | {"yes" if r.correct else "no"} | '
             f'drift {p.drift:g}, forgetting {p.forgetting:g}, horizon {p.horizon}, '
-            f'persistence {p.persistence} |'
+            f'persistence {p.persistence}, gain {"yes" if p.use_gain else "no"} |'
         )
     (out / 'report.md').write_text('\n'.join(lines) + '\n')
     plots = out / 'flights'

@@ -60,13 +60,19 @@ class ChannelModel:
     error's running RMS over about ``scale_window`` samples; one grid sample at a time."""
 
     def __init__(
-        self, channel: ResponseChannel, forgetting: float, horizon: int, scale_window: int
+        self,
+        channel: ResponseChannel,
+        forgetting: float,
+        horizon: int,
+        scale_window: int,
+        use_gain: bool = True,
     ) -> None:
         if int(horizon) != horizon or horizon < 1:
             raise ValueError(f'horizon must be a whole number >= 1, got {horizon}')
         if not scale_window >= 1:
             raise ValueError(f'scale_window must be >= 1 sample, got {scale_window}')
         self.channel = channel
+        self.use_gain = use_gain
         self.horizon = int(horizon)
         self.rls = RecursiveLeastSquares(channel.n_params, forgetting)
         self._alpha = 1.0 / scale_window
@@ -75,6 +81,10 @@ class ChannelModel:
         self._u: deque[float] = deque(maxlen=keep)
         self._theta: deque[np.ndarray] = deque(maxlen=self.horizon + 1)
         self._ms = math.nan  # running mean square of the error
+        self._gain_ref = math.nan  # slow running mean of the control gain
+        self._gain_ms = math.nan  # running mean square of its deviation
+        self.z_error = math.nan  # the two statistics of the last sample
+        self.z_gain = math.nan
 
     def reset(self) -> None:
         """Start again (after a gap: NaN input)."""
@@ -82,7 +92,7 @@ class ChannelModel:
         self._y.clear()
         self._u.clear()
         self._theta.clear()
-        self._ms = math.nan
+        self._ms = self._gain_ref = self._gain_ms = math.nan
 
     def _phi(self, y: list[float], u: list[float], k: int) -> np.ndarray:
         ch = self.channel
@@ -91,9 +101,18 @@ class ChannelModel:
              *(u[k - ch.delay - j] for j in range(ch.nb)), 1.0]
         )  # fmt: skip
 
+    @property
+    def gain(self) -> float:
+        """The model's control gain now: the sum of its input coefficients."""
+        ch = self.channel
+        return float(self.rls.theta[ch.na : ch.na + ch.nb].sum())
+
     def update(self, u: float, y: float) -> float:
-        """The normalised simulation error at this sample (NaN until the history is full,
-        and for a non-finite ``u`` or ``y``, which restarts the model)."""
+        """This sample's statistic: the normalised simulation error (:attr:`z_error`) or, with
+        ``use_gain``, the larger of it and the normalised change of the control gain
+        (:attr:`z_gain`: the gain against its slow running mean); NaN until the history is
+        full, and for a non-finite ``u`` or ``y``, which restarts the model."""
+        self.z_error = self.z_gain = math.nan
         if not (math.isfinite(u) and math.isfinite(y)):
             self.reset()
             return math.nan
@@ -101,7 +120,7 @@ class ChannelModel:
         self._y.append(y)
         ys, us = list(self._y), list(self._u)
         k = len(ys) - 1
-        z = math.nan
+        a = self._alpha
         if len(self._theta) > self.horizon:  # the model of `horizon` samples ago
             theta = self._theta[0]
             start = k - self.horizon
@@ -109,29 +128,55 @@ class ChannelModel:
             for j in range(start + 1, k + 1):
                 sim.append(float(self._phi(sim, us, j) @ theta))
             err = y - sim[-1]
-            if self._ms == self._ms and self._ms > 0.0:
-                z = err / math.sqrt(self._ms)
-            self._ms = err * err if self._ms != self._ms else (
-                (1.0 - self._alpha) * self._ms + self._alpha * err * err
-            )  # fmt: skip
+            self.z_error, self._ms = _normalised(err, self._ms, a)
         if k >= self.channel.history:
             self.rls.update(self._phi(ys, us, k), y)
             self._theta.append(self.rls.theta.copy())
-        return z
+            g = self.gain
+            if self._gain_ref == self._gain_ref:
+                self.z_gain, self._gain_ms = _normalised(g - self._gain_ref, self._gain_ms, a)
+                self._gain_ref += a * (g - self._gain_ref)
+            else:
+                self._gain_ref = g
+        return combined(self.z_error, self.z_gain, self.use_gain)
 
 
-def normalised_errors(
+def combined(z_error: float, z_gain: float, use_gain: bool) -> float:
+    """The channel statistic from its two normalised residuals."""
+    zs = [abs(z) for z in ((z_error, z_gain) if use_gain else (z_error,)) if z == z]
+    return max(zs) if zs else math.nan
+
+
+def _normalised(x: float, ms: float, alpha: float) -> tuple[float, float]:
+    """(x over the running RMS before it, the running mean square with x)."""
+    z = x / math.sqrt(ms) if ms == ms and ms > 0.0 else math.nan
+    return z, x * x if ms != ms else (1.0 - alpha) * ms + alpha * x * x
+
+
+def residual_series(
     channel: ResponseChannel,
     u: np.ndarray,
     y: np.ndarray,
     forgetting: float,
     horizon: int,
     scale_window: int,
-) -> np.ndarray:
-    """:meth:`ChannelModel.update` over a whole record (what :class:`ResponseMonitor`
-    computes sample by sample), for tuning and evaluation."""
+) -> tuple[np.ndarray, np.ndarray]:
+    """(z_error, z_gain) of :class:`ChannelModel` over a whole record (what
+    :class:`ResponseMonitor` computes sample by sample), for tuning and evaluation."""
     model = ChannelModel(channel, forgetting, horizon, scale_window)
-    return np.array([model.update(a, b) for a, b in zip(u.tolist(), y.tolist(), strict=True)])
+    ze, zg = np.full(len(y), np.nan), np.full(len(y), np.nan)
+    for k, (a, b) in enumerate(zip(u.tolist(), y.tolist(), strict=True)):
+        model.update(a, b)
+        ze[k], zg[k] = model.z_error, model.z_gain
+    return ze, zg
+
+
+def statistic(z_error: np.ndarray, z_gain: np.ndarray, use_gain: bool) -> np.ndarray:
+    """:func:`combined` over whole records."""
+    out = np.abs(z_error)
+    if use_gain:
+        out = np.fmax(out, np.abs(z_gain))
+    return out
 
 
 def cusum(z: np.ndarray, drift: float) -> np.ndarray:
@@ -158,6 +203,7 @@ class ResponseParams:
     forgetting: float = 0.99
     horizon: int = 10
     scale_window: int = 300
+    use_gain: bool = True
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -187,7 +233,9 @@ class ResponseMonitor:
         self.model_id = model_id
         self.stale_after_s = stale_after_s
         self.models = {
-            c.name: ChannelModel(c, params.forgetting, params.horizon, params.scale_window)
+            c.name: ChannelModel(
+                c, params.forgetting, params.horizon, params.scale_window, params.use_gain
+            )
             for c in channels
         }
         self.score = dict.fromkeys(names, 0.0)  # CUSUM S per channel

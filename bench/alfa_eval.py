@@ -1,0 +1,63 @@
+"""The control-response monitor on real ALFA flights against the published detector.
+
+Leave one flight out over the flights in ``--path`` (CSV folders or converted bags), scored as
+Keipour, Mousaei, Scherer (ICRA 2019) scored theirs: see ``swift_fdi/alfa_eval.py``. Prints
+the report's table, then, as its last line, one JSON object:
+
+* ``accuracy``, ``precision``, ``recall``, ``mean_delay_s``, ``max_delay_s``,
+  ``false_alarm_flights`` over the surface-failure and fault-free flights (targets: accuracy
+  >= 0.95, mean delay <= 1.0 s, no false alarm in a fault-free flight);
+* ``anchor_accuracy`` (0.8636) and ``anchor_mean_delay_s`` (2.02): the published figures;
+* ``baseline_accuracy``: the paper's SVM pipeline on the same flights (``--no-baseline``
+  skips it); ``engines_accuracy``: engine failures, scored apart; ``flights``; ``wall_s``.
+
+Run: ``.venv/bin/python bench/alfa_eval.py [--path ../shared/data/alfa] [--out DIR]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+import tempfile
+import time
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--path', type=Path, default=ROOT.parent / 'shared/data/alfa')
+    parser.add_argument('--out', type=Path, default=None, help='keep the report here')
+    parser.add_argument('--no-baseline', action='store_true')
+    args = parser.parse_args()
+
+    from swift_fdi.alfa import flight_folders, load_flight
+    from swift_fdi.alfa_eval import ANCHOR, evaluate, svm_baseline, write_report
+
+    t0 = time.perf_counter()
+    report, results = evaluate(args.path)
+    baseline = None
+    if not args.no_baseline:
+        baseline = svm_baseline([load_flight(p) for p in flight_folders(args.path, True)])
+    wall = time.perf_counter() - t0
+    out = args.out or Path(tempfile.mkdtemp(prefix='alfa_eval_'))
+    paths = write_report(report, results, baseline, out)
+    print(paths['markdown'].read_text())
+    t = json.loads(paths['json'].read_text())
+    tot = t['totals']
+    figures = {k: tot[k] for k in ('accuracy', 'precision', 'recall', 'mean_delay_s',
+                                   'max_delay_s', 'false_alarm_flights')}  # fmt: skip
+    figures['anchor_accuracy'] = ANCHOR['accuracy']
+    figures['anchor_mean_delay_s'] = ANCHOR['mean_delay_s']
+    if 'baseline_svm' in t:
+        figures['baseline_accuracy'] = t['baseline_svm']['totals']['accuracy']
+    if 'engines' in t['by_kind']:
+        figures['engines_accuracy'] = t['by_kind']['engines']['accuracy']
+    figures['flights'] = tot['flights']
+    figures['wall_s'] = round(wall, 1)
+    print(json.dumps({k: round(v, 4) if isinstance(v, float) else v for k, v in figures.items()}))
+
+
+if __name__ == '__main__':
+    main()
