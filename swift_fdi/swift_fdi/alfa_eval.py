@@ -49,7 +49,7 @@ GRID = {
     'horizon': (10, 20),
     'drift': (2.0, 3.0, 4.0),
     'persistence': (1, 3),
-    'use_gain': (False, True),
+    'statistic': ('error', 'gain', 'both'),
 }
 #: The first seconds only train the models; the error scale is a running RMS over this long.
 WARMUP_S = 30.0
@@ -142,13 +142,13 @@ def prepare(signals: FlightSignals) -> Prepared:
             series[ch.name] = residual_series(
                 ch, u, y, lam, horizon, int(SCALE_WINDOW_S * RATE_HZ)
             )
-        for use_gain, drift in itertools.product(GRID['use_gain'], GRID['drift']):
+        for stat, drift in itertools.product(GRID['statistic'], GRID['drift']):
             scores = {}
             for n, (ze, zg) in series.items():
-                z = statistic(ze, zg, use_gain)
+                z = statistic(ze, zg, stat)
                 z[:warm] = np.nan
                 scores[n] = cusum(z, drift)
-            prep.scores[(lam, horizon, use_gain, drift)] = scores
+            prep.scores[(lam, horizon, stat, drift)] = scores
     return prep
 
 
@@ -188,10 +188,10 @@ def fit(train: list[Prepared]) -> ResponseParams:
                 delays.append(p.signals.t_s[k] - p.signals.onset_s)
         rank = (found, -np.mean(delays) if delays else -math.inf)
         if best is None or rank > best[0]:
-            lam, horizon, use_gain, drift = key
+            lam, horizon, stat, drift = key
             params = ResponseParams(
                 threshold, drift, persistence, int(WARMUP_S * RATE_HZ), lam, horizon,
-                int(SCALE_WINDOW_S * RATE_HZ), use_gain,
+                int(SCALE_WINDOW_S * RATE_HZ), stat,
             )  # fmt: skip
             best = (rank, params)
     return best[1]
@@ -444,7 +444,7 @@ def write_report(
             f'| {r.name} | {r.kind} | {_fmt(r.onset_s, ".1f")} | {_fmt(r.first_alarm_s, ".1f")}'
             f' | {_fmt(r.delay_s)} | {r.false_alarms} | {"yes" if r.correct else "no"} | '
             f'drift {p.drift:g}, forgetting {p.forgetting:g}, horizon {p.horizon}, '
-            f'persistence {p.persistence}, gain {"yes" if p.use_gain else "no"} |'
+            f'persistence {p.persistence}, statistic {p.statistic} |'
         )
     (out / 'report.md').write_text('\n'.join(lines) + '\n')
     plots = out / 'flights'

@@ -65,14 +65,16 @@ class ChannelModel:
         forgetting: float,
         horizon: int,
         scale_window: int,
-        use_gain: bool = True,
+        statistic: str = 'both',
     ) -> None:
         if int(horizon) != horizon or horizon < 1:
             raise ValueError(f'horizon must be a whole number >= 1, got {horizon}')
         if not scale_window >= 1:
             raise ValueError(f'scale_window must be >= 1 sample, got {scale_window}')
+        if statistic not in STATISTICS:
+            raise ValueError(f'statistic must be one of {STATISTICS}, got {statistic!r}')
         self.channel = channel
-        self.use_gain = use_gain
+        self.statistic = statistic
         self.horizon = int(horizon)
         self.rls = RecursiveLeastSquares(channel.n_params, forgetting)
         self._alpha = 1.0 / scale_window
@@ -108,10 +110,10 @@ class ChannelModel:
         return float(self.rls.theta[ch.na : ch.na + ch.nb].sum())
 
     def update(self, u: float, y: float) -> float:
-        """This sample's statistic: the normalised simulation error (:attr:`z_error`) or, with
-        ``use_gain``, the larger of it and the normalised change of the control gain
-        (:attr:`z_gain`: the gain against its slow running mean); NaN until the history is
-        full, and for a non-finite ``u`` or ``y``, which restarts the model."""
+        """This sample's statistic (:func:`combined`) of the normalised simulation error
+        (:attr:`z_error`) and the normalised change of the control gain (:attr:`z_gain`:
+        the gain against its slow running mean); NaN until the history is full, and for a
+        non-finite ``u`` or ``y``, which restarts the model."""
         self.z_error = self.z_gain = math.nan
         if not (math.isfinite(u) and math.isfinite(y)):
             self.reset()
@@ -138,12 +140,17 @@ class ChannelModel:
                 self._gain_ref += a * (g - self._gain_ref)
             else:
                 self._gain_ref = g
-        return combined(self.z_error, self.z_gain, self.use_gain)
+        return combined(self.z_error, self.z_gain, self.statistic)
 
 
-def combined(z_error: float, z_gain: float, use_gain: bool) -> float:
-    """The channel statistic from its two normalised residuals."""
-    zs = [abs(z) for z in ((z_error, z_gain) if use_gain else (z_error,)) if z == z]
+#: What a channel's CUSUM integrates: the simulation error, the gain change, or the larger.
+STATISTICS = ('error', 'gain', 'both')
+
+
+def combined(z_error: float, z_gain: float, statistic: str) -> float:
+    """The channel statistic from its two normalised residuals (NaN when it has none)."""
+    picks = {'error': (z_error,), 'gain': (z_gain,), 'both': (z_error, z_gain)}[statistic]
+    zs = [abs(z) for z in picks if z == z]
     return max(zs) if zs else math.nan
 
 
@@ -171,12 +178,13 @@ def residual_series(
     return ze, zg
 
 
-def statistic(z_error: np.ndarray, z_gain: np.ndarray, use_gain: bool) -> np.ndarray:
+def statistic(z_error: np.ndarray, z_gain: np.ndarray, statistic: str) -> np.ndarray:
     """:func:`combined` over whole records."""
-    out = np.abs(z_error)
-    if use_gain:
-        out = np.fmax(out, np.abs(z_gain))
-    return out
+    if statistic == 'error':
+        return np.abs(z_error)
+    if statistic == 'gain':
+        return np.abs(z_gain)
+    return np.fmax(np.abs(z_error), np.abs(z_gain))
 
 
 def cusum(z: np.ndarray, drift: float) -> np.ndarray:
@@ -194,7 +202,7 @@ def cusum(z: np.ndarray, drift: float) -> np.ndarray:
 class ResponseParams:
     """What the monitor is tuned with (on training flights): the CUSUM threshold per
     channel and drift, persistence and warm-up (samples), RLS forgetting, the simulation
-    horizon and the error-scale window (samples)."""
+    horizon and the error-scale window (samples), the statistic (:data:`STATISTICS`)."""
 
     threshold: dict[str, float]
     drift: float = 3.0
@@ -203,7 +211,7 @@ class ResponseParams:
     forgetting: float = 0.99
     horizon: int = 10
     scale_window: int = 300
-    use_gain: bool = True
+    statistic: str = 'both'
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -234,7 +242,7 @@ class ResponseMonitor:
         self.stale_after_s = stale_after_s
         self.models = {
             c.name: ChannelModel(
-                c, params.forgetting, params.horizon, params.scale_window, params.use_gain
+                c, params.forgetting, params.horizon, params.scale_window, params.statistic
             )
             for c in channels
         }

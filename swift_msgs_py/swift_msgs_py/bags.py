@@ -35,6 +35,7 @@ from rosbags.typesys import Stores, get_typestore
 
 from swift_msgs_py.names import (
     ACTUATOR_COMMAND_TOPIC,
+    ACTUATOR_DEMAND_TOPIC,
     ACTUATOR_STATE_TOPIC,
     CLOCK_TOPIC,
     DIAGNOSTICS_TOPIC,
@@ -53,6 +54,7 @@ GRAPH_TOPICS: dict[str, tuple[str, QoSProfile]] = {
     ODOM_TOPIC: ('nav_msgs/msg/Odometry', SENSOR_QOS),
     ACTUATOR_COMMAND_TOPIC: ('sensor_msgs/msg/JointState', COMMAND_QOS),
     ACTUATOR_STATE_TOPIC: ('sensor_msgs/msg/JointState', SENSOR_QOS),
+    ACTUATOR_DEMAND_TOPIC: ('sensor_msgs/msg/JointState', SENSOR_QOS),
     DIAGNOSTICS_TOPIC: ('diagnostic_msgs/msg/DiagnosticArray', DIAGNOSTICS_QOS),
     CLOCK_TOPIC: ('rosgraph_msgs/msg/Clock', CLOCK_QOS),
 }

@@ -5,6 +5,9 @@ IMU_FILTERED_TOPIC = '/swift/imu/filtered'
 ODOM_TOPIC = '/swift/odom'
 ACTUATOR_COMMAND_TOPIC = '/swift/actuators/command'
 ACTUATOR_STATE_TOPIC = '/swift/actuators/state'
+#: What the surfaces are asked for (the controller's command plus the pilot's inputs), before
+#: any fault: what a flight computer sends its servos (ALFA's rc/out).
+ACTUATOR_DEMAND_TOPIC = '/swift/actuators/demand'
 DIAGNOSTICS_TOPIC = '/diagnostics'
 CLOCK_TOPIC = '/clock'
 INJECT_FAULT_SERVICE = '/swift/inject_fault'
@@ -19,6 +22,7 @@ DIAG_AILERON = 'swift_fdi: aileron actuator'
 DIAG_ISOLATION = 'swift_fdi: fault isolation'
 DIAG_SIMULATOR = 'swift_sim: simulator'
 DIAG_IMU_FILTER = 'swift_fdi: imu filter'
+DIAG_CONTROL_RESPONSE = 'swift_fdi: control response'
 #: Status name and hardware id of each detector, by monitored surface.
 DETECTOR_DIAG = {'elevator': DIAG_ELEVATOR, 'aileron': DIAG_AILERON}
 HARDWARE_IDS = {
@@ -27,6 +31,7 @@ HARDWARE_IDS = {
     'isolator': 'swift',
     'imu': 'swift/imu',
     'simulator': 'swift',
+    'response': 'swift',
 }
 
 #: Diagnostic value keys (DESIGN.md).

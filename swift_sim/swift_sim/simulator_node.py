@@ -36,6 +36,7 @@ from sensor_msgs.msg import Imu, JointState
 from swift_msgs_py.frames import BODY_FRAME_FLU
 from swift_msgs_py.names import (
     ACTUATOR_COMMAND_TOPIC,
+    ACTUATOR_DEMAND_TOPIC,
     ACTUATOR_STATE_TOPIC,
     CLOCK_TOPIC,
     DIAG_SIMULATOR,
@@ -133,6 +134,9 @@ class Simulator(Node):
         self.odom_pub = self.create_publisher(Odometry, relative(ODOM_TOPIC), SENSOR_QOS)
         self.state_pub = self.create_publisher(
             JointState, relative(ACTUATOR_STATE_TOPIC), SENSOR_QOS
+        )
+        self.demand_pub = self.create_publisher(
+            JointState, relative(ACTUATOR_DEMAND_TOPIC), SENSOR_QOS
         )
         self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
         self.create_subscription(
@@ -281,6 +285,7 @@ class Simulator(Node):
         self.clock_pub.publish(cv.clock(s.t_s))
         self.imu_pub.publish(cv.imu_msg(s.t_s, s.imu, self.frame_id))
         self.state_pub.publish(cv.joint_state(s.t_s, s.actual))
+        self.demand_pub.publish(cv.joint_state(s.t_s, s.command))
         # the state the next sample starts from: the controller's input for it
         t_next = fl.t_s
         self.odom_pub.publish(self._odometry(t_next, fl.x))
