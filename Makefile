@@ -50,6 +50,7 @@ reproduce: $(STAMP)
 # + manifest.json with their sha256); the same command writes the same model files.
 models: $(STAMP)
 	$(BIN)/swift-fdi train --out swift_fdi/swift_fdi/models
+	$(BIN)/swift-fdi calibrate-response --out swift_fdi/swift_fdi/models/control_response.json
 
 # The sample bags under bags/: four SIL flights recorded from the graph, and three real ALFA
 # flights converted (ALFA=path/to/alfa; the default is the development copy beside the repo).

@@ -17,7 +17,13 @@ setup(
         ('share/' + package_name + '/config', glob('config/*.yaml')),
     ],
     package_data={
-        package_name: ['data/*.json', 'models/*.joblib', 'models/*.npz', 'models/manifest.json']
+        package_name: [
+            'data/*.json',
+            'models/*.joblib',
+            'models/*.npz',
+            'models/manifest.json',
+            'models/control_response.json',
+        ]
     },
     install_requires=['numpy', 'matplotlib', 'swift_sim', 'swift_control'],
     zip_safe=False,
@@ -35,6 +41,7 @@ setup(
             'svm_detector = swift_fdi.svm_detector_node:main',
             'fault_isolator = swift_fdi.fault_isolator_node:main',
             'bag_recorder = swift_fdi.recorder_node:main',
+            'control_response = swift_fdi.control_response_node:main',
         ],
     },
 )

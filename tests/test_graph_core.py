@@ -277,7 +277,7 @@ def test_sil_launch_file_starts_the_graph_with_its_arguments():
     )
     names = [n.name for n in lf.nodes]
     assert names == ['simulator', 'lqr_controller', 'imu_filter', 'elevator_detector',
-                     'aileron_detector', 'fault_isolator']  # fmt: skip
+                     'aileron_detector', 'control_response', 'fault_isolator']  # fmt: skip
     sim = lf.nodes[0]
     assert sim.params['real_time_factor'] == '5'
     assert '__ns:=/uav1' in sim.cmd
@@ -286,6 +286,9 @@ def test_sil_launch_file_starts_the_graph_with_its_arguments():
     assert all(n.params.get('use_sim_time') == 'true' for n in lf.nodes[1:])
     no_fdi = LaunchFile(ROOT / 'swift_sim/launch/sil.launch.xml', {'fdi': 'false'})
     assert [n.name for n in no_fdi.nodes] == ['simulator', 'lqr_controller']
+    open_loop = LaunchFile(ROOT / 'swift_sim/launch/sil.launch.xml', {'open_loop': 'true'})
+    assert 'lqr_controller' not in [n.name for n in open_loop.nodes]
+    assert open_loop.nodes[0].params['open_loop'] == 'true'
 
 
 def test_launch_defaults_are_the_code_defaults():

@@ -26,6 +26,7 @@ from swift_fdi.monitor import OK, STALE, WARN
 from swift_msgs_py.names import (
     CLOCK_TOPIC,
     DIAG_AILERON,
+    DIAG_CONTROL_RESPONSE,
     DIAG_ELEVATOR,
     DIAG_IMU_FILTER,
     DIAG_ISOLATION,
@@ -39,7 +40,7 @@ from swift_msgs_py import inject_fault as inj
 
 pytestmark = pytest.mark.slow
 BIN = Path(sys.executable).parent
-MONITORS = (DIAG_ELEVATOR, DIAG_AILERON, DIAG_ISOLATION)
+MONITORS = (DIAG_ELEVATOR, DIAG_AILERON, DIAG_ISOLATION, DIAG_CONTROL_RESPONSE)
 #: Each graph gets its own DDS domain (tests running beside each other never hear each other).
 _DOMAINS = itertools.count(20 + os.getpid() % 40 * 2)
 #: The SIL graph's speed in the tests (an upper bound; two cores sustain about 12).
@@ -179,6 +180,14 @@ class TestElevatorFlight:
         assert iso.values['isolated_surface'] == 'elevator', iso
         assert float(iso.values['p_elevator']) > 0.5
         assert g.observer.latest(DIAG_SIMULATOR).values['active_faults'] == 'elevator'
+        # the fourth monitor: the pitch response to the elevator demand changed (offline, in
+        # calm air, 0.28-0.34 s after the fault)
+        resp = g.first_error(DIAG_CONTROL_RESPONSE)
+        assert resp is not None and 120.0 <= resp.t_s <= 123.0, (
+            resp,
+            g.observer.latest(DIAG_CONTROL_RESPONSE),
+        )
+        assert resp.values['worst_channel'] == 'pitch_rate'
 
 
 # --- SIL: aileron LOE, nominal flight ------------------------------------------------------
@@ -206,6 +215,7 @@ def test_a_nominal_flight_raises_no_fault(tmp_path_factory):
     g = _sil(tmp_path_factory, 'sil_nominal', seed=7)
     try:
         g.fly_until(125.0)
+        assert g.first_error(DIAG_CONTROL_RESPONSE) is None
         for name in (DIAG_ELEVATOR, DIAG_AILERON):
             assert g.first_error(name) is None, g.first_error(name)
             assert g.observer.latest(name).values['fault_detected_at'] == ''

@@ -1,6 +1,7 @@
 <?xml version="1.0"?>
 <!-- The health monitor against any IMU source: the moving-mean filter, the elevator and
-     aileron SVM detectors and the fault isolator. Subscribes to /swift/imu (sensor_msgs/Imu,
+     aileron SVM detectors, the fault isolator and the control-response monitor (which also
+     needs /swift/actuators/demand; without it, it says WARN). Subscribes to /swift/imu (sensor_msgs/Imu,
      FLU base_link or FRD base_link_frd), publishes /swift/imu/filtered and /diagnostics.
      Thresholds, persistence and stale_after keep the node defaults (swift_fdi/monitor.py);
      set them with a parameter file: params_file:=my.yaml. -->
@@ -23,6 +24,11 @@
   <node pkg="swift_fdi" exec="svm_detector" name="aileron_detector" namespace="$(var namespace)" output="screen">
     <param from="$(var params_file)"/>
     <param name="surface" value="aileron"/>
+    <param name="model_dir" value="$(var model_dir)"/>
+    <param name="use_sim_time" value="$(var use_sim_time)"/>
+  </node>
+  <node pkg="swift_fdi" exec="control_response" name="control_response" namespace="$(var namespace)" output="screen">
+    <param from="$(var params_file)"/>
     <param name="model_dir" value="$(var model_dir)"/>
     <param name="use_sim_time" value="$(var use_sim_time)"/>
   </node>

@@ -134,6 +134,12 @@ def _build_parser() -> argparse.ArgumentParser:
     ae.add_argument('--out', default='alfa_eval_out', help='report, JSON and plots')
     ae.add_argument('--no-baseline', action='store_true', help="skip the paper's SVM row")
 
+    cal = sub.add_parser(
+        'calibrate-response', help="the control_response node's thresholds, from simulated "
+        'fault-free flights'
+    )  # fmt: skip
+    cal.add_argument('--out', required=True, help='the JSON file (in a model folder)')
+
     samples = sub.add_parser(
         'sample-bags', help='record the SIL sample bags (and convert ALFA flights) into a folder'
     )
@@ -457,6 +463,21 @@ def _alfa_eval(args: argparse.Namespace) -> int:
     return 0
 
 
+def _calibrate_response(args: argparse.Namespace) -> int:
+    from swift_fdi.control_response import (
+        CALIBRATION_SEEDS,
+        calibrate,
+        save_params,
+        simulated_flights,
+    )
+
+    print(f'flying {len(CALIBRATION_SEEDS)} fault-free flights (seeds {CALIBRATION_SEEDS})')
+    params = calibrate(simulated_flights(CALIBRATION_SEEDS))
+    note = f'swift-fdi calibrate-response: fault-free LQR flights, seeds {CALIBRATION_SEEDS}'
+    print(f'thresholds {params.threshold}: {save_params(params, args.out, note)}')
+    return 0
+
+
 def _sample_bags(args: argparse.Namespace) -> int:
     from swift_fdi.sample_bags import make_sample_bags
 
@@ -511,6 +532,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _sample_bags(args)
         if args.command == 'alfa-eval':
             return _alfa_eval(args)
+        if args.command == 'calibrate-response':
+            return _calibrate_response(args)
     except (ValueError, RuntimeError, OSError) as exc:
         print(f'swift-fdi {args.command}: error: {exc}', file=sys.stderr)
         return 2

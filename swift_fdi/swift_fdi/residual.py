@@ -256,6 +256,8 @@ class ResponseMonitor:
         self._last_t_s: float | None = None
         self._stale = False
         self._degraded = ''
+        self._rejected_why = ''
+        self.rejected = 0
         self.level = STALE
         self.message = 'waiting for the first sample'
 
@@ -263,6 +265,7 @@ class ResponseMonitor:
         """One grid sample: (command, response) per channel; True when the level changed.
         A channel missing or not finite this sample is skipped (and says so in WARN)."""
         self._stale = False
+        self._rejected_why = ''
         self._last_t_s = t_s
         self.samples += 1
         p = self.params
@@ -294,6 +297,15 @@ class ResponseMonitor:
         self.worst = max(self.score, key=lambda n: self.score[n] / p.threshold[n])
         return self._set_level()
 
+    def reject(self, t_s: float, why: str) -> bool:
+        """A sample that cannot be used (no command to pair it with, say): WARN, the models
+        untouched; True when the level changed."""
+        self._stale = False
+        self._last_t_s = t_s
+        self.rejected += 1
+        self._rejected_why = why
+        return self._set_level()
+
     def check_stale(self, now_s: float) -> bool:
         """STALE when no sample came for ``stale_after_s``; True on a change."""
         last = self._last_t_s
@@ -305,6 +317,8 @@ class ResponseMonitor:
     def _set_level(self) -> bool:
         if self._stale:
             level, msg = STALE, f'no input for more than {self.stale_after_s:g} s'
+        elif self._rejected_why:
+            level, msg = WARN, f'sample rejected: {self._rejected_why} ({self.rejected} so far)'
         elif self.alarm:
             level, msg = ERROR, f'response to commands changed ({self.worst})'
         elif self.samples <= self.params.warmup:
@@ -326,6 +340,7 @@ class ResponseMonitor:
                 KEY_SAMPLES: str(self.samples),
                 'model': self.model_id,
                 'alarms': str(self.alarms),
+                'rejected_samples': str(self.rejected),
                 'worst_channel': self.worst,
             }
         )
