@@ -199,6 +199,7 @@ def test_colcon_build_and_run_an_installed_executable(tmp_path):
         ('imu_filter', ['-p', 'window:=0'], 'window'),
         ('svm_detector', ['-p', 'surface:=rudder'], 'surface'),
         ('svm_detector', ['-p', 'model_dir:=/nonexistent'], 'manifest'),
+        ('control_response', ['-p', 'model_dir:=/nonexistent'], 'control_response.json'),
     ],
 )
 def test_a_node_with_a_bad_parameter_exits_in_one_line(exe, args, field):

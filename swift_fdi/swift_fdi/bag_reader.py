@@ -153,3 +153,32 @@ def read_imu(path: str | Path, topic: str | None = None, frame: str | None = Non
     if is_flu:
         X = imu_flu_to_frd(X)
     return ImuStream(path, topic, stamps_ns * 1e-9, X, frame_id, source)
+
+
+def read_demands(path: str | Path, topic: str) -> tuple[np.ndarray, np.ndarray] | None:
+    """(stamps s, (n, 4) positions in elevator, aileron, rudder, throttle order) of a
+    JointState topic, or None when the bag has no such topic; BagError when it is damaged
+    or a message lacks an actuator."""
+    from swift_msgs_py.names import ACTUATOR_NAMES
+
+    path = Path(path)
+    reader = open_bag(path)
+    try:
+        conns = [c for c in reader.connections if c.topic == topic]
+        if not conns:
+            return None
+        t, rows = [], []
+        try:
+            for conn, _, raw in reader.messages(connections=conns):
+                msg = reader.deserialize(raw, conn.msgtype)
+                names = list(msg.name)
+                t.append(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+                rows.append([msg.position[names.index(n)] for n in ACTUATOR_NAMES])
+        except ValueError:
+            raise BagError(f'{path}: {topic}: a message lacks one of {ACTUATOR_NAMES}') from None
+        except Exception as exc:
+            raise BagError(f'{path}: {topic}: damaged after {len(t)} messages: '
+                           f'{_one_line(exc)}') from None  # fmt: skip
+    finally:
+        reader.close()
+    return np.asarray(t), np.asarray(rows, dtype=float).reshape(-1, len(ACTUATOR_NAMES))

@@ -33,6 +33,8 @@ PAIRS = {'pitch_rate': (0, 4), 'roll_rate': (1, 3)}  # elevator -> q, aileron ->
 RATE_HZ = 50.0
 DEFAULTS = dict(drift=3.0, persistence=5, warmup=1500, forgetting=0.99, horizon=10,
                 scale_window=1500, statistic='gain')  # fmt: skip
+#: A demand older than this (sim s) does not describe a sample (the node and the replay).
+DEMAND_MAX_AGE_S = 0.1
 #: Threshold = MARGIN x the largest fault-free score in calibration + 1.
 MARGIN = 1.5
 CALIBRATION_SEEDS = (400, 401, 402, 403, 404, 405)

@@ -10,9 +10,11 @@ rate (:mod:`swift_fdi.control_response`), publishing ``swift_fdi: control respon
 
 from __future__ import annotations
 
+from collections import deque
 from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticArray
+import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 from swift_msgs_py.names import (
@@ -25,13 +27,19 @@ from swift_msgs_py.names import (
 from swift_msgs_py.node import declare, relative, spin_node
 from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_SUBSCRIBER_QOS
 
-from swift_fdi.control_response import PAIRS, PARAMS_FILE, SIL_CHANNELS, load_params
+from swift_fdi.control_response import (
+    DEMAND_MAX_AGE_S,
+    PAIRS,
+    PARAMS_FILE,
+    SIL_CHANNELS,
+    load_params,
+)
 from swift_fdi.posterior import SHIPPED_MODEL_DIR
 from swift_fdi.residual import ResponseMonitor
 from swift_msgs_py import conversions as cv
 
-#: A demand older than this (sim s) does not describe the sample.
-DEMAND_MAX_AGE_S = 0.1
+#: Demands kept to pair samples with (1 s at 50 Hz).
+DEMAND_HISTORY = 50
 
 
 class ControlResponse(Node):
@@ -45,8 +53,9 @@ class ControlResponse(Node):
         path = Path(model_dir) / PARAMS_FILE
         params = load_params(path)
         self.monitor = ResponseMonitor(SIL_CHANNELS, params, f'rls-arx@{path.name}', stale_after)
-        self.demand = None
-        self.demand_t_s = -1e9
+        # recent demands: the filtered sample comes through one more node than its demand,
+        # so the demand for the next sample may already be here
+        self.demands: deque[tuple[float, np.ndarray]] = deque(maxlen=DEMAND_HISTORY)
         self.last_published_s = -1e9
         self.pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
         self.create_subscription(
@@ -68,9 +77,20 @@ class ControlResponse(Node):
     def demand_callback(self, msg: JointState) -> None:
         """The latest surface demand; a malformed one is ignored (and logged)."""
         try:
-            self.demand_t_s, self.demand = cv.joint_state_to_array(msg)
+            t, demand = cv.joint_state_to_array(msg)
         except ValueError as exc:
             self.get_logger().warning(f'demand ignored: {exc}', throttle_duration_sec=1.0)
+            return
+        if self.demands and t < self.demands[-1][0]:
+            self.demands.clear()  # time went back: a new flight
+        self.demands.append((t, demand))
+
+    def demand_at(self, t_s: float) -> np.ndarray | None:
+        """The latest demand stamped at or before ``t_s``, if recent enough."""
+        for t, demand in reversed(self.demands):
+            if t <= t_s + 1e-6:
+                return demand if t_s - t <= DEMAND_MAX_AGE_S else None
+        return None
 
     def imu_callback(self, msg: Imu) -> None:
         """One filtered sample against the demand in force."""
@@ -79,11 +99,12 @@ class ControlResponse(Node):
         except ValueError as exc:
             self.get_logger().warning(f'sample ignored: {exc}', throttle_duration_sec=1.0)
             return
-        if self.demand is None or not -1e-6 <= t - self.demand_t_s <= DEMAND_MAX_AGE_S:
+        demand = self.demand_at(t)
+        if demand is None:
             if self.monitor.reject(t, f'no surface demand on {ACTUATOR_DEMAND_TOPIC}'):
                 self.publish(t)
             return
-        pairs = {n: (self.demand[d], row[i]) for n, (d, i) in PAIRS.items()}
+        pairs = {n: (demand[d], row[i]) for n, (d, i) in PAIRS.items()}
         if self.monitor.update(t, pairs):
             self.publish(t)
 

@@ -19,6 +19,7 @@ import rclpy
 from swift_msgs_py.bags import GRAPH_TOPICS, BagWriter
 from swift_msgs_py.names import (
     DETECTOR_DIAG,
+    DIAG_CONTROL_RESPONSE,
     DIAG_ISOLATION,
     DIAG_SIMULATOR,
     IMU_TOPIC,
@@ -85,7 +86,7 @@ def run_demo(
     observer = GraphObserver(record=writer, name='swift_demo', follow_clock=True)
     try:
         graph.start()
-        names = [*DETECTOR_DIAG.values(), DIAG_ISOLATION, DIAG_SIMULATOR]
+        names = [*DETECTOR_DIAG.values(), DIAG_ISOLATION, DIAG_SIMULATOR, DIAG_CONTROL_RESPONSE]
         log(f'starting the graph ({sil_launch_file()}), real-time factor {cfg.real_time_factor:g}')
         ready = observer.spin_until(
             lambda: all(observer.latest(n) for n in names) or not graph.alive(),
@@ -129,7 +130,7 @@ def _summary(
     t0 = cfg.fault_time_s
     lines = [f'fault: {cfg.surface} LOE {cfg.loss_of_effectiveness:g} at t = {t0:g} s (sim)']
     monitors = {}
-    for surface, name in DETECTOR_DIAG.items():
+    for surface, name in {**DETECTOR_DIAG, 'control_response': DIAG_CONTROL_RESPONSE}.items():
         recs = obs.statuses.get(name, [])
         early = first_error(recs)
         hit = first_error(recs, t0)
@@ -146,9 +147,10 @@ def _summary(
         }
         monitors[surface] = entry
         if hit:
+            p = entry['p_fault_at_detection']
             lines.append(
-                f'{name}: ERROR at t = {hit.t_s:.2f} s ({hit.t_s - t0:.2f} s after the fault), '
-                f'p_fault {entry["p_fault_at_detection"]:.3f}'
+                f'{name}: ERROR at t = {hit.t_s:.2f} s ({hit.t_s - t0:.2f} s after the fault)'
+                + (f', p_fault {p:.3f}' if p is not None else f' ({hit.message})')
             )
         else:
             lines.append(f'{name}: no fault raised (last level {entry["last_level"]})')

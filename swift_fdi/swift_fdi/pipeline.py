@@ -19,8 +19,9 @@ from dataclasses import dataclass, field
 import math
 
 import numpy as np
-from swift_msgs_py.names import DETECTOR_DIAG, DIAG_ISOLATION, HARDWARE_IDS
+from swift_msgs_py.names import DETECTOR_DIAG, DIAG_CONTROL_RESPONSE, DIAG_ISOLATION, HARDWARE_IDS
 
+from swift_fdi.control_response import DEMAND_MAX_AGE_S, PAIRS, SIL_CHANNELS
 from swift_fdi.features import MONITOR_WINDOW, RESET_AFTER_S, stream_filter_batch
 from swift_fdi.monitor import (
     ERROR,
@@ -32,6 +33,7 @@ from swift_fdi.monitor import (
     Status,
 )
 from swift_fdi.posterior import LoadedPosterior
+from swift_fdi.residual import ResponseMonitor, ResponseParams
 
 
 @dataclass
@@ -58,6 +60,7 @@ class OfflineResult:
     isolator: IsolatorMonitor
     filter_resets: int
     events: list[StatusEvent] = field(default_factory=list)
+    response: ResponseMonitor | None = None  # the control-response monitor, given demands
 
     @property
     def dropped(self) -> int:
@@ -92,9 +95,13 @@ def run_offline(
     persistence: int = PERSISTENCE,
     stale_after_s: float = STALE_AFTER_S,
     status_period_s: float = 1.0,
+    demand: tuple[np.ndarray, np.ndarray] | None = None,
+    response_params: ResponseParams | None = None,
 ) -> OfflineResult:
     """Replay samples ``imu_frd`` (n, 6; a NaN row is a sample the filter drops) stamped
-    ``t_s`` (n,) through the monitor graph; ``detectors`` maps surface -> its posterior."""
+    ``t_s`` (n,) through the monitor graph; ``detectors`` maps surface -> its posterior.
+    With ``demand`` (stamps, (m, 4) surface demands) and ``response_params``, the
+    control-response monitor runs too, pairing each sample with the demand in force."""
     t_s = np.asarray(t_s, dtype=float)
     imu_frd = np.asarray(imu_frd, dtype=float)
     n = len(t_s)
@@ -160,5 +167,32 @@ def run_offline(
     level['isolation'][idx] = iso_level
     p_ail = np.full(n, np.nan)
     p_ail[idx] = p_aileron
+    response = None
+    if demand is not None and response_params is not None:
+        response, level['control_response'] = _response(
+            t_s, idx, filtered, demand, response_params, status_period_s, events
+        )
     events.sort(key=lambda e: e.t_s)  # stable: at one time, detectors before the isolator
-    return OfflineResult(t_s, kept, filtered, p_fault, level, p_ail, mons, iso, resets, events)
+    return OfflineResult(
+        t_s, kept, filtered, p_fault, level, p_ail, mons, iso, resets, events, response
+    )
+
+
+def _response(t_s, idx, filtered, demand, params, status_period_s, events):
+    """The control_response node over the filtered samples (see control_response_node)."""
+    t_d, d = np.asarray(demand[0], dtype=float), np.asarray(demand[1], dtype=float)
+    mon = ResponseMonitor(SIL_CHANNELS, params)
+    pub = _Publisher(DIAG_CONTROL_RESPONSE, HARDWARE_IDS['response'], status_period_s, events)
+    level = np.full(len(t_s), -1, dtype=int)
+    j = np.searchsorted(t_d, t_s[idx] + 1e-6, side='right') - 1
+    for k, i in enumerate(idx.tolist()):
+        t = float(t_s[i])
+        if j[k] < 0 or t - t_d[j[k]] > DEMAND_MAX_AGE_S:
+            changed = mon.reject(t, 'no surface demand')
+        else:
+            pairs = {n: (d[j[k], a], filtered[i, b]) for n, (a, b) in PAIRS.items()}
+            changed = mon.update(t, pairs)
+        if changed or pub.due(t):
+            pub(t, mon.status())
+        level[i] = mon.level
+    return mon, level

@@ -15,9 +15,15 @@ from pathlib import Path
 
 import numpy as np
 from swift_msgs_py.bags import BagWriter
-from swift_msgs_py.names import DETECTOR_DIAG, DIAGNOSTICS_TOPIC
+from swift_msgs_py.names import (
+    ACTUATOR_DEMAND_TOPIC,
+    DETECTOR_DIAG,
+    DIAG_CONTROL_RESPONSE,
+    DIAGNOSTICS_TOPIC,
+)
 
-from swift_fdi.bag_reader import BagError, ImuStream, read_imu
+from swift_fdi.bag_reader import BagError, ImuStream, read_demands, read_imu
+from swift_fdi.control_response import PARAMS_FILE, load_params
 from swift_fdi.features import MONITOR_WINDOW
 from swift_fdi.monitor import LEVEL_NAMES
 from swift_fdi.pipeline import OfflineResult, run_offline
@@ -62,6 +68,15 @@ class Replay:
                 f'  {DETECTOR_DIAG[surface]}: {found}; {mon.alarms} alarm(s); now '
                 f'{LEVEL_NAMES[mon.level]} (p_fault {mon.p_fault:.3f})'
             )
+        resp = r.response
+        if resp is not None:
+            at = resp.fault_detected_at_s
+            lines.append(
+                f'  {DIAG_CONTROL_RESPONSE}: '
+                + (f'fault detected at {at:.2f} s ({resp.worst})' if at is not None
+                   else 'no fault detected')
+                + f'; now {LEVEL_NAMES[resp.level]}'
+            )  # fmt: skip
         iso = r.isolator
         if iso.surface:
             lines.append(
@@ -122,7 +137,12 @@ def replay_bag(
     stream = read_imu(bag, topic, frame)
     t, X, from_hz = check_rate(stream, float(manifest['sample_rate_hz']), resample)
     window = int(manifest.get('filter', {}).get('window', MONITOR_WINDOW))
-    result = run_offline(t, X, detectors, isolator, window=window)
+    # the control-response monitor, when the bag has the demands and the folder its file
+    demand, params = read_demands(bag, ACTUATOR_DEMAND_TOPIC), None
+    if demand is not None and (model_dir / PARAMS_FILE).exists():
+        params = load_params(model_dir / PARAMS_FILE)
+    result = run_offline(t, X, detectors, isolator, window=window, demand=demand,
+                         response_params=params)  # fmt: skip
     return Replay(stream, t, X, result, from_hz)
 
 
@@ -153,6 +173,7 @@ def write_csv(replay: Replay, path: Path) -> Path:
             + [f'{s}_p_fault' for s in names]
             + [f'{s}_level' for s in names]
             + ['isolation_p_aileron', 'isolation_level']
+            + (['control_response_level'] if r.response is not None else [])
         )
         for i in range(len(r.t_s)):
             w.writerow(
@@ -160,6 +181,11 @@ def write_csv(replay: Replay, path: Path) -> Path:
                 + [f'{r.p_fault[s][i]:.6g}' for s in names]
                 + [LEVEL_NAMES.get(int(r.level[s][i]), 'dropped') for s in names]
                 + [f'{r.p_aileron[i]:.6g}', LEVEL_NAMES.get(int(r.level['isolation'][i]), '')]
+                + (
+                    [LEVEL_NAMES.get(int(r.level['control_response'][i]), '')]
+                    if r.response is not None
+                    else []
+                )
             )
     return path
 

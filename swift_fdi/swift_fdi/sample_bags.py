@@ -16,6 +16,7 @@ import tempfile
 
 from swift_msgs_py.names import (
     ACTUATOR_COMMAND_TOPIC,
+    ACTUATOR_DEMAND_TOPIC,
     ACTUATOR_STATE_TOPIC,
     DIAGNOSTICS_TOPIC,
     IMU_TOPIC,
@@ -24,7 +25,13 @@ from swift_msgs_py.names import (
 from swift_fdi.demo import DemoConfig, run_demo
 
 #: Recorded topics of the SIL sample bags.
-SAMPLE_TOPICS = [IMU_TOPIC, ACTUATOR_COMMAND_TOPIC, ACTUATOR_STATE_TOPIC, DIAGNOSTICS_TOPIC]
+SAMPLE_TOPICS = [
+    IMU_TOPIC,
+    ACTUATOR_COMMAND_TOPIC,
+    ACTUATOR_DEMAND_TOPIC,
+    ACTUATOR_STATE_TOPIC,
+    DIAGNOSTICS_TOPIC,
+]
 #: The SIL flights: name -> configuration (fault at the paper's 120 s, flown to 150 s).
 SIL_FLIGHTS: dict[str, DemoConfig] = {
     'sil_nominal': DemoConfig(loss_of_effectiveness=0.0),
