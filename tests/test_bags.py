@@ -17,7 +17,7 @@ from swift_fdi.bag_reader import BagError, read_imu
 from swift_fdi.monitor import ERROR, STALE
 from swift_fdi.replay import replay_bag, write_outputs
 from swift_msgs_py.bags import TYPESTORE, BagWriter
-from swift_msgs_py.names import DETECTOR_DIAG, DIAGNOSTICS_TOPIC, IMU_TOPIC
+from swift_msgs_py.names import DETECTOR_DIAG, DIAG_CONTROL_RESPONSE, DIAGNOSTICS_TOPIC, IMU_TOPIC
 
 from swift_fdi import alfa
 from swift_msgs_py import conversions as cv
@@ -114,13 +114,21 @@ def test_replay_reaches_the_live_nodes_decisions_on_the_recorded_flight():
     for surface in rp.result.detectors:
         changes = live[DETECTOR_DIAG[surface]]
         # the detector processes subscribed a few seconds into the flight (the simulator waits
-        # for the filter and the recorder only): compare from its first second of samples on
-        start = next(t for t, level in changes if level != STALE) + 1.0
+        # for the filter and the recorder only) and worked off a backlog at first (a status
+        # stamped by the clock said STALE while older samples were still queued): compare
+        # from a second after the last start-up STALE on
+        last_stale = max(i for i, (t, level) in enumerate(changes) if level == STALE and t < 60)
+        start = changes[last_stale + 1][0] + 1.0
         lv = rp.result.level[surface]
         idx = np.flatnonzero(np.diff(lv)) + 1
         offline = [(round(rp.t_s[i], 6), int(lv[i])) for i in idx if rp.t_s[i] > start]
-        assert [c for c in changes if c[0] > start] == offline, surface
+        assert [c for c in changes[last_stale + 1 :] if c[0] > start] == offline, surface
     assert len(live[DETECTOR_DIAG['elevator']]) > 5  # the fault raised (and the episode flickers)
+    # the control-response monitor (its RLS models start when the node does, a few seconds
+    # into the flight, so its state differs a little from the replay's): the same alarm
+    first_live = next(t for t, level in live[DIAG_CONTROL_RESPONSE] if level == ERROR)
+    assert rp.result.response.fault_detected_at_s == pytest.approx(first_live, abs=0.2)
+    assert 120.0 < first_live < 121.0
     assert rp.result.detectors['elevator'].fault_detected_at_s == pytest.approx(122.86)
     assert rp.result.isolator.surface == 'elevator'
 

@@ -7,35 +7,35 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 29980000000
-    message_count: 4380
+    message_count: 5852
     path: sil_aileron_loe15_0.mcap
     starting_time:
       nanoseconds_since_epoch: 0
   - duration:
       nanoseconds: 29980000000
-    message_count: 4537
+    message_count: 6152
     path: sil_aileron_loe15_1.mcap
     starting_time:
       nanoseconds_since_epoch: 30000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 4471
+    message_count: 6122
     path: sil_aileron_loe15_2.mcap
     starting_time:
       nanoseconds_since_epoch: 60000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 4587
+    message_count: 6152
     path: sil_aileron_loe15_3.mcap
     starting_time:
       nanoseconds_since_epoch: 90000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 4593
+    message_count: 6151
     path: sil_aileron_loe15_4.mcap
     starting_time:
       nanoseconds_since_epoch: 120000000000
-  message_count: 22568
+  message_count: 30429
   relative_file_paths:
   - sil_aileron_loe15_0.mcap
   - sil_aileron_loe15_1.mcap
@@ -47,7 +47,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 7393
+  - message_count: 7406
     topic_metadata:
       name: /swift/imu
       offered_qos_profiles:
@@ -70,7 +70,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/Imu
       type_description_hash: 
         RIHS01_7d9a00ff131080897a5ec7e26e315954b8eae3353c3f995c55faf71574000b5b
-  - message_count: 7198
+  - message_count: 7471
     topic_metadata:
       name: /swift/actuators/command
       offered_qos_profiles:
@@ -93,7 +93,30 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 7393
+  - message_count: 7406
+    topic_metadata:
+      name: /swift/actuators/demand
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 5
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: system_default
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: best_effort
+      serialization_format: cdr
+      type: sensor_msgs/msg/JointState
+      type_description_hash: 
+        RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
+  - message_count: 7406
     topic_metadata:
       name: /swift/actuators/state
       offered_qos_profiles:
@@ -116,7 +139,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 584
+  - message_count: 740
     topic_metadata:
       name: /diagnostics
       offered_qos_profiles:

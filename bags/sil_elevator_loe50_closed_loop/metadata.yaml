@@ -3,39 +3,39 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 149960000000
+    nanoseconds: 149980000000
   files:
   - duration:
       nanoseconds: 29980000000
-    message_count: 4610
+    message_count: 6178
     path: sil_elevator_loe50_closed_loop_0.mcap
     starting_time:
       nanoseconds_since_epoch: 0
   - duration:
       nanoseconds: 29980000000
-    message_count: 4590
+    message_count: 6118
     path: sil_elevator_loe50_closed_loop_1.mcap
     starting_time:
       nanoseconds_since_epoch: 30000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 4623
+    message_count: 6104
     path: sil_elevator_loe50_closed_loop_2.mcap
     starting_time:
       nanoseconds_since_epoch: 60000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 4587
+    message_count: 6141
     path: sil_elevator_loe50_closed_loop_3.mcap
     starting_time:
       nanoseconds_since_epoch: 90000000000
   - duration:
-      nanoseconds: 29960000000
-    message_count: 4612
+      nanoseconds: 29980000000
+    message_count: 6153
     path: sil_elevator_loe50_closed_loop_4.mcap
     starting_time:
       nanoseconds_since_epoch: 120000000000
-  message_count: 23022
+  message_count: 30694
   relative_file_paths:
   - sil_elevator_loe50_closed_loop_0.mcap
   - sil_elevator_loe50_closed_loop_1.mcap
@@ -47,7 +47,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 7499
+  - message_count: 7500
     topic_metadata:
       name: /swift/imu
       offered_qos_profiles:
@@ -93,7 +93,30 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 7499
+  - message_count: 7500
+    topic_metadata:
+      name: /swift/actuators/demand
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 5
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: system_default
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: best_effort
+      serialization_format: cdr
+      type: sensor_msgs/msg/JointState
+      type_description_hash: 
+        RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
+  - message_count: 7500
     topic_metadata:
       name: /swift/actuators/state
       offered_qos_profiles:
@@ -116,7 +139,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 628
+  - message_count: 798
     topic_metadata:
       name: /diagnostics
       offered_qos_profiles:

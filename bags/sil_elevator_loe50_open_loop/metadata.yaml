@@ -7,35 +7,35 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 29980000000
-    message_count: 3079
+    message_count: 4580
     path: sil_elevator_loe50_open_loop_0.mcap
     starting_time:
       nanoseconds_since_epoch: 0
   - duration:
       nanoseconds: 29980000000
-    message_count: 3127
+    message_count: 4658
     path: sil_elevator_loe50_open_loop_1.mcap
     starting_time:
       nanoseconds_since_epoch: 30000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 3128
+    message_count: 4656
     path: sil_elevator_loe50_open_loop_2.mcap
     starting_time:
       nanoseconds_since_epoch: 60000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 3127
+    message_count: 4654
     path: sil_elevator_loe50_open_loop_3.mcap
     starting_time:
       nanoseconds_since_epoch: 90000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 3124
+    message_count: 4654
     path: sil_elevator_loe50_open_loop_4.mcap
     starting_time:
       nanoseconds_since_epoch: 120000000000
-  message_count: 15585
+  message_count: 23202
   relative_file_paths:
   - sil_elevator_loe50_open_loop_0.mcap
   - sil_elevator_loe50_open_loop_1.mcap
@@ -47,7 +47,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 7499
+  - message_count: 7500
     topic_metadata:
       name: /swift/imu
       offered_qos_profiles:
@@ -70,7 +70,30 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/Imu
       type_description_hash: 
         RIHS01_7d9a00ff131080897a5ec7e26e315954b8eae3353c3f995c55faf71574000b5b
-  - message_count: 7498
+  - message_count: 7500
+    topic_metadata:
+      name: /swift/actuators/demand
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 5
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: system_default
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: best_effort
+      serialization_format: cdr
+      type: sensor_msgs/msg/JointState
+      type_description_hash: 
+        RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
+  - message_count: 7500
     topic_metadata:
       name: /swift/actuators/state
       offered_qos_profiles:
@@ -93,7 +116,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 588
+  - message_count: 702
     topic_metadata:
       name: /diagnostics
       offered_qos_profiles:

@@ -7,35 +7,35 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 29980000000
-    message_count: 4633
+    message_count: 6162
     path: sil_nominal_0.mcap
     starting_time:
       nanoseconds_since_epoch: 0
   - duration:
       nanoseconds: 29980000000
-    message_count: 4580
+    message_count: 6148
     path: sil_nominal_1.mcap
     starting_time:
       nanoseconds_since_epoch: 30000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 4591
+    message_count: 6109
     path: sil_nominal_2.mcap
     starting_time:
       nanoseconds_since_epoch: 60000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 4596
+    message_count: 6060
     path: sil_nominal_3.mcap
     starting_time:
       nanoseconds_since_epoch: 90000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 4579
+    message_count: 6129
     path: sil_nominal_4.mcap
     starting_time:
       nanoseconds_since_epoch: 120000000000
-  message_count: 22979
+  message_count: 30608
   relative_file_paths:
   - sil_nominal_0.mcap
   - sil_nominal_1.mcap
@@ -70,7 +70,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/Imu
       type_description_hash: 
         RIHS01_7d9a00ff131080897a5ec7e26e315954b8eae3353c3f995c55faf71574000b5b
-  - message_count: 7363
+  - message_count: 7344
     topic_metadata:
       name: /swift/actuators/command
       offered_qos_profiles:
@@ -89,6 +89,29 @@ rosbag2_bagfile_information:
           nsec: 0
           sec: 0
         reliability: reliable
+      serialization_format: cdr
+      type: sensor_msgs/msg/JointState
+      type_description_hash: 
+        RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
+  - message_count: 7500
+    topic_metadata:
+      name: /swift/actuators/demand
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 5
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: system_default
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: best_effort
       serialization_format: cdr
       type: sensor_msgs/msg/JointState
       type_description_hash: 
@@ -116,7 +139,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 616
+  - message_count: 764
     topic_metadata:
       name: /diagnostics
       offered_qos_profiles:

@@ -263,7 +263,9 @@ class ResponseMonitor:
 
     def update(self, t_s: float, pairs: Mapping[str, tuple[float, float]]) -> bool:
         """One grid sample: (command, response) per channel; True when the level changed.
-        A channel missing or not finite this sample is skipped (and says so in WARN)."""
+        A channel missing or not finite this sample is skipped and says so in WARN; one
+        whose statistic is not defined yet (history filling, a surface that never moved)
+        adds nothing."""
         self._stale = False
         self._rejected_why = ''
         self._last_t_s = t_s
@@ -271,10 +273,11 @@ class ResponseMonitor:
         p = self.params
         above, skipped = False, []
         for name, model in self.models.items():
-            u, y = pairs.get(name, (math.nan, math.nan))
-            e = model.update(float(u), float(y))
-            if not math.isfinite(e):
+            u, y = (float(v) for v in pairs.get(name, (math.nan, math.nan)))
+            e = model.update(u, y)
+            if not (math.isfinite(u) and math.isfinite(y)):
                 skipped.append(name)
+            if not math.isfinite(e):  # no input, or no statistic yet (a still surface)
                 continue
             if self.samples <= p.warmup:
                 continue
