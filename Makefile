@@ -9,6 +9,8 @@ SETUP_FILES := $(foreach p,$(PACKAGES),$(p)/setup.py $(p)/package.xml)
 # Keep DDS discovery on this machine unless the user says otherwise (DESIGN.md).
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export MPLBACKEND ?= Agg
+# The real ALFA flights (the development copy beside the repository; ALFA=... elsewhere).
+ALFA ?= ../shared/data/alfa
 
 .PHONY: setup test test-fast demo figures launch reproduce models bags lint format bench colcon clean
 
@@ -55,7 +57,6 @@ models: $(STAMP)
 # The sample bags under bags/: four SIL flights recorded from the graph, and three real ALFA
 # flights converted (ALFA=path/to/alfa; the default is the development copy beside the repo).
 # Existing bags are kept: remove one to record it again.
-ALFA ?= ../shared/data/alfa
 bags: $(STAMP)
 	$(BIN)/swift-fdi sample-bags --out bags $(if $(wildcard $(ALFA)),--alfa $(ALFA))
 
@@ -72,6 +73,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/fdi_speed.py
 	$(BIN)/python bench/graph_latency.py
 	$(BIN)/python bench/replay_speed.py
+	$(if $(wildcard $(ALFA)),$(BIN)/python bench/alfa_eval.py --path $(ALFA))
 
 # The ROS 2 way: build the four packages with colcon into build/ and install/.
 colcon: $(STAMP)
