@@ -111,8 +111,8 @@ def test_recorder_killed_mid_flight_leaves_its_closed_pieces(tmp_path, sig):
 
 
 def test_played_bag_drives_the_live_monitors_to_the_offline_decisions(tmp_path):
-    """``swift-fdi play`` of a recorded SIL flight into fdi.launch.xml (use_sim_time): the
-    nodes change level at the sample times the offline replay does."""
+    """``swift-fdi play`` of a recorded SIL flight into fdi.launch.xml (use_sim_time), at 4x:
+    the nodes change level at the sample times the offline replay does."""
     bag = BAGS / 'sil_elevator_loe50_closed_loop'
     ctx = Context()
     observer = GraphObserver(context=ctx.context, name='test_play_observer')
@@ -131,7 +131,7 @@ def test_played_bag_drives_the_live_monitors_to_the_offline_decisions(tmp_path):
         assert ok, graph.log()[-3000:]
         observer.spin_for(2.0)  # the nodes find each other as the observer found them
         player = subprocess.Popen(
-            [str(BIN / 'swift-fdi'), 'play', str(bag), '--topics', IMU_TOPIC, '--rate', '6',
+            [str(BIN / 'swift-fdi'), 'play', str(bag), '--topics', IMU_TOPIC, '--rate', '4',
              '--wait-for-subscribers', IMU_TOPIC],
             env=ctx.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
         )  # fmt: skip
@@ -157,6 +157,12 @@ def test_played_bag_drives_the_live_monitors_to_the_offline_decisions(tmp_path):
         assert len(missed) == 1 and missed <= set(range(6)), (surface, missed)
         lv = rp.result.level[surface]
         offline = [(round(rp.t_s[i], 6), int(lv[i])) for i in np.flatnonzero(np.diff(lv)) + 1]
-        assert [c for c in live if c[1] != STALE][1:] == offline, surface
+        # a node working off a backlog can be called STALE by its clock for a moment (the
+        # player's /clock runs ahead of the queued samples); then the level it had resumes
+        steady = []
+        for c in live:
+            if c[1] != STALE and (not steady or steady[-1][1] != c[1]):
+                steady.append(c)
+        assert steady[1:] == offline, surface
     iso = observer.statuses[DIAG_ISOLATION][-1]
     assert iso.values['isolated_surface'] == rp.result.isolator.surface == 'elevator'

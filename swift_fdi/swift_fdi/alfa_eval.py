@@ -263,6 +263,15 @@ def totals(results: list[FlightResult]) -> dict:
     }
 
 
+def summarise(results: list[FlightResult]) -> dict:
+    """The headline totals (surface failures and fault-free flights) and the figures by kind."""
+    kinds = [k for k in (*SURFACE_KINDS, 'none', 'engines') if any(r.kind == k for r in results)]
+    return {
+        'totals': totals([r for r in results if r.kind in (*SURFACE_KINDS, 'none')]),
+        'by_kind': {k: totals([r for r in results if r.kind == k]) for k in kinds},
+    }
+
+
 def evaluate(path: str | Path) -> tuple[dict, list[FlightResult]]:
     """Leave-one-flight-out over the flights in ``path``: the report (per flight, totals)
     and the per-flight results."""
@@ -274,16 +283,10 @@ def evaluate(path: str | Path) -> tuple[dict, list[FlightResult]]:
     for i, held in enumerate(tqdm(prepared, desc='leave one flight out')):
         params = fit([p for j, p in enumerate(prepared) if j != i])
         results.append(run_flight(held.signals, params))
-    main = [r for r in results if r.kind in (*SURFACE_KINDS, 'none')]
     report = {
         'dataset': f'ALFA ({CITATION})',
         'path': str(path),
-        'totals': totals(main),
-        'by_kind': {
-            k: totals([r for r in results if r.kind == k])
-            for k in (*SURFACE_KINDS, 'none', 'engines')
-            if any(r.kind == k for r in results)
-        },  # fmt: skip
+        **summarise(results),
         'anchor': ANCHOR,
         'flights': [
             {
@@ -385,15 +388,7 @@ def write_report(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     if baseline is not None:
-        main = [r for r in baseline if r.kind in (*SURFACE_KINDS, 'none')]
-        report['baseline_svm'] = {
-            'totals': totals(main),
-            'by_kind': {
-                k: totals([r for r in baseline if r.kind == k])
-                for k in (*SURFACE_KINDS, 'none', 'engines')
-                if any(r.kind == k for r in baseline)
-            },  # fmt: skip
-        }
+        report['baseline_svm'] = summarise(baseline)
     (out / 'report.json').write_text(json.dumps(_clean(report), indent=1) + '\n')
     t = report['totals']
     lines = [
