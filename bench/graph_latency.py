@@ -18,7 +18,7 @@ Prints readable lines, then, as its last line, one JSON object:
 * ``dropped_1khz``: samples of the 1 kHz phase (``--seconds``, 60 by default) without a status
   (target 0);
 * ``cpu_percent_per_monitor`` (each monitor process during the 1 kHz phase: filter, two
-  detectors, isolator), ``rss_mb_per_monitor`` (the largest; target <= 200);
+  detectors, isolator, control response), ``rss_mb_per_monitor`` (the largest; target <= 200);
 * ``sil_rtf``: the real-time factor the whole SIL graph sustains (``sil.launch.xml``,
   ``real_time_factor:=100`` as an upper bound, 50 Hz IMU, lockstep control loop).
 
@@ -48,7 +48,13 @@ from swift_msgs_py.names import DIAG_ELEVATOR, DIAG_SIMULATOR, IMU_TOPIC
 from swift_msgs_py.qos import DIAGNOSTICS_QOS
 
 HERE = Path(__file__).resolve().parent
-MONITOR_LABELS = ('imu_filter', 'elevator_detector', 'aileron_detector', 'fault_isolator')
+MONITOR_LABELS = (
+    'imu_filter',
+    'elevator_detector',
+    'aileron_detector',
+    'fault_isolator',
+    'control_response',
+)
 
 
 class Probe:

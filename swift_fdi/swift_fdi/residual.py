@@ -123,7 +123,9 @@ class ChannelModel:
         ys, us = list(self._y), list(self._u)
         k = len(ys) - 1
         a = self._alpha
-        if len(self._theta) > self.horizon:  # the model of `horizon` samples ago
+        if self.statistic != 'gain' and len(self._theta) > self.horizon:
+            # the model of `horizon` samples ago, simulated forward (skipped when unused: it
+            # is most of the cost at kHz rates)
             theta = self._theta[0]
             start = k - self.horizon
             sim = ys[: start + 1]
