@@ -2,12 +2,13 @@
 
 Prints a few readable lines, then, as its last line, one JSON object:
 
-* ``read_samples_per_s``: opening the bag and reading and deserialising every message of its
-  Imu topic with rosbags (what any tool reading the bag pays), median of ``--repeats``;
+* ``read_samples_per_s``: opening the bag and reading and deserialising every message the
+  replay uses (its Imu topic and, when the bag has them, the surface demands) with rosbags,
+  what any tool reading them pays; Imu samples per second, median of ``--repeats``;
 * ``replay_samples_per_s``: ``swift-fdi replay``'s work on the same bag, measured in the same
   run: the same reading, the conversion to features, the moving-mean filter, the elevator
-  and aileron detectors and the isolator with their alarm logic, and the model files'
-  loading and digest checks (median of ``--repeats``);
+  and aileron detectors, the isolator and the control-response monitor with their alarm
+  logic, and the model files' loading and checks (median of ``--repeats``);
 * ``replay_vs_read`` (target >= 0.5): their ratio;
 * ``samples``: the Imu messages in the bag.
 
@@ -26,16 +27,18 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def read_only(bag: Path, topic: str) -> int:
-    """Open, read and deserialise every message of ``topic``; the count."""
+    """Open, read and deserialise every message of ``topic`` and of the demands; the number
+    of ``topic`` messages."""
     from rosbags.highlevel import AnyReader
     from swift_msgs_py.bags import TYPESTORE
+    from swift_msgs_py.names import ACTUATOR_DEMAND_TOPIC
 
     n = 0
     with AnyReader([bag], default_typestore=TYPESTORE) as reader:
-        conns = [c for c in reader.connections if c.topic == topic]
+        conns = [c for c in reader.connections if c.topic in (topic, ACTUATOR_DEMAND_TOPIC)]
         for conn, _, raw in reader.messages(connections=conns):
             reader.deserialize(raw, conn.msgtype)
-            n += 1
+            n += conn.topic == topic
     return n
 
 
@@ -62,7 +65,7 @@ def main() -> None:
     replay_rate = n / statistics.median(replay_s)
     print(f'bag {args.bag} ({args.topic}): {n} samples')
     print(f'read + deserialise: {read_rate:,.0f} samples/s (median of {args.repeats})')
-    print(f'replay (read, filter, 2 detectors, isolator): {replay_rate:,.0f} samples/s')
+    print(f'replay (read, filter, 2 detectors, isolator, response): {replay_rate:,.0f} samples/s')
     for line in rp.summary_lines()[1:]:
         print(line)
     print(

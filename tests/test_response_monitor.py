@@ -23,6 +23,7 @@ from swift_fdi.features import stream_filter_batch
 from swift_fdi.monitor import ERROR, OK, WARN
 from swift_fdi.posterior import SHIPPED_MODEL_DIR
 from swift_fdi.residual import (
+    ChannelModel,
     ResponseChannel,
     ResponseMonitor,
     ResponseParams,
@@ -185,3 +186,17 @@ def test_alfa_eval_on_the_shipped_real_flights(tmp_path):
     bad = subprocess.run([str(BIN / 'swift-fdi'), 'alfa-eval', str(tmp_path / 'none')],
                          capture_output=True, text=True, timeout=60)  # fmt: skip
     assert bad.returncode == 2 and 'no such folder' in bad.stderr
+
+
+def test_compiled_gain_statistic_equals_the_node_class():
+    """The replay's numba kernel against ChannelModel, with a restart at a NaN sample."""
+    from swift_fdi.residual_batch import gain_statistic
+
+    ch = ResponseChannel('q')
+    u, y = arx_record(4000, gain_after=0.5, change_at=3000)
+    y[1500] = math.nan
+    model = ChannelModel(ch, 0.99, 10, 500, 'gain')
+    one = np.array([model.update(a, b) for a, b in zip(u, y, strict=True)])
+    batch = gain_statistic(ch, u, y, 0.99, 500)
+    assert np.array_equal(np.isnan(one), np.isnan(batch))
+    assert np.allclose(one[~np.isnan(one)], batch[~np.isnan(batch)], rtol=0, atol=1e-9)

@@ -37,6 +37,7 @@ class ImuStream:
     imu_frd: np.ndarray
     frame_id: str
     stamp_source: str  # 'header' or 'log time' (when the headers are not stamped)
+    demand: tuple[np.ndarray, np.ndarray] | None = None  # (stamps s, (n, 4)) if read
 
     @property
     def rate_hz(self) -> float:
@@ -92,11 +93,18 @@ def imu_topic(reader: AnyReader, path: Path, topic: str | None) -> str:
     raise BagError(f'{path}: several Imu topics ({", ".join(imus)}): choose one with --topic')
 
 
-def read_imu(path: str | Path, topic: str | None = None, frame: str | None = None) -> ImuStream:
+def read_imu(
+    path: str | Path,
+    topic: str | None = None,
+    frame: str | None = None,
+    demand_topic: str | None = None,
+) -> ImuStream:
     """The Imu stream of ``topic`` in the bag at ``path``; see the module docstring.
 
     ``frame`` ('flu' or 'frd') says how to read messages whose frame_id is neither
     ``base_link`` nor ``base_link_frd`` (an ``imu_link``, say); without it they are refused.
+    With ``demand_topic`` (a JointState of the four actuators), the same pass reads it into
+    :attr:`ImuStream.demand` when the bag has it.
     """
     path = Path(path)
     if frame is not None and frame not in FRAME_CHOICES:
@@ -104,16 +112,24 @@ def read_imu(path: str | Path, topic: str | None = None, frame: str | None = Non
     reader = open_bag(path)
     try:
         topic = imu_topic(reader, path, topic)
-        conns = [c for c in reader.connections if c.topic == topic]
+        conns = [c for c in reader.connections if c.topic in (topic, demand_topic)]
         stamps, log_ns, rows, frame_ids = [], [], [], []
+        demand = (
+            _Demands(path, demand_topic) if any(c.topic == demand_topic for c in conns) else None
+        )
         try:
             for conn, t_ns, raw in reader.messages(connections=conns):
                 msg = reader.deserialize(raw, conn.msgtype)
+                if conn.topic != topic:
+                    demand.add(msg)
+                    continue
                 h, a, w = msg.header, msg.linear_acceleration, msg.angular_velocity
                 stamps.append(h.stamp.sec * 1_000_000_000 + h.stamp.nanosec)
                 log_ns.append(t_ns)
                 rows.append((a.x, a.y, a.z, w.x, w.y, w.z))
                 frame_ids.append(h.frame_id)
+        except BagError:
+            raise
         except Exception as exc:
             raise BagError(
                 f'{path}: {topic}: the bag is damaged after {len(rows)} messages: {_one_line(exc)}'
@@ -152,33 +168,30 @@ def read_imu(path: str | Path, topic: str | None = None, frame: str | None = Non
     X = np.asarray(rows, dtype=float)
     if is_flu:
         X = imu_flu_to_frd(X)
-    return ImuStream(path, topic, stamps_ns * 1e-9, X, frame_id, source)
+    return ImuStream(
+        path, topic, stamps_ns * 1e-9, X, frame_id, source, demand.arrays() if demand else None
+    )
 
 
-def read_demands(path: str | Path, topic: str) -> tuple[np.ndarray, np.ndarray] | None:
-    """(stamps s, (n, 4) positions in elevator, aileron, rudder, throttle order) of a
-    JointState topic, or None when the bag has no such topic; BagError when it is damaged
-    or a message lacks an actuator."""
-    from swift_msgs_py.names import ACTUATOR_NAMES
+class _Demands:
+    """JointState demands of the four actuators as they are read."""
 
-    path = Path(path)
-    reader = open_bag(path)
-    try:
-        conns = [c for c in reader.connections if c.topic == topic]
-        if not conns:
-            return None
-        t, rows = [], []
+    def __init__(self, path: Path, topic: str) -> None:
+        from swift_msgs_py.names import ACTUATOR_NAMES
+
+        self.path, self.topic, self.names = path, topic, ACTUATOR_NAMES
+        self.t: list[float] = []
+        self.rows: list[list[float]] = []
+
+    def add(self, msg) -> None:
+        names = list(msg.name)
         try:
-            for conn, _, raw in reader.messages(connections=conns):
-                msg = reader.deserialize(raw, conn.msgtype)
-                names = list(msg.name)
-                t.append(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
-                rows.append([msg.position[names.index(n)] for n in ACTUATOR_NAMES])
-        except ValueError:
-            raise BagError(f'{path}: {topic}: a message lacks one of {ACTUATOR_NAMES}') from None
-        except Exception as exc:
-            raise BagError(f'{path}: {topic}: damaged after {len(t)} messages: '
-                           f'{_one_line(exc)}') from None  # fmt: skip
-    finally:
-        reader.close()
-    return np.asarray(t), np.asarray(rows, dtype=float).reshape(-1, len(ACTUATOR_NAMES))
+            self.rows.append([msg.position[names.index(n)] for n in self.names])
+        except (ValueError, IndexError):
+            raise BagError(
+                f'{self.path}: {self.topic}: message {len(self.t)} lacks one of {self.names}'
+            ) from None
+        self.t.append(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.asarray(self.t), np.asarray(self.rows, dtype=float).reshape(-1, len(self.names))

@@ -33,7 +33,7 @@ from swift_fdi.monitor import (
     Status,
 )
 from swift_fdi.posterior import LoadedPosterior
-from swift_fdi.residual import ResponseMonitor, ResponseParams
+from swift_fdi.residual import ResponseMonitor, ResponseParams, residual_series, statistic
 
 
 @dataclass
@@ -179,19 +179,37 @@ def run_offline(
 
 
 def _response(t_s, idx, filtered, demand, params, status_period_s, events):
-    """The control_response node over the filtered samples (see control_response_node)."""
+    """The control_response node over the filtered samples (see control_response_node): each
+    paired with the demand stamped at or before it, the channels' statistics over the whole
+    record at once, then the node's decision sample by sample."""
+    from swift_fdi.residual_batch import gain_statistic
+
     t_d, d = np.asarray(demand[0], dtype=float), np.asarray(demand[1], dtype=float)
+    j = np.searchsorted(t_d, t_s[idx] + 1e-6, side='right') - 1
+    ok = (j >= 0) & (t_s[idx] - t_d[np.clip(j, 0, None)] <= DEMAND_MAX_AGE_S)
+    used = idx[ok]
+    stats = {}
+    for ch in SIL_CHANNELS:
+        a, b = PAIRS[ch.name]
+        u, y = d[j[ok], a], filtered[used, b]
+        if params.statistic == 'gain':
+            stats[ch.name] = gain_statistic(ch, u, y, params.forgetting, params.scale_window)
+        else:
+            ze, zg = residual_series(ch, u, y, params.forgetting, params.horizon,
+                                     params.scale_window)  # fmt: skip
+            stats[ch.name] = statistic(ze, zg, params.statistic)
     mon = ResponseMonitor(SIL_CHANNELS, params)
     pub = _Publisher(DIAG_CONTROL_RESPONSE, HARDWARE_IDS['response'], status_period_s, events)
     level = np.full(len(t_s), -1, dtype=int)
-    j = np.searchsorted(t_d, t_s[idx] + 1e-6, side='right') - 1
-    for k, i in enumerate(idx.tolist()):
+    columns = {n: v.tolist() for n, v in stats.items()}
+    m = 0
+    for i, good in zip(idx.tolist(), ok.tolist(), strict=True):
         t = float(t_s[i])
-        if j[k] < 0 or t - t_d[j[k]] > DEMAND_MAX_AGE_S:
-            changed = mon.reject(t, 'no surface demand')
+        if good:
+            changed = mon.update_statistics(t, {n: c[m] for n, c in columns.items()})
+            m += 1
         else:
-            pairs = {n: (d[j[k], a], filtered[i, b]) for n, (a, b) in PAIRS.items()}
-            changed = mon.update(t, pairs)
+            changed = mon.reject(t, 'no surface demand')
         if changed or pub.due(t):
             pub(t, mon.status())
         level[i] = mon.level

@@ -22,7 +22,7 @@ from swift_msgs_py.names import (
     DIAGNOSTICS_TOPIC,
 )
 
-from swift_fdi.bag_reader import BagError, ImuStream, read_demands, read_imu
+from swift_fdi.bag_reader import BagError, ImuStream, read_imu
 from swift_fdi.control_response import PARAMS_FILE, load_params
 from swift_fdi.features import MONITOR_WINDOW
 from swift_fdi.monitor import LEVEL_NAMES
@@ -134,12 +134,12 @@ def replay_bag(
     detectors = {s: load_posterior(model_dir, s) for s in DETECTOR_DIAG}
     isolator = load_posterior(model_dir, 'isolator')
     manifest = isolator.manifest
-    stream = read_imu(bag, topic, frame)
+    stream = read_imu(bag, topic, frame, demand_topic=ACTUATOR_DEMAND_TOPIC)
     t, X, from_hz = check_rate(stream, float(manifest['sample_rate_hz']), resample)
     window = int(manifest.get('filter', {}).get('window', MONITOR_WINDOW))
     # the control-response monitor, when the bag has the demands and the folder its file
-    demand, params = read_demands(bag, ACTUATOR_DEMAND_TOPIC), None
-    if demand is not None and (model_dir / PARAMS_FILE).exists():
+    demand, params = stream.demand, None
+    if demand is not None and from_hz is None and (model_dir / PARAMS_FILE).exists():
         params = load_params(model_dir / PARAMS_FILE)
     result = run_offline(t, X, detectors, isolator, window=window, demand=demand,
                          response_params=params)  # fmt: skip

@@ -268,20 +268,27 @@ class ResponseMonitor:
         A channel missing or not finite this sample is skipped and says so in WARN; one
         whose statistic is not defined yet (history filling, a surface that never moved)
         adds nothing."""
+        stats, skipped = {}, []
+        for name, model in self.models.items():
+            u, y = (float(v) for v in pairs.get(name, (math.nan, math.nan)))
+            stats[name] = model.update(u, y)
+            if not (math.isfinite(u) and math.isfinite(y)):
+                skipped.append(name)
+        return self.update_statistics(t_s, stats, skipped)
+
+    def update_statistics(
+        self, t_s: float, stats: Mapping[str, float], skipped: list[str] | tuple = ()
+    ) -> bool:
+        """:meth:`update` with each channel's statistic already computed (the offline replay
+        computes a whole bag's at once); the decision is the same."""
         self._stale = False
         self._rejected_why = ''
         self._last_t_s = t_s
         self.samples += 1
         p = self.params
-        above, skipped = False, []
-        for name, model in self.models.items():
-            u, y = (float(v) for v in pairs.get(name, (math.nan, math.nan)))
-            e = model.update(u, y)
-            if not (math.isfinite(u) and math.isfinite(y)):
-                skipped.append(name)
-            if not math.isfinite(e):  # no input, or no statistic yet (a still surface)
-                continue
-            if self.samples <= p.warmup:
+        above = False
+        for name, e in stats.items():
+            if not math.isfinite(e) or self.samples <= p.warmup:
                 continue
             s = max(0.0, self.score[name] + abs(e) - p.drift)
             self.score[name] = s
