@@ -164,6 +164,13 @@ def test_replay_marks_a_gap_longer_than_stale_after(tmp_path):
     assert stale and stale[0].t_s == pytest.approx(1.98 + 1.0)
 
 
+def test_a_stream_of_nan_samples_is_refused_in_one_line(tmp_path):
+    bag = write_imu_bag(tmp_path / 'nan', np.arange(100) * 0.02, np.full((100, 6), np.nan))
+    res = swift_fdi('replay', bag)
+    assert res.returncode == 2 and 'none of the 100 IMU samples is finite' in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
+
+
 def test_frames_and_rates(tmp_path):
     t = np.arange(200) * 0.02
     flu = write_imu_bag(tmp_path / 'flu', t)

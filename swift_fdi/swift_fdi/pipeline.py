@@ -114,6 +114,8 @@ def run_offline(
     # the imu_filter node: drop what is not finite, restart after gaps
     kept = np.isfinite(imu_frd).all(axis=1)
     idx = np.flatnonzero(kept)
+    if not len(idx):
+        raise ValueError(f'none of the {n} IMU samples is finite: nothing to replay')
     filtered = np.full((n, 6), np.nan)
     filtered[idx], resets = stream_filter_batch(t_s[idx], imu_frd[idx], window, reset_after_s)
     times = t_s[idx].tolist()
