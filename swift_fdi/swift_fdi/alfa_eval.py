@@ -25,6 +25,7 @@ from swift_fdi.residual import (
     ResponseParams,
     cusum,
     first_alarm,
+    held_peak,
     residual_series,
     statistic,
 )
@@ -120,15 +121,8 @@ class Prepared:
 
     def peak(self, key: tuple, persistence: int) -> dict[str, float]:
         """Per channel, the largest score held for ``persistence`` samples while fault-free."""
-        out = {}
-        for n, score in self.scores[key].items():
-            free = score[self.fault_free]
-            if len(free) >= persistence:
-                held = np.lib.stride_tricks.sliding_window_view(free, persistence).min(axis=1)
-                out[n] = float(held.max())
-            else:
-                out[n] = 0.0
-        return out
+        free = self.fault_free
+        return {n: held_peak(score[free], persistence) for n, score in self.scores[key].items()}
 
 
 def prepare(signals: FlightSignals) -> Prepared:

@@ -20,7 +20,14 @@ from pathlib import Path
 import numpy as np
 
 from swift_fdi.features import stream_filter_batch
-from swift_fdi.residual import ResponseChannel, ResponseParams, cusum, residual_series, statistic
+from swift_fdi.residual import (
+    ResponseChannel,
+    ResponseParams,
+    cusum,
+    held_peak,
+    residual_series,
+    statistic,
+)
 
 #: File name of the calibrated parameters, in a model folder.
 PARAMS_FILE = 'control_response.json'
@@ -95,8 +102,7 @@ def calibrate(flights: list) -> ResponseParams:
     peaks = {c.name: 0.0 for c in SIL_CHANNELS}
     for f in flights:
         for name, s in flight_scores(f, params).items():
-            held = np.lib.stride_tricks.sliding_window_view(s, params.persistence).min(axis=1)
-            peaks[name] = max(peaks[name], float(held.max()))
+            peaks[name] = max(peaks[name], held_peak(s, params.persistence))
     params.threshold = {n: MARGIN * v + 1.0 for n, v in peaks.items()}
     return params
 

@@ -34,6 +34,7 @@ from swift_fdi.control_response import (
     SIL_CHANNELS,
     load_params,
 )
+from swift_fdi.monitor import status_due
 from swift_fdi.posterior import SHIPPED_MODEL_DIR
 from swift_fdi.residual import ResponseMonitor
 from swift_msgs_py import conversions as cv
@@ -111,7 +112,7 @@ class ControlResponse(Node):
     def timer_callback(self) -> None:
         """Stale check, and the periodic status."""
         now = self._now_s()
-        due = not 0.0 <= now - self.last_published_s < self.status_period_s
+        due = status_due(now, self.last_published_s, self.status_period_s)
         if self.monitor.check_stale(now) or due:
             self.publish(now)
 

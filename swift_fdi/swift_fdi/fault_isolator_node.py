@@ -21,7 +21,7 @@ from swift_msgs_py.names import (
 from swift_msgs_py.node import declare, relative, spin_node
 from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_SUBSCRIBER_QOS
 
-from swift_fdi.monitor import ERROR, IsolatorMonitor
+from swift_fdi.monitor import ERROR, IsolatorMonitor, status_due
 from swift_fdi.posterior import SHIPPED_MODEL_DIR, load_posterior
 from swift_msgs_py import conversions as cv
 
@@ -79,7 +79,7 @@ class FaultIsolator(Node):
     def timer_callback(self) -> None:
         """The periodic status."""
         now = self._now_s()
-        if not 0.0 <= now - self.last_published_s < self.status_period_s:  # or time went back
+        if status_due(now, self.last_published_s, self.status_period_s):
             self.publish(now)
 
     def publish(self, t_s: float) -> None:

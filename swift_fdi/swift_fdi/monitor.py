@@ -56,11 +56,34 @@ class Status:
     values: dict[str, str] = field(default_factory=dict)
 
 
+def status_due(now_s: float, last_s: float, period_s: float) -> bool:
+    """A monitor's periodic status is due: ``period_s`` since the last, or at once when time
+    went back (a new flight, a looped bag). The nodes' rule, and the offline replay's."""
+    return not 0.0 <= now_s - last_s < period_s
+
+
+class StaleWatch:
+    """STALE when no sample came for ``stale_after_s`` (for monitors that keep ``_last_t_s``,
+    ``_stale``, ``alarm``, ``_run`` and ``_set_level``)."""
+
+    stale_after_s: float
+
+    def check_stale(self, now_s: float) -> bool:
+        """Mark the monitor STALE when no sample came for ``stale_after_s``; True on a change."""
+        last = self._last_t_s
+        if last is not None and now_s - last > self.stale_after_s and not self._stale:
+            self._stale = True
+            self.alarm = False  # no input: no claim either way
+            self._run = 0
+            return self._set_level()
+        return False
+
+
 def _fmt(x: float | None) -> str:
     return '' if x is None or not math.isfinite(x) else f'{x:.6g}'
 
 
-class DetectorMonitor:
+class DetectorMonitor(StaleWatch):
     """One actuator's fault detector.
 
     ``p_fault`` maps one feature row (ax, ay, az m/s^2, p, q, r rad/s, body FRD) to
@@ -148,16 +171,6 @@ class DetectorMonitor:
         self.rejected += 1
         self._degraded = f'input sample rejected ({why}), {self.rejected} so far'
         return self._set_level()
-
-    def check_stale(self, now_s: float) -> bool:
-        """Mark the monitor STALE when no sample came for ``stale_after_s``; True on a change."""
-        last = self._last_t_s
-        if last is not None and now_s - last > self.stale_after_s and not self._stale:
-            self._stale = True
-            self.alarm = False  # no input: no claim either way
-            self._run = 0
-            return self._set_level()
-        return False
 
     def _set_level(self) -> bool:
         if self._stale:

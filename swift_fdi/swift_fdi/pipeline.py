@@ -31,6 +31,7 @@ from swift_fdi.monitor import (
     DetectorMonitor,
     IsolatorMonitor,
     Status,
+    status_due,
 )
 from swift_fdi.posterior import LoadedPosterior
 from swift_fdi.residual import ResponseMonitor, ResponseParams, residual_series, statistic
@@ -77,7 +78,7 @@ class _Publisher:
         self.events = events
 
     def due(self, t_s: float) -> bool:
-        return not 0.0 <= t_s - self.last_s < self.period_s
+        return status_due(t_s, self.last_s, self.period_s)
 
     def __call__(self, t_s: float, status: Status) -> None:
         self.events.append(StatusEvent(t_s, self.name, self.hardware_id, status))

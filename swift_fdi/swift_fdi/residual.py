@@ -28,7 +28,7 @@ import math
 import numpy as np
 from swift_msgs_py.names import KEY_FAULT_DETECTED_AT, KEY_SAMPLES
 
-from swift_fdi.monitor import ERROR, OK, STALE, WARN, Status, _fmt
+from swift_fdi.monitor import ERROR, OK, STALE, WARN, StaleWatch, Status, _fmt
 from swift_fdi.rls import RecursiveLeastSquares
 
 
@@ -219,7 +219,7 @@ class ResponseParams:
         return dict(self.__dict__)
 
 
-class ResponseMonitor:
+class ResponseMonitor(StaleWatch):
     """The decision over every channel; see the module docstring."""
 
     def __init__(
@@ -318,14 +318,6 @@ class ResponseMonitor:
         self._rejected_why = why
         return self._set_level()
 
-    def check_stale(self, now_s: float) -> bool:
-        """STALE when no sample came for ``stale_after_s``; True on a change."""
-        last = self._last_t_s
-        if last is not None and now_s - last > self.stale_after_s and not self._stale:
-            self._stale, self.alarm, self._run = True, False, 0
-            return self._set_level()
-        return False
-
     def _set_level(self) -> bool:
         if self._stale:
             level, msg = STALE, f'no input for more than {self.stale_after_s:g} s'
@@ -357,6 +349,14 @@ class ResponseMonitor:
             }
         )
         return Status(self.level, self.message, values)
+
+
+def held_peak(score: np.ndarray, persistence: int) -> float:
+    """The largest value ``score`` holds for ``persistence`` consecutive samples (what a
+    threshold must exceed for the alarm rule not to fire on it); 0 for a shorter record."""
+    if len(score) < persistence:
+        return 0.0
+    return float(np.lib.stride_tricks.sliding_window_view(score, persistence).min(axis=1).max())
 
 
 def first_alarm(

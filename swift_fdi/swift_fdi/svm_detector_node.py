@@ -18,7 +18,13 @@ from swift_msgs_py.names import DETECTOR_DIAG, DIAGNOSTICS_TOPIC, HARDWARE_IDS, 
 from swift_msgs_py.node import declare, relative, spin_node
 from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_SUBSCRIBER_QOS
 
-from swift_fdi.monitor import PERSISTENCE, STALE_AFTER_S, THRESHOLD, DetectorMonitor
+from swift_fdi.monitor import (
+    PERSISTENCE,
+    STALE_AFTER_S,
+    THRESHOLD,
+    DetectorMonitor,
+    status_due,
+)
 from swift_fdi.posterior import SHIPPED_MODEL_DIR, load_posterior
 from swift_msgs_py import conversions as cv
 
@@ -87,8 +93,7 @@ class SvmDetector(Node):
     def timer_callback(self) -> None:
         """Stale check, and the periodic status."""
         now = self._now_s()
-        # due after a period, or at once when time went back (a new flight, a looped bag)
-        due = not 0.0 <= now - self.last_published_s < self.status_period_s
+        due = status_due(now, self.last_published_s, self.status_period_s)
         if self.monitor.check_stale(now) or due:
             self.publish(now)
 
