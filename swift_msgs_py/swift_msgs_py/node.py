@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 import sys
+import time
 
 from rcl_interfaces.msg import ParameterDescriptor
 import rclpy
@@ -16,6 +17,9 @@ from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
+
+#: How long a spin error may precede the shutdown it races before it counts as a failure (s).
+SHUTDOWN_GRACE_S = 1.0
 
 
 def spin_node(make_node: Callable[[], Node], args: list[str] | None = None) -> int:
@@ -34,7 +38,12 @@ def spin_node(make_node: Callable[[], Node], args: list[str] | None = None) -> i
                 executor.spin_once(timeout_sec=0.1)
             except RuntimeError:
                 # the events executor can raise from a callback racing a shutdown signal
-                # ("Unable to convert call argument"): a clean stop, not a failure
+                # ("Unable to convert call argument"): a clean stop, not a failure. The
+                # context may not say so yet when the error comes (seen in CI on SIGTERM):
+                # give the shutdown a moment before calling the error real
+                deadline = time.monotonic() + SHUTDOWN_GRACE_S
+                while rclpy.ok() and time.monotonic() < deadline:
+                    time.sleep(0.01)
                 if rclpy.ok():
                     raise
                 break
