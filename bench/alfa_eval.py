@@ -1,12 +1,16 @@
-"""The control-response monitor on real ALFA flights against the published detector.
+"""The health monitors on real ALFA flights against the published detector.
 
 Leave one flight out over the flights in ``--path`` (CSV folders or converted bags), scored as
 Keipour, Mousaei, Scherer (ICRA 2019) scored theirs: see ``swift_fdi/alfa_eval.py``. Prints
 the report's table, then, as its last line, one JSON object:
 
 * ``accuracy``, ``precision``, ``recall``, ``mean_delay_s``, ``max_delay_s``,
-  ``false_alarm_flights`` over the surface-failure and fault-free flights (targets: accuracy
-  >= 0.95, mean delay <= 1.0 s, no false alarm in a fault-free flight);
+  ``false_alarm_flights`` over the surface-failure and fault-free flights, of the monitors
+  together (an alarm from either; targets: accuracy >= 0.95, mean delay <= 1.0 s, no false
+  alarm in a fault-free flight);
+* the same with ``response_`` and ``servo_`` in front: the command/response monitor alone
+  (what the anchor reads) and the servo-output monitor alone (ALFA's rc/out, which shows
+  its emulated failures);
 * ``anchor_accuracy`` (0.8636) and ``anchor_mean_delay_s`` (2.02): the published figures;
 * ``baseline_accuracy``: the paper's SVM pipeline on the same flights (``--no-baseline``
   skips it); ``engines_accuracy``: engine failures, scored apart; ``flights``; ``wall_s``.
@@ -48,6 +52,10 @@ def main() -> None:
     tot = t['totals']
     figures = {k: tot[k] for k in ('accuracy', 'precision', 'recall', 'mean_delay_s',
                                    'max_delay_s', 'false_alarm_flights')}  # fmt: skip
+    for m in ('response', 'servo'):
+        sub = t['monitors'][m]['totals']
+        for k in ('accuracy', 'mean_delay_s', 'max_delay_s', 'false_alarm_flights'):
+            figures[f'{m}_{k}'] = sub[k]
     figures['anchor_accuracy'] = ANCHOR['accuracy']
     figures['anchor_mean_delay_s'] = ANCHOR['mean_delay_s']
     if 'baseline_svm' in t:

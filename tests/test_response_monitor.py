@@ -170,15 +170,31 @@ def test_alfa_eval_on_the_shipped_real_flights(tmp_path):
                        capture_output=True, text=True, timeout=300)  # fmt: skip
     assert r.returncode == 0, r.stderr[-2000:]
     report = json.loads((out / 'report.json').read_text())
-    names = [f['name'] for f in report['flights']]
-    assert len(names) == 3 and all(n.startswith('carbonZ') for n in names)
     assert report['anchor']['accuracy'] == 0.8636 and 'ALFA' in report['dataset']
-    for f in report['flights']:
-        assert f['correct'] == (
-            f['first_alarm_s'] is None
-            if f['onset_s'] is None
-            else f['first_alarm_s'] is not None and f['first_alarm_s'] >= f['onset_s']
-        )
+    assert set(report['monitors']) == {'response', 'servo', 'both'}
+    for monitor in report['monitors'].values():
+        names = [f['name'] for f in monitor['flights']]
+        assert len(names) == 3 and all(n.startswith('carbonZ') for n in names)
+        for f in monitor['flights']:
+            assert f['correct'] == (
+                f['first_alarm_s'] is None
+                if f['onset_s'] is None
+                else f['first_alarm_s'] is not None and f['first_alarm_s'] >= f['onset_s']
+            )
+    # the held elevator and ailerons show in rc/out within 3 s, the fault-free flight is quiet
+    servo = {f['name']: f for f in report['monitors']['servo']['flights']}
+    assert servo['carbonZ_2018-09-11-14-41-38_no_failure']['first_alarm_s'] is None
+    for name in ('carbonZ_2018-09-11-14-41-51_elevator_failure',
+                 'carbonZ_2018-09-11-17-27-13_2_both_ailerons_failure'):  # fmt: skip
+        assert 0.0 <= servo[name]['delay_s'] <= 3.0, servo[name]
+    # either monitor's alarm is the combined monitor's
+    both = report['monitors']['both']['flights']
+    for i, f in enumerate(both):
+        firsts = [
+            report['monitors'][m]['flights'][i]['first_alarm_s'] for m in ('response', 'servo')
+        ]
+        firsts = [x for x in firsts if x is not None]
+        assert f['first_alarm_s'] == (min(firsts) if firsts else None)
     assert 0.0 <= report['totals']['accuracy'] <= 1.0
     assert 'baseline_svm' in report
     assert len(list((out / 'flights').glob('*.png'))) == 3

@@ -1,12 +1,21 @@
-"""``swift-fdi alfa-eval``: the control-response monitor on real ALFA flights, scored as the
+"""``swift-fdi alfa-eval``: the health monitors on real ALFA flights, scored as the
 published detector was (Keipour, Mousaei, Scherer, ICRA 2019, arXiv:1907.00511).
 
-Leave one flight out: for each flight, the monitor's scales, thresholds and hyperparameters
-are chosen on the other flights only, then it runs over the held-out flight sample by sample
-(:class:`swift_fdi.residual.ResponseMonitor`, the class the node runs). A fault flight is
-correct when the first alarm comes after the onset; a fault-free flight when it raises none.
-Surface failures (elevator, aileron, rudder) and fault-free flights make the headline figures,
-as in the anchor; engine failures are scored as their own group.
+Two monitors, each the class a node or replay runs, and the two together (an alarm from
+either):
+
+* the control-response monitor (:class:`swift_fdi.residual.ResponseMonitor`) on the
+  autopilot's commanded vs measured roll, pitch and yaw, what the anchor reads;
+* the servo-output monitor (:class:`swift_fdi.servo_output.ServoOutputMonitor`) on the
+  surface outputs in ``/mavros/rc/out``. ALFA emulates its surface failures by overriding
+  those outputs, so they show the held surface; on a real aircraft this is what servo
+  position feedback would give, and a surface jammed behind a working servo would not show.
+
+Leave one flight out: for each flight, scales, thresholds and hyperparameters are chosen on
+the other flights only, then the monitors run over the held-out flight sample by sample. A
+fault flight is correct when the first alarm comes after the onset; a fault-free flight when
+it raises none. Surface failures (elevator, aileron, rudder) and fault-free flights make the
+headline figures, as in the anchor; engine failures are scored as their own group.
 """
 
 from __future__ import annotations
@@ -29,6 +38,7 @@ from swift_fdi.residual import (
     residual_series,
     statistic,
 )
+from swift_fdi.servo_output import ServoChannel, ServoOutputMonitor, servo_scores
 
 #: The anchor's figures (ICRA 2019, 22 flights): accuracy, precision = recall, delays (s).
 ANCHOR = {'accuracy': 0.8636, 'precision': 0.8823, 'recall': 0.8823, 'mean_delay_s': 2.02,
@@ -42,6 +52,19 @@ CHANNELS = [
     ResponseChannel('pitch', na=2, nb=2, delay=1),
     ResponseChannel('yaw', na=2, nb=2, delay=1),
 ]
+#: The surface outputs in ``/mavros/rc/out`` (0-based): ArduPlane's default map puts the
+#: elevator on 1 (throttle 2, rudder 3); this airframe drives its ailerons on 4 and 5 as one
+#: function (0 unused). Which aileron is which is read off ALFA's single-aileron flights.
+SERVO_TOPIC = '/mavros/rc/out'
+SERVO_CHANNELS = [
+    ServoChannel('elevator', 1),
+    ServoChannel('rudder', 3),
+    ServoChannel('aileron_left', 4, partner='aileron_right'),
+    ServoChannel('aileron_right', 5, partner='aileron_left'),
+]
+#: What the monitor reads: the command/response pairs (what the anchor reads), the servo
+#: outputs, or both (an alarm from either).
+MONITORS = ('response', 'servo', 'both')
 SURFACE_KINDS = ('elevator', 'aileron', 'rudder')
 #: Hyperparameters searched on the training flights: RLS forgetting, simulation horizon
 #: (samples), CUSUM drift, persistence (samples).
@@ -69,6 +92,8 @@ class FlightSignals:
     pairs: dict[str, tuple[np.ndarray, np.ndarray]]
     kind: str  # 'none' or the failure kind
     onset_s: float | None
+    servo_t_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    servo: dict[str, np.ndarray] = field(default_factory=dict)  # output (us) per channel
 
 
 def _zoh(t_src: np.ndarray, v: np.ndarray, grid: np.ndarray) -> np.ndarray:
@@ -102,7 +127,12 @@ def flight_signals(flight: AlfaFlight) -> FlightSignals:
     failures = flight.failures
     kind = next(iter(failures), 'none')
     onset = failures[kind] - t0 if failures else None
-    return FlightSignals(flight.name, grid, pairs, kind, onset)
+    servo_t, servo = np.zeros(0), {}
+    rc = flight.topics.get(SERVO_TOPIC)
+    if rc is not None and len(rc):
+        servo_t = rc.t_ns * 1e-9 - t0
+        servo = {c.name: rc.columns[f'channel{c.index}_us'] for c in SERVO_CHANNELS}
+    return FlightSignals(flight.name, grid, pairs, kind, onset, servo_t, servo)
 
 
 @dataclass
@@ -112,6 +142,7 @@ class Prepared:
 
     signals: FlightSignals
     scores: dict[tuple[float, int, float], dict[str, np.ndarray]] = field(default_factory=dict)
+    servo_scores: dict[str, np.ndarray] = field(default_factory=dict)
 
     @property
     def fault_free(self) -> np.ndarray:
@@ -123,6 +154,14 @@ class Prepared:
         """Per channel, the largest score held for ``persistence`` samples while fault-free."""
         free = self.fault_free
         return {n: held_peak(score[free], persistence) for n, score in self.scores[key].items()}
+
+    def servo_peak(self) -> dict[str, float]:
+        """Per servo channel, the largest score after the warm-up while fault-free."""
+        s = self.signals
+        free = s.servo_t_s >= WARMUP_S
+        if s.onset_s is not None:
+            free &= s.servo_t_s < s.onset_s
+        return {n: float(v[free].max(initial=0.0)) for n, v in self.servo_scores.items()}
 
 
 def prepare(signals: FlightSignals) -> Prepared:
@@ -143,35 +182,51 @@ def prepare(signals: FlightSignals) -> Prepared:
                 z[:warm] = np.nan
                 scores[n] = cusum(z, drift)
             prep.scores[(lam, horizon, stat, drift)] = scores
+    if signals.servo:
+        prep.servo_scores = servo_scores(SERVO_CHANNELS, signals.servo)
     return prep
 
 
-def fit(train: list[Prepared]) -> ResponseParams:
+def margin_thresholds(peaks: np.ndarray) -> np.ndarray:
+    """Thresholds per channel from ``peaks`` (training flights x channels, each the
+    largest score a flight held while fault-free): ``margin`` times the largest peak plus a
+    floor of 1, with the smallest ``margin`` of :data:`MARGINS` at which leaving each
+    training flight out of that maximum would not have made it raise a false alarm (flights
+    differ: the margin is what the training flights say the next flight may need)."""
+    margin = MARGINS[-1]
+    for m in MARGINS:
+        others = [np.delete(peaks, j, axis=0).max(axis=0) for j in range(len(peaks))]
+        if all((peaks[j] <= m * others[j] + 1.0).all() for j in range(len(peaks))):
+            margin = m
+            break
+    return margin * peaks.max(axis=0) + 1.0
+
+
+@dataclass
+class MonitorParams:
+    """What :func:`fit` chooses on the training flights: the response monitor's parameters
+    and the servo-output thresholds (nats; empty when the flights have no servo outputs)."""
+
+    response: ResponseParams
+    servo_threshold: dict[str, float]
+
+    def to_dict(self) -> dict:
+        return {**self.response.to_dict(), 'servo_threshold': self.servo_threshold}
+
+
+def fit(train: list[Prepared]) -> MonitorParams:
     """Thresholds and hyperparameters from training flights only.
 
-    For each grid point, a channel's threshold is ``margin`` times the largest score any
-    training flight held while fault-free (plus a floor of 1), with the smallest ``margin``
-    of :data:`MARGINS` at which leaving each training flight out of that maximum would not
-    have made it raise a false alarm (flights differ: the margin is what the training
-    flights say the next flight may need). The grid point detecting most training surface
-    faults after their onset, then with the least mean delay, wins.
+    For each grid point, the response channels' thresholds come from the training flights'
+    fault-free peaks (:func:`margin_thresholds`); the grid point detecting most training
+    surface faults after their onset, then with the least mean delay, wins. The servo
+    thresholds come from the same rule on the servo scores.
     """
     best = None
     names = [c.name for c in CHANNELS]
     for key, persistence in itertools.product(train[0].scores, GRID['persistence']):
         peaks = np.array([[p.peak(key, persistence)[n] for n in names] for p in train])
-        margin = MARGINS[-1]
-        for m in MARGINS:
-            ok = True
-            for j in range(len(train)):
-                others = np.delete(peaks, j, axis=0).max(axis=0)
-                if (peaks[j] > m * others + 1.0).any():
-                    ok = False
-                    break
-            if ok:
-                margin = m
-                break
-        threshold = dict(zip(names, (margin * peaks.max(axis=0) + 1.0).tolist(), strict=True))
+        threshold = dict(zip(names, margin_thresholds(peaks).tolist(), strict=True))
         found, delays = 0, []
         for p in train:
             if p.signals.kind not in SURFACE_KINDS:
@@ -188,7 +243,13 @@ def fit(train: list[Prepared]) -> ResponseParams:
                 int(SCALE_WINDOW_S * RATE_HZ), stat,
             )  # fmt: skip
             best = (rank, params)
-    return best[1]
+    servo = [p for p in train if p.servo_scores]
+    servo_threshold = {}
+    if servo:
+        snames = [c.name for c in SERVO_CHANNELS]
+        peaks = np.array([[p.servo_peak()[n] for n in snames] for p in servo])
+        servo_threshold = dict(zip(snames, margin_thresholds(peaks).tolist(), strict=True))
+    return MonitorParams(best[1], servo_threshold)
 
 
 @dataclass
@@ -200,10 +261,12 @@ class FlightResult:
     false_alarms: int  # alarm episodes before the onset (the whole flight if fault-free)
     fault_free_s: float
     correct: bool
-    scores: dict[str, np.ndarray]
+    scores: dict[str, np.ndarray]  # response score / threshold on ``t_s``
     t_s: np.ndarray
-    params: ResponseParams | None
+    params: MonitorParams | None
     signals: FlightSignals | None = None
+    monitor: str = 'both'
+    servo_scores: dict[str, np.ndarray] = field(default_factory=dict)  # / threshold
 
     @property
     def delay_s(self) -> float | None:
@@ -212,27 +275,59 @@ class FlightResult:
         return self.first_alarm_s - self.onset_s if self.first_alarm_s >= self.onset_s else None
 
 
-def run_flight(signals: FlightSignals, params: ResponseParams) -> FlightResult:
-    """The monitor over a held-out flight, sample by sample, as the node runs it."""
-    mon = ResponseMonitor(CHANNELS, params)
-    scores = {c.name: np.zeros(len(signals.t_s)) for c in CHANNELS}
-    episodes_before, was = 0, False
+def _outcome(t_s: np.ndarray, alarm: np.ndarray, onset_s: float | None) -> tuple:
+    """(first alarm time or None, alarm episodes starting before the onset)."""
+    rises = np.flatnonzero(alarm & ~np.r_[False, alarm[:-1]])
+    first = float(t_s[rises[0]]) if len(rises) else None
+    before = rises if onset_s is None else rises[t_s[rises] < onset_s]
+    return first, len(before)
+
+
+def run_flight(signals: FlightSignals, params: MonitorParams) -> dict[str, FlightResult]:
+    """The monitors over a held-out flight, sample by sample as a node runs them: the
+    response monitor on the grid, the servo-output monitor on each output message; the
+    result of each and of both together (an alarm from either), by :data:`MONITORS`."""
+    p = params.response
+    mon = ResponseMonitor(CHANNELS, p)
+    n = len(signals.t_s)
+    scores = {c.name: np.zeros(n) for c in CHANNELS}
+    resp_alarm = np.zeros(n, bool)
     for k, t in enumerate(signals.t_s.tolist()):
-        mon.update(t, {n: (u[k], y[k]) for n, (u, y) in signals.pairs.items()})
-        for n in scores:
-            scores[n][k] = mon.score[n] / params.threshold[n]
-        if mon.alarm and not was and (signals.onset_s is None or t < signals.onset_s):
-            episodes_before += 1
-        was = mon.alarm
-    first = mon.fault_detected_at_s
-    if signals.onset_s is None:
-        correct = first is None
-        free = float(signals.t_s[-1])
-    else:
-        correct = first is not None and first >= signals.onset_s
-        free = float(signals.onset_s)
-    return FlightResult(signals.name, signals.kind, signals.onset_s, first, episodes_before,
-                        free, correct, scores, signals.t_s, params, signals)  # fmt: skip
+        mon.update(t, {name: (u[k], y[k]) for name, (u, y) in signals.pairs.items()})
+        for name in scores:
+            scores[name][k] = mon.score[name] / p.threshold[name]
+        resp_alarm[k] = mon.alarm
+    st = signals.servo_t_s
+    servo_alarm = np.zeros(len(st), bool)
+    servo_norm = {}
+    if signals.servo and params.servo_threshold:
+        smon = ServoOutputMonitor(SERVO_CHANNELS, params.servo_threshold, WARMUP_S)
+        servo_norm = {c.name: np.zeros(len(st)) for c in SERVO_CHANNELS}
+        for k, t in enumerate(st.tolist()):
+            smon.update(t, {name: v[k] for name, v in signals.servo.items()})
+            for name in servo_norm:
+                servo_norm[name][k] = smon.score[name] / params.servo_threshold[name]
+            servo_alarm[k] = smon.alarm
+    t_all = np.union1d(signals.t_s, st)
+
+    def on(t_src: np.ndarray, alarm: np.ndarray) -> np.ndarray:
+        return np.nan_to_num(_zoh(t_src, alarm.astype(float), t_all)) > 0.5
+
+    timelines = {
+        'response': on(signals.t_s, resp_alarm),
+        'servo': on(st, servo_alarm),
+    }
+    timelines['both'] = timelines['response'] | timelines['servo']
+    onset = signals.onset_s
+    free = float(signals.t_s[-1]) if onset is None else float(onset)
+    out = {}
+    for name, alarm in timelines.items():
+        first, before = _outcome(t_all, alarm, onset)
+        correct = first is None if onset is None else first is not None and first >= onset
+        out[name] = FlightResult(signals.name, signals.kind, onset, first, before, free,
+                                 correct, scores, signals.t_s, params, signals, name,
+                                 servo_norm)  # fmt: skip
+    return out
 
 
 def totals(results: list[FlightResult]) -> dict:
@@ -266,35 +361,47 @@ def summarise(results: list[FlightResult]) -> dict:
     }
 
 
-def evaluate(path: str | Path) -> tuple[dict, list[FlightResult]]:
-    """Leave-one-flight-out over the flights in ``path``: the report (per flight, totals)
-    and the per-flight results."""
+#: The monitor whose figures are the headline (``totals``); the others are reported beside it.
+HEADLINE = 'both'
+
+
+def _flight_rows(results: list[FlightResult]) -> list[dict]:
+    return [
+        {
+            'name': r.name,
+            'kind': r.kind,
+            'onset_s': r.onset_s,
+            'first_alarm_s': r.first_alarm_s,
+            'delay_s': r.delay_s,
+            'false_alarms': r.false_alarms,
+            'correct': r.correct,
+        }
+        for r in results
+    ]
+
+
+def evaluate(path: str | Path) -> tuple[dict, dict[str, list[FlightResult]]]:
+    """Leave-one-flight-out over the flights in ``path``: the report (per flight, totals,
+    for each of :data:`MONITORS`) and the per-flight results by monitor."""
     from tqdm import tqdm
 
     flights = [load_flight(p) for p in flight_folders(path, alfa_only=True)]
     prepared = [prepare(flight_signals(f)) for f in tqdm(flights, desc='innovations')]
-    results = []
+    results: dict[str, list[FlightResult]] = {m: [] for m in MONITORS}
     for i, held in enumerate(tqdm(prepared, desc='leave one flight out')):
         params = fit([p for j, p in enumerate(prepared) if j != i])
-        results.append(run_flight(held.signals, params))
+        for m, r in run_flight(held.signals, params).items():
+            results[m].append(r)
     report = {
         'dataset': f'ALFA ({CITATION})',
         'path': str(path),
-        **summarise(results),
+        'headline': HEADLINE,
+        **summarise(results[HEADLINE]),
+        'monitors': {
+            m: summarise(rs) | {'flights': _flight_rows(rs)} for m, rs in results.items()
+        },
         'anchor': ANCHOR,
-        'flights': [
-            {
-                'name': r.name,
-                'kind': r.kind,
-                'onset_s': r.onset_s,
-                'first_alarm_s': r.first_alarm_s,
-                'delay_s': r.delay_s,
-                'false_alarms': r.false_alarms,
-                'correct': r.correct,
-                'params': r.params.to_dict(),
-            }
-            for r in results
-        ],  # fmt: skip
+        'params': {r.name: r.params.to_dict() for r in results[HEADLINE]},
     }
     return report, results
 
@@ -373,8 +480,27 @@ def _fmt(x, spec: str = '.2f') -> str:
     return '' if x is None or (isinstance(x, float) and not math.isfinite(x)) else f'{x:{spec}}'
 
 
+#: How the report names each monitor.
+MONITOR_LABELS = {
+    'response': 'RLS response monitor, command/response pairs (what the anchor reads)',
+    'servo': 'servo-output monitor (rc/out)',
+    'both': 'both (an alarm from either)',
+}
+
+
+def _row(label: str, t: dict) -> str:
+    return (
+        f'| {label} | {t["flights"]} | {_fmt(t["accuracy"])} | {_fmt(t["precision"])} | '
+        f'{_fmt(t["recall"])} | {_fmt(t["mean_delay_s"])} | {_fmt(t["max_delay_s"])} | '
+        f'{t["false_alarm_flights"]} | {_fmt(t["false_alarms_per_hour"], ".1f")} |'
+    )
+
+
 def write_report(
-    report: dict, results: list[FlightResult], baseline: list[FlightResult] | None, out: Path
+    report: dict,
+    results: dict[str, list[FlightResult]],
+    baseline: list[FlightResult] | None,
+    out: Path,
 ) -> dict[str, Path]:
     """``report.json``, ``report.md`` and a plot per flight in ``out``; their paths."""
     import json
@@ -384,28 +510,20 @@ def write_report(
     if baseline is not None:
         report['baseline_svm'] = summarise(baseline)
     (out / 'report.json').write_text(json.dumps(_clean(report), indent=1) + '\n')
-    t = report['totals']
     lines = [
-        '# Control-response monitor on ALFA flights, leave one flight out',
+        '# Health monitors on ALFA flights, leave one flight out',
         '',
         f'Data: {report["dataset"]}, `{report["path"]}`. Command: `swift-fdi alfa-eval`.',
         '',
         '| method | flights | accuracy | precision | recall | mean delay (s) | max delay (s) '
         '| fault-free flights with a false alarm | false alarms per flight-hour |',
         '|---|---|---|---|---|---|---|---|---|',
-        f'| RLS response monitor (ours) | {t["flights"]} | {_fmt(t["accuracy"])} | '
-        f'{_fmt(t["precision"])} | {_fmt(t["recall"])} | {_fmt(t["mean_delay_s"])} | '
-        f'{_fmt(t["max_delay_s"])} | {t["false_alarm_flights"]} | '
-        f'{_fmt(t["false_alarms_per_hour"], ".1f")} |',
     ]
+    for m, label in MONITOR_LABELS.items():
+        lines.append(_row(label, report['monitors'][m]['totals']))
     if 'baseline_svm' in report:
         b = report['baseline_svm']['totals']
-        lines.append(
-            f"| the paper's SVM on the IMU (baseline) | {b['flights']} | {_fmt(b['accuracy'])} |"
-            f' {_fmt(b["precision"])} | {_fmt(b["recall"])} | {_fmt(b["mean_delay_s"])} | '
-            f'{_fmt(b["max_delay_s"])} | {b["false_alarm_flights"]} | '
-            f'{_fmt(b["false_alarms_per_hour"], ".1f")} |'
-        )
+        lines.append(_row("the paper's SVM on the IMU (baseline)", b))
     a = ANCHOR
     lines += [
         f'| Keipour et al. 2019 (anchor, 22 flights) | 22 | {a["accuracy"]} | {a["precision"]} '
@@ -413,25 +531,39 @@ def write_report(
         '',
         'Headline rows: surface failures (elevator, aileron, rudder) and fault-free flights. '
         'A fault flight is correct when the first alarm follows the onset; a fault-free one '
-        'when it raises none.',
+        'when it raises none. ALFA emulates its surface failures by overriding the servo '
+        'outputs, so rc/out shows the held surface: the servo-output monitor has what a real '
+        'aircraft has only from servo position feedback, and would not see a surface jammed '
+        'downstream of a working servo. The response monitor reads what the anchor reads.',
         '',
-        '| group | flights | accuracy | mean delay (s) | max delay (s) |',
-        '|---|---|---|---|---|',
+        '| group | flights | '
+        + ' | '.join(f'{m}: accuracy, mean delay (s)' for m in MONITORS)
+        + ' |',
+        '|---|---|' + '---|' * len(MONITORS),
     ]
-    for kind, g in report['by_kind'].items():
-        lines.append(f'| {kind} | {g["flights"]} | {_fmt(g["accuracy"])} | '
-                     f'{_fmt(g["mean_delay_s"])} | {_fmt(g["max_delay_s"])} |')  # fmt: skip
+    for kind in report['monitors'][HEADLINE]['by_kind']:
+        cells = [report['monitors'][m]['by_kind'][kind] for m in MONITORS]
+        lines.append(
+            f'| {kind} | {cells[0]["flights"]} | '
+            + ' | '.join(f'{_fmt(g["accuracy"])}, {_fmt(g["mean_delay_s"])}' for g in cells)
+            + ' |'
+        )
     lines += [
         '',
-        '| flight | failure | onset (s) | first alarm (s) | delay (s) | false alarms | correct '
-        '| chosen on the other flights |',
-        '|---|---|---|---|---|---|---|---|',
+        '| flight | failure | onset (s) | '
+        + ' | '.join(f'{m}: first alarm (s), false alarms' for m in MONITORS)
+        + ' | response monitor chosen on the other flights |',
+        '|---|---|---|' + '---|' * (len(MONITORS) + 1),
     ]
-    for r in results:
-        p = r.params
+    for i, r in enumerate(results[HEADLINE]):
+        p = r.params.response
+        cells = []
+        for m in MONITORS:
+            x = results[m][i]
+            cells.append(f'{_fmt(x.first_alarm_s, ".1f")}, {x.false_alarms}'
+                         f'{"" if x.correct else " (wrong)"}')  # fmt: skip
         lines.append(
-            f'| {r.name} | {r.kind} | {_fmt(r.onset_s, ".1f")} | {_fmt(r.first_alarm_s, ".1f")}'
-            f' | {_fmt(r.delay_s)} | {r.false_alarms} | {"yes" if r.correct else "no"} | '
+            f'| {r.name} | {r.kind} | {_fmt(r.onset_s, ".1f")} | ' + ' | '.join(cells) + ' | '
             f'drift {p.drift:g}, forgetting {p.forgetting:g}, horizon {p.horizon}, '
             f'persistence {p.persistence}, statistic {p.statistic} |'
         )
@@ -439,37 +571,42 @@ def write_report(
     plots = out / 'flights'
     plots.mkdir(exist_ok=True)
     return {'json': out / 'report.json', 'markdown': out / 'report.md',
-            'plots': plot_flights(results, plots)}  # fmt: skip
+            'plots': plot_flights(results[HEADLINE], plots)}  # fmt: skip
 
 
 def plot_flights(results: list[FlightResult], folder: Path) -> Path:
-    """One PNG per flight: commanded vs measured attitude, each channel's score over its
-    threshold, the onset and the first alarm."""
+    """One PNG per flight: commanded vs measured attitude, each response channel's score
+    over its threshold, each servo output's score over its threshold, the onset and the
+    first alarm."""
     import matplotlib
 
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
     for r in results:
-        fig, axes = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
+        fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
         sig = r.signals
         for name, (u, y) in sig.pairs.items():
             (line,) = axes[0].plot(sig.t_s, y, lw=0.8, label=f'{name} measured')
             axes[0].plot(sig.t_s, u, lw=0.6, ls='--', color=line.get_color())
         axes[0].set_ylabel('rad (dashed: commanded)')
-        axes[0].legend(loc='upper left', fontsize=7)
         for name, score in r.scores.items():
             axes[1].plot(r.t_s, score, lw=0.8, label=f'{name} score / threshold')
-        axes[1].axhline(1.0, color='k', ls=':', lw=0.8, label='threshold')
-        axes[1].set_ylabel('CUSUM / threshold')
-        axes[1].set_xlabel('time since the first message, s')
-        axes[1].legend(loc='upper left', fontsize=7)
+        axes[1].set_ylabel('response CUSUM / thr.')
+        for name, score in r.servo_scores.items():
+            axes[2].plot(sig.servo_t_s, score, lw=0.8, label=f'{name} output')
+        axes[2].set_ylabel('servo held evidence / thr.')
+        axes[2].set_xlabel('time since the first message, s')
+        for ax in axes[1:]:
+            ax.axhline(1.0, color='k', ls=':', lw=0.8, label='threshold')
         for ax in axes:
+            ax.legend(loc='upper left', fontsize=7)
             if r.onset_s is not None:
                 ax.axvline(r.onset_s, color='r', lw=1.0)
             if r.first_alarm_s is not None:
                 ax.axvline(r.first_alarm_s, color='m', ls='--', lw=1.0)
-        axes[0].set_title(f'{r.name}: {r.kind} (red onset, magenta first alarm)', fontsize=9)
+        axes[0].set_title(f'{r.name}: {r.kind} (red onset, magenta first alarm of '
+                          f'{r.monitor})', fontsize=9)  # fmt: skip
         fig.tight_layout()
         fig.savefig(folder / f'{r.name}.png', dpi=90)
         plt.close(fig)

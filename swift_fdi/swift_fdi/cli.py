@@ -128,7 +128,7 @@ def _build_parser() -> argparse.ArgumentParser:
     imp.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
 
     ae = sub.add_parser(
-        'alfa-eval', help='the control-response monitor on ALFA flights, leave one flight out'
+        'alfa-eval', help='the health monitors on ALFA flights, leave one flight out'
     )
     ae.add_argument('path', help='ALFA flights: CSV folders or converted bags (or one flight)')
     ae.add_argument('--out', default='alfa_eval_out', help='report, JSON and plots')
