@@ -361,6 +361,35 @@ def summarise(results: list[FlightResult]) -> dict:
     }
 
 
+def quiet_runs(signals: list[FlightSignals]) -> dict[str, dict]:
+    """Per servo channel, the longest time a healthy output stayed exactly unchanged (after
+    the warm-up, before any onset) and in which flight, beside the output rate: a held
+    output cannot be told from that in less time, which bounds the servo monitor's delay."""
+    out = {}
+    for c in SERVO_CHANNELS:
+        best = (0.0, '')
+        rates = []
+        for s in signals:
+            if c.name not in s.servo or len(s.servo_t_s) < 2:
+                continue
+            t, v = s.servo_t_s, s.servo[c.name]
+            rates.append(1.0 / np.median(np.diff(t)))
+            keep = (t >= WARMUP_S) & (t < (math.inf if s.onset_s is None else s.onset_s))
+            t, v = t[keep], v[keep]
+            if len(t) < 2:
+                continue
+            change = np.flatnonzero(np.r_[True, v[1:] != v[:-1], True])
+            # a run spans from its first sample to the next change (or the last sample)
+            ends = np.minimum(change[1:], len(t) - 1)
+            longest = float((t[ends] - t[change[:-1]]).max())
+            if longest > best[0]:
+                best = (longest, s.name)
+        if rates:
+            out[c.name] = {'longest_unchanged_s': best[0], 'flight': best[1],
+                           'rate_hz': float(np.median(rates))}  # fmt: skip
+    return out
+
+
 #: The monitor whose figures are the headline (``totals``); the others are reported beside it.
 HEADLINE = 'both'
 
@@ -400,6 +429,7 @@ def evaluate(path: str | Path) -> tuple[dict, dict[str, list[FlightResult]]]:
         'monitors': {
             m: summarise(rs) | {'flights': _flight_rows(rs)} for m, rs in results.items()
         },
+        'servo_quiet_runs': quiet_runs([p.signals for p in prepared]),
         'anchor': ANCHOR,
         'params': {r.name: r.params.to_dict() for r in results[HEADLINE]},
     }
@@ -548,6 +578,19 @@ def write_report(
             + ' | '.join(f'{_fmt(g["accuracy"])}, {_fmt(g["mean_delay_s"])}' for g in cells)
             + ' |'
         )
+    runs = report.get('servo_quiet_runs', {})
+    if runs:
+        lines += [
+            '',
+            'How long a healthy surface output stays exactly unchanged (fault-free parts of all '
+            'the flights, after the warm-up): a held output cannot be told from it sooner.',
+            '',
+            '| output | longest unchanged (s) | in flight | output rate (Hz) |',
+            '|---|---|---|---|',
+        ]
+        for name, r in runs.items():
+            lines.append(f'| {name} | {r["longest_unchanged_s"]:.2f} | {r["flight"]} | '
+                         f'{r["rate_hz"]:.1f} |')  # fmt: skip
     lines += [
         '',
         '| flight | failure | onset (s) | '
