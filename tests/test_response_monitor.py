@@ -202,6 +202,12 @@ def test_alfa_eval_on_the_shipped_real_flights(tmp_path):
     bad = subprocess.run([str(BIN / 'swift-fdi'), 'alfa-eval', str(tmp_path / 'none')],
                          capture_output=True, text=True, timeout=60)  # fmt: skip
     assert bad.returncode == 2 and 'no such folder' in bad.stderr
+    one = tmp_path / 'one'
+    one.mkdir()
+    (one / 'flight').symlink_to(BAGS / 'carbonZ_2018-09-11-14-41-51_elevator_failure')
+    bad = subprocess.run([str(BIN / 'swift-fdi'), 'alfa-eval', str(one), '--no-baseline'],
+                         capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert bad.returncode == 2 and 'needs at least 2 ALFA flights, found 1' in bad.stderr
 
 
 def test_compiled_gain_statistic_equals_the_node_class():

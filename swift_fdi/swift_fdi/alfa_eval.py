@@ -192,9 +192,10 @@ def margin_thresholds(peaks: np.ndarray) -> np.ndarray:
     largest score a flight held while fault-free): ``margin`` times the largest peak plus a
     floor of 1, with the smallest ``margin`` of :data:`MARGINS` at which leaving each
     training flight out of that maximum would not have made it raise a false alarm (flights
-    differ: the margin is what the training flights say the next flight may need)."""
+    differ: the margin is what the training flights say the next flight may need). With one
+    training flight there is nothing to check against and the largest margin is taken."""
     margin = MARGINS[-1]
-    for m in MARGINS:
+    for m in MARGINS if len(peaks) > 1 else ():
         others = [np.delete(peaks, j, axis=0).max(axis=0) for j in range(len(peaks))]
         if all((peaks[j] <= m * others[j] + 1.0).all() for j in range(len(peaks))):
             margin = m
@@ -415,6 +416,10 @@ def evaluate(path: str | Path) -> tuple[dict, dict[str, list[FlightResult]]]:
     from tqdm import tqdm
 
     flights = [load_flight(p) for p in flight_folders(path, alfa_only=True)]
+    if len(flights) < 2:
+        raise ValueError(
+            f'{path}: leave one flight out needs at least 2 ALFA flights, found {len(flights)}'
+        )
     prepared = [prepare(flight_signals(f)) for f in tqdm(flights, desc='innovations')]
     results: dict[str, list[FlightResult]] = {m: [] for m in MONITORS}
     for i, held in enumerate(tqdm(prepared, desc='leave one flight out')):
@@ -473,9 +478,12 @@ def svm_baseline(flights: list[AlfaFlight], seed: int = 0) -> list[FlightResult]
         if len(Xt) > BASELINE_MAX_TRAIN:
             keep = rng.choice(len(Xt), BASELINE_MAX_TRAIN, replace=False)
             Xt, yt = Xt[keep], yt[keep]
-        model = make_pipeline(StandardScaler(), SVC(kernel='rbf', class_weight='balanced'))
-        model.fit(Xt, yt)
-        flagged = model.predict(X) == 1
+        if len(np.unique(yt)) < 2:  # one class to learn (few flights): it says that class
+            flagged = np.full(len(X), bool(yt[0]))
+        else:
+            model = make_pipeline(StandardScaler(), SVC(kernel='rbf', class_weight='balanced'))
+            model.fit(Xt, yt)
+            flagged = model.predict(X) == 1
         run, first, episodes, was = 0, None, 0, False
         for k, on in enumerate(flagged.tolist()):
             run = run + 1 if on else 0
