@@ -95,6 +95,11 @@ class FlightSignals:
     servo_t_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
     servo: dict[str, np.ndarray] = field(default_factory=dict)  # output (us) per channel
 
+    def servo_healthy(self) -> np.ndarray:
+        """Servo messages after the warm-up and before any onset."""
+        onset = math.inf if self.onset_s is None else self.onset_s
+        return (self.servo_t_s >= WARMUP_S) & (self.servo_t_s < onset)
+
 
 def _zoh(t_src: np.ndarray, v: np.ndarray, grid: np.ndarray) -> np.ndarray:
     """The latest value at or before each grid time (causal), NaN before the first."""
@@ -157,10 +162,7 @@ class Prepared:
 
     def servo_peak(self) -> dict[str, float]:
         """Per servo channel, the largest score after the warm-up while fault-free."""
-        s = self.signals
-        free = s.servo_t_s >= WARMUP_S
-        if s.onset_s is not None:
-            free &= s.servo_t_s < s.onset_s
+        free = self.signals.servo_healthy()
         return {n: float(v[free].max(initial=0.0)) for n, v in self.servo_scores.items()}
 
 
@@ -373,10 +375,9 @@ def quiet_runs(signals: list[FlightSignals]) -> dict[str, dict]:
         for s in signals:
             if c.name not in s.servo or len(s.servo_t_s) < 2:
                 continue
-            t, v = s.servo_t_s, s.servo[c.name]
-            rates.append(1.0 / np.median(np.diff(t)))
-            keep = (t >= WARMUP_S) & (t < (math.inf if s.onset_s is None else s.onset_s))
-            t, v = t[keep], v[keep]
+            rates.append(1.0 / np.median(np.diff(s.servo_t_s)))
+            keep = s.servo_healthy()
+            t, v = s.servo_t_s[keep], s.servo[c.name][keep]
             if len(t) < 2:
                 continue
             change = np.flatnonzero(np.r_[True, v[1:] != v[:-1], True])
