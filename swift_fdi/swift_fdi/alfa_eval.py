@@ -57,10 +57,10 @@ CHANNELS = [
 #: function (0 unused). Which aileron is which is read off ALFA's single-aileron flights.
 SERVO_TOPIC = '/mavros/rc/out'
 SERVO_CHANNELS = [
-    ServoChannel('elevator', 1),
-    ServoChannel('rudder', 3),
-    ServoChannel('aileron_left', 4, partner='aileron_right'),
-    ServoChannel('aileron_right', 5, partner='aileron_left'),
+    ServoChannel('elevator', 1, demand='pitch_error_rad'),
+    ServoChannel('rudder', 3, moves_with=('aileron_left', 'aileron_right')),
+    ServoChannel('aileron_left', 4, moves_with=('aileron_right',)),
+    ServoChannel('aileron_right', 5, moves_with=('aileron_left',)),
 ]
 #: What the monitor reads: the command/response pairs (what the anchor reads), the servo
 #: outputs, or both (an alarm from either).
@@ -94,6 +94,7 @@ class FlightSignals:
     onset_s: float | None
     servo_t_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
     servo: dict[str, np.ndarray] = field(default_factory=dict)  # output (us) per channel
+    servo_demand: dict[str, np.ndarray] = field(default_factory=dict)  # at each servo message
 
     def servo_healthy(self) -> np.ndarray:
         """Servo messages after the warm-up and before any onset."""
@@ -114,7 +115,7 @@ def flight_signals(flight: AlfaFlight) -> FlightSignals:
     ref = flight.topics.get('/mavros/nav_info/roll') or flight.topics['/mavros/imu/data_raw']
     end = ref.t_ns[-1] * 1e-9 - t0
     grid = np.arange(0.0, end, 1.0 / RATE_HZ)
-    pairs = {}
+    pairs, errors = {}, {}
     for ch in CHANNELS:
         topic = flight.topics.get(f'/mavros/nav_info/{ch.name}')
         if topic is None:
@@ -129,15 +130,18 @@ def flight_signals(flight: AlfaFlight) -> FlightSignals:
         if np.ptp(y) < 1e-6:  # a dead sensor (ALFA's airspeed reads 0 in most flights)
             y = np.full(len(y), np.nan)
         pairs[ch.name] = (_zoh(t, u, grid), _zoh(t, y, grid))
+        errors[f'{ch.name}_error_rad'] = (t, u - y)
     failures = flight.failures
     kind = next(iter(failures), 'none')
     onset = failures[kind] - t0 if failures else None
-    servo_t, servo = np.zeros(0), {}
+    servo_t, servo, demand = np.zeros(0), {}, {}
     rc = flight.topics.get(SERVO_TOPIC)
     if rc is not None and len(rc):
         servo_t = rc.t_ns * 1e-9 - t0
         servo = {c.name: rc.columns[f'channel{c.index}_us'] for c in SERVO_CHANNELS}
-    return FlightSignals(flight.name, grid, pairs, kind, onset, servo_t, servo)
+        wanted = {c.demand for c in SERVO_CHANNELS if c.demand in errors}
+        demand = {d: _zoh(*errors[d], servo_t) for d in wanted}
+    return FlightSignals(flight.name, grid, pairs, kind, onset, servo_t, servo, demand)
 
 
 @dataclass
@@ -185,7 +189,7 @@ def prepare(signals: FlightSignals) -> Prepared:
                 scores[n] = cusum(z, drift)
             prep.scores[(lam, horizon, stat, drift)] = scores
     if signals.servo:
-        prep.servo_scores = servo_scores(SERVO_CHANNELS, signals.servo)
+        prep.servo_scores = servo_scores(SERVO_CHANNELS, signals.servo, signals.servo_demand)
     return prep
 
 
@@ -307,7 +311,11 @@ def run_flight(signals: FlightSignals, params: MonitorParams) -> dict[str, Fligh
         smon = ServoOutputMonitor(SERVO_CHANNELS, params.servo_threshold, WARMUP_S)
         servo_norm = {c.name: np.zeros(len(st)) for c in SERVO_CHANNELS}
         for k, t in enumerate(st.tolist()):
-            smon.update(t, {name: v[k] for name, v in signals.servo.items()})
+            smon.update(
+                t,
+                {name: v[k] for name, v in signals.servo.items()},
+                {name: v[k] for name, v in signals.servo_demand.items()},
+            )
             for name in servo_norm:
                 servo_norm[name][k] = smon.score[name] / params.servo_threshold[name]
             servo_alarm[k] = smon.alarm
