@@ -55,6 +55,8 @@ CHANNELS = [
 #: The surface outputs in ``/mavros/rc/out`` (0-based): ArduPlane's default map puts the
 #: elevator on 1 (throttle 2, rudder 3); this airframe drives its ailerons on 4 and 5 as one
 #: function (0 unused). Which aileron is which is read off ALFA's single-aileron flights.
+#: The rudder moves with the ailerons (ArduPlane mixes it from the aileron demand); the
+#: elevator's drive is the pitch error (nav_info's commanded minus measured pitch).
 SERVO_TOPIC = '/mavros/rc/out'
 SERVO_CHANNELS = [
     ServoChannel('elevator', 1, demand='pitch_error_rad'),
@@ -78,6 +80,9 @@ GRID = {
 #: The first seconds only train the models; the error scale is a running RMS over this long.
 WARMUP_S = 30.0
 SCALE_WINDOW_S = 30.0
+#: The servo-output monitor's warm-up: the response monitor's, fixed before it existed
+#: (README: its sensitivity).
+SERVO_WARMUP_S = WARMUP_S
 #: Margins over the largest fault-free training score that a threshold may take (see fit).
 MARGINS = (1.0, 1.1, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0)
 
@@ -99,7 +104,7 @@ class FlightSignals:
     def servo_healthy(self) -> np.ndarray:
         """Servo messages after the warm-up and before any onset."""
         onset = math.inf if self.onset_s is None else self.onset_s
-        return (self.servo_t_s >= WARMUP_S) & (self.servo_t_s < onset)
+        return (self.servo_t_s >= SERVO_WARMUP_S) & (self.servo_t_s < onset)
 
 
 def _zoh(t_src: np.ndarray, v: np.ndarray, grid: np.ndarray) -> np.ndarray:
@@ -308,7 +313,7 @@ def run_flight(signals: FlightSignals, params: MonitorParams) -> dict[str, Fligh
     servo_alarm = np.zeros(len(st), bool)
     servo_norm = {}
     if signals.servo and params.servo_threshold:
-        smon = ServoOutputMonitor(SERVO_CHANNELS, params.servo_threshold, WARMUP_S)
+        smon = ServoOutputMonitor(SERVO_CHANNELS, params.servo_threshold, SERVO_WARMUP_S)
         servo_norm = {c.name: np.zeros(len(st)) for c in SERVO_CHANNELS}
         for k, t in enumerate(st.tolist()):
             smon.update(
@@ -600,7 +605,8 @@ def write_report(
         lines += [
             '',
             'How long a healthy surface output stays exactly unchanged (fault-free parts of all '
-            'the flights, after the warm-up): a held output cannot be told from it sooner.',
+            'the flights, after the warm-up), whatever its drive: a held output cannot be told '
+            'from it sooner unless it is driven hard.',
             '',
             '| output | longest unchanged (s) | in flight | output rate (Hz) |',
             '|---|---|---|---|',
