@@ -222,3 +222,31 @@ def test_compiled_gain_statistic_equals_the_node_class():
     batch = gain_statistic(ch, u, y, 0.99, 500)
     assert np.array_equal(np.isnan(one), np.isnan(batch))
     assert np.allclose(one[~np.isnan(one)], batch[~np.isnan(batch)], rtol=0, atol=1e-9)
+
+
+def test_a_rate_limited_channel_follows_large_steps_and_still_finds_a_lost_gain():
+    """A bank angle commanded in steps up to its limit and flown at a roll rate limit: the
+    linear model's simulation error grows with the step; through the learned rate limit it
+    does not, and a halved response rate after a change still shows."""
+    rng = np.random.default_rng(4)
+    n, change = 3000, 2000
+    u = np.repeat(rng.choice([-0.78, -0.3, 0.0, 0.3, 0.78], size=n // 40 + 1), 40)[:n]
+    y = np.zeros(n)
+    for k in range(1, n):
+        rate = 0.06 if k < change else 0.03  # rad per sample; halved: a weaker surface
+        target = 0.8 * y[k - 1] + 0.2 * u[k - 1]
+        y[k] = y[k - 1] + np.clip(target - y[k - 1], -rate, rate)
+        y[k] += 0.002 * rng.standard_normal()
+    stats = {}
+    for limited in (False, True):
+        ch = ResponseChannel('roll', rate_limited=limited)
+        ze, _ = residual_series(ch, u, y, 0.99, 10, 300)
+        stats[limited] = (np.nanmax(np.abs(ze[500:change])), np.nanmax(np.abs(ze[change:])))
+    healthy_raw, healthy_limited = stats[False][0], stats[True][0]
+    assert healthy_limited < 0.6 * healthy_raw, stats
+    # with the limit learned before the change, the slower roll stands out of the healthy part
+    assert stats[True][1] > 2.0 * healthy_limited, stats
+    from swift_fdi.residual_batch import gain_statistic
+
+    with pytest.raises(ValueError, match='roll: the compiled kernel has no rate limit'):
+        gain_statistic(ResponseChannel('roll', rate_limited=True), u, y, 0.99, 300)

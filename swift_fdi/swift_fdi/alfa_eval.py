@@ -48,7 +48,7 @@ ANCHOR = {'accuracy': 0.8636, 'precision': 0.8823, 'recall': 0.8823, 'mean_delay
 RATE_HZ = 10.0
 #: Command/response pairs of the ALFA autopilot (ArduPlane's nav_info), ARX orders at 10 Hz.
 CHANNELS = [
-    ResponseChannel('roll', na=2, nb=2, delay=1),
+    ResponseChannel('roll', na=2, nb=2, delay=1, rate_limited=True),
     ResponseChannel('pitch', na=2, nb=2, delay=1),
     ResponseChannel('yaw', na=2, nb=2, delay=1),
 ]

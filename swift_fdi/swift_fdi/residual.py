@@ -34,12 +34,20 @@ from swift_fdi.rls import RecursiveLeastSquares
 
 @dataclass(frozen=True)
 class ResponseChannel:
-    """One command/response pair and its ARX orders (``delay`` in samples, >= 1)."""
+    """One command/response pair and its ARX orders (``delay`` in samples, >= 1).
+
+    ``rate_limited``: the model is driven by the command through a rate limit at the largest
+    change of the response per sample seen so far (relearned after a gap), not by the raw
+    command. A response that cannot move faster than some rate (a bank angle, which an
+    autopilot commands in steps up to its limit and the aircraft rolls into at its roll
+    rate) answers a large step with a ramp a linear model cannot follow, and its simulation
+    error then grows with the step, healthy or not."""
 
     name: str
     na: int = 2
     nb: int = 2
     delay: int = 1
+    rate_limited: bool = False
 
     def __post_init__(self) -> None:
         if self.na < 1 or self.nb < 1 or self.delay < 1:
@@ -87,6 +95,9 @@ class ChannelModel:
         self._gain_ms = math.nan  # running mean square of its deviation
         self.z_error = math.nan  # the two statistics of the last sample
         self.z_gain = math.nan
+        self._rate = 0.0  # rate_limited: the largest response change per sample seen,
+        self._u_rl = math.nan  # the command through that limit,
+        self._y_last = math.nan  # the last response
 
     def reset(self) -> None:
         """Start again (after a gap: NaN input)."""
@@ -95,6 +106,7 @@ class ChannelModel:
         self._u.clear()
         self._theta.clear()
         self._ms = self._gain_ref = self._gain_ms = math.nan
+        self._rate, self._u_rl, self._y_last = 0.0, math.nan, math.nan
 
     def _phi(self, y: list[float], u: list[float], k: int) -> np.ndarray:
         ch = self.channel
@@ -118,6 +130,8 @@ class ChannelModel:
         if not (math.isfinite(u) and math.isfinite(y)):
             self.reset()
             return math.nan
+        if self.channel.rate_limited:
+            u = self._rate_limit(u, y)
         self._u.append(u)
         self._y.append(y)
         ys, us = list(self._y), list(self._u)
@@ -143,6 +157,16 @@ class ChannelModel:
             else:
                 self._gain_ref = g
         return combined(self.z_error, self.z_gain, self.statistic)
+
+    def _rate_limit(self, u: float, y: float) -> float:
+        """The command ``u`` through the rate limit (see :class:`ResponseChannel`)."""
+        if self._y_last == self._y_last:
+            self._rate = max(self._rate, abs(y - self._y_last))
+        self._y_last = y
+        if self._u_rl == self._u_rl:
+            u = self._u_rl + max(-self._rate, min(self._rate, u - self._u_rl))
+        self._u_rl = u
+        return u
 
 
 #: What a channel's CUSUM integrates: the simulation error, the gain change, or the larger.

@@ -74,7 +74,10 @@ def _gain_kernel(u, y, na, nb, delay, forgetting, p0, max_trace, alpha):  # prag
 def gain_statistic(
     channel: ResponseChannel, u: np.ndarray, y: np.ndarray, forgetting: float, scale_window: int
 ) -> np.ndarray:
-    """|z_gain| of :class:`ChannelModel` over a whole record."""
+    """|z_gain| of :class:`ChannelModel` over a whole record (not for a ``rate_limited``
+    channel: the kernel drives the model with the raw command)."""
+    if channel.rate_limited:
+        raise ValueError(f'channel {channel.name}: the compiled kernel has no rate limit')
     model = ChannelModel(channel, forgetting, 1, scale_window, 'gain')
     rls = model.rls
     z = _gain_kernel(
