@@ -95,9 +95,7 @@ class ChannelModel:
         self._gain_ms = math.nan  # running mean square of its deviation
         self.z_error = math.nan  # the two statistics of the last sample
         self.z_gain = math.nan
-        self._rate = 0.0  # rate_limited: the largest response change per sample seen,
-        self._u_rl = math.nan  # the command through that limit,
-        self._y_last = math.nan  # the last response
+        self._rate = 0.0  # rate_limited: the largest response change per sample seen
 
     def reset(self) -> None:
         """Start again (after a gap: NaN input)."""
@@ -106,7 +104,7 @@ class ChannelModel:
         self._u.clear()
         self._theta.clear()
         self._ms = self._gain_ref = self._gain_ms = math.nan
-        self._rate, self._u_rl, self._y_last = 0.0, math.nan, math.nan
+        self._rate = 0.0
 
     def _phi(self, y: list[float], u: list[float], k: int) -> np.ndarray:
         ch = self.channel
@@ -159,14 +157,12 @@ class ChannelModel:
         return combined(self.z_error, self.z_gain, self.statistic)
 
     def _rate_limit(self, u: float, y: float) -> float:
-        """The command ``u`` through the rate limit (see :class:`ResponseChannel`)."""
-        if self._y_last == self._y_last:
-            self._rate = max(self._rate, abs(y - self._y_last))
-        self._y_last = y
-        if self._u_rl == self._u_rl:
-            u = self._u_rl + max(-self._rate, min(self._rate, u - self._u_rl))
-        self._u_rl = u
-        return u
+        """The command ``u`` through the rate limit (see :class:`ResponseChannel`), from the
+        last sample's response and limited command (the histories, empty after a reset)."""
+        if not self._y:
+            return u
+        self._rate = max(self._rate, abs(y - self._y[-1]))
+        return self._u[-1] + max(-self._rate, min(self._rate, u - self._u[-1]))
 
 
 #: What a channel's CUSUM integrates: the simulation error, the gain change, or the larger.
