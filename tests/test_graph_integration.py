@@ -352,8 +352,9 @@ def test_monitors_on_an_external_imu_stale_nan_and_restart(tmp_path_factory):
         src.node.destroy_node()
         code = g.close()
     assert code == 1  # the launcher says a node died
+    text = log.read_text()
     for label in ('imu_filter', 'aileron_detector', 'fault_isolator'):
-        assert f'{label} finished cleanly' in log.read_text()
+        assert f'{label} finished cleanly' in text, text[-3000:]
 
 
 def test_sigterm_stops_every_node_cleanly(tmp_path):

@@ -3,13 +3,23 @@
 ``rclpy.init``, build the node, spin, and on Ctrl-C, SIGTERM or an external shutdown destroy
 the node and shut down cleanly. A node that cannot start (a bad parameter, a model file
 that fails its checks) logs one readable line and exits with status 2.
+
+One change from ros2/demos: rclpy's own SIGINT/SIGTERM handlers shut the context down from
+a signal thread while the main thread may be inside the executor. With the events executor
+that race showed up in CI-like runs as a pybind11 "Unable to convert call argument" error
+and, about once in a hundred graph stops, as a node that never exited. Here a signal only
+sets a flag; the loop sees it within one spin and tears down on the main thread, in order
+(executor, node, context). A teardown that still hangs prints every thread's stack and
+exits with status 1 after :data:`SHUTDOWN_TIMEOUT_S`, so a hang is a readable failure.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+import faulthandler
+import signal
 import sys
-import time
+import threading
 
 from rcl_interfaces.msg import ParameterDescriptor
 import rclpy
@@ -17,15 +27,22 @@ from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
-#: How long a spin error may precede the shutdown it races before it counts as a failure (s).
-SHUTDOWN_GRACE_S = 1.0
+#: How long the teardown after a stop may take before the node dumps every thread's stack
+#: to stderr and exits with status 1 (s); swift-launch waits 5 s before it sends SIGTERM.
+SHUTDOWN_TIMEOUT_S = 3.0
+#: The longest the spin loop waits for work before it looks at the stop flag again (s).
+SPIN_PERIOD_S = 0.1
 
 
 def spin_node(make_node: Callable[[], Node], args: list[str] | None = None) -> int:
-    """Run the node ``make_node()`` builds until shutdown; the process's exit status."""
-    rclpy.init(args=args)
-    node = None
+    """Run the node ``make_node()`` builds until a signal or shutdown; the exit status."""
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = threading.Event()
+    signals = (signal.SIGINT, signal.SIGTERM)
+    previous = {s: signal.signal(s, lambda *_: stop.set()) for s in signals}
+    node = executor = None
     try:
         node = make_node()
         # the events executor (C++) costs a fraction of the Python one per callback: at 1 kHz
@@ -33,29 +50,23 @@ def spin_node(make_node: Callable[[], Node], args: list[str] | None = None) -> i
         # (its spin() fired no timers in rclpy 9.1.2 here; spin_once in a loop does)
         executor = EventsExecutor()
         executor.add_node(node)
-        while rclpy.ok():
-            try:
-                executor.spin_once(timeout_sec=0.1)
-            except RuntimeError:
-                # the events executor can raise from a callback racing a shutdown signal
-                # ("Unable to convert call argument"): a clean stop, not a failure. The
-                # context may not say so yet when the error comes (seen in CI on SIGTERM):
-                # give the shutdown a moment before calling the error real
-                deadline = time.monotonic() + SHUTDOWN_GRACE_S
-                while rclpy.ok() and time.monotonic() < deadline:
-                    time.sleep(0.01)
-                if rclpy.ok():
-                    raise
-                break
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=SPIN_PERIOD_S)
     except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        pass  # Ctrl-C before the handlers were in place; a shutdown from elsewhere
     except (ValueError, OSError, InvalidParameterTypeException) as exc:
         print(f'error: {exc}', file=sys.stderr)
         return 2
     finally:
+        faulthandler.dump_traceback_later(SHUTDOWN_TIMEOUT_S, exit=True)
+        if executor is not None:
+            executor.shutdown()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        faulthandler.cancel_dump_traceback_later()
+        for s, handler in previous.items():
+            signal.signal(s, handler)
     return 0
 
 

@@ -1,0 +1,80 @@
+"""What every node's main() does on a stop: SIGINT or SIGTERM while callbacks are running
+ends it with status 0, and a teardown that hangs ends it with status 1 and every thread's
+stack, not with a process that never exits."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import pytest
+
+#: A node that publishes from a 1 kHz wall timer (callbacks in flight when the signal comes)
+#: and says when it is up; HANG makes its destroy_node() block.
+CHILD = textwrap.dedent(
+    """
+    import os, sys, time
+    from rclpy.node import Node
+    from std_msgs.msg import String
+    from swift_msgs_py import node as swift_node
+
+    class Busy(Node):
+        def __init__(self):
+            super().__init__('busy')
+            self.pub = self.create_publisher(String, 'busy', 10)
+            self.n = 0
+            self.create_timer(0.001, self.tick)
+
+        def tick(self):
+            self.n += 1
+            self.pub.publish(String(data=str(self.n)))
+            if self.n == 200:
+                print('up', flush=True)
+
+        def destroy_node(self):
+            if os.environ.get('HANG'):
+                time.sleep(60)
+            super().destroy_node()
+
+    swift_node.SHUTDOWN_TIMEOUT_S = float(os.environ.get('SHUTDOWN_TIMEOUT_S', '3'))
+    sys.exit(swift_node.spin_node(Busy))
+    """
+)
+
+
+def _start(domain: int, **env: str) -> subprocess.Popen:
+    proc = subprocess.Popen(
+        [sys.executable, '-c', CHILD],
+        env={**os.environ, 'ROS_DOMAIN_ID': str(domain), **env},
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    assert proc.stdout.readline().strip() == 'up', proc.communicate(timeout=20)[0]
+    return proc
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_during_callbacks_stops_the_node_cleanly(sig):
+    for k in range(3):
+        proc = _start(150 + k)
+        proc.send_signal(sig)
+        t0 = time.monotonic()
+        out = proc.communicate(timeout=20)[0]
+        assert proc.returncode == 0, out
+        assert time.monotonic() - t0 < 2.0, out  # one spin period and the teardown
+        assert 'Traceback' not in out, out
+
+
+def test_a_hung_teardown_exits_with_its_stack():
+    proc = _start(153, HANG='1', SHUTDOWN_TIMEOUT_S='1.0')
+    proc.send_signal(signal.SIGINT)
+    t0 = time.monotonic()
+    out = proc.communicate(timeout=20)[0]
+    assert proc.returncode == 1, out
+    assert 1.0 <= time.monotonic() - t0 < 5.0
+    assert 'destroy_node' in out and 'Timeout' in out, out  # faulthandler's dump
