@@ -210,6 +210,30 @@ def test_alfa_eval_on_the_shipped_real_flights(tmp_path):
     assert bad.returncode == 2 and 'needs at least 2 ALFA flights, found 1' in bad.stderr
 
 
+def test_alfa_eval_a_flight_without_servo_outputs_is_judged_by_what_it_has():
+    """A flight that did not record rc/out (or a nav_info pair) is evaluated on the topics it
+    has: the servo monitor lists it as unmonitored instead of scoring it, 'both' is the
+    response monitor's verdict, and the report names the missing topic."""
+    from swift_fdi.alfa import load_flight
+    from swift_fdi.alfa_eval import SERVO_TOPIC, fit, flight_signals, prepare, run_flight, totals
+
+    names = ('carbonZ_2018-09-11-14-41-38_no_failure',
+             'carbonZ_2018-09-11-17-27-13_2_both_ailerons_failure')  # fmt: skip
+    train = [prepare(flight_signals(load_flight(BAGS / n))) for n in names]
+    held = load_flight(BAGS / 'carbonZ_2018-09-11-14-41-51_elevator_failure')
+    del held.topics[SERVO_TOPIC], held.topics['/mavros/nav_info/yaw']
+    signals = flight_signals(held)
+    assert set(signals.missing) == {SERVO_TOPIC, '/mavros/nav_info/yaw'}
+    assert np.isnan(signals.pairs['yaw'][1]).all() and np.isfinite(signals.pairs['pitch'][1]).any()
+    out = run_flight(signals, fit(train))
+    assert not out['servo'].monitored and out['servo'].first_alarm_s is None
+    assert out['response'].monitored and out['both'].monitored
+    assert out['both'].first_alarm_s == out['response'].first_alarm_s
+    t = totals([out['servo']])
+    assert t['flights'] == 0 and t['unmonitored'] == 1 and math.isnan(t['accuracy'])
+    assert totals([out['both']])['flights'] == 1
+
+
 def test_compiled_gain_statistic_equals_the_node_class():
     """The replay's numba kernel against ChannelModel, with a restart at a NaN sample."""
     from swift_fdi.residual_batch import gain_statistic

@@ -100,6 +100,7 @@ class FlightSignals:
     servo_t_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
     servo: dict[str, np.ndarray] = field(default_factory=dict)  # output (us) per channel
     servo_demand: dict[str, np.ndarray] = field(default_factory=dict)  # at each servo message
+    missing: tuple[str, ...] = ()  # the monitors' topics this flight did not record
 
     def servo_healthy(self) -> np.ndarray:
         """Servo messages after the warm-up and before any onset."""
@@ -108,7 +109,10 @@ class FlightSignals:
 
 
 def _zoh(t_src: np.ndarray, v: np.ndarray, grid: np.ndarray) -> np.ndarray:
-    """The latest value at or before each grid time (causal), NaN before the first."""
+    """The latest value at or before each grid time (causal), NaN before the first (and
+    everywhere when there is no source sample: a topic the flight did not record)."""
+    if len(t_src) == 0:
+        return np.full(len(grid), np.nan)
     i = np.searchsorted(t_src, grid, side='right') - 1
     out = np.where(i >= 0, v[np.clip(i, 0, None)], np.nan)
     return out
@@ -120,11 +124,12 @@ def flight_signals(flight: AlfaFlight) -> FlightSignals:
     ref = flight.topics.get('/mavros/nav_info/roll') or flight.topics['/mavros/imu/data_raw']
     end = ref.t_ns[-1] * 1e-9 - t0
     grid = np.arange(0.0, end, 1.0 / RATE_HZ)
-    pairs, errors = {}, {}
+    pairs, errors, missing = {}, {}, []
     for ch in CHANNELS:
         topic = flight.topics.get(f'/mavros/nav_info/{ch.name}')
-        if topic is None:
+        if topic is None or not len(topic):
             pairs[ch.name] = (np.full(len(grid), np.nan),) * 2
+            missing.append(f'/mavros/nav_info/{ch.name}')
             continue
         unit = 'mps' if ch.name == 'airspeed' else 'rad'
         t = topic.t_ns * 1e-9 - t0
@@ -146,7 +151,11 @@ def flight_signals(flight: AlfaFlight) -> FlightSignals:
         servo = {c.name: rc.columns[f'channel{c.index}_us'] for c in SERVO_CHANNELS}
         wanted = {c.demand for c in SERVO_CHANNELS if c.demand in errors}
         demand = {d: _zoh(*errors[d], servo_t) for d in wanted}
-    return FlightSignals(flight.name, grid, pairs, kind, onset, servo_t, servo, demand)
+    else:
+        missing.append(SERVO_TOPIC)
+    return FlightSignals(
+        flight.name, grid, pairs, kind, onset, servo_t, servo, demand, tuple(missing)
+    )
 
 
 @dataclass
@@ -279,6 +288,8 @@ class FlightResult:
     signals: FlightSignals | None = None
     monitor: str = 'both'
     servo_scores: dict[str, np.ndarray] = field(default_factory=dict)  # / threshold
+    #: False when the flight lacks every input of this monitor: it is listed, not scored
+    monitored: bool = True
 
     @property
     def delay_s(self) -> float | None:
@@ -334,6 +345,11 @@ def run_flight(signals: FlightSignals, params: MonitorParams) -> dict[str, Fligh
         'servo': on(st, servo_alarm),
     }
     timelines['both'] = timelines['response'] | timelines['servo']
+    has_response = any(
+        np.isfinite(u).any() and np.isfinite(y).any() for u, y in signals.pairs.values()
+    )
+    has_servo = bool(signals.servo) and bool(params.servo_threshold)
+    monitored = {'response': has_response, 'servo': has_servo, 'both': has_response or has_servo}
     onset = signals.onset_s
     free = float(signals.t_s[-1]) if onset is None else float(onset)
     out = {}
@@ -342,14 +358,17 @@ def run_flight(signals: FlightSignals, params: MonitorParams) -> dict[str, Fligh
         correct = first is None if onset is None else first is not None and first >= onset
         out[name] = FlightResult(signals.name, signals.kind, onset, first, before, free,
                                  correct, scores, signals.t_s, params, signals, name,
-                                 servo_norm)  # fmt: skip
+                                 servo_norm, monitored[name])  # fmt: skip
     return out
 
 
 def totals(results: list[FlightResult]) -> dict:
     """Accuracy, precision, recall, delays, false alarms per hour. A fault flight detected
     after its onset with no alarm before is a true positive; a flight with an alarm before
-    its onset (or any, if fault-free) a false positive; recall is TP over the fault flights."""
+    its onset (or any, if fault-free) a false positive; recall is TP over the fault flights.
+    Flights without the monitor's inputs are counted apart (``unmonitored``), not scored."""
+    unmonitored = sum(1 for r in results if not r.monitored)
+    results = [r for r in results if r.monitored]
     n = len(results)
     tp = sum(1 for r in results if r.onset_s is not None and r.correct)
     fp = sum(1 for r in results if r.false_alarms > 0)
@@ -365,6 +384,7 @@ def totals(results: list[FlightResult]) -> dict:
         'max_delay_s': float(np.max(delays)) if delays else math.nan,
         'false_alarm_flights': sum(1 for r in results if r.false_alarms and r.onset_s is None),
         'false_alarms_per_hour': sum(r.false_alarms for r in results) / hours if hours else 0.0,
+        'unmonitored': unmonitored,
     }
 
 
@@ -419,6 +439,8 @@ def _flight_rows(results: list[FlightResult]) -> list[dict]:
             'delay_s': r.delay_s,
             'false_alarms': r.false_alarms,
             'correct': r.correct,
+            'monitored': r.monitored,
+            'missing_topics': list(r.signals.missing) if r.signals else [],
         }
         for r in results
     ]
@@ -541,8 +563,11 @@ MONITOR_LABELS = {
 
 
 def _row(label: str, t: dict) -> str:
+    flights = f'{t["flights"]}' + (
+        f' (+{t["unmonitored"]} no input)' if t.get('unmonitored') else ''
+    )
     return (
-        f'| {label} | {t["flights"]} | {_fmt(t["accuracy"])} | {_fmt(t["precision"])} | '
+        f'| {label} | {flights} | {_fmt(t["accuracy"])} | {_fmt(t["precision"])} | '
         f'{_fmt(t["recall"])} | {_fmt(t["mean_delay_s"])} | {_fmt(t["max_delay_s"])} | '
         f'{t["false_alarm_flights"]} | {_fmt(t["false_alarms_per_hour"], ".1f")} |'
     )
@@ -618,20 +643,24 @@ def write_report(
         '',
         '| flight | failure | onset (s) | '
         + ' | '.join(f'{m}: first alarm (s), false alarms' for m in MONITORS)
-        + ' | response monitor chosen on the other flights |',
-        '|---|---|---|' + '---|' * (len(MONITORS) + 1),
+        + ' | response monitor chosen on the other flights | topics not recorded |',
+        '|---|---|---|' + '---|' * (len(MONITORS) + 2),
     ]
     for i, r in enumerate(results[HEADLINE]):
         p = r.params.response
         cells = []
         for m in MONITORS:
             x = results[m][i]
+            if not x.monitored:
+                cells.append('no input')
+                continue
             cells.append(f'{_fmt(x.first_alarm_s, ".1f")}, {x.false_alarms}'
                          f'{"" if x.correct else " (wrong)"}')  # fmt: skip
         lines.append(
             f'| {r.name} | {r.kind} | {_fmt(r.onset_s, ".1f")} | ' + ' | '.join(cells) + ' | '
             f'drift {p.drift:g}, forgetting {p.forgetting:g}, horizon {p.horizon}, '
-            f'persistence {p.persistence}, statistic {p.statistic} |'
+            f'persistence {p.persistence}, statistic {p.statistic} | '
+            f'{", ".join(r.signals.missing) if r.signals else ""} |'
         )
     (out / 'report.md').write_text('\n'.join(lines) + '\n')
     plots = out / 'flights'
