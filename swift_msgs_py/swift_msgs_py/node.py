@@ -6,11 +6,12 @@ that fails its checks) logs one readable line and exits with status 2.
 
 One change from ros2/demos: rclpy's own SIGINT/SIGTERM handlers shut the context down from
 a signal thread while the main thread may be inside the executor. With the events executor
-that race showed up in CI-like runs as a pybind11 "Unable to convert call argument" error
-and, about once in a hundred graph stops, as a node that never exited. Here a signal only
-sets a flag; the loop sees it within one spin and tears down on the main thread, in order
-(executor, node, context). A teardown that still hangs prints every thread's stack and
-exits with status 1 after :data:`SHUTDOWN_TIMEOUT_S`, so a hang is a readable failure.
+that race showed up as a pybind11 "Unable to convert call argument" error on SIGTERM (once
+in CI) and as a detector still alive 5 s after SIGINT (once in CI, once in 93 local runs of
+the graph tests). Here a signal only sets a flag; the loop sees it within one spin and tears
+down on the main thread, in order (executor, node, context). A teardown that still hangs
+prints every thread's stack and exits with status 1 after :data:`SHUTDOWN_TIMEOUT_S`, so a
+hang is a readable failure.
 """
 
 from __future__ import annotations
