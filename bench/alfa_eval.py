@@ -11,9 +11,13 @@ the report's table, then, as its last line, one JSON object:
 * the same with ``response_`` and ``servo_`` in front: the command/response monitor alone
   (what the anchor reads) and the servo-output monitor alone (ALFA's rc/out, which shows
   its emulated failures);
+* ``engine_accuracy``, ``engine_mean_delay_s``, ``engine_max_delay_s``,
+  ``engine_false_alarm_flights``: the throttle-output monitor over the engine-failure and
+  fault-free flights (no target; the anchor reports no engine figures);
 * ``anchor_accuracy`` (0.8636) and ``anchor_mean_delay_s`` (2.02): the published figures;
 * ``baseline_accuracy``: the paper's SVM pipeline on the same flights (``--no-baseline``
-  skips it); ``engines_accuracy``: engine failures, scored apart; ``flights``; ``wall_s``.
+  skips it); ``engines_accuracy``: the monitors together on the engine failures, scored
+  apart; ``flights``; ``wall_s``.
 
 Run: ``.venv/bin/python bench/alfa_eval.py [--path ../shared/data/alfa] [--out DIR]``.
 """
@@ -52,7 +56,7 @@ def main() -> None:
     tot = t['totals']
     figures = {k: tot[k] for k in ('accuracy', 'precision', 'recall', 'mean_delay_s',
                                    'max_delay_s', 'false_alarm_flights')}  # fmt: skip
-    for m in ('response', 'servo'):
+    for m in ('response', 'servo', 'engine'):
         sub = t['monitors'][m]['totals']
         for k in ('accuracy', 'mean_delay_s', 'max_delay_s', 'false_alarm_flights'):
             figures[f'{m}_{k}'] = sub[k]

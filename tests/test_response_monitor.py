@@ -171,7 +171,7 @@ def test_alfa_eval_on_the_shipped_real_flights(tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     report = json.loads((out / 'report.json').read_text())
     assert report['anchor']['accuracy'] == 0.8636 and 'ALFA' in report['dataset']
-    assert set(report['monitors']) == {'response', 'servo', 'both'}
+    assert set(report['monitors']) == {'response', 'servo', 'both', 'engine'}
     for monitor in report['monitors'].values():
         names = [f['name'] for f in monitor['flights']]
         assert len(names) == 3 and all(n.startswith('carbonZ') for n in names)
@@ -184,6 +184,11 @@ def test_alfa_eval_on_the_shipped_real_flights(tmp_path):
     # the held elevator and ailerons show in rc/out within 3 s, the fault-free flight is quiet
     servo = {f['name']: f for f in report['monitors']['servo']['flights']}
     assert servo['carbonZ_2018-09-11-14-41-38_no_failure']['first_alarm_s'] is None
+    # the engine monitor is judged on engine failures and fault-free flights: here the one
+    # fault-free flight, which it leaves quiet
+    engine = {f['name']: f for f in report['monitors']['engine']['flights']}
+    assert engine['carbonZ_2018-09-11-14-41-38_no_failure']['first_alarm_s'] is None
+    assert report['monitors']['engine']['totals']['flights'] == 1
     for name in ('carbonZ_2018-09-11-14-41-51_elevator_failure',
                  'carbonZ_2018-09-11-17-27-13_2_both_ailerons_failure'):  # fmt: skip
         assert 0.0 <= servo[name]['delay_s'] <= 3.0, servo[name]
@@ -232,6 +237,27 @@ def test_alfa_eval_a_flight_without_servo_outputs_is_judged_by_what_it_has():
     t = totals([out['servo']])
     assert t['flights'] == 0 and t['unmonitored'] == 1 and math.isnan(t['accuracy'])
     assert totals([out['both']])['flights'] == 1
+
+
+def test_alfa_eval_the_throttle_has_its_own_margin():
+    """The throttle's long healthy idle stretches set its threshold, not the surfaces': a
+    training flight whose throttle held ten times longer changes the throttle's threshold
+    only (a shared margin slowed every surface)."""
+    from swift_fdi.alfa import load_flight
+    from swift_fdi.alfa_eval import fit, flight_signals, prepare
+
+    names = ('carbonZ_2018-09-11-14-41-38_no_failure',
+             'carbonZ_2018-09-11-14-41-51_elevator_failure',
+             'carbonZ_2018-09-11-17-27-13_2_both_ailerons_failure')  # fmt: skip
+    train = [prepare(flight_signals(load_flight(BAGS / n))) for n in names]
+    before = fit(train)
+    train[0].servo_scores['throttle'] = 10.0 * train[0].servo_scores['throttle'] + 50.0
+    after = fit(train)
+    assert after.servo_threshold == before.servo_threshold
+    assert after.engine_threshold['throttle'] > 2.0 * before.engine_threshold['throttle']
+    assert (
+        set(before.engine_threshold) == {'throttle'} and 'throttle' not in before.servo_threshold
+    )
 
 
 def test_compiled_gain_statistic_equals_the_node_class():

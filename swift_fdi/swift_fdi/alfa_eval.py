@@ -64,10 +64,26 @@ SERVO_CHANNELS = [
     ServoChannel('aileron_left', 4, moves_with=('aileron_right',)),
     ServoChannel('aileron_right', 5, moves_with=('aileron_left',)),
 ]
-#: What the monitor reads: the command/response pairs (what the anchor reads), the servo
-#: outputs, or both (an alarm from either).
-MONITORS = ('response', 'servo', 'both')
+#: The throttle output, watched by the same held-output rule for engine failures (ALFA cuts
+#: the throttle output to idle). Its healthy idle stretches are long (gliding), so it gets
+#: its own threshold margin and its own monitor: shared with the surfaces it slowed them.
+ENGINE_CHANNELS = [ServoChannel('throttle', 2)]
+#: What the monitor reads: the command/response pairs (what the anchor reads), the surface
+#: servo outputs, both (an alarm from either: the headline), and the throttle output.
+MONITORS = ('response', 'servo', 'both', 'engine')
 SURFACE_KINDS = ('elevator', 'aileron', 'rudder')
+#: The flights each monitor's headline totals are over (the engine monitor: engine failures
+#: and fault-free flights; the others: surface failures and fault-free flights).
+HEADLINE_KINDS = (*SURFACE_KINDS, 'none')
+MONITOR_KINDS = {'engine': ('engines', 'none')}
+
+
+def watched_kinds(monitor: str) -> tuple[str, ...]:
+    """The flight kinds a monitor is judged on (its headline kinds; engine failures too,
+    reported apart, for the surface monitors)."""
+    return MONITOR_KINDS.get(monitor, (*HEADLINE_KINDS, 'engines'))
+
+
 #: Hyperparameters searched on the training flights: RLS forgetting, simulation horizon
 #: (samples), CUSUM drift, persistence (samples).
 GRID = {
@@ -148,7 +164,9 @@ def flight_signals(flight: AlfaFlight) -> FlightSignals:
     rc = flight.topics.get(SERVO_TOPIC)
     if rc is not None and len(rc):
         servo_t = rc.t_ns * 1e-9 - t0
-        servo = {c.name: rc.columns[f'channel{c.index}_us'] for c in SERVO_CHANNELS}
+        servo = {
+            c.name: rc.columns[f'channel{c.index}_us'] for c in SERVO_CHANNELS + ENGINE_CHANNELS
+        }
         wanted = {c.demand for c in SERVO_CHANNELS if c.demand in errors}
         demand = {d: _zoh(*errors[d], servo_t) for d in wanted}
     else:
@@ -203,7 +221,9 @@ def prepare(signals: FlightSignals) -> Prepared:
                 scores[n] = cusum(z, drift)
             prep.scores[(lam, horizon, stat, drift)] = scores
     if signals.servo:
-        prep.servo_scores = servo_scores(SERVO_CHANNELS, signals.servo, signals.servo_demand)
+        prep.servo_scores = servo_scores(
+            SERVO_CHANNELS + ENGINE_CHANNELS, signals.servo, signals.servo_demand
+        )
     return prep
 
 
@@ -225,14 +245,20 @@ def margin_thresholds(peaks: np.ndarray) -> np.ndarray:
 
 @dataclass
 class MonitorParams:
-    """What :func:`fit` chooses on the training flights: the response monitor's parameters
-    and the servo-output thresholds (nats; empty when the flights have no servo outputs)."""
+    """What :func:`fit` chooses on the training flights: the response monitor's parameters,
+    the surface outputs' and the throttle's thresholds (nats; empty when the flights have no
+    servo outputs)."""
 
     response: ResponseParams
     servo_threshold: dict[str, float]
+    engine_threshold: dict[str, float] = field(default_factory=dict)
 
     def to_dict(self) -> dict:
-        return {**self.response.to_dict(), 'servo_threshold': self.servo_threshold}
+        return {
+            **self.response.to_dict(),
+            'servo_threshold': self.servo_threshold,
+            'engine_threshold': self.engine_threshold,
+        }
 
 
 def fit(train: list[Prepared]) -> MonitorParams:
@@ -241,7 +267,8 @@ def fit(train: list[Prepared]) -> MonitorParams:
     For each grid point, the response channels' thresholds come from the training flights'
     fault-free peaks (:func:`margin_thresholds`); the grid point detecting most training
     surface faults after their onset, then with the least mean delay, wins. The servo
-    thresholds come from the same rule on the servo scores.
+    thresholds come from the same rule on the servo scores, the surfaces' and the
+    throttle's each with their own margin.
     """
     best = None
     names = [c.name for c in CHANNELS]
@@ -265,12 +292,17 @@ def fit(train: list[Prepared]) -> MonitorParams:
             )  # fmt: skip
             best = (rank, params)
     servo = [p for p in train if p.servo_scores]
-    servo_threshold = {}
-    if servo:
-        snames = [c.name for c in SERVO_CHANNELS]
-        peaks = np.array([[p.servo_peak()[n] for n in snames] for p in servo])
-        servo_threshold = dict(zip(snames, margin_thresholds(peaks).tolist(), strict=True))
-    return MonitorParams(best[1], servo_threshold)
+
+    def output_thresholds(channels: list[ServoChannel]) -> dict[str, float]:
+        if not servo:
+            return {}
+        names = [c.name for c in channels]
+        peaks = np.array([[p.servo_peak()[n] for n in names] for p in servo])
+        return dict(zip(names, margin_thresholds(peaks).tolist(), strict=True))
+
+    return MonitorParams(
+        best[1], output_thresholds(SERVO_CHANNELS), output_thresholds(ENGINE_CHANNELS)
+    )
 
 
 @dataclass
@@ -321,20 +353,8 @@ def run_flight(signals: FlightSignals, params: MonitorParams) -> dict[str, Fligh
             scores[name][k] = mon.score[name] / p.threshold[name]
         resp_alarm[k] = mon.alarm
     st = signals.servo_t_s
-    servo_alarm = np.zeros(len(st), bool)
-    servo_norm = {}
-    if signals.servo and params.servo_threshold:
-        smon = ServoOutputMonitor(SERVO_CHANNELS, params.servo_threshold, SERVO_WARMUP_S)
-        servo_norm = {c.name: np.zeros(len(st)) for c in SERVO_CHANNELS}
-        for k, t in enumerate(st.tolist()):
-            smon.update(
-                t,
-                {name: v[k] for name, v in signals.servo.items()},
-                {name: v[k] for name, v in signals.servo_demand.items()},
-            )
-            for name in servo_norm:
-                servo_norm[name][k] = smon.score[name] / params.servo_threshold[name]
-            servo_alarm[k] = smon.alarm
+    servo_alarm, servo_norm = _held_outputs(signals, SERVO_CHANNELS, params.servo_threshold)
+    engine_alarm, _ = _held_outputs(signals, ENGINE_CHANNELS, params.engine_threshold)
     t_all = np.union1d(signals.t_s, st)
 
     def on(t_src: np.ndarray, alarm: np.ndarray) -> np.ndarray:
@@ -343,13 +363,19 @@ def run_flight(signals: FlightSignals, params: MonitorParams) -> dict[str, Fligh
     timelines = {
         'response': on(signals.t_s, resp_alarm),
         'servo': on(st, servo_alarm),
+        'engine': on(st, engine_alarm),
     }
     timelines['both'] = timelines['response'] | timelines['servo']
     has_response = any(
         np.isfinite(u).any() and np.isfinite(y).any() for u, y in signals.pairs.values()
     )
     has_servo = bool(signals.servo) and bool(params.servo_threshold)
-    monitored = {'response': has_response, 'servo': has_servo, 'both': has_response or has_servo}
+    monitored = {
+        'response': has_response,
+        'servo': has_servo,
+        'both': has_response or has_servo,
+        'engine': bool(signals.servo) and bool(params.engine_threshold),
+    }
     onset = signals.onset_s
     free = float(signals.t_s[-1]) if onset is None else float(onset)
     out = {}
@@ -360,6 +386,29 @@ def run_flight(signals: FlightSignals, params: MonitorParams) -> dict[str, Fligh
                                  correct, scores, signals.t_s, params, signals, name,
                                  servo_norm, monitored[name])  # fmt: skip
     return out
+
+
+def _held_outputs(
+    signals: FlightSignals, channels: list[ServoChannel], threshold: dict[str, float]
+) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """A :class:`ServoOutputMonitor` on ``channels`` over every output message of the flight:
+    its alarm and each channel's score over its threshold (no alarm without outputs)."""
+    st = signals.servo_t_s
+    alarm = np.zeros(len(st), bool)
+    if not signals.servo or not threshold:
+        return alarm, {}
+    mon = ServoOutputMonitor(channels, threshold, SERVO_WARMUP_S)
+    norm = {c.name: np.zeros(len(st)) for c in channels}
+    for k, t in enumerate(st.tolist()):
+        mon.update(
+            t,
+            {name: v[k] for name, v in signals.servo.items()},
+            {name: v[k] for name, v in signals.servo_demand.items()},
+        )
+        for name in norm:
+            norm[name][k] = mon.score[name] / threshold[name]
+        alarm[k] = mon.alarm
+    return alarm, norm
 
 
 def totals(results: list[FlightResult]) -> dict:
@@ -388,11 +437,12 @@ def totals(results: list[FlightResult]) -> dict:
     }
 
 
-def summarise(results: list[FlightResult]) -> dict:
-    """The headline totals (surface failures and fault-free flights) and the figures by kind."""
+def summarise(results: list[FlightResult], headline: tuple[str, ...] = HEADLINE_KINDS) -> dict:
+    """The headline totals (over the ``headline`` kinds: surface failures and fault-free
+    flights unless told) and the figures by kind."""
     kinds = [k for k in (*SURFACE_KINDS, 'none', 'engines') if any(r.kind == k for r in results)]
     return {
-        'totals': totals([r for r in results if r.kind in (*SURFACE_KINDS, 'none')]),
+        'totals': totals([r for r in results if r.kind in headline]),
         'by_kind': {k: totals([r for r in results if r.kind == k]) for k in kinds},
     }
 
@@ -402,7 +452,7 @@ def quiet_runs(signals: list[FlightSignals]) -> dict[str, dict]:
     the warm-up, before any onset) and in which flight, beside the output rate: a held
     output cannot be told from that in less time, which bounds the servo monitor's delay."""
     out = {}
-    for c in SERVO_CHANNELS:
+    for c in SERVO_CHANNELS + ENGINE_CHANNELS:
         best = (0.0, '')
         rates = []
         for s in signals:
@@ -468,7 +518,8 @@ def evaluate(path: str | Path) -> tuple[dict, dict[str, list[FlightResult]]]:
         'headline': HEADLINE,
         **summarise(results[HEADLINE]),
         'monitors': {
-            m: summarise(rs) | {'flights': _flight_rows(rs)} for m, rs in results.items()
+            m: summarise(rs, MONITOR_KINDS.get(m, HEADLINE_KINDS)) | {'flights': _flight_rows(rs)}
+            for m, rs in results.items()
         },
         'servo_quiet_runs': quiet_runs([p.signals for p in prepared]),
         'anchor': ANCHOR,
@@ -508,7 +559,7 @@ def svm_baseline(flights: list[AlfaFlight], seed: int = 0) -> list[FlightResult]
     rng = np.random.default_rng(seed)
     results = []
     for i, (name, kind, onset, t, X, _) in enumerate(data):
-        train = [d for j, d in enumerate(data) if j != i and d[1] in (*SURFACE_KINDS, 'none')]
+        train = [d for j, d in enumerate(data) if j != i and d[1] in HEADLINE_KINDS]
         Xt = np.concatenate([d[4] for d in train])
         yt = np.concatenate([d[5] for d in train])
         if len(Xt) > BASELINE_MAX_TRAIN:
@@ -559,6 +610,7 @@ MONITOR_LABELS = {
     'response': 'RLS response monitor, command/response pairs (what the anchor reads)',
     'servo': 'servo-output monitor (rc/out)',
     'both': 'both (an alarm from either)',
+    'engine': 'engine monitor: throttle output held (rc/out; engine failures, fault-free)',
 }
 
 
@@ -619,19 +671,20 @@ def write_report(
         '|---|---|' + '---|' * len(MONITORS),
     ]
     for kind in report['monitors'][HEADLINE]['by_kind']:
-        cells = [report['monitors'][m]['by_kind'][kind] for m in MONITORS]
-        lines.append(
-            f'| {kind} | {cells[0]["flights"]} | '
-            + ' | '.join(f'{_fmt(g["accuracy"])}, {_fmt(g["mean_delay_s"])}' for g in cells)
-            + ' |'
-        )
+        cells = []
+        for m in MONITORS:
+            g = report['monitors'][m]['by_kind'][kind]
+            watched = kind in watched_kinds(m)
+            cells.append(f'{_fmt(g["accuracy"])}, {_fmt(g["mean_delay_s"])}' if watched else '-')
+        n = report['monitors'][HEADLINE]['by_kind'][kind]['flights']
+        lines.append(f'| {kind} | {n} | ' + ' | '.join(cells) + ' |')
     runs = report.get('servo_quiet_runs', {})
     if runs:
         lines += [
             '',
-            'How long a healthy surface output stays exactly unchanged (fault-free parts of all '
-            'the flights, after the warm-up), whatever its drive: a held output cannot be told '
-            'from it sooner unless it is driven hard.',
+            'How long a healthy output (the surfaces, the throttle) stays exactly unchanged '
+            '(fault-free parts of all the flights, after the warm-up), whatever its drive: a '
+            'held output cannot be told from it sooner unless it is driven hard.',
             '',
             '| output | longest unchanged (s) | in flight | output rate (Hz) |',
             '|---|---|---|---|',
@@ -654,8 +707,9 @@ def write_report(
             if not x.monitored:
                 cells.append('no input')
                 continue
+            wrong = not x.correct and x.kind in watched_kinds(m)
             cells.append(f'{_fmt(x.first_alarm_s, ".1f")}, {x.false_alarms}'
-                         f'{"" if x.correct else " (wrong)"}')  # fmt: skip
+                         f'{" (wrong)" if wrong else ""}')  # fmt: skip
         lines.append(
             f'| {r.name} | {r.kind} | {_fmt(r.onset_s, ".1f")} | ' + ' | '.join(cells) + ' | '
             f'drift {p.drift:g}, forgetting {p.forgetting:g}, horizon {p.horizon}, '
