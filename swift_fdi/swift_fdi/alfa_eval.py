@@ -707,7 +707,8 @@ def write_report(
             if not x.monitored:
                 cells.append('no input')
                 continue
-            wrong = not x.correct and x.kind in watched_kinds(m)
+            # an alarm before the onset is wrong for any monitor; a miss only where it watches
+            wrong = x.false_alarms > 0 or (not x.correct and x.kind in watched_kinds(m))
             cells.append(f'{_fmt(x.first_alarm_s, ".1f")}, {x.false_alarms}'
                          f'{" (wrong)" if wrong else ""}')  # fmt: skip
         lines.append(
