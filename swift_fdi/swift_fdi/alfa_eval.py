@@ -291,13 +291,13 @@ def fit(train: list[Prepared]) -> MonitorParams:
                 int(SCALE_WINDOW_S * RATE_HZ), stat,
             )  # fmt: skip
             best = (rank, params)
-    servo = [p for p in train if p.servo_scores]
+    servo_peaks = [p.servo_peak() for p in train if p.servo_scores]  # each flight's, once
 
     def output_thresholds(channels: list[ServoChannel]) -> dict[str, float]:
-        if not servo:
+        if not servo_peaks:
             return {}
         names = [c.name for c in channels]
-        peaks = np.array([[p.servo_peak()[n] for n in names] for p in servo])
+        peaks = np.array([[flight[n] for n in names] for flight in servo_peaks])
         return dict(zip(names, margin_thresholds(peaks).tolist(), strict=True))
 
     return MonitorParams(
