@@ -1,7 +1,7 @@
 """The health monitors on real ALFA flights against the published detector.
 
 Leave one flight out over the flights in ``--path`` (CSV folders or converted bags), scored as
-Keipour, Mousaei, Scherer (ICRA 2019) scored theirs: see ``swift_fdi/alfa_eval.py``. Prints
+Keipour, Mousaei, Scherer (ICRA 2019) scored theirs: see ``swift_fdi/swift_fdi/alfa/``. Prints
 the report's table, then, as its last line, one JSON object:
 
 * ``accuracy``, ``precision``, ``recall``, ``mean_delay_s``, ``max_delay_s``,
@@ -40,8 +40,10 @@ def main() -> None:
     parser.add_argument('--no-baseline', action='store_true')
     args = parser.parse_args()
 
-    from swift_fdi.alfa import flight_folders, load_flight
-    from swift_fdi.alfa_eval import ANCHOR, evaluate, svm_baseline, write_report
+    from swift_fdi.alfa.baseline import svm_baseline
+    from swift_fdi.alfa.flights import flight_folders, load_flight
+    from swift_fdi.alfa.report import write_report
+    from swift_fdi.alfa.score import ANCHOR, evaluate
 
     t0 = time.perf_counter()
     report, results = evaluate(args.path)

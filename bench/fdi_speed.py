@@ -7,7 +7,7 @@ Prints a few readable lines, then, as its last line, one JSON object:
   (the hard, non-separable case) and, as ``*_elevator``, the elevator 50% flight;
 * ``stack_us_per_sample``: the online path for one new IMU sample: causal moving mean, then
   the elevator and aileron detectors and the isolator through their
-  :class:`~swift_fdi.posterior.FastPosterior` (median over ``--samples``);
+  :class:`~swift_fdi.core.posterior.FastPosterior` (median over ``--samples``);
 * ``naive_us_per_sample``: the same filter and the same three fitted models through
   scikit-learn's ``predict_proba`` one sample at a time, measured in the same run;
 * ``speedup_vs_naive`` (target >= 10) and ``max_posterior_diff`` between the two paths
@@ -45,10 +45,11 @@ def main() -> None:
     parser.add_argument('--no-reproduce', action='store_true')
     args = parser.parse_args()
 
-    from swift_fdi.features import CausalMovingMean, concatenate, flight_dataset
-    from swift_fdi.models import SVMClassifier, kfold_loss
-    from swift_fdi.paper import paper_flight_scenario
-    from swift_fdi.reproduce import PAPER_WINDOW
+    from swift_fdi.core.stream_filter import CausalMovingMean
+    from swift_fdi.learn.features import concatenate, flight_dataset
+    from swift_fdi.learn.svm import SVMClassifier, kfold_loss
+    from swift_fdi.paper.reproduce import PAPER_WINDOW
+    from swift_fdi.paper.scenarios import paper_flight_scenario
     from swift_sim.flight import simulate
 
     flights = {

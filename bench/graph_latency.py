@@ -43,7 +43,7 @@ import numpy as np
 import rclpy
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
-from swift_fdi.graph import GraphObserver, LaunchedGraph, fdi_launch_file, sil_launch_file
+from swift_fdi.live.graph import GraphObserver, LaunchedGraph, fdi_launch_file, sil_launch_file
 from swift_msgs_py.names import DIAG_ELEVATOR, DIAG_SIMULATOR, IMU_TOPIC
 from swift_msgs_py.qos import DIAGNOSTICS_QOS
 

@@ -49,7 +49,7 @@ def main() -> None:
     parser.add_argument('--repeats', type=int, default=7)
     args = parser.parse_args()
 
-    from swift_fdi.replay import replay_bag
+    from swift_fdi.offline.replay import replay_bag
 
     replay_bag(args.bag, args.topic)  # warm-up: imports, page cache, BLAS threads
     read_s, replay_s = [], []

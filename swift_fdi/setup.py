@@ -18,7 +18,7 @@ setup(
     ],
     package_data={
         package_name: [
-            'data/*.json',
+            'paper/data/*.json',
             'models/*.joblib',
             'models/*.npz',
             'models/manifest.json',
@@ -37,11 +37,11 @@ setup(
     entry_points={
         'console_scripts': [
             'swift-fdi = swift_fdi.cli:main',
-            'imu_filter = swift_fdi.imu_filter_node:main',
-            'svm_detector = swift_fdi.svm_detector_node:main',
-            'fault_isolator = swift_fdi.fault_isolator_node:main',
-            'bag_recorder = swift_fdi.recorder_node:main',
-            'control_response = swift_fdi.control_response_node:main',
+            'imu_filter = swift_fdi.nodes.imu_filter_node:main',
+            'svm_detector = swift_fdi.nodes.svm_detector_node:main',
+            'fault_isolator = swift_fdi.nodes.fault_isolator_node:main',
+            'bag_recorder = swift_fdi.nodes.bag_recorder_node:main',
+            'control_response = swift_fdi.nodes.control_response_node:main',
         ],
     },
 )

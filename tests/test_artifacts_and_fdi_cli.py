@@ -8,7 +8,7 @@ import sys
 
 import numpy as np
 import pytest
-from swift_fdi.artifacts import (
+from swift_fdi.learn.artifacts import (
     MANIFEST,
     ArtifactError,
     load_manifest,
@@ -16,9 +16,9 @@ from swift_fdi.artifacts import (
     save_models,
     sha256_of,
 )
-from swift_fdi.features import FEATURES
-from swift_fdi.models import SVMClassifier
-from swift_fdi.report import paper_cases
+from swift_fdi.learn.features import FEATURES
+from swift_fdi.learn.svm import SVMClassifier
+from swift_fdi.paper.report import paper_cases
 
 BIN = Path(sys.executable).parent
 
@@ -65,7 +65,7 @@ def test_a_tampered_file_is_never_unpickled(tmp_path, models):
 
 
 def test_the_posterior_file_gives_the_models_posterior_without_a_pickle(tmp_path, models):
-    from swift_fdi.posterior import load_posterior
+    from swift_fdi.core.posterior import load_posterior
 
     fitted, X = models
     out = save_models(fitted, tmp_path / 'm', {'sample_rate_hz': 50.0})
@@ -80,7 +80,7 @@ def test_the_posterior_file_gives_the_models_posterior_without_a_pickle(tmp_path
 
 @pytest.mark.parametrize('damage', ['append', 'truncate'])
 def test_a_damaged_posterior_file_is_refused_by_digest(tmp_path, models, damage):
-    from swift_fdi.posterior import load_posterior
+    from swift_fdi.core.posterior import load_posterior
 
     out = save_models(models[0], tmp_path / 'm', {})
     path = out / 'isolator.posterior.npz'

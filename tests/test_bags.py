@@ -13,13 +13,13 @@ import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
-from swift_fdi.bag_reader import BagError, read_imu
-from swift_fdi.monitor import ERROR, STALE
-from swift_fdi.replay import replay_bag, write_outputs
+from swift_fdi.alfa import flights as alfa
+from swift_fdi.core.monitor import ERROR, STALE
+from swift_fdi.offline.bag_reader import BagError, read_imu
+from swift_fdi.offline.replay import replay_bag, write_outputs
 from swift_msgs_py.bags import TYPESTORE, BagWriter
 from swift_msgs_py.names import DETECTOR_DIAG, DIAG_CONTROL_RESPONSE, DIAGNOSTICS_TOPIC, IMU_TOPIC
 
-from swift_fdi import alfa
 from swift_msgs_py import conversions as cv
 
 BAGS = Path(__file__).resolve().parents[1] / 'bags'
@@ -355,8 +355,9 @@ def test_bags_folder_stays_small():
 
 # --- the offline path's batch kernels equal the nodes' one-sample ones -----------------------
 def test_batch_filter_and_posterior_equal_the_online_ones():
-    from swift_fdi.features import StreamFilter, stream_filter_batch
-    from swift_fdi.posterior import SHIPPED_MODEL_DIR, load_posterior
+    from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
+    from swift_fdi.core.stream_filter import StreamFilter
+    from swift_fdi.offline.batch import stream_filter_batch
 
     rng = np.random.default_rng(3)
     t = np.cumsum(

@@ -93,19 +93,6 @@ def test_figures_simulates_the_paper_flights(tmp_path):
     assert Flight.load(tmp_path / 'closed_loop_loe50.npz').ok
 
 
-def test_pure_cores_do_not_import_rclpy():
-    code = (
-        'import sys\n'
-        'import swift_sim.flight, swift_sim.batch, swift_control.lqr, swift_fdi.cli\n'
-        'import swift_msgs_py.frames, swift_msgs_py.names, swift_fdi.monitor, swift_sim.stepper\n'
-        'import swift_fdi.pipeline, swift_fdi.features, swift_fdi.alfa\n'
-        "print('rclpy' in sys.modules)\n"
-    )
-    r = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, check=True)
-    assert r.stdout.strip() == 'False'
-
-
-@pytest.mark.slow
 def test_colcon_build_and_run_an_installed_executable(tmp_path):
     """The ROS 2 path: colcon build the four packages, source the install, run from it."""
     colcon = BIN / 'colcon'
@@ -157,7 +144,7 @@ def test_colcon_build_and_run_an_installed_executable(tmp_path):
 
     # an installed node runs and speaks over DDS, with the models installed beside it
     import rclpy
-    from swift_fdi.graph import GraphObserver
+    from swift_fdi.live.graph import GraphObserver
     from swift_msgs_py.names import DIAG_ELEVATOR
 
     domain = 60 + os.getpid() % 30

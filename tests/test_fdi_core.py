@@ -7,14 +7,9 @@ import math
 import numpy as np
 import pytest
 from sklearn.base import clone
-from swift_fdi.features import (
-    FEATURES,
-    CausalMovingMean,
-    check_features,
-    flight_dataset,
-    moving_mean,
-)
-from swift_fdi.metrics import (
+from swift_fdi.core.stream_filter import CausalMovingMean
+from swift_fdi.learn.features import FEATURES, check_features, flight_dataset, moving_mean
+from swift_fdi.learn.metrics import (
     alarm_onsets,
     alarms,
     detection_delay_s,
@@ -23,10 +18,10 @@ from swift_fdi.metrics import (
     missed_detection_rate,
     paper_confusion,
 )
-from swift_fdi.models import SVMClassifier, kfold_loss
-from swift_fdi.paper import paper_flight_scenario
-from swift_fdi.report import paper_cases, paper_results
-from swift_fdi.tuning import tune
+from swift_fdi.learn.svm import SVMClassifier, kfold_loss
+from swift_fdi.learn.tuning import tune
+from swift_fdi.paper.report import paper_cases, paper_results
+from swift_fdi.paper.scenarios import paper_flight_scenario
 from swift_sim.flight import simulate
 
 

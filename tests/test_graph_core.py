@@ -10,7 +10,15 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
-from swift_fdi.monitor import ERROR, OK, PERSISTENCE, STALE, WARN, DetectorMonitor, IsolatorMonitor
+from swift_fdi.core.monitor import (
+    ERROR,
+    OK,
+    PERSISTENCE,
+    STALE,
+    WARN,
+    DetectorMonitor,
+    IsolatorMonitor,
+)
 from swift_msgs_py.frames import (
     BODY_FRAME_FRD,
     euler_frd_ned_to_quaternion_flu_enu,
@@ -213,7 +221,7 @@ def test_isolator_decides_on_the_episode_mean():
 
 
 def test_evaluation_uses_the_monitor_settings():
-    from swift_fdi import evaluation
+    from swift_fdi.learn import evaluation
 
     assert evaluation.PERSISTENCE == PERSISTENCE
 

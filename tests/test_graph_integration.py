@@ -20,9 +20,9 @@ import rclpy
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
-from swift_fdi.demo import first_error
-from swift_fdi.graph import GraphObserver, LaunchedGraph, fdi_launch_file, sil_launch_file
-from swift_fdi.monitor import OK, STALE, WARN
+from swift_fdi.core.monitor import OK, STALE, WARN
+from swift_fdi.live.demo import first_error
+from swift_fdi.live.graph import GraphObserver, LaunchedGraph, fdi_launch_file, sil_launch_file
 from swift_msgs_py.names import (
     CLOCK_TOPIC,
     DIAG_AILERON,
@@ -230,7 +230,7 @@ class ImuSource:
     """The test's own IMU and clock, from an offline nominal flight, in the graph's domain."""
 
     def __init__(self, g: Graph) -> None:
-        from swift_fdi.training import monitor_scenario
+        from swift_fdi.learn.training import monitor_scenario
         from swift_sim.flight import simulate
 
         self.flight = simulate(monitor_scenario(None, 0.0, 11, 'none', duration_s=60.0))

@@ -11,18 +11,10 @@ import sys
 
 import numpy as np
 import pytest
-from swift_fdi.control_response import (
-    PARAMS_FILE,
-    SIL_CHANNELS,
-    flight_scores,
-    load_params,
-    pairs_of,
-    simulated_flights,
-)
-from swift_fdi.features import stream_filter_batch
-from swift_fdi.monitor import ERROR, OK, WARN
-from swift_fdi.posterior import SHIPPED_MODEL_DIR
-from swift_fdi.residual import (
+from swift_fdi.core.control_response import PARAMS_FILE, SIL_CHANNELS, load_params, pairs_of
+from swift_fdi.core.monitor import ERROR, OK, WARN
+from swift_fdi.core.posterior import SHIPPED_MODEL_DIR
+from swift_fdi.core.residual import (
     ChannelModel,
     ResponseChannel,
     ResponseMonitor,
@@ -32,7 +24,9 @@ from swift_fdi.residual import (
     residual_series,
     statistic,
 )
-from swift_fdi.rls import RecursiveLeastSquares
+from swift_fdi.core.rls import RecursiveLeastSquares
+from swift_fdi.learn.calibrate_response import flight_scores, simulated_flights
+from swift_fdi.offline.batch import stream_filter_batch
 from swift_sim.actuators import Fault
 
 BAGS = Path(__file__).resolve().parents[1] / 'bags'
@@ -219,8 +213,10 @@ def test_alfa_eval_a_flight_without_servo_outputs_is_judged_by_what_it_has():
     """A flight that did not record rc/out (or a nav_info pair) is evaluated on the topics it
     has: the servo monitor lists it as unmonitored instead of scoring it, 'both' is the
     response monitor's verdict, and the report names the missing topic."""
-    from swift_fdi.alfa import load_flight
-    from swift_fdi.alfa_eval import SERVO_TOPIC, fit, flight_signals, prepare, run_flight, totals
+    from swift_fdi.alfa.fit import fit, prepare
+    from swift_fdi.alfa.flights import load_flight
+    from swift_fdi.alfa.score import run_flight, totals
+    from swift_fdi.alfa.signals import SERVO_TOPIC, flight_signals
 
     names = ('carbonZ_2018-09-11-14-41-38_no_failure',
              'carbonZ_2018-09-11-17-27-13_2_both_ailerons_failure')  # fmt: skip
@@ -243,8 +239,9 @@ def test_alfa_eval_the_throttle_has_its_own_margin():
     """The throttle's long healthy idle stretches set its threshold, not the surfaces': a
     training flight whose throttle held ten times longer changes the throttle's threshold
     only (a shared margin slowed every surface)."""
-    from swift_fdi.alfa import load_flight
-    from swift_fdi.alfa_eval import fit, flight_signals, prepare
+    from swift_fdi.alfa.fit import fit, prepare
+    from swift_fdi.alfa.flights import load_flight
+    from swift_fdi.alfa.signals import flight_signals
 
     names = ('carbonZ_2018-09-11-14-41-38_no_failure',
              'carbonZ_2018-09-11-14-41-51_elevator_failure',
@@ -262,7 +259,7 @@ def test_alfa_eval_the_throttle_has_its_own_margin():
 
 def test_compiled_gain_statistic_equals_the_node_class():
     """The replay's numba kernel against ChannelModel, with a restart at a NaN sample."""
-    from swift_fdi.residual_batch import gain_statistic
+    from swift_fdi.offline.residual_batch import gain_statistic
 
     ch = ResponseChannel('q')
     u, y = arx_record(4000, gain_after=0.5, change_at=3000)
@@ -296,7 +293,7 @@ def test_a_rate_limited_channel_follows_large_steps_and_still_finds_a_lost_gain(
     assert healthy_limited < 0.6 * healthy_raw, stats
     # with the limit learned before the change, the slower roll stands out of the healthy part
     assert stats[True][1] > 2.0 * healthy_limited, stats
-    from swift_fdi.residual_batch import gain_statistic
+    from swift_fdi.offline.residual_batch import gain_statistic
 
     with pytest.raises(ValueError, match='roll: the compiled kernel has no rate limit'):
         gain_statistic(ResponseChannel('roll', rate_limited=True), u, y, 0.99, 300)

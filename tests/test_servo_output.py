@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from swift_fdi.servo_output import ServoChannel, ServoOutputMonitor, servo_scores
+from swift_fdi.core.servo_output import ServoChannel, ServoOutputMonitor, servo_scores
 
 RATE_HZ = 3.0  # ALFA's rc/out
 

@@ -198,7 +198,7 @@ def _simulate(args: argparse.Namespace) -> int:
     path = flight.save(args.out)
     print(f'{path}: {len(flight)} samples, status {flight.status}, ends {flight.end_time_s:.2f} s')
     if args.plot:
-        from swift_fdi.plots import plot_dynamics, plot_imu, plot_surface
+        from swift_fdi.paper.plots import plot_dynamics, plot_imu, plot_surface
 
         stem = path.with_suffix('')
         for p in (
@@ -215,8 +215,8 @@ def _figures(args: argparse.Namespace) -> int:
     from swift_sim.scenario import CLOSED_LOOP_SPEED_MPS, CRUISE_SPEED_MPS
     from swift_sim.trim import trim
 
-    from swift_fdi.paper import paper_scenario
-    from swift_fdi.plots import plot_dynamics, plot_imu, plot_surface
+    from swift_fdi.paper.plots import plot_dynamics, plot_imu, plot_surface
+    from swift_fdi.paper.scenarios import paper_scenario
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -273,9 +273,9 @@ def _figures(args: argparse.Namespace) -> int:
 
 
 def _train(args: argparse.Namespace) -> int:
-    from swift_fdi.artifacts import save_models
-    from swift_fdi.evaluation import run_flight_level
-    from swift_fdi.reproduce import ReproduceConfig
+    from swift_fdi.learn.artifacts import save_models
+    from swift_fdi.learn.evaluation import run_flight_level
+    from swift_fdi.paper.reproduce import ReproduceConfig
 
     config = ReproduceConfig.quick() if args.quick else ReproduceConfig()
     n_eval = args.evaluations or (4 if args.quick else config.n_evaluations)
@@ -306,12 +306,12 @@ def _tune(args: argparse.Namespace) -> int:
     from sklearn.model_selection import train_test_split
     from swift_sim.flight import Flight
 
-    from swift_fdi.features import flight_dataset
-    from swift_fdi.plots import plot_tuning
-    from swift_fdi.tuning import tune
+    from swift_fdi.learn.features import flight_dataset
+    from swift_fdi.learn.tuning import tune
+    from swift_fdi.paper.plots import plot_tuning
 
     flight = Flight.load(args.flight)
-    from swift_fdi.reproduce import PAPER_WINDOW
+    from swift_fdi.paper.reproduce import PAPER_WINDOW
 
     data = flight_dataset(flight, args.filter, args.window or PAPER_WINDOW)
     train, _ = train_test_split(np.arange(len(data)), test_size=0.2, random_state=args.seed)
@@ -332,9 +332,9 @@ def _tune(args: argparse.Namespace) -> int:
 def _reproduce(args: argparse.Namespace) -> int:
     import time
 
-    from swift_fdi.evaluation import run_flight_level
-    from swift_fdi.report import render
-    from swift_fdi.reproduce import ReproduceConfig, Reproduction, write_figures
+    from swift_fdi.learn.evaluation import run_flight_level
+    from swift_fdi.paper.report import render
+    from swift_fdi.paper.reproduce import ReproduceConfig, Reproduction, write_figures
 
     start = time.perf_counter()
     config = (
@@ -358,7 +358,7 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 
 def _demo(args: argparse.Namespace) -> int:
-    from swift_fdi.demo import DemoConfig, run_demo
+    from swift_fdi.live.demo import DemoConfig, run_demo
 
     given = {
         'surface': args.surface,
@@ -380,7 +380,7 @@ def _inject(args: argparse.Namespace) -> int:
     import rclpy
     from swift_msgs_py.inject_fault import refusal_reason
 
-    from swift_fdi.graph import GraphObserver
+    from swift_fdi.live.graph import GraphObserver
 
     rclpy.init()
     node = GraphObserver(name='swift_fdi_inject')
@@ -401,7 +401,7 @@ def _inject(args: argparse.Namespace) -> int:
 
 
 def _replay(args: argparse.Namespace) -> int:
-    from swift_fdi.replay import replay_bag, write_outputs
+    from swift_fdi.offline.replay import replay_bag, write_outputs
 
     t0 = time.perf_counter()
     replay = replay_bag(args.bag, args.topic, args.models, args.frame, args.resample)
@@ -419,7 +419,7 @@ def _play(args: argparse.Namespace) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
-    from swift_fdi.player import BagPlayer, parse_remaps
+    from swift_fdi.nodes.bag_player_node import BagPlayer, parse_remaps
 
     remap = parse_remaps(args.remap)
     rclpy.init()
@@ -440,7 +440,7 @@ def _play(args: argparse.Namespace) -> int:
 
 
 def _import_alfa(args: argparse.Namespace) -> int:
-    from swift_fdi.alfa import CITATION, import_flights
+    from swift_fdi.alfa.flights import CITATION, import_flights
 
     import_flights(args.path, args.out, args.storage)
     print(f'data: the ALFA dataset; cite {CITATION}')
@@ -448,8 +448,10 @@ def _import_alfa(args: argparse.Namespace) -> int:
 
 
 def _alfa_eval(args: argparse.Namespace) -> int:
-    from swift_fdi.alfa import flight_folders, load_flight
-    from swift_fdi.alfa_eval import evaluate, svm_baseline, write_report
+    from swift_fdi.alfa.baseline import svm_baseline
+    from swift_fdi.alfa.flights import flight_folders, load_flight
+    from swift_fdi.alfa.report import write_report
+    from swift_fdi.alfa.score import evaluate
 
     report, results = evaluate(args.path)
     baseline = None
@@ -464,12 +466,8 @@ def _alfa_eval(args: argparse.Namespace) -> int:
 
 
 def _calibrate_response(args: argparse.Namespace) -> int:
-    from swift_fdi.control_response import (
-        CALIBRATION_SEEDS,
-        calibrate,
-        save_params,
-        simulated_flights,
-    )
+    from swift_fdi.core.control_response import save_params
+    from swift_fdi.learn.calibrate_response import CALIBRATION_SEEDS, calibrate, simulated_flights
 
     print(f'flying {len(CALIBRATION_SEEDS)} fault-free flights (seeds {CALIBRATION_SEEDS})')
     params = calibrate(simulated_flights(CALIBRATION_SEEDS))
@@ -479,15 +477,15 @@ def _calibrate_response(args: argparse.Namespace) -> int:
 
 
 def _sample_bags(args: argparse.Namespace) -> int:
-    from swift_fdi.sample_bags import make_sample_bags
+    from swift_fdi.live.sample_bags import make_sample_bags
 
     make_sample_bags(Path(args.out), Path(args.alfa) if args.alfa else None)
     return 0
 
 
 def _record(args: argparse.Namespace) -> int:
-    from swift_fdi.recorder_node import DEFAULT_TOPICS
-    from swift_fdi.recorder_node import main as recorder_main
+    from swift_fdi.nodes.bag_recorder_node import DEFAULT_TOPICS
+    from swift_fdi.nodes.bag_recorder_node import main as recorder_main
 
     topics = args.topics or DEFAULT_TOPICS
     ros_args = [

@@ -44,5 +44,13 @@ KEY_P_ELEVATOR = 'p_elevator'
 KEY_P_AILERON = 'p_aileron'
 KEY_ISOLATED_SURFACE = 'isolated_surface'
 
+#: The monitors' features, in order: the IMU channels in body FRD, SI units (the paper's ax, ay,
+#: az, p, q, r). The order is a contract: every feature matrix, model and manifest uses it.
+IMU_CHANNELS: tuple[str, ...] = ('ax_mps2', 'ay_mps2', 'az_mps2', 'p_radps', 'q_radps', 'r_radps')
+IMU_FEATURE_FRAME = 'body FRD (x forward, y right, z down)'
+IMU_FEATURE_UNITS: dict[str, str] = {
+    name: ('m/s^2' if name.endswith('mps2') else 'rad/s') for name in IMU_CHANNELS
+}
+
 #: Frames: the odometry's world frame (ENU) and the IMU/body frames (see frames.py).
 ODOM_FRAME = 'odom'

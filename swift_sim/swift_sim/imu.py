@@ -12,8 +12,7 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
-
-IMU_CHANNELS: tuple[str, ...] = ('ax_mps2', 'ay_mps2', 'az_mps2', 'p_radps', 'q_radps', 'r_radps')
+from swift_msgs_py.names import IMU_CHANNELS  # noqa: F401 - the channel order, re-exported
 
 #: Per-channel noise std of a small UAV's MEMS IMU in flight (m/s^2, rad/s): an assumption of
 #: this project, set by airframe vibration rather than the sensor's datasheet noise density

@@ -1,0 +1,186 @@
+"""``report.md``, ``report.json`` and one plot per flight of the ALFA evaluation."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from swift_fdi.alfa.score import ANCHOR, HEADLINE, FlightResult, summarise
+from swift_fdi.alfa.signals import MONITORS, watched_kinds
+
+
+def _clean(x):
+    """JSON-safe: NaN -> None, numpy scalars -> float."""
+    if isinstance(x, dict):
+        return {k: _clean(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_clean(v) for v in x]
+    if isinstance(x, np.generic):
+        x = x.item()
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def _fmt(x, spec: str = '.2f') -> str:
+    return '' if x is None or (isinstance(x, float) and not math.isfinite(x)) else f'{x:{spec}}'
+
+
+#: How the report names each monitor.
+MONITOR_LABELS = {
+    'response': 'RLS response monitor, command/response pairs (what the anchor reads)',
+    'servo': 'servo-output monitor (rc/out)',
+    'both': 'both (an alarm from either)',
+    'engine': 'engine monitor: throttle output held (rc/out; engine failures, fault-free)',
+}
+
+
+def _row(label: str, t: dict) -> str:
+    flights = f'{t["flights"]}' + (
+        f' (+{t["unmonitored"]} no input)' if t.get('unmonitored') else ''
+    )
+    return (
+        f'| {label} | {flights} | {_fmt(t["accuracy"])} | {_fmt(t["precision"])} | '
+        f'{_fmt(t["recall"])} | {_fmt(t["mean_delay_s"])} | {_fmt(t["max_delay_s"])} | '
+        f'{t["false_alarm_flights"]} | {_fmt(t["false_alarms_per_hour"], ".1f")} |'
+    )
+
+
+def write_report(
+    report: dict,
+    results: dict[str, list[FlightResult]],
+    baseline: list[FlightResult] | None,
+    out: Path,
+) -> dict[str, Path]:
+    """``report.json``, ``report.md`` and a plot per flight in ``out``; their paths."""
+    import json
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    if baseline is not None:
+        report['baseline_svm'] = summarise(baseline)
+    (out / 'report.json').write_text(json.dumps(_clean(report), indent=1) + '\n')
+    lines = [
+        '# Health monitors on ALFA flights, leave one flight out',
+        '',
+        f'Data: {report["dataset"]}, `{report["path"]}`. Command: `swift-fdi alfa-eval`.',
+        '',
+        '| method | flights | accuracy | precision | recall | mean delay (s) | max delay (s) '
+        '| fault-free flights with a false alarm | false alarms per flight-hour |',
+        '|---|---|---|---|---|---|---|---|---|',
+    ]
+    for m, label in MONITOR_LABELS.items():
+        lines.append(_row(label, report['monitors'][m]['totals']))
+    if 'baseline_svm' in report:
+        b = report['baseline_svm']['totals']
+        lines.append(_row("the paper's SVM on the IMU (baseline)", b))
+    a = ANCHOR
+    lines += [
+        f'| Keipour et al. 2019 (anchor, 22 flights) | 22 | {a["accuracy"]} | {a["precision"]} '
+        f'| {a["recall"]} | {a["mean_delay_s"]} | {a["max_delay_s"]} | | |',
+        '',
+        'Headline rows: surface failures (elevator, aileron, rudder) and fault-free flights. '
+        'A fault flight is correct when the first alarm follows the onset; a fault-free one '
+        'when it raises none. ALFA emulates its surface failures by overriding the servo '
+        'outputs, so rc/out shows the held surface: the servo-output monitor has what a real '
+        'aircraft has only from servo position feedback, and would not see a surface jammed '
+        'downstream of a working servo. The response monitor reads what the anchor reads.',
+        '',
+        '| group | flights | '
+        + ' | '.join(f'{m}: accuracy, mean delay (s)' for m in MONITORS)
+        + ' |',
+        '|---|---|' + '---|' * len(MONITORS),
+    ]
+    for kind in report['monitors'][HEADLINE]['by_kind']:
+        cells = []
+        for m in MONITORS:
+            g = report['monitors'][m]['by_kind'][kind]
+            watched = kind in watched_kinds(m)
+            cells.append(f'{_fmt(g["accuracy"])}, {_fmt(g["mean_delay_s"])}' if watched else '-')
+        n = report['monitors'][HEADLINE]['by_kind'][kind]['flights']
+        lines.append(f'| {kind} | {n} | ' + ' | '.join(cells) + ' |')
+    runs = report.get('servo_quiet_runs', {})
+    if runs:
+        lines += [
+            '',
+            'How long a healthy output (the surfaces, the throttle) stays exactly unchanged '
+            '(fault-free parts of all the flights, after the warm-up), whatever its drive: a '
+            'held output cannot be told from it sooner unless it is driven hard.',
+            '',
+            '| output | longest unchanged (s) | in flight | output rate (Hz) |',
+            '|---|---|---|---|',
+        ]
+        for name, r in runs.items():
+            lines.append(f'| {name} | {r["longest_unchanged_s"]:.2f} | {r["flight"]} | '
+                         f'{r["rate_hz"]:.1f} |')  # fmt: skip
+    lines += [
+        '',
+        '| flight | failure | onset (s) | '
+        + ' | '.join(f'{m}: first alarm (s), false alarms' for m in MONITORS)
+        + ' | response monitor chosen on the other flights | topics not recorded |',
+        '|---|---|---|' + '---|' * (len(MONITORS) + 2),
+    ]
+    for i, r in enumerate(results[HEADLINE]):
+        p = r.params.response
+        cells = []
+        for m in MONITORS:
+            x = results[m][i]
+            if not x.monitored:
+                cells.append('no input')
+                continue
+            # an alarm before the onset is wrong for any monitor; a miss only where it watches
+            wrong = x.false_alarms > 0 or (not x.correct and x.kind in watched_kinds(m))
+            cells.append(f'{_fmt(x.first_alarm_s, ".1f")}, {x.false_alarms}'
+                         f'{" (wrong)" if wrong else ""}')  # fmt: skip
+        lines.append(
+            f'| {r.name} | {r.kind} | {_fmt(r.onset_s, ".1f")} | ' + ' | '.join(cells) + ' | '
+            f'drift {p.drift:g}, forgetting {p.forgetting:g}, horizon {p.horizon}, '
+            f'persistence {p.persistence}, statistic {p.statistic} | '
+            f'{", ".join(r.signals.missing) if r.signals else ""} |'
+        )
+    (out / 'report.md').write_text('\n'.join(lines) + '\n')
+    plots = out / 'flights'
+    plots.mkdir(exist_ok=True)
+    return {'json': out / 'report.json', 'markdown': out / 'report.md',
+            'plots': plot_flights(results[HEADLINE], plots)}  # fmt: skip
+
+
+def plot_flights(results: list[FlightResult], folder: Path) -> Path:
+    """One PNG per flight: commanded vs measured attitude, each response channel's score
+    over its threshold, each servo output's score over its threshold, the onset and the
+    first alarm."""
+    import matplotlib
+
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    for r in results:
+        fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
+        sig = r.signals
+        for name, (u, y) in sig.pairs.items():
+            (line,) = axes[0].plot(sig.t_s, y, lw=0.8, label=f'{name} measured')
+            axes[0].plot(sig.t_s, u, lw=0.6, ls='--', color=line.get_color())
+        axes[0].set_ylabel('rad (dashed: commanded)')
+        for name, score in r.scores.items():
+            axes[1].plot(r.t_s, score, lw=0.8, label=f'{name} score / threshold')
+        axes[1].set_ylabel('response CUSUM / thr.')
+        for name, score in r.servo_scores.items():
+            axes[2].plot(sig.servo_t_s, score, lw=0.8, label=f'{name} output')
+        axes[2].set_ylabel('servo held evidence / thr.')
+        axes[2].set_xlabel('time since the first message, s')
+        for ax in axes[1:]:
+            ax.axhline(1.0, color='k', ls=':', lw=0.8, label='threshold')
+        for ax in axes:
+            ax.legend(loc='upper left', fontsize=7)
+            if r.onset_s is not None:
+                ax.axvline(r.onset_s, color='r', lw=1.0)
+            if r.first_alarm_s is not None:
+                ax.axvline(r.first_alarm_s, color='m', ls='--', lw=1.0)
+        axes[0].set_title(f'{r.name}: {r.kind} (red onset, magenta first alarm of '
+                          f'{r.monitor})', fontsize=9)  # fmt: skip
+        fig.tight_layout()
+        fig.savefig(folder / f'{r.name}.png', dpi=90)
+        plt.close(fig)
+    return folder

@@ -1,0 +1,255 @@
+"""Held-out flights through the monitors, scored as the published detector was: per flight,
+totals, by kind, and the leave-one-flight-out evaluation (:func:`evaluate`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import math
+from pathlib import Path
+
+import numpy as np
+
+from swift_fdi.alfa.fit import MonitorParams, fit, prepare
+from swift_fdi.alfa.flights import CITATION, flight_folders, load_flight
+from swift_fdi.alfa.signals import (
+    CHANNELS,
+    ENGINE_CHANNELS,
+    HEADLINE_KINDS,
+    MONITOR_KINDS,
+    MONITORS,
+    SERVO_CHANNELS,
+    SERVO_WARMUP_S,
+    SURFACE_KINDS,
+    FlightSignals,
+    flight_signals,
+    zoh,
+)
+from swift_fdi.core.residual import ResponseMonitor
+from swift_fdi.core.servo_output import ServoChannel, ServoOutputMonitor
+
+#: The anchor's figures (ICRA 2019, 22 flights): accuracy, precision = recall, delays (s).
+ANCHOR = {'accuracy': 0.8636, 'precision': 0.8823, 'recall': 0.8823, 'mean_delay_s': 2.02,
+          'max_delay_s': 5.6}  # fmt: skip
+
+
+@dataclass
+class FlightResult:
+    name: str
+    kind: str
+    onset_s: float | None
+    first_alarm_s: float | None
+    false_alarms: int  # alarm episodes before the onset (the whole flight if fault-free)
+    fault_free_s: float
+    correct: bool
+    scores: dict[str, np.ndarray]  # response score / threshold on ``t_s``
+    t_s: np.ndarray
+    params: MonitorParams | None
+    signals: FlightSignals | None = None
+    monitor: str = 'both'
+    servo_scores: dict[str, np.ndarray] = field(default_factory=dict)  # / threshold
+    #: False when the flight lacks every input of this monitor: it is listed, not scored
+    monitored: bool = True
+
+    @property
+    def delay_s(self) -> float | None:
+        if self.onset_s is None or self.first_alarm_s is None:
+            return None
+        return self.first_alarm_s - self.onset_s if self.first_alarm_s >= self.onset_s else None
+
+
+def _outcome(t_s: np.ndarray, alarm: np.ndarray, onset_s: float | None) -> tuple:
+    """(first alarm time or None, alarm episodes starting before the onset)."""
+    rises = np.flatnonzero(alarm & ~np.r_[False, alarm[:-1]])
+    first = float(t_s[rises[0]]) if len(rises) else None
+    before = rises if onset_s is None else rises[t_s[rises] < onset_s]
+    return first, len(before)
+
+
+def run_flight(signals: FlightSignals, params: MonitorParams) -> dict[str, FlightResult]:
+    """The monitors over a held-out flight, sample by sample as a node runs them: the
+    response monitor on the grid, the servo-output monitor on each output message; the
+    result of each and of both together (an alarm from either), by :data:`MONITORS`."""
+    p = params.response
+    mon = ResponseMonitor(CHANNELS, p)
+    n = len(signals.t_s)
+    scores = {c.name: np.zeros(n) for c in CHANNELS}
+    resp_alarm = np.zeros(n, bool)
+    for k, t in enumerate(signals.t_s.tolist()):
+        mon.update(t, {name: (u[k], y[k]) for name, (u, y) in signals.pairs.items()})
+        for name in scores:
+            scores[name][k] = mon.score[name] / p.threshold[name]
+        resp_alarm[k] = mon.alarm
+    st = signals.servo_t_s
+    servo_alarm, servo_norm = _held_outputs(signals, SERVO_CHANNELS, params.servo_threshold)
+    engine_alarm, _ = _held_outputs(signals, ENGINE_CHANNELS, params.engine_threshold)
+    t_all = np.union1d(signals.t_s, st)
+
+    def on(t_src: np.ndarray, alarm: np.ndarray) -> np.ndarray:
+        return np.nan_to_num(zoh(t_src, alarm.astype(float), t_all)) > 0.5
+
+    timelines = {
+        'response': on(signals.t_s, resp_alarm),
+        'servo': on(st, servo_alarm),
+        'engine': on(st, engine_alarm),
+    }
+    timelines['both'] = timelines['response'] | timelines['servo']
+    has_response = any(
+        np.isfinite(u).any() and np.isfinite(y).any() for u, y in signals.pairs.values()
+    )
+    has_servo = bool(signals.servo) and bool(params.servo_threshold)
+    monitored = {
+        'response': has_response,
+        'servo': has_servo,
+        'both': has_response or has_servo,
+        'engine': bool(signals.servo) and bool(params.engine_threshold),
+    }
+    onset = signals.onset_s
+    free = float(signals.t_s[-1]) if onset is None else float(onset)
+    out = {}
+    for name, alarm in timelines.items():
+        first, before = _outcome(t_all, alarm, onset)
+        correct = first is None if onset is None else first is not None and first >= onset
+        out[name] = FlightResult(signals.name, signals.kind, onset, first, before, free,
+                                 correct, scores, signals.t_s, params, signals, name,
+                                 servo_norm, monitored[name])  # fmt: skip
+    return out
+
+
+def _held_outputs(
+    signals: FlightSignals, channels: list[ServoChannel], threshold: dict[str, float]
+) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """A :class:`ServoOutputMonitor` on ``channels`` over every output message of the flight:
+    its alarm and each channel's score over its threshold (no alarm without outputs)."""
+    st = signals.servo_t_s
+    alarm = np.zeros(len(st), bool)
+    if not signals.servo or not threshold:
+        return alarm, {}
+    mon = ServoOutputMonitor(channels, threshold, SERVO_WARMUP_S)
+    norm = {c.name: np.zeros(len(st)) for c in channels}
+    for k, t in enumerate(st.tolist()):
+        mon.update(
+            t,
+            {name: v[k] for name, v in signals.servo.items()},
+            {name: v[k] for name, v in signals.servo_demand.items()},
+        )
+        for name in norm:
+            norm[name][k] = mon.score[name] / threshold[name]
+        alarm[k] = mon.alarm
+    return alarm, norm
+
+
+def totals(results: list[FlightResult]) -> dict:
+    """Accuracy, precision, recall, delays, false alarms per hour. A fault flight detected
+    after its onset with no alarm before is a true positive; a flight with an alarm before
+    its onset (or any, if fault-free) a false positive; recall is TP over the fault flights.
+    Flights without the monitor's inputs are counted apart (``unmonitored``), not scored."""
+    unmonitored = sum(1 for r in results if not r.monitored)
+    results = [r for r in results if r.monitored]
+    n = len(results)
+    tp = sum(1 for r in results if r.onset_s is not None and r.correct)
+    fp = sum(1 for r in results if r.false_alarms > 0)
+    faults = sum(1 for r in results if r.onset_s is not None)
+    delays = [r.delay_s for r in results if r.correct and r.delay_s is not None]
+    hours = sum(r.fault_free_s for r in results) / 3600.0
+    return {
+        'flights': n,
+        'accuracy': float(sum(r.correct for r in results) / n) if n else math.nan,
+        'precision': tp / (tp + fp) if tp + fp else math.nan,
+        'recall': tp / faults if faults else math.nan,
+        'mean_delay_s': float(np.mean(delays)) if delays else math.nan,
+        'max_delay_s': float(np.max(delays)) if delays else math.nan,
+        'false_alarm_flights': sum(1 for r in results if r.false_alarms and r.onset_s is None),
+        'false_alarms_per_hour': sum(r.false_alarms for r in results) / hours if hours else 0.0,
+        'unmonitored': unmonitored,
+    }
+
+
+def summarise(results: list[FlightResult], headline: tuple[str, ...] = HEADLINE_KINDS) -> dict:
+    """The headline totals (over the ``headline`` kinds: surface failures and fault-free
+    flights unless told) and the figures by kind."""
+    kinds = [k for k in (*SURFACE_KINDS, 'none', 'engines') if any(r.kind == k for r in results)]
+    return {
+        'totals': totals([r for r in results if r.kind in headline]),
+        'by_kind': {k: totals([r for r in results if r.kind == k]) for k in kinds},
+    }
+
+
+def quiet_runs(signals: list[FlightSignals]) -> dict[str, dict]:
+    """Per servo channel, the longest time a healthy output stayed exactly unchanged (after
+    the warm-up, before any onset) and in which flight, beside the output rate: a held
+    output cannot be told from that in less time, which bounds the servo monitor's delay."""
+    out = {}
+    for c in SERVO_CHANNELS + ENGINE_CHANNELS:
+        best = (0.0, '')
+        rates = []
+        for s in signals:
+            if c.name not in s.servo or len(s.servo_t_s) < 2:
+                continue
+            rates.append(1.0 / np.median(np.diff(s.servo_t_s)))
+            keep = s.servo_healthy()
+            t, v = s.servo_t_s[keep], s.servo[c.name][keep]
+            if len(t) < 2:
+                continue
+            change = np.flatnonzero(np.r_[True, v[1:] != v[:-1], True])
+            # a run spans from its first sample to the next change (or the last sample)
+            ends = np.minimum(change[1:], len(t) - 1)
+            longest = float((t[ends] - t[change[:-1]]).max())
+            if longest > best[0]:
+                best = (longest, s.name)
+        if rates:
+            out[c.name] = {'longest_unchanged_s': best[0], 'flight': best[1],
+                           'rate_hz': float(np.median(rates))}  # fmt: skip
+    return out
+
+
+#: The monitor whose figures are the headline (``totals``); the others are reported beside it.
+HEADLINE = 'both'
+
+
+def _flight_rows(results: list[FlightResult]) -> list[dict]:
+    return [
+        {
+            'name': r.name,
+            'kind': r.kind,
+            'onset_s': r.onset_s,
+            'first_alarm_s': r.first_alarm_s,
+            'delay_s': r.delay_s,
+            'false_alarms': r.false_alarms,
+            'correct': r.correct,
+            'monitored': r.monitored,
+            'missing_topics': list(r.signals.missing) if r.signals else [],
+        }
+        for r in results
+    ]
+
+
+def evaluate(path: str | Path) -> tuple[dict, dict[str, list[FlightResult]]]:
+    """Leave-one-flight-out over the flights in ``path``: the report (per flight, totals,
+    for each of :data:`MONITORS`) and the per-flight results by monitor."""
+    from tqdm import tqdm
+
+    flights = [load_flight(p) for p in flight_folders(path, alfa_only=True)]
+    if len(flights) < 2:
+        raise ValueError(
+            f'{path}: leave one flight out needs at least 2 ALFA flights, found {len(flights)}'
+        )
+    prepared = [prepare(flight_signals(f)) for f in tqdm(flights, desc='innovations')]
+    results: dict[str, list[FlightResult]] = {m: [] for m in MONITORS}
+    for i, held in enumerate(tqdm(prepared, desc='leave one flight out')):
+        params = fit([p for j, p in enumerate(prepared) if j != i])
+        for m, r in run_flight(held.signals, params).items():
+            results[m].append(r)
+    report = {
+        'dataset': f'ALFA ({CITATION})',
+        'path': str(path),
+        'headline': HEADLINE,
+        **summarise(results[HEADLINE]),
+        'monitors': {
+            m: summarise(rs, MONITOR_KINDS.get(m, HEADLINE_KINDS)) | {'flights': _flight_rows(rs)}
+            for m, rs in results.items()
+        },
+        'servo_quiet_runs': quiet_runs([p.signals for p in prepared]),
+        'anchor': ANCHOR,
+        'params': {r.name: r.params.to_dict() for r in results[HEADLINE]},
+    }
+    return report, results

@@ -1,0 +1,66 @@
+"""One hysteresis primitive for every alarm: a state that follows its condition only after
+the condition has held for ``persistence`` consecutive samples, set and clear alike.
+
+PX4's failure detector keeps one ``systemlib::Hysteresis`` per check; here the monitors
+count samples instead of time (their input is a fixed-rate stream, and a bag replays at any
+speed). :func:`first_set` and :func:`held_peak` are the same rule over a whole record, for
+the evaluations and the calibrations.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def check_persistence(persistence: int) -> int:
+    """``persistence`` as an int, or a ValueError naming it."""
+    if isinstance(persistence, bool) or int(persistence) != persistence or persistence < 1:
+        raise ValueError(f'persistence must be a whole number >= 1, got {persistence}')
+    return int(persistence)
+
+
+class Hysteresis:
+    """``state`` becomes the condition once it has differed from ``state`` for
+    ``persistence`` consecutive samples."""
+
+    def __init__(self, persistence: int) -> None:
+        self.persistence = check_persistence(persistence)
+        self.state = False
+        self._run = 0
+
+    def update(self, condition: bool) -> bool:
+        """One sample's condition; True when ``state`` changed."""
+        self._run = self._run + 1 if bool(condition) != self.state else 0
+        if self._run < self.persistence:
+            return False
+        self.state, self._run = bool(condition), 0
+        return True
+
+    def restart(self) -> None:
+        """Forget the samples counted towards a change (a gap in the stream)."""
+        self._run = 0
+
+    def reset(self, state: bool = False) -> None:
+        """Set ``state`` at once and forget the count (no input: no claim either way)."""
+        self.state, self._run = bool(state), 0
+
+
+def first_set(condition: np.ndarray, persistence: int) -> int | None:
+    """Index of the sample at which a :class:`Hysteresis` starting clear would first set
+    over the record ``condition``, or None."""
+    persistence = check_persistence(persistence)
+    c = np.asarray(condition, dtype=bool)
+    if len(c) < persistence:
+        return None
+    held = np.lib.stride_tricks.sliding_window_view(c, persistence).all(axis=1)
+    hits = np.flatnonzero(held)
+    return int(hits[0]) + persistence - 1 if len(hits) else None
+
+
+def held_peak(score: np.ndarray, persistence: int) -> float:
+    """The largest value ``score`` holds for ``persistence`` consecutive samples: what a
+    threshold must exceed for the rule not to set on it; 0 for a shorter record."""
+    persistence = check_persistence(persistence)
+    if len(score) < persistence:
+        return 0.0
+    return float(np.lib.stride_tricks.sliding_window_view(score, persistence).min(axis=1).max())

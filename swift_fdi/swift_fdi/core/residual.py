@@ -1,0 +1,395 @@
+"""Control-response monitor: how the aircraft answers its commands, modelled online.
+
+For each command/response pair (commanded vs measured roll, pitch, yaw on a real autopilot;
+surface command vs body rate in the simulator) an ARX model
+
+    y_k = a_1 y_{k-1} + ... + a_na y_{k-na} + b_1 u_{k-d} + ... + b_nb u_{k-d-nb+1} + c
+
+is adapted online by recursive least squares with forgetting (:mod:`swift_fdi.core.rls`), so it
+follows this flight and this aircraft rather than one model fitted once. A stuck or weakened
+surface changes how the aircraft answers; what shows it is the *simulation error over a
+horizon*: the model as it was ``horizon`` samples ago, driven by the commands since and its
+own predictions, against what the aircraft did. (The one-step innovation mostly measures the
+autoregressive part, ``y_k`` close to ``y_{k-1}``, and hides a lost control gain.) Each
+error is normalised by the flight's own running RMS of it (flights differ too much for one
+fixed scale) and feeds a one-sided CUSUM ``S_k = max(0, S_{k-1} + |z_k| - drift)``; the
+monitor raises a fault when some channel's ``S`` stays above its threshold for
+``persistence`` samples (one outlier raises nothing) and clears it after as many below. The
+first ``warmup`` samples only train the models.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Mapping
+from dataclasses import dataclass
+import math
+
+import numpy as np
+from swift_msgs_py.names import KEY_FAULT_DETECTED_AT, KEY_SAMPLES
+
+from swift_fdi.core.monitor import ERROR, OK, STALE, WARN, StaleWatch, Status, _fmt
+from swift_fdi.core.rls import RecursiveLeastSquares
+
+
+@dataclass(frozen=True)
+class ResponseChannel:
+    """One command/response pair and its ARX orders (``delay`` in samples, >= 1).
+
+    ``rate_limited``: the model is driven by the command through a rate limit at the largest
+    change of the response per sample seen so far (relearned after a gap), not by the raw
+    command. A response that cannot move faster than some rate (a bank angle, which an
+    autopilot commands in steps up to its limit and the aircraft rolls into at its roll
+    rate) answers a large step with a ramp a linear model cannot follow, and its simulation
+    error then grows with the step, healthy or not."""
+
+    name: str
+    na: int = 2
+    nb: int = 2
+    delay: int = 1
+    rate_limited: bool = False
+
+    def __post_init__(self) -> None:
+        if self.na < 1 or self.nb < 1 or self.delay < 1:
+            raise ValueError(f'channel {self.name}: need na >= 1, nb >= 1, delay >= 1')
+
+    @property
+    def n_params(self) -> int:
+        return self.na + self.nb + 1
+
+    @property
+    def history(self) -> int:
+        """Samples of the past a regressor needs."""
+        return max(self.na, self.delay + self.nb - 1)
+
+
+class ChannelModel:
+    """One channel: the RLS ARX model, its ``horizon``-step simulation error and that
+    error's running RMS over about ``scale_window`` samples; one grid sample at a time."""
+
+    def __init__(
+        self,
+        channel: ResponseChannel,
+        forgetting: float,
+        horizon: int,
+        scale_window: int,
+        statistic: str = 'both',
+    ) -> None:
+        if int(horizon) != horizon or horizon < 1:
+            raise ValueError(f'horizon must be a whole number >= 1, got {horizon}')
+        if not scale_window >= 1:
+            raise ValueError(f'scale_window must be >= 1 sample, got {scale_window}')
+        if statistic not in STATISTICS:
+            raise ValueError(f'statistic must be one of {STATISTICS}, got {statistic!r}')
+        self.channel = channel
+        self.statistic = statistic
+        self.horizon = int(horizon)
+        self.rls = RecursiveLeastSquares(channel.n_params, forgetting)
+        self._alpha = 1.0 / scale_window
+        keep = channel.history + self.horizon + 1
+        self._y: deque[float] = deque(maxlen=keep)
+        self._u: deque[float] = deque(maxlen=keep)
+        self._theta: deque[np.ndarray] = deque(maxlen=self.horizon + 1)
+        self._ms = math.nan  # running mean square of the error
+        self._gain_ref = math.nan  # slow running mean of the control gain
+        self._gain_ms = math.nan  # running mean square of its deviation
+        self.z_error = math.nan  # the two statistics of the last sample
+        self.z_gain = math.nan
+        self._rate = 0.0  # rate_limited: the largest response change per sample seen
+
+    def reset(self) -> None:
+        """Start again (after a gap: NaN input)."""
+        self.rls.reset()
+        self._y.clear()
+        self._u.clear()
+        self._theta.clear()
+        self._ms = self._gain_ref = self._gain_ms = math.nan
+        self._rate = 0.0
+
+    def _phi(self, y: list[float], u: list[float], k: int) -> np.ndarray:
+        ch = self.channel
+        return np.array(
+            [*(y[k - i] for i in range(1, ch.na + 1)),
+             *(u[k - ch.delay - j] for j in range(ch.nb)), 1.0]
+        )  # fmt: skip
+
+    @property
+    def gain(self) -> float:
+        """The model's control gain now: the sum of its input coefficients."""
+        ch = self.channel
+        return float(self.rls.theta[ch.na : ch.na + ch.nb].sum())
+
+    def update(self, u: float, y: float) -> float:
+        """This sample's statistic (:func:`combined`) of the normalised simulation error
+        (:attr:`z_error`) and the normalised change of the control gain (:attr:`z_gain`:
+        the gain against its slow running mean); NaN until the history is full, and for a
+        non-finite ``u`` or ``y``, which restarts the model."""
+        self.z_error = self.z_gain = math.nan
+        if not (math.isfinite(u) and math.isfinite(y)):
+            self.reset()
+            return math.nan
+        if self.channel.rate_limited:
+            u = self._rate_limit(u, y)
+        self._u.append(u)
+        self._y.append(y)
+        ys, us = list(self._y), list(self._u)
+        k = len(ys) - 1
+        a = self._alpha
+        if self.statistic != 'gain' and len(self._theta) > self.horizon:
+            # the model of `horizon` samples ago, simulated forward (skipped when unused: it
+            # is most of the cost at kHz rates)
+            theta = self._theta[0]
+            start = k - self.horizon
+            sim = ys[: start + 1]
+            for j in range(start + 1, k + 1):
+                sim.append(float(self._phi(sim, us, j) @ theta))
+            err = y - sim[-1]
+            self.z_error, self._ms = _normalised(err, self._ms, a)
+        if k >= self.channel.history:
+            self.rls.update(self._phi(ys, us, k), y)
+            self._theta.append(self.rls.theta.copy())
+            g = self.gain
+            if self._gain_ref == self._gain_ref:
+                self.z_gain, self._gain_ms = _normalised(g - self._gain_ref, self._gain_ms, a)
+                self._gain_ref += a * (g - self._gain_ref)
+            else:
+                self._gain_ref = g
+        return combined(self.z_error, self.z_gain, self.statistic)
+
+    def _rate_limit(self, u: float, y: float) -> float:
+        """The command ``u`` through the rate limit (see :class:`ResponseChannel`), from the
+        last sample's response and limited command (the histories, empty after a reset)."""
+        if not self._y:
+            return u
+        self._rate = max(self._rate, abs(y - self._y[-1]))
+        return self._u[-1] + max(-self._rate, min(self._rate, u - self._u[-1]))
+
+
+#: What a channel's CUSUM integrates: the simulation error, the gain change, or the larger.
+STATISTICS = ('error', 'gain', 'both')
+
+
+def combined(z_error: float, z_gain: float, statistic: str) -> float:
+    """The channel statistic from its two normalised residuals (NaN when it has none)."""
+    picks = {'error': (z_error,), 'gain': (z_gain,), 'both': (z_error, z_gain)}[statistic]
+    zs = [abs(z) for z in picks if z == z]
+    return max(zs) if zs else math.nan
+
+
+def _normalised(x: float, ms: float, alpha: float) -> tuple[float, float]:
+    """(x over the running RMS before it, the running mean square with x)."""
+    z = x / math.sqrt(ms) if ms == ms and ms > 0.0 else math.nan
+    return z, x * x if ms != ms else (1.0 - alpha) * ms + alpha * x * x
+
+
+def residual_series(
+    channel: ResponseChannel,
+    u: np.ndarray,
+    y: np.ndarray,
+    forgetting: float,
+    horizon: int,
+    scale_window: int,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(z_error, z_gain) of :class:`ChannelModel` over a whole record (what
+    :class:`ResponseMonitor` computes sample by sample), for tuning and evaluation."""
+    model = ChannelModel(channel, forgetting, horizon, scale_window)
+    ze, zg = np.full(len(y), np.nan), np.full(len(y), np.nan)
+    for k, (a, b) in enumerate(zip(u.tolist(), y.tolist(), strict=True)):
+        model.update(a, b)
+        ze[k], zg[k] = model.z_error, model.z_gain
+    return ze, zg
+
+
+def statistic(z_error: np.ndarray, z_gain: np.ndarray, statistic: str) -> np.ndarray:
+    """:func:`combined` over whole records."""
+    if statistic == 'error':
+        return np.abs(z_error)
+    if statistic == 'gain':
+        return np.abs(z_gain)
+    return np.fmax(np.abs(z_error), np.abs(z_gain))
+
+
+def cusum(z: np.ndarray, drift: float) -> np.ndarray:
+    """``S_k = max(0, S_{k-1} + |z_k| - drift)``; a NaN sample leaves ``S`` as it was."""
+    out = np.empty(len(z))
+    s = 0.0
+    for k, v in enumerate(np.abs(z).tolist()):
+        if v == v:  # not NaN
+            s = max(0.0, s + v - drift)
+        out[k] = s
+    return out
+
+
+@dataclass
+class ResponseParams:
+    """What the monitor is tuned with (on training flights): the CUSUM threshold per
+    channel and drift, persistence and warm-up (samples), RLS forgetting, the simulation
+    horizon and the error-scale window (samples), the statistic (:data:`STATISTICS`)."""
+
+    threshold: dict[str, float]
+    drift: float = 3.0
+    persistence: int = 1
+    warmup: int = 300
+    forgetting: float = 0.99
+    horizon: int = 10
+    scale_window: int = 300
+    statistic: str = 'both'
+
+    def to_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+class ResponseMonitor(StaleWatch):
+    """The decision over every channel; see the module docstring."""
+
+    def __init__(
+        self,
+        channels: list[ResponseChannel],
+        params: ResponseParams,
+        model_id: str = 'rls-arx',
+        stale_after_s: float = 1.0,
+    ) -> None:
+        names = [c.name for c in channels]
+        missing = [n for n in names if n not in params.threshold]
+        if missing:
+            raise ValueError(f'no threshold for channels {missing}')
+        bad = [n for n in names if not params.threshold[n] > 0]
+        if bad:
+            raise ValueError(f'thresholds must be > 0 (channels {bad})')
+        if int(params.persistence) != params.persistence or params.persistence < 1:
+            raise ValueError(f'persistence must be a whole number >= 1, got {params.persistence}')
+        self.channels = channels
+        self.params = params
+        self.model_id = model_id
+        self.stale_after_s = stale_after_s
+        self.models = {
+            c.name: ChannelModel(
+                c, params.forgetting, params.horizon, params.scale_window, params.statistic
+            )
+            for c in channels
+        }
+        self.score = dict.fromkeys(names, 0.0)  # CUSUM S per channel
+        self.samples = 0
+        self.alarm = False
+        self.alarms = 0
+        self.fault_detected_at_s: float | None = None
+        self.worst = ''
+        self._run = 0
+        self._last_t_s: float | None = None
+        self._stale = False
+        self._degraded = ''
+        self._rejected_why = ''
+        self.rejected = 0
+        self.level = STALE
+        self.message = 'waiting for the first sample'
+
+    def update(self, t_s: float, pairs: Mapping[str, tuple[float, float]]) -> bool:
+        """One grid sample: (command, response) per channel; True when the level changed.
+        A channel missing or not finite this sample is skipped and says so in WARN; one
+        whose statistic is not defined yet (history filling, a surface that never moved)
+        adds nothing."""
+        stats, skipped = {}, []
+        for name, model in self.models.items():
+            u, y = (float(v) for v in pairs.get(name, (math.nan, math.nan)))
+            stats[name] = model.update(u, y)
+            if not (math.isfinite(u) and math.isfinite(y)):
+                skipped.append(name)
+        return self.update_statistics(t_s, stats, skipped)
+
+    def update_statistics(
+        self, t_s: float, stats: Mapping[str, float], skipped: list[str] | tuple = ()
+    ) -> bool:
+        """:meth:`update` with each channel's statistic already computed (the offline replay
+        computes a whole bag's at once); the decision is the same."""
+        self._stale = False
+        self._rejected_why = ''
+        self._last_t_s = t_s
+        self.samples += 1
+        p = self.params
+        above = False
+        for name, e in stats.items():
+            if not math.isfinite(e) or self.samples <= p.warmup:
+                continue
+            s = max(0.0, self.score[name] + abs(e) - p.drift)
+            self.score[name] = s
+            if s > p.threshold[name]:
+                above = True
+        self._degraded = (
+            f'no usable {", ".join(skipped)} this sample'
+            if skipped and self.samples > p.warmup
+            else ''
+        )
+        self._run = self._run + 1 if above != self.alarm else 0
+        if self._run >= p.persistence:
+            self.alarm, self._run = above, 0
+            if above:
+                self.alarms += 1
+                if self.fault_detected_at_s is None:
+                    self.fault_detected_at_s = t_s
+        self.worst = max(self.score, key=lambda n: self.score[n] / p.threshold[n])
+        return self._set_level()
+
+    def reject(self, t_s: float, why: str) -> bool:
+        """A sample that cannot be used (no command to pair it with, say): WARN, the models
+        untouched; True when the level changed."""
+        self._stale = False
+        self._last_t_s = t_s
+        self.rejected += 1
+        self._rejected_why = why
+        return self._set_level()
+
+    def _set_level(self) -> bool:
+        if self._stale:
+            level, msg = STALE, f'no input for more than {self.stale_after_s:g} s'
+        elif self._rejected_why:
+            level, msg = WARN, f'sample rejected: {self._rejected_why} ({self.rejected} so far)'
+        elif self.alarm:
+            level, msg = ERROR, f'response to commands changed ({self.worst})'
+        elif self.samples <= self.params.warmup:
+            level, msg = OK, f'learning the response ({self.samples}/{self.params.warmup})'
+        elif self._degraded:
+            level, msg = WARN, self._degraded
+        else:
+            level, msg = OK, 'nominal'
+        changed = level != self.level
+        self.level, self.message = level, msg
+        return changed
+
+    def status(self) -> Status:
+        """Level, message and the figures: each channel's score / threshold."""
+        values = {f'score_{n}': _fmt(s / self.params.threshold[n]) for n, s in self.score.items()}
+        values.update(
+            {
+                KEY_FAULT_DETECTED_AT: _fmt(self.fault_detected_at_s),
+                KEY_SAMPLES: str(self.samples),
+                'model': self.model_id,
+                'alarms': str(self.alarms),
+                'rejected_samples': str(self.rejected),
+                'worst_channel': self.worst,
+            }
+        )
+        return Status(self.level, self.message, values)
+
+
+def held_peak(score: np.ndarray, persistence: int) -> float:
+    """The largest value ``score`` holds for ``persistence`` consecutive samples (what a
+    threshold must exceed for the alarm rule not to fire on it); 0 for a shorter record."""
+    if len(score) < persistence:
+        return 0.0
+    return float(np.lib.stride_tricks.sliding_window_view(score, persistence).min(axis=1).max())
+
+
+def first_alarm(
+    scores: dict[str, np.ndarray], threshold: Mapping[str, float], persistence: int
+) -> int | None:
+    """Index of the first sample at which :class:`ResponseMonitor` raises its alarm, from
+    whole-record CUSUM scores (the same rule, vectorised for the evaluation)."""
+    above = np.zeros(len(next(iter(scores.values()))), dtype=bool)
+    for name, s in scores.items():
+        above |= s > threshold[name]
+    run = 0
+    for k, a in enumerate(above.tolist()):
+        run = run + 1 if a else 0
+        if run >= persistence:
+            return k
+    return None

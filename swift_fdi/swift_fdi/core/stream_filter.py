@@ -1,0 +1,95 @@
+"""The imu_filter stage: the causal moving mean of the IMU stream, one sample at a time.
+
+What the ``imu_filter`` node computes onboard and the monitors' models are trained on: the
+mean of the current and ``window - 1`` previous samples (never a future one), restarted after
+a gap or when time goes back. The offline replay uses the same rule on whole records
+(:func:`swift_fdi.offline.batch.stream_filter_batch`, equal to it to rounding).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+from swift_msgs_py.names import IMU_CHANNELS
+
+#: The monitors' causal moving-mean window, samples (0.5 s at 50 Hz): the filter node's
+#: default and what the models are trained on.
+MONITOR_WINDOW = 25
+
+
+class CausalMovingMean:
+    """Online causal moving mean, one sample at a time, equal to
+    ``moving_mean(X, window, 'causal')`` row by row. Holds the last ``window`` samples and a
+    running sum recomputed from them every ``window`` updates, so rounding does not drift."""
+
+    def __init__(self, window: int, n_channels: int = len(IMU_CHANNELS)) -> None:
+        if int(window) != window or window < 1:
+            raise ValueError(f'moving-mean window must be a whole number >= 1, got {window}')
+        self.window = int(window)
+        self.n_channels = n_channels
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every sample (after a gap in the stream)."""
+        self._buffer: deque[np.ndarray] = deque(maxlen=self.window)
+        self._sum = np.zeros(self.n_channels)
+        self._since_resum = 0
+
+    def __len__(self) -> int:
+        return len(self._buffer)
+
+    @property
+    def value(self) -> np.ndarray:
+        """The current mean (NaN before the first sample)."""
+        return self._sum / len(self._buffer) if self._buffer else np.full(self.n_channels, np.nan)
+
+    def update(self, sample: np.ndarray) -> np.ndarray:
+        """Add one finite sample (n_channels,) and return the current mean.
+        Raises ValueError for a wrong shape or a NaN/Inf value and keeps its state."""
+        x = np.asarray(sample, dtype=float)
+        if x.shape != (self.n_channels,):
+            raise ValueError(f'sample must have shape ({self.n_channels},), got {x.shape}')
+        if not np.isfinite(x).all():
+            raise ValueError('sample contains NaN/Inf')
+        if len(self._buffer) == self.window:
+            self._sum -= self._buffer[0]
+        self._buffer.append(x)
+        self._sum += x
+        self._since_resum += 1
+        if self._since_resum >= self.window:
+            self._sum = np.sum(self._buffer, axis=0)
+            self._since_resum = 0
+        return self._sum / len(self._buffer)
+
+
+#: A step between IMU samples longer than this (s), or time going back, restarts the filter.
+RESET_AFTER_S = 0.5
+
+
+class StreamFilter:
+    """The imu_filter stage on a stream: the causal moving mean, restarted after a gap longer
+    than ``reset_after_s`` or when time goes back (a new flight, a looped bag), so samples
+    from before are not mixed with those after. The node and the offline replay share it."""
+
+    def __init__(self, window: int = MONITOR_WINDOW, reset_after_s: float = RESET_AFTER_S):
+        if not reset_after_s > 0.0:
+            raise ValueError(f'reset_after must be > 0 s, got {reset_after_s}')
+        self.mean = CausalMovingMean(window)
+        self.reset_after_s = float(reset_after_s)
+        self.last_t_s: float | None = None
+        self.samples = 0
+        self.resets = 0
+
+    def update(self, t_s: float, sample: np.ndarray) -> np.ndarray:
+        """The filtered sample at ``t_s``; ValueError for a NaN/Inf or mis-shaped one, which
+        changes nothing."""
+        mean = self.mean.update(sample)
+        last = self.last_t_s
+        if last is not None and not 0.0 < t_s - last <= self.reset_after_s:
+            self.resets += 1
+            self.mean.reset()
+            mean = self.mean.update(sample)
+        self.last_t_s = t_s
+        self.samples += 1
+        return mean

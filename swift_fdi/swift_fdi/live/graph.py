@@ -1,0 +1,243 @@
+"""Run the node graph and talk to it as a user would: the demo's, the tests' and the
+benchmark's way in.
+
+:class:`LaunchedGraph` starts a launch file with ``swift-launch`` in its own process group
+(stopped with SIGINT, like Ctrl-C). :class:`GraphObserver` is an rclpy node that follows
+``/clock`` and ``/diagnostics``, calls ``/swift/inject_fault``, and can record the graph's
+topics to a rosbag2 as they arrive (serialized, so nothing is converted on the way).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.srv import SetParameters
+import rclpy
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from rclpy.serialization import deserialize_message
+from rosgraph_msgs.msg import Clock
+from swift_msgs_py.bags import BagWriter, message_class
+from swift_msgs_py.launch_xml import package_share
+from swift_msgs_py.names import CLOCK_TOPIC, DIAGNOSTICS_TOPIC, IMU_TOPIC, INJECT_FAULT_SERVICE
+from swift_msgs_py.qos import CLOCK_QOS, DIAGNOSTICS_QOS
+
+from swift_fdi.nodes.bag_recorder_node import subscribe_raw
+from swift_msgs_py import conversions as cv
+from swift_msgs_py import inject_fault as inj
+
+
+def sil_launch_file() -> Path:
+    """``swift_sim/launch/sil.launch.xml``, wherever the package is."""
+    return package_share('swift_sim') / 'launch' / 'sil.launch.xml'
+
+
+def fdi_launch_file() -> Path:
+    """``swift_fdi/launch/fdi.launch.xml``."""
+    return package_share('swift_fdi') / 'launch' / 'fdi.launch.xml'
+
+
+class LaunchedGraph:
+    """A launch file running under ``swift-launch`` (a context manager)."""
+
+    def __init__(
+        self,
+        launch_file: str | Path,
+        args: dict[str, object] | None = None,
+        log_path: str | Path | None = None,
+        env: dict[str, str] | None = None,
+    ) -> None:
+        self.cmd = [sys.executable, '-P', '-m', 'swift_msgs_py.launch_xml', str(launch_file)]
+        self.cmd += [f'{k}:={v}' for k, v in (args or {}).items()]
+        self.log_path = Path(log_path) if log_path else None
+        self.env = {**os.environ, **(env or {})}
+        self.proc: subprocess.Popen | None = None
+        self._log = None
+
+    def start(self) -> LaunchedGraph:
+        """Start the launcher."""
+        if self.log_path:
+            self.log_path.parent.mkdir(parents=True, exist_ok=True)
+            self._log = open(self.log_path, 'wb')  # noqa: SIM115 - closed in stop()
+        self.proc = subprocess.Popen(
+            self.cmd,
+            stdout=self._log or subprocess.DEVNULL,
+            stderr=subprocess.STDOUT,
+            env=self.env,
+            start_new_session=True,
+        )
+        return self
+
+    def alive(self) -> bool:
+        """True while the launcher runs."""
+        return self.proc is not None and self.proc.poll() is None
+
+    def stop(self, timeout_s: float = 20.0) -> int | None:
+        """SIGINT (Ctrl-C) to the launcher, which stops its nodes; its exit status."""
+        if self.proc is None:
+            return None
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(timeout_s)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+                self.proc.wait()
+        if self._log:
+            self._log.close()
+            self._log = None
+        return self.proc.returncode
+
+    def log(self) -> str:
+        """What the launcher and its nodes printed so far."""
+        return self.log_path.read_text(errors='replace') if self.log_path else ''
+
+    def __enter__(self) -> LaunchedGraph:
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+
+#: An inject_fault request unanswered for this long (wall s) is sent again.
+RESEND_AFTER_S = 2.0
+
+
+@dataclass
+class StatusRecord:
+    """One DiagnosticStatus as received: sim time of its array, level, message, values."""
+
+    t_s: float
+    level: int
+    message: str
+    values: dict[str, str]
+
+
+class GraphObserver(Node):
+    """Follows sim time and the diagnostics; calls inject_fault; optionally records a bag."""
+
+    def __init__(
+        self,
+        record: BagWriter | None = None,
+        name: str = 'swift_observer',
+        follow_clock: bool = False,
+        context: rclpy.context.Context | None = None,
+    ) -> None:
+        super().__init__(name, context=context)
+        self.sim_time_s = 0.0  # the latest sim time seen (/clock, or diagnostics stamps)
+        self.statuses: dict[str, list[StatusRecord]] = {}
+        self.recorder = record
+        if follow_clock:  # /clock comes with every sample: only when it must be exact
+            self.create_subscription(Clock, CLOCK_TOPIC, self.clock_callback, CLOCK_QOS)
+        self.create_subscription(
+            DiagnosticArray, DIAGNOSTICS_TOPIC, self.diagnostics_callback, DIAGNOSTICS_QOS
+        )
+        self.inject_client = self.create_client(SetParameters, INJECT_FAULT_SERVICE)
+        self._record_subs = []
+        self._imu_pending = False
+        if record is not None:
+            # /swift/imu last, once every other recorded topic hears its publisher: the
+            # simulator (wait_for_imu_subscribers) then starts when nothing would be missed
+            for topic in record.topics:
+                if topic == IMU_TOPIC:
+                    self._imu_pending = True
+                else:
+                    self._record_subs.append(self._record(topic))
+            if self._imu_pending:
+                self._join_timer = self.create_timer(0.05, self._join_imu_callback)
+        self._executor = EventsExecutor(context=self.context)  # keeps up with 1 kHz streams
+        self._executor.add_node(self)
+
+    def _record(self, topic: str):
+        return subscribe_raw(self, topic, self._recorder_for(topic))
+
+    def _join_imu_callback(self) -> None:
+        if self._imu_pending and all(s.get_publisher_count() > 0 for s in self._record_subs):
+            self._imu_pending = False
+            self._record_subs.append(self._record(IMU_TOPIC))
+            self._join_timer.cancel()
+
+    def _recorder_for(self, topic: str) -> Callable[[bytes], None]:
+        def callback(data: bytes) -> None:
+            self.recorder.write(topic, int(self.sim_time_s * 1e9), data)
+
+        return callback
+
+    def clock_callback(self, msg: Clock) -> None:
+        """Sim time from the simulator."""
+        self.sim_time_s = max(self.sim_time_s, cv.from_stamp(msg.clock))
+
+    def diagnostics_callback(self, msg: DiagnosticArray) -> None:
+        """Every status, by name."""
+        t = cv.from_stamp(msg.header.stamp)
+        self.sim_time_s = max(self.sim_time_s, t)
+        for s in msg.status:
+            rec = StatusRecord(t, cv.status_level(s), s.message, cv.status_values(s))
+            self.statuses.setdefault(s.name, []).append(rec)
+
+    def spin_for(self, wall_s: float) -> None:
+        """Process callbacks for ``wall_s`` seconds."""
+        self.spin_until(lambda: False, wall_s)
+
+    def latest(self, name: str) -> StatusRecord | None:
+        """The last status of ``name`` received, if any."""
+        got = self.statuses.get(name)
+        return got[-1] if got else None
+
+    def spin_until(self, condition: Callable[[], bool], timeout_s: float) -> bool:
+        """Spin until ``condition()`` holds or ``timeout_s`` wall seconds pass."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if condition():
+                return True
+            self._executor.spin_once(timeout_sec=0.02)
+        return condition()
+
+    def inject(
+        self,
+        surface: str | None,
+        loss_of_effectiveness: float | None = None,
+        start_time_s: float | None = None,
+        kind: str | None = None,
+        value: float | None = None,
+        timeout_s: float = 10.0,
+        parameters: list | None = None,
+    ) -> list[tuple[bool, str]]:
+        """Call ``/swift/inject_fault``; (successful, reason) per request parameter.
+        ``parameters`` sends those rcl_interfaces Parameters as they are (for bad requests).
+        TimeoutError when the service does not answer."""
+        if not self.inject_client.wait_for_service(timeout_sec=timeout_s):
+            raise TimeoutError(f'{INJECT_FAULT_SERVICE} is not available')
+        req = SetParameters.Request()
+        if parameters is not None:
+            req.parameters = parameters
+        else:
+            req.parameters = inj.to_parameters(
+                surface, loss_of_effectiveness, start_time_s, kind, value
+            )
+        # wait_for_service says the server exists, not that it has matched this client's
+        # reply reader yet: on a loaded machine the first answer can be lost to that DDS
+        # discovery race, so an unanswered request is sent again (applied twice, the same
+        # fault results; without a start time it starts at the later request's time)
+        deadline = time.monotonic() + timeout_s
+        while True:
+            future = self.inject_client.call_async(req)
+            left = deadline - time.monotonic()
+            if self.spin_until(future.done, min(RESEND_AFTER_S, max(left, 0.0))):
+                return [(r.successful, r.reason) for r in future.result().results]
+            self.inject_client.remove_pending_request(future)
+            if time.monotonic() >= deadline:
+                raise TimeoutError(f'{INJECT_FAULT_SERVICE} did not answer in {timeout_s:g} s')
+
+
+def decode(msgtype: str, data: bytes):
+    """A serialized message as its rclpy class (for tests and tools)."""
+    return deserialize_message(data, message_class(msgtype))

@@ -1,0 +1,101 @@
+"""The ``fault_isolator`` node: elevator or aileron, while a detector reports a fault.
+
+Reads the detectors' levels from ``/diagnostics`` (their status names), classifies every
+filtered IMU sample while one of them is in ERROR, and publishes ``swift_fdi: fault
+isolation`` with ``p_elevator``, ``p_aileron`` (means over the fault episode) and the
+isolated surface. The decision logic is :class:`swift_fdi.core.monitor.IsolatorMonitor`.
+"""
+
+from __future__ import annotations
+
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.node import Node
+from sensor_msgs.msg import Imu
+from swift_msgs_py.names import (
+    DETECTOR_DIAG,
+    DIAG_ISOLATION,
+    DIAGNOSTICS_TOPIC,
+    HARDWARE_IDS,
+    IMU_FILTERED_TOPIC,
+)
+from swift_msgs_py.node import declare, relative, spin_node
+from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_SUBSCRIBER_QOS
+
+from swift_fdi.core.monitor import ERROR, IsolatorMonitor, status_due
+from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
+from swift_msgs_py import conversions as cv
+
+
+class FaultIsolator(Node):
+    """Isolates the failed surface; see the module docstring."""
+
+    def __init__(self) -> None:
+        super().__init__('fault_isolator')
+        model_dir = declare(self, 'model_dir', '') or str(SHIPPED_MODEL_DIR)
+        model_name = declare(self, 'model', 'isolator')
+        self.status_period_s = declare(self, 'status_period_s', 1.0)
+        loaded = load_posterior(model_dir, model_name)
+        self.monitor = IsolatorMonitor(loaded.posterior.p1, loaded.artifact_id)
+        self.detector_names = {name: surface for surface, name in DETECTOR_DIAG.items()}
+        self.in_alarm: set[str] = set()
+        self.last_published_s = -1e9
+        self.pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
+        self.create_subscription(
+            DiagnosticArray, DIAGNOSTICS_TOPIC, self.diagnostics_callback, DIAGNOSTICS_QOS
+        )
+        self.create_subscription(
+            Imu, relative(IMU_FILTERED_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS
+        )
+        self.create_timer(0.1, self.timer_callback)
+        self.get_logger().info(f'model {loaded.artifact_id}')
+
+    def _now_s(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def diagnostics_callback(self, msg: DiagnosticArray) -> None:
+        """Track which detectors are in ERROR."""
+        before = set(self.in_alarm)
+        for status in msg.status:
+            surface = self.detector_names.get(status.name)
+            if surface is None:
+                continue
+            if cv.status_level(status) == ERROR:
+                self.in_alarm.add(surface)
+            else:
+                self.in_alarm.discard(surface)
+        if self.in_alarm != before and self.monitor.set_detectors(tuple(self.in_alarm)):
+            self.publish(self._now_s())
+
+    def imu_callback(self, msg: Imu) -> None:
+        """Classify one filtered sample while a fault is reported."""
+        try:
+            t, row = cv.imu_to_array(msg)
+        except ValueError as exc:
+            self.get_logger().warning(f'sample ignored: {exc}', throttle_duration_sec=1.0)
+            return
+        if self.monitor.update(t, row):
+            self.publish(t)
+
+    def timer_callback(self) -> None:
+        """The periodic status."""
+        now = self._now_s()
+        if status_due(now, self.last_published_s, self.status_period_s):
+            self.publish(now)
+
+    def publish(self, t_s: float) -> None:
+        """The isolation status as a one-status DiagnosticArray."""
+        s = self.monitor.status()
+        self.pub.publish(
+            cv.status_array(t_s, DIAG_ISOLATION, HARDWARE_IDS['isolator'], s.level, s.message,
+                            s.values)
+        )  # fmt: skip
+        self.last_published_s = t_s
+
+
+def main(args: list[str] | None = None) -> int:
+    """``ros2 run swift_fdi fault_isolator``."""
+    return spin_node(FaultIsolator, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

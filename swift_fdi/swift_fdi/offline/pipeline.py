@@ -1,0 +1,220 @@
+"""The monitor graph offline: filter, detectors and isolator over a recorded IMU stream.
+
+The same classes the nodes run (:class:`~swift_fdi.core.stream_filter.StreamFilter`,
+:class:`~swift_fdi.core.monitor.DetectorMonitor`, :class:`~swift_fdi.core.monitor.IsolatorMonitor`)
+in the order the graph applies them, with the posteriors of the whole stream computed at
+once (:meth:`~swift_fdi.core.posterior.FastPosterior.p1_batch`), so a bag replays as fast as it
+reads. What the nodes would have published on ``/diagnostics`` comes out as
+:class:`StatusEvent` records: on every level change and every ``status_period_s``.
+
+Ordering: a detector's alarm reaches the live isolator through ``/diagnostics`` after the
+isolator has usually taken the same sample, so here the isolator starts with the sample after
+the alarm. Its episode mean can differ from the live node's by a sample at the episode's
+ends; the detectors' decisions are the same sample for sample.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import math
+
+import numpy as np
+from swift_msgs_py.names import DETECTOR_DIAG, DIAG_CONTROL_RESPONSE, DIAG_ISOLATION, HARDWARE_IDS
+
+from swift_fdi.core.control_response import DEMAND_MAX_AGE_S, PAIRS, SIL_CHANNELS
+from swift_fdi.core.monitor import (
+    ERROR,
+    PERSISTENCE,
+    STALE_AFTER_S,
+    THRESHOLD,
+    DetectorMonitor,
+    IsolatorMonitor,
+    Status,
+    status_due,
+)
+from swift_fdi.core.posterior import LoadedPosterior
+from swift_fdi.core.residual import ResponseMonitor, ResponseParams, residual_series, statistic
+from swift_fdi.core.stream_filter import MONITOR_WINDOW, RESET_AFTER_S
+from swift_fdi.offline.batch import stream_filter_batch
+
+
+@dataclass
+class StatusEvent:
+    """One status as a node would publish it: sim time, name, hardware id and the status."""
+
+    t_s: float
+    name: str
+    hardware_id: str
+    status: Status
+
+
+@dataclass
+class OfflineResult:
+    """Per-sample traces (NaN/-1 where a sample was dropped) and the final monitors."""
+
+    t_s: np.ndarray  # (n,) s, every input sample
+    kept: np.ndarray  # (n,) bool, the samples the filter passed (finite, in a known frame)
+    filtered: np.ndarray  # (n, 6) the filter's output, FRD
+    p_fault: dict[str, np.ndarray]  # surface -> (n,) P(fault)
+    level: dict[str, np.ndarray]  # surface or 'isolation' -> (n,) level after the sample
+    p_aileron: np.ndarray  # (n,) the isolator's episode-mean P(aileron), NaN outside one
+    detectors: dict[str, DetectorMonitor]
+    isolator: IsolatorMonitor
+    filter_resets: int
+    events: list[StatusEvent] = field(default_factory=list)
+    response: ResponseMonitor | None = None  # the control-response monitor, given demands
+
+    @property
+    def dropped(self) -> int:
+        """Samples the filter dropped (NaN/Inf, unknown frame)."""
+        return int((~self.kept).sum())
+
+
+class _Publisher:
+    """A node's publication rule: on a change, and every ``period_s`` in any case."""
+
+    def __init__(self, name: str, hardware_id: str, period_s: float, events: list) -> None:
+        self.name, self.hardware_id, self.period_s = name, hardware_id, period_s
+        self.last_s = -math.inf
+        self.events = events
+
+    def due(self, t_s: float) -> bool:
+        return status_due(t_s, self.last_s, self.period_s)
+
+    def __call__(self, t_s: float, status: Status) -> None:
+        self.events.append(StatusEvent(t_s, self.name, self.hardware_id, status))
+        self.last_s = t_s
+
+
+def run_offline(
+    t_s: np.ndarray,
+    imu_frd: np.ndarray,
+    detectors: dict[str, LoadedPosterior],
+    isolator: LoadedPosterior,
+    window: int = MONITOR_WINDOW,
+    reset_after_s: float = RESET_AFTER_S,
+    threshold: float = THRESHOLD,
+    persistence: int = PERSISTENCE,
+    stale_after_s: float = STALE_AFTER_S,
+    status_period_s: float = 1.0,
+    demand: tuple[np.ndarray, np.ndarray] | None = None,
+    response_params: ResponseParams | None = None,
+) -> OfflineResult:
+    """Replay samples ``imu_frd`` (n, 6; a NaN row is a sample the filter drops) stamped
+    ``t_s`` (n,) through the monitor graph; ``detectors`` maps surface -> its posterior.
+    With ``demand`` (stamps, (m, 4) surface demands) and ``response_params``, the
+    control-response monitor runs too, pairing each sample with the demand in force."""
+    t_s = np.asarray(t_s, dtype=float)
+    imu_frd = np.asarray(imu_frd, dtype=float)
+    n = len(t_s)
+    if imu_frd.shape != (n, 6):
+        raise ValueError(f'IMU samples must have shape ({n}, 6), got {imu_frd.shape}')
+    unknown = [s for s in detectors if s not in DETECTOR_DIAG]
+    if unknown:
+        raise ValueError(f'no detector for {unknown}; surfaces are {list(DETECTOR_DIAG)}')
+
+    # the imu_filter node: drop what is not finite, restart after gaps
+    kept = np.isfinite(imu_frd).all(axis=1)
+    idx = np.flatnonzero(kept)
+    if not len(idx):
+        raise ValueError(f'none of the {n} IMU samples is finite: nothing to replay')
+    filtered = np.full((n, 6), np.nan)
+    filtered[idx], resets = stream_filter_batch(t_s[idx], imu_frd[idx], window, reset_after_s)
+    times = t_s[idx].tolist()
+
+    events: list[StatusEvent] = []
+    p_fault, level, mons = {}, {}, {}
+    for s, loaded in detectors.items():  # each detector node on its own
+        mon = DetectorMonitor(
+            loaded.posterior.p1,
+            loaded.artifact_id,
+            float(loaded.manifest['sample_rate_hz']),
+            threshold,
+            persistence,
+            stale_after_s,
+        )
+        pub = _Publisher(DETECTOR_DIAG[s], HARDWARE_IDS[s], status_period_s, events)
+        p_fault[s] = np.full(n, np.nan)
+        p_fault[s][idx] = loaded.posterior.p1_batch(filtered[idx])
+        levels, last_t = [], None
+        for t, p in zip(times, p_fault[s][idx].tolist(), strict=True):
+            if last_t is not None and t - last_t > stale_after_s and mon.check_stale(t):
+                pub(last_t + stale_after_s, mon.status())
+            if mon.update_posterior(t, p) or pub.due(t):
+                pub(t, mon.status())
+            levels.append(mon.level)
+            last_t = t
+        level[s] = np.full(n, -1, dtype=int)
+        level[s][idx] = levels
+        mons[s] = mon
+
+    # the isolator, with the detectors' levels before each sample (see the module docstring)
+    iso = IsolatorMonitor(isolator.posterior.p1, isolator.artifact_id)
+    iso_pub = _Publisher(DIAG_ISOLATION, HARDWARE_IDS['isolator'], status_period_s, events)
+    names = sorted(mons)
+    alarm = np.column_stack([level[s][idx] == ERROR for s in names])
+    before = np.vstack([np.zeros((1, len(names)), dtype=bool), alarm[:-1]])
+    p_iso = np.full(len(idx), np.nan)
+    if before.any():
+        rows = before.any(axis=1)
+        p_iso[rows] = isolator.posterior.p1_batch(filtered[idx[rows]])
+    iso_level, p_aileron = [], []
+    for j, t in enumerate(times):
+        if iso.update_posterior(t, p_iso[j]) or iso_pub.due(t):
+            iso_pub(t, iso.status())
+        in_alarm = tuple(s for s, on in zip(names, alarm[j], strict=True) if on)
+        if in_alarm != iso.active and iso.set_detectors(in_alarm):
+            iso_pub(t, iso.status())
+        iso_level.append(iso.level)
+        p_aileron.append(iso.p_aileron if iso.active else math.nan)
+    level['isolation'] = np.full(n, -1, dtype=int)
+    level['isolation'][idx] = iso_level
+    p_ail = np.full(n, np.nan)
+    p_ail[idx] = p_aileron
+    response = None
+    if demand is not None and response_params is not None:
+        response, level['control_response'] = _response(
+            t_s, idx, filtered, demand, response_params, status_period_s, events
+        )
+    events.sort(key=lambda e: e.t_s)  # stable: at one time, detectors before the isolator
+    return OfflineResult(
+        t_s, kept, filtered, p_fault, level, p_ail, mons, iso, resets, events, response
+    )
+
+
+def _response(t_s, idx, filtered, demand, params, status_period_s, events):
+    """The control_response node over the filtered samples (see control_response_node): each
+    paired with the demand stamped at or before it, the channels' statistics over the whole
+    record at once, then the node's decision sample by sample."""
+    from swift_fdi.offline.residual_batch import gain_statistic
+
+    t_d, d = np.asarray(demand[0], dtype=float), np.asarray(demand[1], dtype=float)
+    j = np.searchsorted(t_d, t_s[idx] + 1e-6, side='right') - 1
+    ok = (j >= 0) & (t_s[idx] - t_d[np.clip(j, 0, None)] <= DEMAND_MAX_AGE_S)
+    used = idx[ok]
+    stats = {}
+    for ch in SIL_CHANNELS:
+        a, b = PAIRS[ch.name]
+        u, y = d[j[ok], a], filtered[used, b]
+        if params.statistic == 'gain':
+            stats[ch.name] = gain_statistic(ch, u, y, params.forgetting, params.scale_window)
+        else:
+            ze, zg = residual_series(ch, u, y, params.forgetting, params.horizon,
+                                     params.scale_window)  # fmt: skip
+            stats[ch.name] = statistic(ze, zg, params.statistic)
+    mon = ResponseMonitor(SIL_CHANNELS, params)
+    pub = _Publisher(DIAG_CONTROL_RESPONSE, HARDWARE_IDS['response'], status_period_s, events)
+    level = np.full(len(t_s), -1, dtype=int)
+    columns = {n: v.tolist() for n, v in stats.items()}
+    m = 0
+    for i, good in zip(idx.tolist(), ok.tolist(), strict=True):
+        t = float(t_s[i])
+        if good:
+            changed = mon.update_statistics(t, {n: c[m] for n, c in columns.items()})
+            m += 1
+        else:
+            changed = mon.reject(t, 'no surface demand')
+        if changed or pub.due(t):
+            pub(t, mon.status())
+        level[i] = mon.level
+    return mon, level
