@@ -14,10 +14,10 @@ import pytest
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 from swift_fdi.alfa import flights as alfa
-from swift_fdi.core.monitor import ERROR, STALE
 from swift_fdi.offline.bag_reader import BagError, read_imu
 from swift_fdi.offline.replay import replay_bag, write_outputs
 from swift_msgs_py.bags import TYPESTORE, BagWriter
+from swift_msgs_py.levels import ERROR, STALE
 from swift_msgs_py.names import DETECTOR_DIAG, DIAG_CONTROL_RESPONSE, DIAGNOSTICS_TOPIC, IMU_TOPIC
 
 from swift_msgs_py import conversions as cv

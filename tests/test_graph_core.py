@@ -10,21 +10,15 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
-from swift_fdi.core.monitor import (
-    ERROR,
-    OK,
-    PERSISTENCE,
-    STALE,
-    WARN,
-    DetectorMonitor,
-    IsolatorMonitor,
-)
+from swift_fdi.core.monitor import PERSISTENCE, DetectorMonitor, IsolatorMonitor
+from swift_msgs_py.faults import Fault
 from swift_msgs_py.frames import (
     BODY_FRAME_FRD,
     euler_frd_ned_to_quaternion_flu_enu,
     quaternion_flu_enu_to_euler_frd_ned,
 )
 from swift_msgs_py.launch_xml import LaunchError, LaunchFile, package_share
+from swift_msgs_py.levels import ERROR, OK, STALE, WARN
 
 from swift_msgs_py import conversions as cv
 from swift_msgs_py import inject_fault as inj
@@ -37,13 +31,13 @@ def test_a_valid_request_is_accepted_for_every_field():
     req, results = inj.validate(
         [('surface', 'elevator'), ('loss_of_effectiveness', 0.5), ('start_time', 120.0)], 10.0
     )
-    assert req == inj.FaultRequest('elevator', 'loe', 0.5, 120.0)
+    assert req == Fault('elevator', 'loe', 120.0, 0.5)
     assert len(results) == 3 and all(ok for ok, _ in results)
 
 
 def test_start_time_absent_means_now_and_an_integer_loe_is_a_number():
     req, _ = inj.validate([('surface', 'aileron'), ('loss_of_effectiveness', 1)], 42.5)
-    assert req.start_time_s == 42.5 and req.value == 1.0
+    assert req.start_s == 42.5 and req.value == 1.0
 
 
 def test_loe_zero_clears():

@@ -20,9 +20,9 @@ import rclpy
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
-from swift_fdi.core.monitor import OK, STALE, WARN
 from swift_fdi.live.demo import first_error
 from swift_fdi.live.graph import GraphObserver, LaunchedGraph, fdi_launch_file, sil_launch_file
+from swift_msgs_py.levels import OK, STALE, WARN
 from swift_msgs_py.names import (
     CLOCK_TOPIC,
     DIAG_AILERON,

@@ -21,10 +21,10 @@ from rclpy.node import Node
 from rosbags.highlevel import AnyReader
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
-from swift_fdi.core.monitor import STALE
 from swift_fdi.live.graph import GraphObserver, LaunchedGraph, fdi_launch_file
 from swift_fdi.offline.replay import replay_bag
 from swift_msgs_py.bags import TYPESTORE
+from swift_msgs_py.levels import STALE
 from swift_msgs_py.names import (
     CLOCK_TOPIC,
     DETECTOR_DIAG,

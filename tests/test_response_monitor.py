@@ -12,7 +12,6 @@ import sys
 import numpy as np
 import pytest
 from swift_fdi.core.control_response import PARAMS_FILE, SIL_CHANNELS, load_params, pairs_of
-from swift_fdi.core.monitor import ERROR, OK, WARN
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR
 from swift_fdi.core.residual import (
     ChannelModel,
@@ -27,6 +26,7 @@ from swift_fdi.core.residual import (
 from swift_fdi.core.rls import RecursiveLeastSquares
 from swift_fdi.learn.calibrate_response import flight_scores, simulated_flights
 from swift_fdi.offline.batch import stream_filter_batch
+from swift_msgs_py.levels import ERROR, OK, WARN
 from swift_sim.actuators import Fault
 
 BAGS = Path(__file__).resolve().parents[1] / 'bags'

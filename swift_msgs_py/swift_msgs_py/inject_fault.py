@@ -14,16 +14,18 @@ needs no custom interface). Request parameters:
 
 :func:`validate` answers one result per request parameter: a rejected request has
 ``successful=False`` everywhere, each wrong field says what is wrong, the others say which
-fields made the request fail. Nothing is applied unless every field is valid.
+fields made the request fail. Nothing is applied unless every field is valid. A valid
+request is a :class:`swift_msgs_py.faults.Fault`: the value rules are that type's, written
+once in :mod:`swift_msgs_py.faults`.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 import math
 
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue, SetParametersResult
 
+from swift_msgs_py.faults import FAULT_KINDS, Fault, kind_error, value_error
 from swift_msgs_py.names import FAULTABLE_SURFACES
 
 SURFACE = 'surface'
@@ -32,27 +34,12 @@ START_TIME = 'start_time'
 KIND = 'kind'
 VALUE = 'value'
 FIELDS = (SURFACE, LOSS_OF_EFFECTIVENESS, START_TIME, KIND, VALUE)
-#: Fault kinds the request may name (swift_sim.actuators.FAULT_KINDS without 'none').
-KINDS = ('loe', 'stuck', 'bias', 'hard_over')
+#: Fault kinds the request may name.
+KINDS = FAULT_KINDS
 #: How the reason of a valid field in a refused request begins.
 NOT_APPLIED = 'not applied'
 #: A start time this much before now is still "now" (the request travelled).
 PAST_TOLERANCE_S = 0.05
-
-
-@dataclass(frozen=True)
-class FaultRequest:
-    """A valid request: ``value`` is the LOE for kind loe."""
-
-    surface: str
-    kind: str
-    value: float
-    start_time_s: float
-
-    @property
-    def clears(self) -> bool:
-        """An LOE of 0 removes the surface's fault."""
-        return self.kind == 'loe' and self.value == 0.0
 
 
 def parameter_value(pv: ParameterValue) -> object:
@@ -103,7 +90,7 @@ def _number(name: str, x: object) -> tuple[float | None, str]:
 
 def validate(
     params: list[tuple[str, object]], now_s: float
-) -> tuple[FaultRequest | None, list[tuple[bool, str]]]:
+) -> tuple[Fault | None, list[tuple[bool, str]]]:
     """Check a request given as (name, Python value) pairs at sim time ``now_s``.
 
     Returns the request (None when refused) and one (successful, reason) per parameter.
@@ -127,8 +114,8 @@ def validate(
         errors[seen[SURFACE]] = f'{SURFACE} {surface!r} is not one of {list(FAULTABLE_SURFACES)}'
 
     kind = values.get(KIND, 'loe')
-    if kind not in KINDS:
-        errors[seen[KIND]] = f'{KIND} {kind!r} is not one of {list(KINDS)}'
+    if kind_error(kind):
+        errors[seen[KIND]] = f'{KIND} {kind_error(kind)}'
 
     value = None
     if kind == 'loe':
@@ -139,8 +126,8 @@ def validate(
             missing.append(f'{LOSS_OF_EFFECTIVENESS} is required (0..1; 0 clears the fault)')
         else:
             value, why = _number(LOSS_OF_EFFECTIVENESS, values[LOSS_OF_EFFECTIVENESS])
-            if value is not None and not 0.0 <= value <= 1.0:
-                value, why = None, f'{LOSS_OF_EFFECTIVENESS} must be in 0..1, got {value}'
+            if value is not None and value_error(kind, value):
+                value, why = None, f'{LOSS_OF_EFFECTIVENESS} {value_error(kind, value)}'
             if why:
                 errors[seen[LOSS_OF_EFFECTIVENESS]] = why
     elif kind in KINDS:
@@ -154,8 +141,8 @@ def validate(
             raw = values[VALUE]
             is_nan = isinstance(raw, float) and math.isnan(raw)
             value, why = (raw, '') if kind == 'stuck' and is_nan else _number(VALUE, raw)
-            if kind == 'hard_over' and value not in (None, -1.0, 1.0):
-                value, why = None, f'{VALUE} (hard-over direction) must be +1 or -1, got {value}'
+            if value is not None and value_error(kind, value):
+                value, why = None, f'{VALUE} {value_error(kind, value)}'
             if why:
                 errors[seen[VALUE]] = why
 
@@ -183,7 +170,7 @@ def validate(
         if not params:  # nothing to answer per parameter: one result says why
             results = [(False, note)]
         return None, results
-    req = FaultRequest(surface, kind, float(value), start)
+    req = Fault(surface, kind, start, float(value))
     what = 'cleared' if req.clears else f'{kind} {value:g} from t = {start:.3f} s'
     return req, [(True, f'{surface}: {what}') for _ in params]
 

@@ -34,6 +34,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from swift_msgs_py.frames import BODY_FRAME_FLU
+from swift_msgs_py.levels import ERROR, OK, WARN
 from swift_msgs_py.names import (
     ACTUATOR_COMMAND_TOPIC,
     ACTUATOR_DEMAND_TOPIC,
@@ -51,7 +52,6 @@ from swift_msgs_py.qos import CLOCK_QOS, COMMAND_QOS, DIAGNOSTICS_QOS, SENSOR_QO
 
 from swift_msgs_py import conversions as cv
 from swift_msgs_py import inject_fault as inj
-from swift_sim.actuators import Fault
 from swift_sim.dynamics import PD, PHI, PN, PSI, P, R, U, W
 from swift_sim.excitation import default_maneuvers
 from swift_sim.feedback import CONTROL_RATE_HZ
@@ -78,7 +78,6 @@ EXCITATIONS = {
 }
 #: Before the flight starts, the initial state is published this often (wall s).
 REST_PERIOD_S = 0.1
-OK, WARN, ERROR = 0, 1, 2
 
 
 class Simulator(Node):
@@ -203,7 +202,7 @@ class Simulator(Node):
             why = inj.refusal_reason([r for _, r in results])
             self.get_logger().warning(f'inject_fault refused: {why}')
             return response
-        self.flight.set_fault(Fault(req.surface, req.kind, req.start_time_s, req.value))
+        self.flight.set_fault(req)
         self.injections += 1
         self.get_logger().info(f'inject_fault: {results[0][1]}')
         self.publish_status()

@@ -149,7 +149,7 @@ class FlightStepper:
     def set_fault(self, fault: Fault) -> None:
         """Schedule ``fault`` on its surface (replacing any there); LOE 0 clears it."""
         i = SURFACES.index(fault.surface)
-        if fault.kind == 'loe' and fault.value == 0.0:
+        if fault.clears:
             self._kind[i], self._start[i], self._value[i] = NO_FAULT, np.inf, 0.0
         else:
             self._kind[i] = FAULT_KINDS[fault.kind]

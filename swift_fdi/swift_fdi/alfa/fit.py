@@ -20,11 +20,11 @@ from swift_fdi.alfa.signals import (
     WARMUP_S,
     FlightSignals,
 )
+from swift_fdi.core.hysteresis import held_peak
 from swift_fdi.core.residual import (
     ResponseParams,
     cusum,
     first_alarm,
-    held_peak,
     residual_series,
     statistic,
 )

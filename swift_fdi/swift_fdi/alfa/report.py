@@ -9,6 +9,7 @@ import numpy as np
 
 from swift_fdi.alfa.score import ANCHOR, HEADLINE, FlightResult, summarise
 from swift_fdi.alfa.signals import MONITORS, watched_kinds
+from swift_fdi.core.status import fmt_number
 
 
 def _clean(x):
@@ -25,7 +26,8 @@ def _clean(x):
 
 
 def _fmt(x, spec: str = '.2f') -> str:
-    return '' if x is None or (isinstance(x, float) and not math.isfinite(x)) else f'{x:{spec}}'
+    """A table cell: the shared number rule, empty when not known."""
+    return fmt_number(x, spec)
 
 
 #: How the report names each monitor.

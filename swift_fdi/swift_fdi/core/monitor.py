@@ -16,10 +16,10 @@ uses the same classes, so both reach the same decisions on the same samples.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
 import math
 
 import numpy as np
+from swift_msgs_py.levels import ERROR, OK, STALE, WARN
 from swift_msgs_py.names import (
     KEY_FAULT_DETECTED_AT,
     KEY_ISOLATED_SURFACE,
@@ -30,6 +30,9 @@ from swift_msgs_py.names import (
     KEY_P_NOMINAL,
     KEY_SAMPLES,
 )
+
+from swift_fdi.core.hysteresis import Hysteresis
+from swift_fdi.core.status import StaleWatch, Status, fmt_number
 
 #: Alarm threshold on P(fault) and confirmation length (samples; 0.5 s at 50 Hz). Chosen on
 #: validation flights (seeds 300-333, calm air, 50% LOE) that neither training nor the honest
@@ -42,48 +45,8 @@ STALE_AFTER_S = 1.0
 #: A step between samples longer than this many nominal sample periods is a gap (WARN).
 GAP_PERIODS = 5.0
 
-#: Levels, as diagnostic_msgs/DiagnosticStatus numbers them.
-OK, WARN, ERROR, STALE = 0, 1, 2, 3
-LEVEL_NAMES = {OK: 'OK', WARN: 'WARN', ERROR: 'ERROR', STALE: 'STALE'}
 
-
-@dataclass
-class Status:
-    """What a monitor reports: level, message and the key-value pairs of DESIGN.md."""
-
-    level: int
-    message: str
-    values: dict[str, str] = field(default_factory=dict)
-
-
-def status_due(now_s: float, last_s: float, period_s: float) -> bool:
-    """A monitor's periodic status is due: ``period_s`` since the last, or at once when time
-    went back (a new flight, a looped bag). The nodes' rule, and the offline replay's."""
-    return not 0.0 <= now_s - last_s < period_s
-
-
-class StaleWatch:
-    """STALE when no sample came for ``stale_after_s`` (for monitors that keep ``_last_t_s``,
-    ``_stale``, ``alarm``, ``_run`` and ``_set_level``)."""
-
-    stale_after_s: float
-
-    def check_stale(self, now_s: float) -> bool:
-        """Mark the monitor STALE when no sample came for ``stale_after_s``; True on a change."""
-        last = self._last_t_s
-        if last is not None and now_s - last > self.stale_after_s and not self._stale:
-            self._stale = True
-            self.alarm = False  # no input: no claim either way
-            self._run = 0
-            return self._set_level()
-        return False
-
-
-def _fmt(x: float | None) -> str:
-    return '' if x is None or not math.isfinite(x) else f'{x:.6g}'
-
-
-class DetectorMonitor(StaleWatch):
+class DetectorMonitor:
     """One actuator's fault detector.
 
     ``p_fault`` maps one feature row (ax, ay, az m/s^2, p, q, r rad/s, body FRD) to
@@ -101,18 +64,14 @@ class DetectorMonitor(StaleWatch):
     ) -> None:
         if not 0.0 < threshold < 1.0:
             raise ValueError(f'threshold must be in (0, 1), got {threshold}')
-        if int(persistence) != persistence or persistence < 1:
-            raise ValueError(f'persistence must be a whole number >= 1, got {persistence}')
-        if not stale_after_s > 0.0:
-            raise ValueError(f'stale_after must be > 0 s, got {stale_after_s}')
         if not sample_rate_hz > 0.0:
             raise ValueError(f'sample_rate_hz must be > 0, got {sample_rate_hz}')
         self._p_fault = p_fault
         p_fault(np.zeros(6))  # a posterior that cannot take a sample fails here, not in flight
         self.model_id = model_id
         self.threshold = float(threshold)
-        self.persistence = int(persistence)
-        self.stale_after_s = float(stale_after_s)
+        self._alarm = Hysteresis(persistence)
+        self._watch = StaleWatch(stale_after_s)
         self.gap_s = GAP_PERIODS / sample_rate_hz
         self.samples = 0
         self.rejected = 0
@@ -120,13 +79,22 @@ class DetectorMonitor(StaleWatch):
         self.alarms = 0
         self.p_fault = math.nan
         self.fault_detected_at_s: float | None = None
-        self.alarm = False
-        self._run = 0  # consecutive samples on the other side of the threshold
-        self._last_t_s: float | None = None
         self._degraded = ''
-        self._stale = False
         self.level = STALE
         self.message = 'waiting for the first sample'
+
+    @property
+    def alarm(self) -> bool:
+        """The alarm: P(fault) above the threshold for ``persistence`` samples."""
+        return self._alarm.state
+
+    @property
+    def persistence(self) -> int:
+        return self._alarm.persistence
+
+    @property
+    def stale_after_s(self) -> float:
+        return self._watch.stale_after_s
 
     def update(self, t_s: float, x: np.ndarray) -> bool:
         """Classify one sample at sim time ``t_s``; True when the level changed.
@@ -142,39 +110,41 @@ class DetectorMonitor(StaleWatch):
     def update_posterior(self, t_s: float, p_fault: float) -> bool:
         """:meth:`update` with the sample's posterior already computed (the offline replay
         evaluates a whole bag's posteriors at once); the decision is the same."""
-        self._stale = False
-        gap = self._last_t_s is not None and t_s - self._last_t_s > self.gap_s
-        if gap:
+        last = self._watch.last_t_s
+        if last is not None and t_s - last > self.gap_s:
             self.gaps += 1
-            self._degraded = f'gap of {t_s - self._last_t_s:.3f} s in the input'
-            self._run = 0
+            self._degraded = f'gap of {t_s - last:.3f} s in the input'
+            self._alarm.restart()
         else:
             self._degraded = ''
-        self._last_t_s = t_s
+        self._watch.seen(t_s)
         self.samples += 1
         self.p_fault = float(p_fault)
-        above = self.p_fault > self.threshold
-        self._run = self._run + 1 if above != self.alarm else 0
-        if self._run >= self.persistence:
-            self.alarm = above
-            self._run = 0
-            if above:
-                self.alarms += 1
-                if self.fault_detected_at_s is None:
-                    self.fault_detected_at_s = t_s
+        if self._alarm.update(self.p_fault > self.threshold) and self.alarm:
+            self.alarms += 1
+            if self.fault_detected_at_s is None:
+                self.fault_detected_at_s = t_s
         return self._set_level()
 
     def reject(self, why: str) -> bool:
         """Count a sample that cannot be classified (NaN/Inf, a wrong shape or frame): WARN
         until the next good sample. True when the level changed."""
-        self._stale = False
+        self._watch.seen()
         self.rejected += 1
         self._degraded = f'input sample rejected ({why}), {self.rejected} so far'
         return self._set_level()
 
+    def check_stale(self, now_s: float) -> bool:
+        """Mark the monitor STALE when no sample came for ``stale_after_s``; True on a
+        change. No input: no claim either way, so the alarm clears."""
+        if not self._watch.check(now_s):
+            return False
+        self._alarm.reset(False)
+        return self._set_level()
+
     def _set_level(self) -> bool:
-        if self._stale:
-            level, msg = STALE, f'no input for more than {self.stale_after_s:g} s'
+        if self._watch.stale:
+            level, msg = STALE, self._watch.message()
         elif self._degraded:
             level, msg = WARN, self._degraded
         elif self.alarm:
@@ -192,12 +162,12 @@ class DetectorMonitor(StaleWatch):
             self.level,
             self.message,
             {
-                KEY_P_FAULT: _fmt(p),
-                KEY_P_NOMINAL: _fmt(1.0 - p),
-                KEY_FAULT_DETECTED_AT: _fmt(self.fault_detected_at_s),
+                KEY_P_FAULT: fmt_number(p),
+                KEY_P_NOMINAL: fmt_number(1.0 - p),
+                KEY_FAULT_DETECTED_AT: fmt_number(self.fault_detected_at_s),
                 KEY_MODEL: self.model_id,
                 KEY_SAMPLES: str(self.samples),
-                'threshold': _fmt(self.threshold),
+                'threshold': fmt_number(self.threshold),
                 'persistence': str(self.persistence),
                 'alarms': str(self.alarms),
                 'rejected_samples': str(self.rejected),
@@ -285,10 +255,10 @@ class IsolatorMonitor:
             self.level,
             self.message,
             {
-                KEY_P_ELEVATOR: _fmt(1.0 - p),
-                KEY_P_AILERON: _fmt(p),
+                KEY_P_ELEVATOR: fmt_number(1.0 - p),
+                KEY_P_AILERON: fmt_number(p),
                 KEY_ISOLATED_SURFACE: self.surface,
-                'isolated_at': _fmt(self.isolated_at_s),
+                'isolated_at': fmt_number(self.isolated_at_s),
                 'reported_by': ','.join(self.active),
                 KEY_MODEL: self.model_id,
                 KEY_SAMPLES: str(self.samples),

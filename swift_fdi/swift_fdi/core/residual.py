@@ -26,10 +26,12 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
+from swift_msgs_py.levels import ERROR, OK, STALE, WARN
 from swift_msgs_py.names import KEY_FAULT_DETECTED_AT, KEY_SAMPLES
 
-from swift_fdi.core.monitor import ERROR, OK, STALE, WARN, StaleWatch, Status, _fmt
+from swift_fdi.core.hysteresis import Hysteresis, first_set
 from swift_fdi.core.rls import RecursiveLeastSquares
+from swift_fdi.core.status import StaleWatch, Status, fmt_number
 
 
 @dataclass(frozen=True)
@@ -239,7 +241,7 @@ class ResponseParams:
         return dict(self.__dict__)
 
 
-class ResponseMonitor(StaleWatch):
+class ResponseMonitor:
     """The decision over every channel; see the module docstring."""
 
     def __init__(
@@ -256,12 +258,11 @@ class ResponseMonitor(StaleWatch):
         bad = [n for n in names if not params.threshold[n] > 0]
         if bad:
             raise ValueError(f'thresholds must be > 0 (channels {bad})')
-        if int(params.persistence) != params.persistence or params.persistence < 1:
-            raise ValueError(f'persistence must be a whole number >= 1, got {params.persistence}')
         self.channels = channels
         self.params = params
         self.model_id = model_id
-        self.stale_after_s = stale_after_s
+        self._alarm = Hysteresis(params.persistence)
+        self._watch = StaleWatch(stale_after_s)
         self.models = {
             c.name: ChannelModel(
                 c, params.forgetting, params.horizon, params.scale_window, params.statistic
@@ -270,18 +271,23 @@ class ResponseMonitor(StaleWatch):
         }
         self.score = dict.fromkeys(names, 0.0)  # CUSUM S per channel
         self.samples = 0
-        self.alarm = False
         self.alarms = 0
         self.fault_detected_at_s: float | None = None
         self.worst = ''
-        self._run = 0
-        self._last_t_s: float | None = None
-        self._stale = False
         self._degraded = ''
         self._rejected_why = ''
         self.rejected = 0
         self.level = STALE
         self.message = 'waiting for the first sample'
+
+    @property
+    def alarm(self) -> bool:
+        """The alarm: a channel's CUSUM above its threshold for ``persistence`` samples."""
+        return self._alarm.state
+
+    @property
+    def stale_after_s(self) -> float:
+        return self._watch.stale_after_s
 
     def update(self, t_s: float, pairs: Mapping[str, tuple[float, float]]) -> bool:
         """One grid sample: (command, response) per channel; True when the level changed.
@@ -301,9 +307,8 @@ class ResponseMonitor(StaleWatch):
     ) -> bool:
         """:meth:`update` with each channel's statistic already computed (the offline replay
         computes a whole bag's at once); the decision is the same."""
-        self._stale = False
+        self._watch.seen(t_s)
         self._rejected_why = ''
-        self._last_t_s = t_s
         self.samples += 1
         p = self.params
         above = False
@@ -319,28 +324,32 @@ class ResponseMonitor(StaleWatch):
             if skipped and self.samples > p.warmup
             else ''
         )
-        self._run = self._run + 1 if above != self.alarm else 0
-        if self._run >= p.persistence:
-            self.alarm, self._run = above, 0
-            if above:
-                self.alarms += 1
-                if self.fault_detected_at_s is None:
-                    self.fault_detected_at_s = t_s
+        if self._alarm.update(above) and self.alarm:
+            self.alarms += 1
+            if self.fault_detected_at_s is None:
+                self.fault_detected_at_s = t_s
         self.worst = max(self.score, key=lambda n: self.score[n] / p.threshold[n])
         return self._set_level()
 
     def reject(self, t_s: float, why: str) -> bool:
         """A sample that cannot be used (no command to pair it with, say): WARN, the models
         untouched; True when the level changed."""
-        self._stale = False
-        self._last_t_s = t_s
+        self._watch.seen(t_s)
         self.rejected += 1
         self._rejected_why = why
         return self._set_level()
 
+    def check_stale(self, now_s: float) -> bool:
+        """Mark the monitor STALE when no sample came for ``stale_after_s``; True on a
+        change. No input: no claim either way, so the alarm clears."""
+        if not self._watch.check(now_s):
+            return False
+        self._alarm.reset(False)
+        return self._set_level()
+
     def _set_level(self) -> bool:
-        if self._stale:
-            level, msg = STALE, f'no input for more than {self.stale_after_s:g} s'
+        if self._watch.stale:
+            level, msg = STALE, self._watch.message()
         elif self._rejected_why:
             level, msg = WARN, f'sample rejected: {self._rejected_why} ({self.rejected} so far)'
         elif self.alarm:
@@ -357,10 +366,12 @@ class ResponseMonitor(StaleWatch):
 
     def status(self) -> Status:
         """Level, message and the figures: each channel's score / threshold."""
-        values = {f'score_{n}': _fmt(s / self.params.threshold[n]) for n, s in self.score.items()}
+        values = {
+            f'score_{n}': fmt_number(s / self.params.threshold[n]) for n, s in self.score.items()
+        }
         values.update(
             {
-                KEY_FAULT_DETECTED_AT: _fmt(self.fault_detected_at_s),
+                KEY_FAULT_DETECTED_AT: fmt_number(self.fault_detected_at_s),
                 KEY_SAMPLES: str(self.samples),
                 'model': self.model_id,
                 'alarms': str(self.alarms),
@@ -371,14 +382,6 @@ class ResponseMonitor(StaleWatch):
         return Status(self.level, self.message, values)
 
 
-def held_peak(score: np.ndarray, persistence: int) -> float:
-    """The largest value ``score`` holds for ``persistence`` consecutive samples (what a
-    threshold must exceed for the alarm rule not to fire on it); 0 for a shorter record."""
-    if len(score) < persistence:
-        return 0.0
-    return float(np.lib.stride_tricks.sliding_window_view(score, persistence).min(axis=1).max())
-
-
 def first_alarm(
     scores: dict[str, np.ndarray], threshold: Mapping[str, float], persistence: int
 ) -> int | None:
@@ -387,9 +390,4 @@ def first_alarm(
     above = np.zeros(len(next(iter(scores.values()))), dtype=bool)
     for name, s in scores.items():
         above |= s > threshold[name]
-    run = 0
-    for k, a in enumerate(above.tolist()):
-        run = run + 1 if a else 0
-        if run >= persistence:
-            return k
-    return None
+    return first_set(above, persistence)

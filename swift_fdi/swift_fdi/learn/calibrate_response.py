@@ -10,7 +10,8 @@ from __future__ import annotations
 import numpy as np
 
 from swift_fdi.core.control_response import DEFAULTS, SIL_CHANNELS, pairs_of
-from swift_fdi.core.residual import ResponseParams, cusum, held_peak, residual_series, statistic
+from swift_fdi.core.hysteresis import held_peak
+from swift_fdi.core.residual import ResponseParams, cusum, residual_series, statistic
 from swift_fdi.offline.batch import stream_filter_batch
 
 #: Threshold = MARGIN x the largest fault-free score in calibration + 1.

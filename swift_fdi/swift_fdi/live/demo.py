@@ -17,6 +17,7 @@ import time
 
 import rclpy
 from swift_msgs_py.bags import GRAPH_TOPICS, BagWriter
+from swift_msgs_py.levels import ERROR, LEVEL_NAMES
 from swift_msgs_py.names import (
     DETECTOR_DIAG,
     DIAG_CONTROL_RESPONSE,
@@ -31,7 +32,6 @@ from swift_msgs_py.names import (
 )
 from swift_sim.scenario import PAPER_FAULT_TIME_S
 
-from swift_fdi.core.monitor import ERROR, LEVEL_NAMES
 from swift_fdi.live.graph import GraphObserver, LaunchedGraph, StatusRecord, sil_launch_file
 
 #: What the demo records (every graph topic but the 50 Hz odometry and clock).

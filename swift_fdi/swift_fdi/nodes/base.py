@@ -11,7 +11,7 @@ from swift_msgs_py.names import DIAGNOSTICS_TOPIC
 from swift_msgs_py.node import declare
 from swift_msgs_py.qos import DIAGNOSTICS_QOS
 
-from swift_fdi.core.monitor import Status, status_due
+from swift_fdi.core.status import Status, status_due
 from swift_msgs_py import conversions as cv
 
 #: How often (node time, s) the timer checks for a stale input and a periodic status due.

@@ -13,19 +13,16 @@ from __future__ import annotations
 from collections import deque
 from pathlib import Path
 
-from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
-from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 from swift_msgs_py.names import (
     ACTUATOR_DEMAND_TOPIC,
     DIAG_CONTROL_RESPONSE,
-    DIAGNOSTICS_TOPIC,
     HARDWARE_IDS,
     IMU_FILTERED_TOPIC,
 )
 from swift_msgs_py.node import declare, relative, spin_node
-from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_SUBSCRIBER_QOS
+from swift_msgs_py.qos import SENSOR_SUBSCRIBER_QOS
 
 from swift_fdi.core.control_response import (
     DEMAND_MAX_AGE_S,
@@ -34,22 +31,21 @@ from swift_fdi.core.control_response import (
     SIL_CHANNELS,
     load_params,
 )
-from swift_fdi.core.monitor import status_due
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR
 from swift_fdi.core.residual import ResponseMonitor
+from swift_fdi.nodes.base import MonitorNode
 from swift_msgs_py import conversions as cv
 
 #: Demands kept to pair samples with (1 s at 50 Hz).
 DEMAND_HISTORY = 50
 
 
-class ControlResponse(Node):
+class ControlResponse(MonitorNode):
     """Monitors the response to the surface demands; see the module docstring."""
 
     def __init__(self) -> None:
         super().__init__('control_response')
         model_dir = declare(self, 'model_dir', '') or str(SHIPPED_MODEL_DIR)
-        self.status_period_s = declare(self, 'status_period_s', 1.0)
         stale_after = declare(self, 'stale_after', 1.0)
         path = Path(model_dir) / PARAMS_FILE
         params = load_params(path)
@@ -57,8 +53,8 @@ class ControlResponse(Node):
         # recent demands: the filtered sample comes through one more node than its demand,
         # so the demand for the next sample may already be here
         self.demands: deque[tuple[float, np.ndarray]] = deque(maxlen=DEMAND_HISTORY)
-        self.last_published_s = -1e9
-        self.pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
+        self.status_name, self.hardware_id = DIAG_CONTROL_RESPONSE, HARDWARE_IDS['response']
+        self.start_status()
         self.create_subscription(
             JointState, relative(ACTUATOR_DEMAND_TOPIC), self.demand_callback,
             SENSOR_SUBSCRIBER_QOS,
@@ -66,14 +62,10 @@ class ControlResponse(Node):
         self.create_subscription(
             Imu, relative(IMU_FILTERED_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS
         )
-        self.create_timer(0.1, self.timer_callback)
         self.get_logger().info(
             f'thresholds {params.threshold}, statistic {params.statistic}, drift '
             f'{params.drift:g}, persistence {params.persistence}, warm-up {params.warmup} samples'
         )
-
-    def _now_s(self) -> float:
-        return self.get_clock().now().nanoseconds * 1e-9
 
     def demand_callback(self, msg: JointState) -> None:
         """The latest surface demand; a malformed one is ignored (and logged)."""
@@ -108,21 +100,6 @@ class ControlResponse(Node):
         pairs = {n: (demand[d], row[i]) for n, (d, i) in PAIRS.items()}
         if self.monitor.update(t, pairs):
             self.publish(t)
-
-    def timer_callback(self) -> None:
-        """Stale check, and the periodic status."""
-        now = self._now_s()
-        due = status_due(now, self.last_published_s, self.status_period_s)
-        if self.monitor.check_stale(now) or due:
-            self.publish(now)
-
-    def publish(self, t_s: float) -> None:
-        s = self.monitor.status()
-        self.pub.publish(
-            cv.status_array(t_s, DIAG_CONTROL_RESPONSE, HARDWARE_IDS['response'], s.level,
-                            s.message, s.values)
-        )  # fmt: skip
-        self.last_published_s = t_s
 
 
 def main(args: list[str] | None = None) -> int:

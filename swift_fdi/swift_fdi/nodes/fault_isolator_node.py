@@ -9,8 +9,8 @@ isolated surface. The decision logic is :class:`swift_fdi.core.monitor.IsolatorM
 from __future__ import annotations
 
 from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.node import Node
 from sensor_msgs.msg import Imu
+from swift_msgs_py.levels import ERROR
 from swift_msgs_py.names import (
     DETECTOR_DIAG,
     DIAG_ISOLATION,
@@ -21,36 +21,32 @@ from swift_msgs_py.names import (
 from swift_msgs_py.node import declare, relative, spin_node
 from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_SUBSCRIBER_QOS
 
-from swift_fdi.core.monitor import ERROR, IsolatorMonitor, status_due
+from swift_fdi.core.monitor import IsolatorMonitor
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
+from swift_fdi.nodes.base import MonitorNode
 from swift_msgs_py import conversions as cv
 
 
-class FaultIsolator(Node):
+class FaultIsolator(MonitorNode):
     """Isolates the failed surface; see the module docstring."""
 
     def __init__(self) -> None:
         super().__init__('fault_isolator')
         model_dir = declare(self, 'model_dir', '') or str(SHIPPED_MODEL_DIR)
         model_name = declare(self, 'model', 'isolator')
-        self.status_period_s = declare(self, 'status_period_s', 1.0)
         loaded = load_posterior(model_dir, model_name)
         self.monitor = IsolatorMonitor(loaded.posterior.p1, loaded.artifact_id)
         self.detector_names = {name: surface for surface, name in DETECTOR_DIAG.items()}
         self.in_alarm: set[str] = set()
-        self.last_published_s = -1e9
-        self.pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
+        self.status_name, self.hardware_id = DIAG_ISOLATION, HARDWARE_IDS['isolator']
+        self.start_status()
         self.create_subscription(
             DiagnosticArray, DIAGNOSTICS_TOPIC, self.diagnostics_callback, DIAGNOSTICS_QOS
         )
         self.create_subscription(
             Imu, relative(IMU_FILTERED_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS
         )
-        self.create_timer(0.1, self.timer_callback)
         self.get_logger().info(f'model {loaded.artifact_id}')
-
-    def _now_s(self) -> float:
-        return self.get_clock().now().nanoseconds * 1e-9
 
     def diagnostics_callback(self, msg: DiagnosticArray) -> None:
         """Track which detectors are in ERROR."""
@@ -64,7 +60,7 @@ class FaultIsolator(Node):
             else:
                 self.in_alarm.discard(surface)
         if self.in_alarm != before and self.monitor.set_detectors(tuple(self.in_alarm)):
-            self.publish(self._now_s())
+            self.publish(self.now_s())
 
     def imu_callback(self, msg: Imu) -> None:
         """Classify one filtered sample while a fault is reported."""
@@ -75,21 +71,6 @@ class FaultIsolator(Node):
             return
         if self.monitor.update(t, row):
             self.publish(t)
-
-    def timer_callback(self) -> None:
-        """The periodic status."""
-        now = self._now_s()
-        if status_due(now, self.last_published_s, self.status_period_s):
-            self.publish(now)
-
-    def publish(self, t_s: float) -> None:
-        """The isolation status as a one-status DiagnosticArray."""
-        s = self.monitor.status()
-        self.pub.publish(
-            cv.status_array(t_s, DIAG_ISOLATION, HARDWARE_IDS['isolator'], s.level, s.message,
-                            s.values)
-        )  # fmt: skip
-        self.last_published_s = t_s
 
 
 def main(args: list[str] | None = None) -> int:

@@ -11,6 +11,7 @@ from __future__ import annotations
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from sensor_msgs.msg import Imu
+from swift_msgs_py.levels import OK, WARN
 from swift_msgs_py.names import (
     DIAG_IMU_FILTER,
     DIAGNOSTICS_TOPIC,
@@ -21,7 +22,6 @@ from swift_msgs_py.names import (
 from swift_msgs_py.node import declare, relative, spin_node
 from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_QOS, SENSOR_SUBSCRIBER_QOS
 
-from swift_fdi.core.monitor import OK, WARN
 from swift_fdi.core.stream_filter import MONITOR_WINDOW, RESET_AFTER_S, StreamFilter
 from swift_msgs_py import conversions as cv
 

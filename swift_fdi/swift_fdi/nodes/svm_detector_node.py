@@ -11,28 +11,18 @@ from __future__ import annotations
 
 from functools import partial
 
-from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.node import Node
 from sensor_msgs.msg import Imu
-from swift_msgs_py.names import DETECTOR_DIAG, DIAGNOSTICS_TOPIC, HARDWARE_IDS, IMU_FILTERED_TOPIC
+from swift_msgs_py.names import DETECTOR_DIAG, HARDWARE_IDS, IMU_FILTERED_TOPIC
 from swift_msgs_py.node import declare, relative, spin_node
-from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_SUBSCRIBER_QOS
+from swift_msgs_py.qos import SENSOR_SUBSCRIBER_QOS
 
-from swift_fdi.core.monitor import (
-    PERSISTENCE,
-    STALE_AFTER_S,
-    THRESHOLD,
-    DetectorMonitor,
-    status_due,
-)
+from swift_fdi.core.monitor import PERSISTENCE, STALE_AFTER_S, THRESHOLD, DetectorMonitor
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
+from swift_fdi.nodes.base import MonitorNode
 from swift_msgs_py import conversions as cv
 
-#: How often (sim s) the node checks for a stale input.
-STALE_CHECK_S = 0.1
 
-
-class SvmDetector(Node):
+class SvmDetector(MonitorNode):
     """Classifies every filtered sample; publishes the detector's status."""
 
     def __init__(self) -> None:
@@ -43,12 +33,11 @@ class SvmDetector(Node):
             raise ValueError(f'surface must be one of {list(DETECTOR_DIAG)}, got {surface!r}')
         model_dir = p('model_dir', '') or str(SHIPPED_MODEL_DIR)
         model_name = p('model', surface)
-        self.monitor_name = p('monitor_name', DETECTOR_DIAG[surface])
+        self.status_name = p('monitor_name', DETECTOR_DIAG[surface])
         self.hardware_id = p('hardware_id', HARDWARE_IDS[surface])
         threshold = p('threshold', THRESHOLD)
         persistence = p('persistence', PERSISTENCE)
         stale_after = p('stale_after', STALE_AFTER_S)
-        self.status_period_s = p('status_period_s', 1.0)
         # a status for every sample (stamped with the sample's time): for latency benchmarks
         # and debugging, not for flight (it is /diagnostics traffic at the IMU rate)
         self.status_every_sample = p('status_every_sample', False)
@@ -61,21 +50,16 @@ class SvmDetector(Node):
             persistence,
             stale_after,
         )
-        self.last_published_s = -1e9
-        self.pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
+        self.start_status()
         self.create_subscription(
             Imu, relative(IMU_FILTERED_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS
         )
-        self.create_timer(STALE_CHECK_S, self.timer_callback)
         f = loaded.manifest.get('filter', {})
         self.get_logger().info(
-            f'{self.monitor_name}: model {loaded.artifact_id} (trained on a {f.get("kind")} mean '
+            f'{self.status_name}: model {loaded.artifact_id} (trained on a {f.get("kind")} mean '
             f'over {f.get("window")} samples at {loaded.manifest["sample_rate_hz"]:g} Hz), '
             f'threshold {threshold:g}, persistence {persistence}, stale after {stale_after:g} s'
         )
-
-    def _now_s(self) -> float:
-        return self.get_clock().now().nanoseconds * 1e-9
 
     def imu_callback(self, msg: Imu) -> None:
         """Classify one filtered sample; publish at once if the level changed."""
@@ -89,22 +73,6 @@ class SvmDetector(Node):
             changed = self.monitor.update(t, row)
         if changed or self.status_every_sample:
             self.publish(t)
-
-    def timer_callback(self) -> None:
-        """Stale check, and the periodic status."""
-        now = self._now_s()
-        due = status_due(now, self.last_published_s, self.status_period_s)
-        if self.monitor.check_stale(now) or due:
-            self.publish(now)
-
-    def publish(self, t_s: float) -> None:
-        """The monitor's status as a one-status DiagnosticArray."""
-        s = self.monitor.status()
-        self.pub.publish(
-            cv.status_array(t_s, self.monitor_name, self.hardware_id, s.level, s.message,
-                            s.values)
-        )  # fmt: skip
-        self.last_published_s = t_s
 
 
 def main(args: list[str] | None = None) -> int:

@@ -19,21 +19,20 @@ from dataclasses import dataclass, field
 import math
 
 import numpy as np
+from swift_msgs_py.levels import ERROR
 from swift_msgs_py.names import DETECTOR_DIAG, DIAG_CONTROL_RESPONSE, DIAG_ISOLATION, HARDWARE_IDS
 
 from swift_fdi.core.control_response import DEMAND_MAX_AGE_S, PAIRS, SIL_CHANNELS
 from swift_fdi.core.monitor import (
-    ERROR,
     PERSISTENCE,
     STALE_AFTER_S,
     THRESHOLD,
     DetectorMonitor,
     IsolatorMonitor,
-    Status,
-    status_due,
 )
 from swift_fdi.core.posterior import LoadedPosterior
 from swift_fdi.core.residual import ResponseMonitor, ResponseParams, residual_series, statistic
+from swift_fdi.core.status import Status, status_due
 from swift_fdi.core.stream_filter import MONITOR_WINDOW, RESET_AFTER_S
 from swift_fdi.offline.batch import stream_filter_batch
 

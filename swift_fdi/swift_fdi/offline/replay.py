@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 from swift_msgs_py.bags import BagWriter
+from swift_msgs_py.levels import LEVEL_NAMES
 from swift_msgs_py.names import (
     ACTUATOR_DEMAND_TOPIC,
     DETECTOR_DIAG,
@@ -23,7 +24,6 @@ from swift_msgs_py.names import (
 )
 
 from swift_fdi.core.control_response import PARAMS_FILE, load_params
-from swift_fdi.core.monitor import LEVEL_NAMES
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
 from swift_fdi.core.stream_filter import MONITOR_WINDOW
 from swift_fdi.offline.bag_reader import BagError, ImuStream, read_imu

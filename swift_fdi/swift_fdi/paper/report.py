@@ -4,8 +4,9 @@ the flight-level evaluation beside the paper's protocol."""
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
+
+from swift_fdi.core.status import fmt_number
 
 #: Why our figures can differ from the paper's, per table: mechanisms of our simulator and
 #: data, not results (the numbers beside each sentence are measured in the run).
@@ -73,9 +74,8 @@ def _paper_row(table: str, case: str) -> dict:
 
 
 def _fmt(x, spec: str = '.4f') -> str:
-    if x is None or (isinstance(x, float) and math.isnan(x)):
-        return '-'
-    return format(x, spec)
+    """A table cell: the shared number rule, '-' when not known."""
+    return fmt_number(x, spec, '-')
 
 
 def _difference(ours: dict, paper: dict) -> str:

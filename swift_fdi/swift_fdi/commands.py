@@ -1,0 +1,344 @@
+"""The work of each ``swift-fdi`` subcommand, one ``do_<command>(args)`` each: the parsed
+arguments in, an exit status out. :mod:`swift_fdi.cli` parses and dispatches; errors in the
+input are raised as ValueError (or OSError, RuntimeError) and become one line there.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+import sys
+import time
+
+import numpy as np
+from swift_msgs_py.faults import Fault
+from swift_sim.imu import ImuModel
+from swift_sim.scenario import Scenario
+
+
+def do_simulate(args: argparse.Namespace) -> int:
+    from swift_control.lqr import design_controller
+    from swift_sim.flight import simulate
+    from swift_sim.scenario import CLOSED_LOOP_SPEED_MPS, CRUISE_SPEED_MPS
+
+    closed = args.controller != 'none'
+    airspeed = args.airspeed or (CLOSED_LOOP_SPEED_MPS if closed else CRUISE_SPEED_MPS)
+    faults = (Fault(args.surface, args.kind, args.at, args.value),) if args.surface else ()
+    controller = design_controller(args.controller, airspeed) if closed else None
+    scenario = Scenario(
+        duration_s=args.duration,
+        output_rate_hz=args.output_rate,
+        airspeed_mps=airspeed,
+        faults=faults,
+        maneuvers=() if args.no_maneuvers else None,
+        turbulence=args.turbulence,
+        imu=ImuModel(snr_db=args.snr_db),
+        seed=args.seed,
+        controller=controller,
+        name=Path(args.out).stem,
+    )
+    flight = simulate(scenario)
+    path = flight.save(args.out)
+    print(f'{path}: {len(flight)} samples, status {flight.status}, ends {flight.end_time_s:.2f} s')
+    if args.plot:
+        from swift_fdi.paper.plots import plot_dynamics, plot_imu, plot_surface
+
+        stem = path.with_suffix('')
+        for p in (
+            plot_imu(flight, f'{stem}_imu.png'),
+            plot_dynamics(flight, f'{stem}_dynamics.png'),
+            plot_surface([flight], ['actual'], f'{stem}_elevator.png', title='elevator'),
+        ):
+            print(f'plot: {p}')
+    return 0 if flight.ok else 1
+
+
+def do_figures(args: argparse.Namespace) -> int:
+    from swift_sim.flight import simulate
+    from swift_sim.scenario import CLOSED_LOOP_SPEED_MPS, CRUISE_SPEED_MPS
+    from swift_sim.trim import trim
+
+    from swift_fdi.paper.plots import plot_dynamics, plot_imu, plot_surface
+    from swift_fdi.paper.scenarios import paper_scenario
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    t_open = trim(CRUISE_SPEED_MPS)
+    t_closed = trim(CLOSED_LOOP_SPEED_MPS)
+    print(
+        f'trim elevator at {CRUISE_SPEED_MPS:g} m/s: {t_open.elevator_deg:+.3f} deg '
+        f'(paper, open loop: +1.476 deg)'
+    )
+    print(
+        f'trim elevator at {CLOSED_LOOP_SPEED_MPS:g} m/s: {t_closed.elevator_deg:+.3f} deg '
+        f'(paper, closed-loop trim point: -10.824 deg)'
+    )
+    from swift_control.linearisation import lateral_modes, linearise, longitudinal_modes
+
+    for mode in longitudinal_modes(linearise(t_open)) + lateral_modes(linearise(t_open)):
+        kind = 'unstable' if mode.eigenvalue.real > 0 else 'stable'
+        osc = f', period {mode.period_s:.2f} s' if mode.eigenvalue.imag else ''
+        print(
+            f'open-loop mode at {CRUISE_SPEED_MPS:g} m/s: {mode.name:12s} '
+            f'wn {mode.wn_radps:.3f} rad/s, zeta {mode.zeta:+.3f}{osc}, {kind}, '
+            f'time to half/double {mode.time_to_half_or_double_s:.2f} s'
+        )
+    open_loop = {loe: simulate(paper_scenario('elevator', loe)) for loe in (0.25, 0.5, 0.75)}
+    closed = simulate(paper_scenario('elevator', 0.5, closed_loop=True))
+    written = [
+        plot_surface(
+            list(open_loop.values()),
+            [f'{round(k * 100)}% LOE' for k in open_loop],
+            out / 'fig06_elevator_actual_open_loop.png',
+            title='Actual elevator, open loop (paper Fig. 6)',
+        ),
+        plot_imu(open_loop[0.5], out / 'fig07_08_imu_elevator50_open_loop.png'),
+        plot_dynamics(open_loop[0.5], out / 'fig09_dynamics_elevator50_open_loop.png'),
+        plot_surface(
+            [closed],
+            ['50% LOE, LQR'],
+            out / 'fig18_elevator_actual_closed_loop.png',
+            title='Actual elevator, closed loop (paper Fig. 18)',
+        ),
+        plot_dynamics(closed, out / 'dynamics_elevator50_closed_loop.png'),
+    ]
+    flights = {f'open_loop_loe{round(k * 100)}': v for k, v in open_loop.items()}
+    flights['closed_loop_loe50'] = closed
+    summary = {n: {'status': f.status, 'end_time_s': f.end_time_s} for n, f in flights.items()}
+    for name in ('open_loop_loe50', 'closed_loop_loe50'):
+        written.append(flights[name].save(out / f'{name}.npz'))
+    (out / 'summary.json').write_text(json.dumps(summary, indent=1))
+    for name, s in summary.items():
+        print(f'{name}: {s["status"]}, {s["end_time_s"]:.1f} s')
+    for p in written:
+        print(f'wrote {p}')
+    return 0
+
+
+def do_train(args: argparse.Namespace) -> int:
+    from swift_fdi.learn.artifacts import save_models
+    from swift_fdi.learn.evaluation import run_flight_level
+    from swift_fdi.paper.reproduce import ReproduceConfig
+
+    config = ReproduceConfig.quick() if args.quick else ReproduceConfig()
+    n_eval = args.evaluations or (4 if args.quick else config.n_evaluations)
+    trained, ev = run_flight_level(config.duration_s, n_eval, args.seed, args.jobs)
+    info = {
+        **trained.settings,
+        'training': {'flights': trained.flights, 'command': ' '.join(sys.argv[1:])},
+        'tuning': {k: {'sigma': r.sigma, 'C': r.C, 'cv_loss': r.loss, 'grouped': r.grouped}
+                   for k, r in trained.tuning.items()},
+        'evaluation': ev,
+    }  # fmt: skip
+    path = save_models(trained.models, args.out, info)
+    k = ev['persistence_samples']
+    for name in ('elevator', 'aileron'):
+        e = ev[name]
+        print(
+            f'{name}: unseen-flight F1 {e["f1"]:.4f}, missed detections '
+            f'{e["missed_detection_rate"]:.3f}, missed flights {e[f"missed_flights_k{k}"]}, '
+            f'false alarms {e[f"false_alarms_per_hour_k{k}"]:.1f}/h, delay median '
+            f'{e[f"delay_median_s_k{k}"] or float("nan"):.2f} s'
+        )
+    print(f'isolator: unseen-flight accuracy {ev["isolator"]["accuracy"]:.3f}')
+    print(f'wrote {path}/manifest.json')
+    return 0
+
+
+def do_tune(args: argparse.Namespace) -> int:
+    from sklearn.model_selection import train_test_split
+    from swift_sim.flight import Flight
+
+    from swift_fdi.learn.features import flight_dataset
+    from swift_fdi.learn.tuning import tune
+    from swift_fdi.paper.plots import plot_tuning
+
+    flight = Flight.load(args.flight)
+    from swift_fdi.paper.reproduce import PAPER_WINDOW
+
+    data = flight_dataset(flight, args.filter, args.window or PAPER_WINDOW)
+    train, _ = train_test_split(np.arange(len(data)), test_size=0.2, random_state=args.seed)
+    d = data.subset(np.sort(train))
+    result = tune(d.X, d.y, n_evaluations=args.evaluations or 30, seed=args.seed,
+                  n_jobs=args.jobs)  # fmt: skip
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / 'tuning.json').write_text(json.dumps(result.to_dict(), indent=1, default=float))
+    plot = plot_tuning(
+        result, out / 'tuning.png', f'Bayesian optimisation, {flight.scenario.name}'
+    )
+    print(f'sigma {result.sigma:.4g}, C {result.C:.4g}, 10-fold CV loss {result.loss:.4g}')
+    print(f'wrote {out / "tuning.json"}, {plot}')
+    return 0
+
+
+def do_reproduce(args: argparse.Namespace) -> int:
+    import time
+
+    from swift_fdi.learn.evaluation import run_flight_level
+    from swift_fdi.paper.report import render
+    from swift_fdi.paper.reproduce import ReproduceConfig, Reproduction, write_figures
+
+    start = time.perf_counter()
+    config = (
+        ReproduceConfig.quick(n_jobs=args.jobs)
+        if args.quick
+        else ReproduceConfig(n_jobs=args.jobs)
+    )
+    rep = Reproduction(config).run()
+    out = Path(args.out)
+    figures = write_figures(rep, out / 'figures')
+    print('flight-level evaluation: training the monitors on their flights')
+    _, ev = run_flight_level(config.duration_s, config.n_evaluations, config.seed, config.n_jobs)
+    results = {**rep.results(), 'flight_level': ev, 'elapsed_s': time.perf_counter() - start}
+    tmp = out / 'results.json.tmp'
+    tmp.write_text(json.dumps(results, indent=1, default=float) + '\n')
+    tmp.replace(out / 'results.json')
+    (out / 'report.md').write_text(render(results))
+    print(f'wrote {out / "results.json"}, {out / "report.md"} and {len(figures)} figures '
+          f'in {results["elapsed_s"]:.0f} s')  # fmt: skip
+    return 0
+
+
+def do_demo(args: argparse.Namespace) -> int:
+    from swift_fdi.live.demo import DemoConfig, run_demo
+
+    given = {
+        'surface': args.surface,
+        'loss_of_effectiveness': args.loe,
+        'fault_time_s': args.at,
+        'until_s': args.until,
+        'real_time_factor': args.rtf,
+        'turbulence': args.turbulence,
+        'seed': args.seed,
+        'model_dir': args.models,
+    }
+    cfg = DemoConfig(**{k: v for k, v in given.items() if v is not None})
+    bag = Path(args.bag or f'bags/demo_{time.strftime("%Y%m%d_%H%M%S")}')
+    summary = run_demo(cfg, Path(args.out), bag)
+    return 0 if summary['monitors'][cfg.surface]['first_error_s'] is not None else 1
+
+
+def do_inject(args: argparse.Namespace) -> int:
+    import rclpy
+    from swift_msgs_py.inject_fault import refusal_reason
+
+    from swift_fdi.live.graph import GraphObserver
+
+    rclpy.init()
+    node = GraphObserver(name='swift_fdi_inject')
+    try:
+        results = node.inject(args.surface, args.loe, args.at, args.kind, args.value,
+                              timeout_s=args.timeout)  # fmt: skip
+    except TimeoutError as exc:
+        raise RuntimeError(str(exc)) from None
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    refused = [why for ok, why in results if not ok]
+    if refused:
+        print(f'swift-fdi inject: refused: {refusal_reason(refused)}', file=sys.stderr)
+        return 2
+    print(results[0][1])
+    return 0
+
+
+def do_replay(args: argparse.Namespace) -> int:
+    from swift_fdi.offline.replay import replay_bag, write_outputs
+
+    t0 = time.perf_counter()
+    replay = replay_bag(args.bag, args.topic, args.models, args.frame, args.resample)
+    wall = time.perf_counter() - t0
+    for line in replay.summary_lines():
+        print(line)
+    print(f'  replayed in {wall:.2f} s ({len(replay.t_s) / wall:,.0f} samples/s)')
+    if args.out:
+        for kind, path in write_outputs(replay, Path(args.out)).items():
+            print(f'{kind}: {path}')
+    return 0
+
+
+def do_play(args: argparse.Namespace) -> int:
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+
+    from swift_fdi.nodes.bag_player_node import BagPlayer, parse_remaps
+
+    remap = parse_remaps(args.remap)
+    rclpy.init()
+    player = None
+    try:
+        player = BagPlayer(args.bag, args.rate, args.topics, remap, not args.no_clock)
+        player.wait_for_subscribers(args.wait_for_subscribers, args.wait_timeout)
+        t0 = time.monotonic()
+        n = player.play(should_stop=lambda: not rclpy.ok())
+        print(f'{args.bag}: {n} messages in {time.monotonic() - t0:.1f} s')
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if player is not None:
+            player.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def do_import_alfa(args: argparse.Namespace) -> int:
+    from swift_fdi.alfa.flights import CITATION, import_flights
+
+    import_flights(args.path, args.out, args.storage)
+    print(f'data: the ALFA dataset; cite {CITATION}')
+    return 0
+
+
+def do_alfa_eval(args: argparse.Namespace) -> int:
+    from swift_fdi.alfa.baseline import svm_baseline
+    from swift_fdi.alfa.flights import flight_folders, load_flight
+    from swift_fdi.alfa.report import write_report
+    from swift_fdi.alfa.score import evaluate
+
+    report, results = evaluate(args.path)
+    baseline = None
+    if not args.no_baseline:
+        flights = [load_flight(p) for p in flight_folders(args.path, alfa_only=True)]
+        baseline = svm_baseline(flights)
+    paths = write_report(report, results, baseline, Path(args.out))
+    print(paths['markdown'].read_text().split('\n\nHeadline')[0])
+    for kind, path in paths.items():
+        print(f'{kind}: {path}')
+    return 0
+
+
+def do_calibrate_response(args: argparse.Namespace) -> int:
+    from swift_fdi.core.control_response import save_params
+    from swift_fdi.learn.calibrate_response import CALIBRATION_SEEDS, calibrate, simulated_flights
+
+    print(f'flying {len(CALIBRATION_SEEDS)} fault-free flights (seeds {CALIBRATION_SEEDS})')
+    params = calibrate(simulated_flights(CALIBRATION_SEEDS))
+    note = f'swift-fdi calibrate-response: fault-free LQR flights, seeds {CALIBRATION_SEEDS}'
+    print(f'thresholds {params.threshold}: {save_params(params, args.out, note)}')
+    return 0
+
+
+def do_sample_bags(args: argparse.Namespace) -> int:
+    from swift_fdi.live.sample_bags import make_sample_bags
+
+    make_sample_bags(Path(args.out), Path(args.alfa) if args.alfa else None)
+    return 0
+
+
+def do_record(args: argparse.Namespace) -> int:
+    from swift_fdi.nodes.bag_recorder_node import DEFAULT_TOPICS
+    from swift_fdi.nodes.bag_recorder_node import main as recorder_main
+
+    topics = args.topics or DEFAULT_TOPICS
+    ros_args = [
+        '--ros-args',
+        '-p', f'path:={args.bag}',
+        '-p', f'topics:={json.dumps(topics)}',
+        '-p', f'storage:={args.storage}',
+        '-p', f'split_duration_s:={float(args.split_duration)}',
+        '-p', f'split_size_mb:={float(args.split_size)}',
+        '-p', f'use_sim_time:={str(args.use_sim_time).lower()}',
+    ]  # fmt: skip
+    return recorder_main(ros_args)

@@ -1,0 +1,63 @@
+"""What a monitor reports, and the rules every monitor shares about reporting it: the
+:class:`Status` itself, when a periodic one is due, when an input went stale, and how a
+figure is written into a status value."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import math
+
+
+@dataclass
+class Status:
+    """What a monitor reports: level (swift_msgs_py.levels), message and the key-value pairs
+    of docs/design.md "Diagnostics"."""
+
+    level: int
+    message: str
+    values: dict[str, str] = field(default_factory=dict)
+
+
+def status_due(now_s: float, last_s: float, period_s: float) -> bool:
+    """A monitor's periodic status is due: ``period_s`` since the last, or at once when time
+    went back (a new flight, a looped bag). The nodes' rule, and the offline replay's."""
+    return not 0.0 <= now_s - last_s < period_s
+
+
+def fmt_number(x: float | int | None, spec: str = '.6g', missing: str = '') -> str:
+    """``x`` formatted with ``spec``; ``missing`` for None, NaN or Inf (a figure not known
+    yet). Status values and the reports' tables all write numbers this way."""
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return missing
+    return f'{x:{spec}}'
+
+
+class StaleWatch:
+    """The stale rule of a monitor's input: STALE when no sample came for ``stale_after_s``.
+    The monitor tells it of every sample (:meth:`seen`) and asks it on a timer
+    (:meth:`check`)."""
+
+    def __init__(self, stale_after_s: float) -> None:
+        if not stale_after_s > 0.0:
+            raise ValueError(f'stale_after must be > 0 s, got {stale_after_s}')
+        self.stale_after_s = float(stale_after_s)
+        self.last_t_s: float | None = None
+        self.stale = False
+
+    def seen(self, t_s: float | None = None) -> None:
+        """Input came (stamped ``t_s``; None: input that carries no usable time)."""
+        self.stale = False
+        if t_s is not None:
+            self.last_t_s = t_s
+
+    def check(self, now_s: float) -> bool:
+        """True when the input has just gone stale at ``now_s``."""
+        last = self.last_t_s
+        if last is not None and now_s - last > self.stale_after_s and not self.stale:
+            self.stale = True
+            return True
+        return False
+
+    def message(self) -> str:
+        """What a STALE status says."""
+        return f'no input for more than {self.stale_after_s:g} s'
