@@ -56,8 +56,17 @@ def main() -> None:
     print(paths['markdown'].read_text())
     t = json.loads(paths['json'].read_text())
     tot = t['totals']
-    figures = {k: tot[k] for k in ('accuracy', 'precision', 'recall', 'mean_delay_s',
-                                   'max_delay_s', 'false_alarm_flights')}  # fmt: skip
+    figures = {
+        k: tot[k]
+        for k in (
+            'accuracy',
+            'precision',
+            'recall',
+            'mean_delay_s',
+            'max_delay_s',
+            'false_alarm_flights',
+        )
+    }
     for m in ('response', 'servo', 'engine'):
         sub = t['monitors'][m]['totals']
         for k in ('accuracy', 'mean_delay_s', 'max_delay_s', 'false_alarm_flights'):

@@ -67,11 +67,17 @@ def main() -> None:
         suffix = '' if name == 'aileron' else '_elevator'
         figures[f'train_s{suffix}'] = t_fit
         figures[f'cv10_s{suffix}'] = t_cv
-        print(f'{name} flight: {len(train)} training samples, fit {t_fit:.2f} s, '
-              f'10-fold CV {t_cv:.2f} s, {models[name].n_support_} support vectors')  # fmt: skip
+        print(
+            f'{name} flight: {len(train)} training samples, fit {t_fit:.2f} s, '
+            f'10-fold CV {t_cv:.2f} s, {models[name].n_support_} support vectors'
+        )
     faulty = [flight_dataset(f, segment='faulty') for f in flights.values()]
-    iso = concatenate([faulty[0].relabelled(np.zeros(len(faulty[0]), int)),
-                       faulty[1].relabelled(np.ones(len(faulty[1]), int))])  # fmt: skip
+    iso = concatenate(
+        [
+            faulty[0].relabelled(np.zeros(len(faulty[0]), int)),
+            faulty[1].relabelled(np.ones(len(faulty[1]), int)),
+        ]
+    )
     models['isolator'] = SVMClassifier().fit(iso.X, iso.y)
 
     stream = flights['aileron'].imu[: args.samples]
@@ -106,19 +112,25 @@ def main() -> None:
     figures['max_posterior_diff'] = float(np.max(np.abs(fast_p - naive_p)))
     figures['stack_p99_us'] = float(np.quantile(fast_t, 0.99) * 1e6)
     n_sv = sum(m.n_support_ for m in models.values())
-    print(f'online stack ({n_sv} support vectors in 3 models, {len(stream)} samples): '
-          f'{figures["stack_us_per_sample"]:.1f} us/sample (p99 {figures["stack_p99_us"]:.1f}), '
-          f'scikit-learn per sample {figures["naive_us_per_sample"]:.1f} us, '
-          f'x{figures["speedup_vs_naive"]:.1f}, max posterior diff '
-          f'{figures["max_posterior_diff"]:.2e}')  # fmt: skip
+    print(
+        f'online stack ({n_sv} support vectors in 3 models, {len(stream)} samples): '
+        f'{figures["stack_us_per_sample"]:.1f} us/sample (p99 {figures["stack_p99_us"]:.1f}), '
+        f'scikit-learn per sample {figures["naive_us_per_sample"]:.1f} us, '
+        f'x{figures["speedup_vs_naive"]:.1f}, max posterior diff '
+        f'{figures["max_posterior_diff"]:.2e}'
+    )
 
     if not args.no_reproduce:
         swift_fdi = Path(sys.executable).parent / 'swift-fdi'
         with tempfile.TemporaryDirectory() as tmp:
-            t_rep, r = _timed(lambda: subprocess.run(
-                [str(swift_fdi), 'reproduce', '--out', tmp], capture_output=True, text=True,
-                env={**os.environ, 'TQDM_DISABLE': '1'},
-            ))  # fmt: skip
+            t_rep, r = _timed(
+                lambda: subprocess.run(
+                    [str(swift_fdi), 'reproduce', '--out', tmp],
+                    capture_output=True,
+                    text=True,
+                    env={**os.environ, 'TQDM_DISABLE': '1'},
+                )
+            )
         if r.returncode != 0:
             raise SystemExit(f'swift-fdi reproduce failed: {r.stderr[-500:]}')
         figures['reproduce_s'] = t_rep

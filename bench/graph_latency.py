@@ -92,8 +92,12 @@ class Probe:
         self.latency_ms.clear()
         src = subprocess.run(
             [sys.executable, str(HERE / 'imu_source.py'), str(rate_hz), str(seconds)],
-            env=env, capture_output=True, text=True, timeout=seconds + 120, check=True,
-        )  # fmt: skip
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=seconds + 120,
+            check=True,
+        )
         time.sleep(1.0)  # the last statuses
         sent = int(src.stdout.split()[-1])
         return list(self.latency_ms.values()), max(0, sent - len(self.latency_ms))
@@ -169,11 +173,14 @@ def measure_floor(seconds: float) -> dict:
     domain = 91
     env = {**os.environ, 'ROS_DOMAIN_ID': str(domain)}
     relays = [
-        subprocess.Popen([sys.executable, str(HERE / 'relay.py'), IMU_TOPIC, '/relay/imu', 'imu'],
-                         env=env),
-        subprocess.Popen([sys.executable, str(HERE / 'relay.py'), '/relay/imu', '/diagnostics',
-                          'diagnostics'], env=env),
-    ]  # fmt: skip
+        subprocess.Popen(
+            [sys.executable, str(HERE / 'relay.py'), IMU_TOPIC, '/relay/imu', 'imu'], env=env
+        ),
+        subprocess.Popen(
+            [sys.executable, str(HERE / 'relay.py'), '/relay/imu', '/diagnostics', 'diagnostics'],
+            env=env,
+        ),
+    ]
     ctx = _context(domain)
     probe = Probe(ctx, 'relay')
     try:
@@ -227,9 +234,11 @@ def main() -> None:
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     log_dir = Path(tempfile.mkdtemp(prefix='graph_latency_'))
     figures = measure_graph(args.seconds, log_dir)
-    print(f'monitor graph: p50 {figures["p50_ms"]:.3f} ms, p99 {figures["p99_ms"]:.3f} ms at '
-          f'100 Hz; p50 {figures["p50_ms_1khz"]:.3f} ms, p99 {figures["p99_ms_1khz"]:.3f} ms at '
-          f'1 kHz, {figures["dropped_1khz"]} dropped')  # fmt: skip
+    print(
+        f'monitor graph: p50 {figures["p50_ms"]:.3f} ms, p99 {figures["p99_ms"]:.3f} ms at '
+        f'100 Hz; p50 {figures["p50_ms_1khz"]:.3f} ms, p99 {figures["p99_ms_1khz"]:.3f} ms at '
+        f'1 kHz, {figures["dropped_1khz"]} dropped'
+    )
     print(
         f'CPU per monitor at 1 kHz (%): {figures["cpu_percent_per_monitor"]}; '
         f'largest RSS {figures["rss_mb_per_monitor"]} MB'
@@ -238,9 +247,11 @@ def main() -> None:
     figures.update(floor)
     figures['ratio_p99_vs_floor'] = figures['p99_ms_1khz'] / floor['floor_p99_ms']
     figures['ratio_p99_vs_floor_100hz'] = figures['p99_ms'] / floor['floor_p99_ms_100hz']
-    print(f'floor (two bare relays): p50 {floor["floor_p50_ms"]:.3f} ms, p99 '
-          f'{floor["floor_p99_ms"]:.3f} ms at 1 kHz; ratio p99 {figures["ratio_p99_vs_floor"]:.2f}'
-          f' (target <= 2)')  # fmt: skip
+    print(
+        f'floor (two bare relays): p50 {floor["floor_p50_ms"]:.3f} ms, p99 '
+        f'{floor["floor_p99_ms"]:.3f} ms at 1 kHz; ratio p99 {figures["ratio_p99_vs_floor"]:.2f}'
+        f' (target <= 2)'
+    )
     figures['sil_rtf'] = measure_sil(20.0, log_dir)
     print(f'SIL graph sustains {figures["sil_rtf"]:.1f}x real time (logs in {log_dir})')
     print(

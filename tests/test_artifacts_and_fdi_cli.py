@@ -97,8 +97,10 @@ def test_a_detector_node_with_a_tampered_model_exits_in_one_line(tmp_path, model
         f.write(b'\0')
     r = subprocess.run(
         [str(BIN / 'svm_detector'), '--ros-args', '-p', f'model_dir:={out}'],
-        capture_output=True, text=True, timeout=60,
-    )  # fmt: skip
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert r.returncode == 2
     assert r.stderr.strip().splitlines()[-1].startswith('error: ') and 'sha256' in r.stderr
 
@@ -156,8 +158,17 @@ def test_reproduce_quick_writes_every_paper_row(reproduction):
     got = [(r['table'], r['case']) for r in results['rows']]
     assert sorted(got) == sorted(paper_cases())
     for r in results['rows']:
-        assert {'table', 'case', 'cm', 'f1', 'cv_error', 'sigma', 'C', 'detection_delay_s',
-                'n_test'} <= r.keys()  # fmt: skip
+        assert {
+            'table',
+            'case',
+            'cm',
+            'f1',
+            'cv_error',
+            'sigma',
+            'C',
+            'detection_delay_s',
+            'n_test',
+        } <= r.keys()
         cm = np.array(r['cm'])
         assert cm.shape == (2, 2) and cm.sum() == r['n_test']
         assert 0.0 <= r['f1'] <= 1.0
@@ -181,8 +192,13 @@ def test_reproduce_quick_writes_report_and_figures(reproduction):
         assert f'## {table}' in report
     assert '## Honest evaluation: unseen flights' in report
     figures = sorted(p.name for p in (reproduction / 'figures').glob('*.png'))
-    for name in ('fig06_elevator_actual.png', 'fig10_posterior.png', 'fig14_bo_aileron15.png',
-                 'fig17_q_noise.png', 'fig19_posterior.png'):  # fmt: skip
+    for name in (
+        'fig06_elevator_actual.png',
+        'fig10_posterior.png',
+        'fig14_bo_aileron15.png',
+        'fig17_q_noise.png',
+        'fig19_posterior.png',
+    ):
         assert name in figures
     assert all((reproduction / 'figures' / f).stat().st_size > 10_000 for f in figures)
 
@@ -205,10 +221,24 @@ def test_train_quick_is_deterministic_and_loadable(tmp_path):
 def test_tune_one_flight(tmp_path):
     flight = tmp_path / 'f.npz'
     r = subprocess.run(
-        [str(BIN / 'swift-fdi'), 'simulate', '--out', str(flight), '--surface', 'elevator',
-         '--duration', '30', '--at', '20', '--no-maneuvers', '--output-rate', '10'],
-        capture_output=True, text=True,
-    )  # fmt: skip
+        [
+            str(BIN / 'swift-fdi'),
+            'simulate',
+            '--out',
+            str(flight),
+            '--surface',
+            'elevator',
+            '--duration',
+            '30',
+            '--at',
+            '20',
+            '--no-maneuvers',
+            '--output-rate',
+            '10',
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     r = _run('tune', '--flight', str(flight), '--out', str(tmp_path / 't'), '--evaluations', '4')
     assert r.returncode == 0, r.stderr
@@ -226,8 +256,9 @@ def test_tune_one_flight(tmp_path):
 )
 def test_cli_errors_are_one_line(tmp_path, args, msg):
     (tmp_path / 'bad.npz').write_bytes(b'not a flight')
-    r = subprocess.run([str(BIN / 'swift-fdi'), *args], capture_output=True, text=True,
-                       cwd=tmp_path)  # fmt: skip
+    r = subprocess.run(
+        [str(BIN / 'swift-fdi'), *args], capture_output=True, text=True, cwd=tmp_path
+    )
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and 'error' in lines[0] and msg in lines[0]

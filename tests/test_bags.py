@@ -37,9 +37,14 @@ def imu_cdr(t_ns: int, row_flu, frame: str = 'base_link') -> bytes:
         T['builtin_interfaces/msg/Time'](t_ns // 10**9, t_ns % 10**9), frame
     )
     msg = T['sensor_msgs/msg/Imu'](
-        header, T['geometry_msgs/msg/Quaternion'](0, 0, 0, 1), z, V3(*row_flu[3:]), z,
-        V3(*row_flu[:3]), z,
-    )  # fmt: skip
+        header,
+        T['geometry_msgs/msg/Quaternion'](0, 0, 0, 1),
+        z,
+        V3(*row_flu[3:]),
+        z,
+        V3(*row_flu[:3]),
+        z,
+    )
     return TYPESTORE.serialize_cdr(msg, 'sensor_msgs/msg/Imu')
 
 
@@ -174,8 +179,9 @@ def test_a_stream_of_nan_samples_is_refused_in_one_line(tmp_path):
 def test_frames_and_rates(tmp_path):
     t = np.arange(200) * 0.02
     flu = write_imu_bag(tmp_path / 'flu', t)
-    frd = write_imu_bag(tmp_path / 'frd', t, np.tile([0.5, 0, -9.8, 0, 0, 0], (200, 1)),
-                        frame='base_link_frd')  # fmt: skip
+    frd = write_imu_bag(
+        tmp_path / 'frd', t, np.tile([0.5, 0, -9.8, 0, 0, 0], (200, 1)), frame='base_link_frd'
+    )
     assert np.allclose(read_imu(flu).imu_frd, read_imu(frd).imu_frd)
     other = write_imu_bag(tmp_path / 'imu_link', t, frame='imu_link')
     with pytest.raises(BagError, match="frame_id 'imu_link'.*--frame"):
@@ -202,9 +208,13 @@ def test_ros1_bag(tmp_path):
             stamp = R['builtin_interfaces/msg/Time'](t_ns // 10**9, t_ns % 10**9)
             msg = R['sensor_msgs/msg/Imu'](
                 R['std_msgs/msg/Header'](i, stamp, 'base_link'),
-                R['geometry_msgs/msg/Quaternion'](0, 0, 0, 1), np.zeros(9), V3(0.1, 0, 0),
-                np.zeros(9), V3(0, 0, 9.8), np.zeros(9),
-            )  # fmt: skip
+                R['geometry_msgs/msg/Quaternion'](0, 0, 0, 1),
+                np.zeros(9),
+                V3(0.1, 0, 0),
+                np.zeros(9),
+                V3(0, 0, 9.8),
+                np.zeros(9),
+            )
             w.write(conn, t_ns, ts.serialize_ros1(msg, 'sensor_msgs/msg/Imu'))
     stream = read_imu(path)
     assert stream.topic == '/imu/data' and len(stream) == 100
@@ -270,15 +280,25 @@ def _alfa_folder(tmp: Path, name: str = 'carbonZ_test_elevator_failure') -> Path
     for i in range(30):
         t = 1536691595309188248 + i * 100_000_000
         vals = {c: 0.0 for c in alfa._IMU_FIELDS}
-        vals.update({'orientation_covariance0': -1.0, 'angular_velocity.x': 0.49,
-                     'angular_velocity.y': 0.02, 'linear_acceleration.z': 9.59})  # fmt: skip
-        rows.append([str(t + 2_000_000), str(3396 + i), str(t), 'base_link']
-                    + [repr(vals[c]) for c in alfa._IMU_FIELDS])  # fmt: skip
+        vals.update(
+            {
+                'orientation_covariance0': -1.0,
+                'angular_velocity.x': 0.49,
+                'angular_velocity.y': 0.02,
+                'linear_acceleration.z': 9.59,
+            }
+        )
+        rows.append(
+            [str(t + 2_000_000), str(3396 + i), str(t), 'base_link']
+            + [repr(vals[c]) for c in alfa._IMU_FIELDS]
+        )
     (d / f'{name}-mavros-imu-data_raw.csv').write_text(
         '\n'.join(','.join(r) for r in [imu_cols, *rows]) + '\n'
     )
-    roll = ['%time,field.header.seq,field.header.stamp,field.header.frame_id,field.commanded,'
-            'field.measured']  # fmt: skip
+    roll = [
+        '%time,field.header.seq,field.header.stamp,field.header.frame_id,field.commanded,'
+        'field.measured'
+    ]
     for i in range(60):
         t = 1536691595360097048 + i * 50_000_000
         roll.append(f'{t + 700_000},{5170 + i},{t},NED,35.27,{6.19 + 0.1 * i:.2f}')
@@ -321,14 +341,18 @@ def test_alfa_csv_to_bag_and_back(tmp_path):
     'damage, pattern',
     [
         (lambda p: p.write_text(p.read_text()[:-40]), r'imu-data_raw.csv:31: \d+ fields'),
-        (lambda p: p.write_text(p.read_text().replace(',0.49,', ',abc,', 1)),
-         r"imu-data_raw.csv:2: field.angular_velocity.x = 'abc' is not a number"),
-        (lambda p: p.write_text(p.read_text().replace('field.angular_velocity.x', 'w', 1)),
-         r'imu-data_raw.csv:1: missing columns'),
+        (
+            lambda p: p.write_text(p.read_text().replace(',0.49,', ',abc,', 1)),
+            r"imu-data_raw.csv:2: field.angular_velocity.x = 'abc' is not a number",
+        ),
+        (
+            lambda p: p.write_text(p.read_text().replace('field.angular_velocity.x', 'w', 1)),
+            r'imu-data_raw.csv:1: missing columns',
+        ),
         (lambda p: p.unlink(), 'no .*mavros-imu-data_raw.csv'),
         (lambda p: p.write_text(p.read_text().splitlines()[0] + '\n'), 'no data rows'),
     ],
-)  # fmt: skip
+)
 def test_alfa_bad_csv_is_refused_naming_file_and_line(tmp_path, damage, pattern):
     folder = _alfa_folder(tmp_path)
     damage(folder / f'{folder.name}-mavros-imu-data_raw.csv')

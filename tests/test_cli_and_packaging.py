@@ -138,8 +138,9 @@ def test_colcon_build_and_run_an_installed_executable(tmp_path):
     # swift-launch from the install finds the launch files in share/ (the ament index)
     launcher = ws / 'install' / 'swift_msgs_py' / 'lib' / 'swift_msgs_py' / 'swift-launch'
     script = f'source {ws}/install/setup.bash && {launcher} swift_sim sil.launch.xml --show-args'
-    run = subprocess.run(['bash', '-c', script], cwd=tmp_path, env=env, capture_output=True,
-                         text=True, timeout=120)  # fmt: skip
+    run = subprocess.run(
+        ['bash', '-c', script], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120
+    )
     assert run.returncode == 0 and 'real_time_factor' in run.stdout, run.stderr
 
     # an installed node runs and speaks over DDS, with the models installed beside it

@@ -174,8 +174,10 @@ def test_svm_uses_the_matlab_kernel_scale_and_is_a_sklearn_estimator(noisy_datas
 
 
 def test_fast_posterior_equals_scikit_learn(elevator_flight, noisy_dataset):
-    for X, y in (noisy_dataset, (flight_dataset(elevator_flight, 'causal', 10).X,
-                                 flight_dataset(elevator_flight).y)):  # fmt: skip
+    for X, y in (
+        noisy_dataset,
+        (flight_dataset(elevator_flight, 'causal', 10).X, flight_dataset(elevator_flight).y),
+    ):
         m = SVMClassifier(sigma=1.5, C=10.0).fit(X, y)
         fast = m.fast_posterior()
         want = m.predict_proba(X)[:, 1]

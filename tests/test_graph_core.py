@@ -54,15 +54,16 @@ def test_loe_zero_clears():
         ([('surface', 'elevator'), ('loss_of_effectiveness', 'half')], 'loss_of_effectiveness'),
         ([('loss_of_effectiveness', 0.5)], 'surface'),
         ([('surface', 'elevator')], 'loss_of_effectiveness'),
-        ([('surface', 'elevator'), ('loss_of_effectiveness', 0.5), ('start_time', 3.0)],
-         'start_time'),
-        ([('surface', 'elevator'), ('loss_of_effectiveness', 0.5), ('colour', 'red')],
-         'colour'),
+        (
+            [('surface', 'elevator'), ('loss_of_effectiveness', 0.5), ('start_time', 3.0)],
+            'start_time',
+        ),
+        ([('surface', 'elevator'), ('loss_of_effectiveness', 0.5), ('colour', 'red')], 'colour'),
         ([('surface', 'elevator'), ('kind', 'melted'), ('loss_of_effectiveness', 0.5)], 'kind'),
         ([('surface', 'elevator'), ('kind', 'hard_over'), ('value', 0.3)], 'value'),
         ([], 'surface'),
     ],
-)  # fmt: skip
+)
 def test_a_bad_request_is_refused_everywhere_and_names_the_field(params, field):
     req, results = inj.validate(params, now_s=10.0)
     assert req is None
@@ -278,8 +279,15 @@ def test_sil_launch_file_starts_the_graph_with_its_arguments():
         ROOT / 'swift_sim/launch/sil.launch.xml', {'real_time_factor': '5', 'namespace': 'uav1'}
     )
     names = [n.name for n in lf.nodes]
-    assert names == ['simulator', 'lqr_controller', 'imu_filter', 'elevator_detector',
-                     'aileron_detector', 'control_response', 'fault_isolator']  # fmt: skip
+    assert names == [
+        'simulator',
+        'lqr_controller',
+        'imu_filter',
+        'elevator_detector',
+        'aileron_detector',
+        'control_response',
+        'fault_isolator',
+    ]
     sim = lf.nodes[0]
     assert sim.params['real_time_factor'] == '5'
     assert '__ns:=/uav1' in sim.cmd

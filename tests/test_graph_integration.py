@@ -323,10 +323,20 @@ def test_monitors_on_an_external_imu_stale_nan_and_restart(tmp_path_factory):
         k = len(g.records(DIAG_ELEVATOR))
         spawn_t = src.t_s
         new = subprocess.Popen(
-            [str(BIN / 'svm_detector'), '--ros-args', '-r', '__node:=elevator_detector',
-             '-p', 'surface:=elevator', '-p', 'use_sim_time:=true'],
-            env=g.env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-        )  # fmt: skip
+            [
+                str(BIN / 'svm_detector'),
+                '--ros-args',
+                '-r',
+                '__node:=elevator_detector',
+                '-p',
+                'surface:=elevator',
+                '-p',
+                'use_sim_time:=true',
+            ],
+            env=g.env,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
         try:
 
             def back():

@@ -60,10 +60,22 @@ def test_recorder_killed_mid_flight_leaves_its_closed_pieces(tmp_path, sig):
     ctx = Context()
     bag = tmp_path / 'flight'
     rec = subprocess.Popen(
-        [str(BIN / 'swift-fdi'), 'record', str(bag), '--topics', IMU_TOPIC, CLOCK_TOPIC,
-         '--split-duration', '1', '--use-sim-time'],
-        env=ctx.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-    )  # fmt: skip
+        [
+            str(BIN / 'swift-fdi'),
+            'record',
+            str(bag),
+            '--topics',
+            IMU_TOPIC,
+            CLOCK_TOPIC,
+            '--split-duration',
+            '1',
+            '--use-sim-time',
+        ],
+        env=ctx.env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     node = Node('test_imu_source', context=ctx.context)
     imu_pub = node.create_publisher(Imu, IMU_TOPIC, SENSOR_QOS)
     clock_pub = node.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
@@ -131,10 +143,22 @@ def test_played_bag_drives_the_live_monitors_to_the_offline_decisions(tmp_path):
         assert ok, graph.log()[-3000:]
         observer.spin_for(2.0)  # the nodes find each other as the observer found them
         player = subprocess.Popen(
-            [str(BIN / 'swift-fdi'), 'play', str(bag), '--topics', IMU_TOPIC, '--rate', '4',
-             '--wait-for-subscribers', IMU_TOPIC],
-            env=ctx.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-        )  # fmt: skip
+            [
+                str(BIN / 'swift-fdi'),
+                'play',
+                str(bag),
+                '--topics',
+                IMU_TOPIC,
+                '--rate',
+                '4',
+                '--wait-for-subscribers',
+                IMU_TOPIC,
+            ],
+            env=ctx.env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
         done = observer.spin_until(lambda: player.poll() is not None, 120)
         assert done and player.returncode == 0, player.stdout.read()
         observer.spin_for(2.0)

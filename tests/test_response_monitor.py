@@ -85,9 +85,15 @@ def test_monitor_equals_the_vectorised_rule_and_one_outlier_raises_nothing():
     ch = ResponseChannel('y', na=1, nb=1)
     u, y = arx_record(3000, gain_after=0.4, change_at=2000)
     params = ResponseParams(
-        {'y': 5.0}, drift=3.0, persistence=3, warmup=500, forgetting=0.99, horizon=10,
-        scale_window=500, statistic='both',
-    )  # fmt: skip
+        {'y': 5.0},
+        drift=3.0,
+        persistence=3,
+        warmup=500,
+        forgetting=0.99,
+        horizon=10,
+        scale_window=500,
+        statistic='both',
+    )
     mon = ResponseMonitor([ch], params)
     levels = []
     for k in range(len(y)):
@@ -160,8 +166,12 @@ def test_alfa_eval_on_the_shipped_real_flights(tmp_path):
     """Leave one out over the three converted ALFA flights in bags/ (the SIL bags beside them
     are skipped): the whole command, its report, per-flight plots and JSON."""
     out = tmp_path / 'eval'
-    r = subprocess.run([str(BIN / 'swift-fdi'), 'alfa-eval', str(BAGS), '--out', str(out)],
-                       capture_output=True, text=True, timeout=300)  # fmt: skip
+    r = subprocess.run(
+        [str(BIN / 'swift-fdi'), 'alfa-eval', str(BAGS), '--out', str(out)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert r.returncode == 0, r.stderr[-2000:]
     report = json.loads((out / 'report.json').read_text())
     assert report['anchor']['accuracy'] == 0.8636 and 'ALFA' in report['dataset']
@@ -183,8 +193,10 @@ def test_alfa_eval_on_the_shipped_real_flights(tmp_path):
     engine = {f['name']: f for f in report['monitors']['engine']['flights']}
     assert engine['carbonZ_2018-09-11-14-41-38_no_failure']['first_alarm_s'] is None
     assert report['monitors']['engine']['totals']['flights'] == 1
-    for name in ('carbonZ_2018-09-11-14-41-51_elevator_failure',
-                 'carbonZ_2018-09-11-17-27-13_2_both_ailerons_failure'):  # fmt: skip
+    for name in (
+        'carbonZ_2018-09-11-14-41-51_elevator_failure',
+        'carbonZ_2018-09-11-17-27-13_2_both_ailerons_failure',
+    ):
         assert 0.0 <= servo[name]['delay_s'] <= 3.0, servo[name]
     # either monitor's alarm is the combined monitor's
     both = report['monitors']['both']['flights']
@@ -198,14 +210,22 @@ def test_alfa_eval_on_the_shipped_real_flights(tmp_path):
     assert 'baseline_svm' in report
     assert len(list((out / 'flights').glob('*.png'))) == 3
     assert 'Keipour et al. 2019' in (out / 'report.md').read_text()
-    bad = subprocess.run([str(BIN / 'swift-fdi'), 'alfa-eval', str(tmp_path / 'none')],
-                         capture_output=True, text=True, timeout=60)  # fmt: skip
+    bad = subprocess.run(
+        [str(BIN / 'swift-fdi'), 'alfa-eval', str(tmp_path / 'none')],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert bad.returncode == 2 and 'no such folder' in bad.stderr
     one = tmp_path / 'one'
     one.mkdir()
     (one / 'flight').symlink_to(BAGS / 'carbonZ_2018-09-11-14-41-51_elevator_failure')
-    bad = subprocess.run([str(BIN / 'swift-fdi'), 'alfa-eval', str(one), '--no-baseline'],
-                         capture_output=True, text=True, timeout=60)  # fmt: skip
+    bad = subprocess.run(
+        [str(BIN / 'swift-fdi'), 'alfa-eval', str(one), '--no-baseline'],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert bad.returncode == 2 and 'needs at least 2 ALFA flights, found 1' in bad.stderr
 
 
@@ -218,8 +238,10 @@ def test_alfa_eval_a_flight_without_servo_outputs_is_judged_by_what_it_has():
     from swift_fdi.alfa.score import run_flight, totals
     from swift_fdi.alfa.signals import SERVO_TOPIC, flight_signals
 
-    names = ('carbonZ_2018-09-11-14-41-38_no_failure',
-             'carbonZ_2018-09-11-17-27-13_2_both_ailerons_failure')  # fmt: skip
+    names = (
+        'carbonZ_2018-09-11-14-41-38_no_failure',
+        'carbonZ_2018-09-11-17-27-13_2_both_ailerons_failure',
+    )
     train = [prepare(flight_signals(load_flight(BAGS / n))) for n in names]
     held = load_flight(BAGS / 'carbonZ_2018-09-11-14-41-51_elevator_failure')
     del held.topics[SERVO_TOPIC], held.topics['/mavros/nav_info/yaw']
@@ -243,9 +265,11 @@ def test_alfa_eval_the_throttle_has_its_own_margin():
     from swift_fdi.alfa.flights import load_flight
     from swift_fdi.alfa.signals import flight_signals
 
-    names = ('carbonZ_2018-09-11-14-41-38_no_failure',
-             'carbonZ_2018-09-11-14-41-51_elevator_failure',
-             'carbonZ_2018-09-11-17-27-13_2_both_ailerons_failure')  # fmt: skip
+    names = (
+        'carbonZ_2018-09-11-14-41-38_no_failure',
+        'carbonZ_2018-09-11-14-41-51_elevator_failure',
+        'carbonZ_2018-09-11-17-27-13_2_both_ailerons_failure',
+    )
     train = [prepare(flight_signals(load_flight(BAGS / n))) for n in names]
     before = fit(train)
     train[0].servo_scores['throttle'] = 10.0 * train[0].servo_scores['throttle'] + 50.0

@@ -102,20 +102,29 @@ def _found(chans: list[ServoChannel], healthy: dict, held: dict, demand=None, ho
     """Delay (s) to the first alarm over ``held`` with thresholds set from the monitor's
     own scores over ``healthy`` (1.5x the largest plus 1, as a user would); asserts the
     healthy record raises none and the alarm comes after the hold."""
-    dem_h = None if demand is None else {k: v[: len(next(iter(healthy.values())))]
-                                         for k, v in demand.items()}  # fmt: skip
+    dem_h = (
+        None
+        if demand is None
+        else {k: v[: len(next(iter(healthy.values())))] for k, v in demand.items()}
+    )
     peaks = servo_scores(chans, healthy, dem_h)
     thr = {c: 1.5 * v[int(10 * RATE_HZ) :].max() + 1.0 for c, v in peaks.items()}
     quiet = ServoOutputMonitor(chans, thr, warmup_s=10.0)
     n = len(next(iter(healthy.values())))
     for k in range(n):
-        quiet.update(k / RATE_HZ, {c: v[k] for c, v in healthy.items()},
-                     None if dem_h is None else {d: v[k] for d, v in dem_h.items()})  # fmt: skip
+        quiet.update(
+            k / RATE_HZ,
+            {c: v[k] for c, v in healthy.items()},
+            None if dem_h is None else {d: v[k] for d, v in dem_h.items()},
+        )
     assert quiet.fault_detected_at_s is None
     mon = ServoOutputMonitor(chans, thr, warmup_s=10.0)
     for k in range(len(next(iter(held.values())))):
-        mon.update(k / RATE_HZ, {c: v[k] for c, v in held.items()},
-                   None if demand is None else {d: v[k] for d, v in demand.items()})  # fmt: skip
+        mon.update(
+            k / RATE_HZ,
+            {c: v[k] for c, v in held.items()},
+            None if demand is None else {d: v[k] for d, v in demand.items()},
+        )
     at = mon.fault_detected_at_s
     assert at is not None and at >= hold / RATE_HZ
     return at - hold / RATE_HZ
@@ -159,8 +168,9 @@ def test_an_elevator_held_while_the_pitch_error_grows_is_found_sooner():
     chans = [ServoChannel('elevator', 1, demand='pitch_error_rad')]
     demand = {'pitch_error_rad': err_after}
     with_demand = _found(chans, {'elevator': elev[:hold]}, {'elevator': held}, demand, hold)
-    without = _found([ServoChannel('elevator', 1)], {'elevator': elev[:hold]},
-                     {'elevator': held}, None, hold)  # fmt: skip
+    without = _found(
+        [ServoChannel('elevator', 1)], {'elevator': elev[:hold]}, {'elevator': held}, None, hold
+    )
     assert with_demand <= 2.0 / RATE_HZ + 1e-9, with_demand
     assert with_demand < without
     # an unknown demand (NaN) is not a bad sample: that message is judged without it

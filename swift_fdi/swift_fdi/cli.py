@@ -64,8 +64,9 @@ def _build_parser() -> argparse.ArgumentParser:
         'demo', help='the SIL graph over DDS, a fault injected through the service, a summary'
     )
     demo.add_argument('--out', default='demo_out', help='folder for the plot and summary')
-    demo.add_argument('--bag', default=None, help='rosbag2 folder to record (default: '
-                      'bags/demo_<time>)')  # fmt: skip
+    demo.add_argument(
+        '--bag', default=None, help='rosbag2 folder to record (default: bags/demo_<time>)'
+    )
     demo.add_argument('--surface', choices=FAULTABLE_SURFACES, help='default elevator')
     demo.add_argument('--loe', type=float, help='loss of effectiveness, 0..1 (default 0.5)')
     demo.add_argument('--at', type=float, help='fault time, sim s (default 120)')
@@ -108,14 +109,17 @@ def _build_parser() -> argparse.ArgumentParser:
         'replay', help="a recorded bag's Imu stream through the monitors, offline (no DDS)"
     )
     replay.add_argument('bag', help='rosbag2 folder (MCAP or sqlite3) or ROS 1 .bag file')
-    replay.add_argument('--topic', help='the sensor_msgs/Imu topic (default: the only one, '
-                        'or /swift/imu)')  # fmt: skip
+    replay.add_argument(
+        '--topic', help='the sensor_msgs/Imu topic (default: the only one, or /swift/imu)'
+    )
     replay.add_argument('--models', help='model folder (default: the shipped models)')
     replay.add_argument('--out', help='write replay.csv, replay.png and a diagnostics bag here')
     replay.add_argument(
-        '--frame', choices=('flu', 'frd'), help='the axes of an Imu frame_id other than '
-        'base_link (FLU) or base_link_frd (FRD), e.g. imu_link'
-    )  # fmt: skip
+        '--frame',
+        choices=('flu', 'frd'),
+        help='the axes of an Imu frame_id other than '
+        'base_link (FLU) or base_link_frd (FRD), e.g. imu_link',
+    )
     replay.add_argument('--resample', action='store_true', help="interpolate to the models' rate")
 
     play = sub.add_parser(
@@ -124,11 +128,21 @@ def _build_parser() -> argparse.ArgumentParser:
     play.add_argument('bag', help='rosbag2 folder (MCAP or sqlite3)')
     play.add_argument('--rate', type=float, default=1.0, help='playback speed (default 1)')
     play.add_argument('--topics', nargs='+', help='topics to play (default: all)')
-    play.add_argument('--remap', nargs='+', default=[], metavar='FROM:=TO',
-                      help='publish a recorded topic under another name')  # fmt: skip
+    play.add_argument(
+        '--remap',
+        nargs='+',
+        default=[],
+        metavar='FROM:=TO',
+        help='publish a recorded topic under another name',
+    )
     play.add_argument('--no-clock', action='store_true', help='do not publish /clock')
-    play.add_argument('--wait-for-subscribers', nargs='+', default=[], metavar='TOPIC',
-                      help='start once these recorded topics have a subscriber')  # fmt: skip
+    play.add_argument(
+        '--wait-for-subscribers',
+        nargs='+',
+        default=[],
+        metavar='TOPIC',
+        help='start once these recorded topics have a subscriber',
+    )
     play.add_argument('--wait-timeout', type=float, default=30.0, help='s (default 30)')
 
     imp = sub.add_parser(
@@ -146,16 +160,17 @@ def _build_parser() -> argparse.ArgumentParser:
     ae.add_argument('--no-baseline', action='store_true', help="skip the paper's SVM row")
 
     cal = sub.add_parser(
-        'calibrate-response', help="the control_response node's thresholds, from simulated "
-        'fault-free flights'
-    )  # fmt: skip
+        'calibrate-response',
+        help="the control_response node's thresholds, from simulated fault-free flights",
+    )
     cal.add_argument('--out', required=True, help='the JSON file (in a model folder)')
 
     samples = sub.add_parser(
         'sample-bags', help='record the SIL sample bags (and convert ALFA flights) into a folder'
     )
-    samples.add_argument('--out', default='bags', help='folder (default bags/); existing '
-                         'bags are kept')  # fmt: skip
+    samples.add_argument(
+        '--out', default='bags', help='folder (default bags/); existing bags are kept'
+    )
     samples.add_argument('--alfa', help='the ALFA data folder, to convert the shipped flights')
 
     record = sub.add_parser(
@@ -164,8 +179,12 @@ def _build_parser() -> argparse.ArgumentParser:
     record.add_argument('bag', help='rosbag2 folder to create')
     record.add_argument('--topics', nargs='+', help='graph topics (default: all but /clock)')
     record.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
-    record.add_argument('--split-duration', type=float, default=10.0,
-                        help='close a piece every this many seconds (default 10)')  # fmt: skip
+    record.add_argument(
+        '--split-duration',
+        type=float,
+        default=10.0,
+        help='close a piece every this many seconds (default 10)',
+    )
     record.add_argument(
         '--split-size', type=float, default=0.0, help='... or every this many MB (default: none)'
     )

@@ -127,10 +127,12 @@ def do_train(args: argparse.Namespace) -> int:
     info = {
         **trained.settings,
         'training': {'flights': trained.flights, 'command': ' '.join(sys.argv[1:])},
-        'tuning': {k: {'sigma': r.sigma, 'C': r.C, 'cv_loss': r.loss, 'grouped': r.grouped}
-                   for k, r in trained.tuning.items()},
+        'tuning': {
+            k: {'sigma': r.sigma, 'C': r.C, 'cv_loss': r.loss, 'grouped': r.grouped}
+            for k, r in trained.tuning.items()
+        },
         'evaluation': ev,
-    }  # fmt: skip
+    }
     path = save_models(trained.models, args.out, info)
     k = ev['persistence_samples']
     for name in ('elevator', 'aileron'):
@@ -160,8 +162,7 @@ def do_tune(args: argparse.Namespace) -> int:
     data = flight_dataset(flight, args.filter, args.window or PAPER_WINDOW)
     train, _ = train_test_split(np.arange(len(data)), test_size=0.2, random_state=args.seed)
     d = data.subset(np.sort(train))
-    result = tune(d.X, d.y, n_evaluations=args.evaluations or 30, seed=args.seed,
-                  n_jobs=args.jobs)  # fmt: skip
+    result = tune(d.X, d.y, n_evaluations=args.evaluations or 30, seed=args.seed, n_jobs=args.jobs)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / 'tuning.json').write_text(json.dumps(result.to_dict(), indent=1, default=float))
@@ -196,8 +197,10 @@ def do_reproduce(args: argparse.Namespace) -> int:
     tmp.write_text(json.dumps(results, indent=1, default=float) + '\n')
     tmp.replace(out / 'results.json')
     (out / 'report.md').write_text(render(results))
-    print(f'wrote {out / "results.json"}, {out / "report.md"} and {len(figures)} figures '
-          f'in {results["elapsed_s"]:.0f} s')  # fmt: skip
+    print(
+        f'wrote {out / "results.json"}, {out / "report.md"} and {len(figures)} figures '
+        f'in {results["elapsed_s"]:.0f} s'
+    )
     return 0
 
 
@@ -229,8 +232,9 @@ def do_inject(args: argparse.Namespace) -> int:
     rclpy.init()
     node = GraphObserver(name='swift_fdi_inject')
     try:
-        results = node.inject(args.surface, args.loe, args.at, args.kind, args.value,
-                              timeout_s=args.timeout)  # fmt: skip
+        results = node.inject(
+            args.surface, args.loe, args.at, args.kind, args.value, timeout_s=args.timeout
+        )
     except TimeoutError as exc:
         raise RuntimeError(str(exc)) from None
     finally:
@@ -334,11 +338,17 @@ def do_record(args: argparse.Namespace) -> int:
     topics = args.topics or DEFAULT_TOPICS
     ros_args = [
         '--ros-args',
-        '-p', f'path:={args.bag}',
-        '-p', f'topics:={json.dumps(topics)}',
-        '-p', f'storage:={args.storage}',
-        '-p', f'split_duration_s:={float(args.split_duration)}',
-        '-p', f'split_size_mb:={float(args.split_size)}',
-        '-p', f'use_sim_time:={str(args.use_sim_time).lower()}',
-    ]  # fmt: skip
+        '-p',
+        f'path:={args.bag}',
+        '-p',
+        f'topics:={json.dumps(topics)}',
+        '-p',
+        f'storage:={args.storage}',
+        '-p',
+        f'split_duration_s:={float(args.split_duration)}',
+        '-p',
+        f'split_size_mb:={float(args.split_size)}',
+        '-p',
+        f'use_sim_time:={str(args.use_sim_time).lower()}',
+    ]
     return recorder_main(ros_args)

@@ -66,10 +66,17 @@ def to_parameters(
     value: float | None = None,
 ) -> list[Parameter]:
     """The request's parameters (for a client); fields left None are not sent."""
-    out = [Parameter(name=SURFACE, value=ParameterValue(type=ParameterType.PARAMETER_STRING,
-                                                          string_value=surface))]  # fmt: skip
-    for name, x in ((LOSS_OF_EFFECTIVENESS, loss_of_effectiveness), (START_TIME, start_time_s),
-                    (VALUE, value)):  # fmt: skip
+    out = [
+        Parameter(
+            name=SURFACE,
+            value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=surface),
+        )
+    ]
+    for name, x in (
+        (LOSS_OF_EFFECTIVENESS, loss_of_effectiveness),
+        (START_TIME, start_time_s),
+        (VALUE, value),
+    ):
         if x is not None:
             pv = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=float(x))
             out.append(Parameter(name=name, value=pv))
@@ -120,8 +127,10 @@ def validate(
     value = None
     if kind == 'loe':
         if VALUE in values:
-            errors[seen[VALUE]] = f'{VALUE} is for the kinds {list(KINDS[1:])}; an LOE fault ' \
-                f'takes {LOSS_OF_EFFECTIVENESS}'  # fmt: skip
+            errors[seen[VALUE]] = (
+                f'{VALUE} is for the kinds {list(KINDS[1:])}; an LOE fault '
+                f'takes {LOSS_OF_EFFECTIVENESS}'
+            )
         if LOSS_OF_EFFECTIVENESS not in values:
             missing.append(f'{LOSS_OF_EFFECTIVENESS} is required (0..1; 0 clears the fault)')
         else:

@@ -43,9 +43,18 @@ PN, PE, PD, U, V, W, PHI, THETA, PSI, P, Q, R = range(N_STATES)
 def _aero(x: np.ndarray, delta: np.ndarray, wind: np.ndarray, a: Airframe) -> tuple:
     """Aerodynamic + thrust force and moment for state x (air-relative velocity)."""
     return aero_forces_moments(
-        x[U] - wind[0], x[V] - wind[1], x[W] - wind[2], x[P], x[Q], x[R],
-        delta[0], delta[1], delta[2], delta[3], a,
-    )  # fmt: skip
+        x[U] - wind[0],
+        x[V] - wind[1],
+        x[W] - wind[2],
+        x[P],
+        x[Q],
+        x[R],
+        delta[0],
+        delta[1],
+        delta[2],
+        delta[3],
+        a,
+    )
 
 
 @numba.njit(**JIT)

@@ -105,9 +105,12 @@ class Simulator(Node):
         self.min_imu_subscribers = p('wait_for_imu_subscribers', 0)
         control_rate_hz = p('control_rate_hz', CONTROL_RATE_HZ)
         self.frame_id = p('imu_frame_id', BODY_FRAME_FLU)
-        for name, value in (('real_time_factor', self.rtf), ('control_rate_hz', control_rate_hz),
-                            ('command_timeout_s', self.command_timeout_s),
-                            ('lockstep_timeout_s', self.lockstep_timeout_s)):  # fmt: skip
+        for name, value in (
+            ('real_time_factor', self.rtf),
+            ('control_rate_hz', control_rate_hz),
+            ('command_timeout_s', self.command_timeout_s),
+            ('lockstep_timeout_s', self.lockstep_timeout_s),
+        ):
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f'{name} must be > 0, got {value}')
         if excitation not in EXCITATIONS:

@@ -178,9 +178,25 @@ class FlightStepper:
         rec = self._rec
         exc, gusts = self._excitation(k, n), self._gusts[k : k + n + 1]
         status = _advance(
-            self.x, self.pos, base, exc, gusts, k, n, self.dt_s, self._kind, self._start,
-            self._value, self._held, self._lo, self._hi, self.airframe, self._cmd, rec, self._work,
-        )  # fmt: skip
+            self.x,
+            self.pos,
+            base,
+            exc,
+            gusts,
+            k,
+            n,
+            self.dt_s,
+            self._kind,
+            self._start,
+            self._value,
+            self._held,
+            self._lo,
+            self._hi,
+            self.airframe,
+            self._cmd,
+            rec,
+            self._work,
+        )
         t = k * self.dt_s
         cmd, actual = rec[3:7].copy(), rec[7:11].copy()
         clean = np.concatenate([rec[:3], state[P : R + 1]])

@@ -61,6 +61,7 @@ def svm_baseline(flights: list[AlfaFlight], seed: int = 0) -> list[FlightResult]
             was = alarm if alarm or run == 0 else was
         correct = first is None if onset is None else first is not None and first >= onset
         free = float(t[-1]) if onset is None else float(onset)
-        results.append(FlightResult(name, kind, onset, first, episodes, free, correct, {},
-                                    t, None))  # fmt: skip
+        results.append(
+            FlightResult(name, kind, onset, first, episodes, free, correct, {}, t, None)
+        )
     return results

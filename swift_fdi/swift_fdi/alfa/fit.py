@@ -154,9 +154,15 @@ def fit(train: list[Prepared]) -> MonitorParams:
         if best is None or rank > best[0]:
             lam, horizon, stat, drift = key
             params = ResponseParams(
-                threshold, drift, persistence, int(WARMUP_S * RATE_HZ), lam, horizon,
-                int(SCALE_WINDOW_S * RATE_HZ), stat,
-            )  # fmt: skip
+                threshold,
+                drift,
+                persistence,
+                int(WARMUP_S * RATE_HZ),
+                lam,
+                horizon,
+                int(SCALE_WINDOW_S * RATE_HZ),
+                stat,
+            )
             best = (rank, params)
     servo_peaks = [p.servo_peak() for p in train if p.servo_scores]  # each flight's, once
 

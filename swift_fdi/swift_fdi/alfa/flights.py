@@ -91,7 +91,7 @@ TOPICS: dict[str, TopicFormat] = {
             'altitude': 'altitude_m',
             'climb': 'climb_mps',
         },
-    ),  # fmt: skip
+    ),
     '/mavctrl/rpy': TopicFormat(
         'geometry_msgs/msg/Vector3Stamped',
         {'x': 'roll_rad', 'y': 'pitch_rad', 'z': 'yaw_rad'},

@@ -115,8 +115,9 @@ def write_report(
             '|---|---|---|---|',
         ]
         for name, r in runs.items():
-            lines.append(f'| {name} | {r["longest_unchanged_s"]:.2f} | {r["flight"]} | '
-                         f'{r["rate_hz"]:.1f} |')  # fmt: skip
+            lines.append(
+                f'| {name} | {r["longest_unchanged_s"]:.2f} | {r["flight"]} | {r["rate_hz"]:.1f} |'
+            )
     lines += [
         '',
         '| flight | failure | onset (s) | '
@@ -134,8 +135,9 @@ def write_report(
                 continue
             # an alarm before the onset is wrong for any monitor; a miss only where it watches
             wrong = x.false_alarms > 0 or (not x.correct and x.kind in watched_kinds(m))
-            cells.append(f'{_fmt(x.first_alarm_s, ".1f")}, {x.false_alarms}'
-                         f'{" (wrong)" if wrong else ""}')  # fmt: skip
+            cells.append(
+                f'{_fmt(x.first_alarm_s, ".1f")}, {x.false_alarms}{" (wrong)" if wrong else ""}'
+            )
         lines.append(
             f'| {r.name} | {r.kind} | {_fmt(r.onset_s, ".1f")} | ' + ' | '.join(cells) + ' | '
             f'drift {p.drift:g}, forgetting {p.forgetting:g}, horizon {p.horizon}, '
@@ -145,8 +147,11 @@ def write_report(
     (out / 'report.md').write_text('\n'.join(lines) + '\n')
     plots = out / 'flights'
     plots.mkdir(exist_ok=True)
-    return {'json': out / 'report.json', 'markdown': out / 'report.md',
-            'plots': plot_flights(results[HEADLINE], plots)}  # fmt: skip
+    return {
+        'json': out / 'report.json',
+        'markdown': out / 'report.md',
+        'plots': plot_flights(results[HEADLINE], plots),
+    }
 
 
 def plot_flights(results: list[FlightResult], folder: Path) -> Path:
@@ -180,8 +185,9 @@ def plot_flights(results: list[FlightResult], folder: Path) -> Path:
                 ax.axvline(r.onset_s, color='r', lw=1.0)
             if r.first_alarm_s is not None:
                 ax.axvline(r.first_alarm_s, color='m', ls='--', lw=1.0)
-        axes[0].set_title(f'{r.name}: {r.kind} (red onset, magenta first alarm of '
-                          f'{r.monitor})', fontsize=9)  # fmt: skip
+        axes[0].set_title(
+            f'{r.name}: {r.kind} (red onset, magenta first alarm of {r.monitor})', fontsize=9
+        )
         fig.tight_layout()
         fig.savefig(folder / f'{r.name}.png', dpi=90)
         plt.close(fig)

@@ -28,8 +28,13 @@ from swift_fdi.core.residual import ResponseMonitor
 from swift_fdi.core.servo_output import ServoChannel, ServoOutputMonitor
 
 #: The anchor's figures (ICRA 2019, 22 flights): accuracy, precision = recall, delays (s).
-ANCHOR = {'accuracy': 0.8636, 'precision': 0.8823, 'recall': 0.8823, 'mean_delay_s': 2.02,
-          'max_delay_s': 5.6}  # fmt: skip
+ANCHOR = {
+    'accuracy': 0.8636,
+    'precision': 0.8823,
+    'recall': 0.8823,
+    'mean_delay_s': 2.02,
+    'max_delay_s': 5.6,
+}
 
 
 @dataclass
@@ -109,9 +114,22 @@ def run_flight(signals: FlightSignals, params: MonitorParams) -> dict[str, Fligh
     for name, alarm in timelines.items():
         first, before = _outcome(t_all, alarm, onset)
         correct = first is None if onset is None else first is not None and first >= onset
-        out[name] = FlightResult(signals.name, signals.kind, onset, first, before, free,
-                                 correct, scores, signals.t_s, params, signals, name,
-                                 servo_norm, monitored[name])  # fmt: skip
+        out[name] = FlightResult(
+            signals.name,
+            signals.kind,
+            onset,
+            first,
+            before,
+            free,
+            correct,
+            scores,
+            signals.t_s,
+            params,
+            signals,
+            name,
+            servo_norm,
+            monitored[name],
+        )
     return out
 
 
@@ -197,8 +215,11 @@ def quiet_runs(signals: list[FlightSignals]) -> dict[str, dict]:
             if longest > best[0]:
                 best = (longest, s.name)
         if rates:
-            out[c.name] = {'longest_unchanged_s': best[0], 'flight': best[1],
-                           'rate_hz': float(np.median(rates))}  # fmt: skip
+            out[c.name] = {
+                'longest_unchanged_s': best[0],
+                'flight': best[1],
+                'rate_hz': float(np.median(rates)),
+            }
     return out
 
 

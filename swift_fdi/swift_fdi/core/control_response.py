@@ -31,8 +31,15 @@ PAIRS = {'pitch_rate': (0, 4), 'roll_rate': (1, 3)}  # elevator -> q, aileron ->
 #: simulation error rose as much in turbulence as after a fault, on calibration seeds),
 #: CUSUM drift of 3 normalised units held for 0.1 s.
 RATE_HZ = 50.0
-DEFAULTS = dict(drift=3.0, persistence=5, warmup=1500, forgetting=0.99, horizon=10,
-                scale_window=1500, statistic='gain')  # fmt: skip
+DEFAULTS = dict(
+    drift=3.0,
+    persistence=5,
+    warmup=1500,
+    forgetting=0.99,
+    horizon=10,
+    scale_window=1500,
+    statistic='gain',
+)
 #: A demand older than this (sim s) does not describe a sample (the node and the replay).
 DEMAND_MAX_AGE_S = 0.1
 
@@ -45,8 +52,12 @@ def pairs_of(demand: np.ndarray, imu_filtered_frd: np.ndarray) -> dict[str, tupl
 def save_params(params: ResponseParams, path: str | Path, note: str = '') -> Path:
     """Write ``params`` to ``path`` as :func:`load_params` reads them."""
     path = Path(path)
-    body = {'format': PARAMS_FORMAT, 'channels': [c.name for c in SIL_CHANNELS],
-            'note': note, **params.to_dict()}  # fmt: skip
+    body = {
+        'format': PARAMS_FORMAT,
+        'channels': [c.name for c in SIL_CHANNELS],
+        'note': note,
+        **params.to_dict(),
+    }
     path.write_text(json.dumps(body, indent=1, sort_keys=True) + '\n')
     return path
 

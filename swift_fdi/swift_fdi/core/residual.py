@@ -111,9 +111,12 @@ class ChannelModel:
     def _phi(self, y: list[float], u: list[float], k: int) -> np.ndarray:
         ch = self.channel
         return np.array(
-            [*(y[k - i] for i in range(1, ch.na + 1)),
-             *(u[k - ch.delay - j] for j in range(ch.nb)), 1.0]
-        )  # fmt: skip
+            [
+                *(y[k - i] for i in range(1, ch.na + 1)),
+                *(u[k - ch.delay - j] for j in range(ch.nb)),
+                1.0,
+            ]
+        )
 
     @property
     def gain(self) -> float:

@@ -26,8 +26,7 @@ def flight_scores(flight, params: ResponseParams) -> dict[str, np.ndarray]:
     scores = {}
     for ch in SIL_CHANNELS:
         u, y = pairs_of(flight.command, filtered)[ch.name]
-        ze, zg = residual_series(ch, u, y, params.forgetting, params.horizon,
-                                 params.scale_window)  # fmt: skip
+        ze, zg = residual_series(ch, u, y, params.forgetting, params.horizon, params.scale_window)
         z = statistic(ze, zg, params.statistic)
         z[: params.warmup] = np.nan
         scores[ch.name] = cusum(z, params.drift)

@@ -81,9 +81,11 @@ def evaluate_detector(name: str, model: SVMClassifier, flights: list, window: in
         dt = 1.0 / f.scenario.output_rate_hz
         if surface not in (None, name):
             cross.append(
-                {'flight': f.scenario.name,
-                 'alarmed': bool(alarm_onsets(d.t_s, p, THRESHOLD, PERSISTENCE))}
-            )  # fmt: skip
+                {
+                    'flight': f.scenario.name,
+                    'alarmed': bool(alarm_onsets(d.t_s, p, THRESHOLD, PERSISTENCE)),
+                }
+            )
             continue
         y_all.append(d.y)
         pred_all.append((p > THRESHOLD).astype(int))
@@ -97,9 +99,12 @@ def evaluate_detector(name: str, model: SVMClassifier, flights: list, window: in
                 delays[k].append(detection_delay_s(d.t_s, p, fault_t, THRESHOLD, k))
         if surface:
             own.append(
-                {'flight': f.scenario.name, 'loe': f.scenario.faults[0].value,
-                 'delay_s': _nan_none(delays[PERSISTENCE][-1])}
-            )  # fmt: skip
+                {
+                    'flight': f.scenario.name,
+                    'loe': f.scenario.faults[0].value,
+                    'delay_s': _nan_none(delays[PERSISTENCE][-1]),
+                }
+            )
     cm = paper_confusion(np.concatenate(y_all), np.concatenate(pred_all))
     hours = nominal_s / 3600.0
     out = {
@@ -144,8 +149,9 @@ def paper_protocol(trained: TrainedMonitors, seed: int = 0) -> dict:
     out = {}
     for name, d in trained.datasets.items():
         tr, te = train_test_split(np.arange(len(d)), test_size=0.2, random_state=seed)
-        m = SVMClassifier(trained.models[name].sigma, trained.models[name].C,
-                          random_state=seed).fit(d.X[tr], d.y[tr])  # fmt: skip
+        m = SVMClassifier(
+            trained.models[name].sigma, trained.models[name].C, random_state=seed
+        ).fit(d.X[tr], d.y[tr])
         cm = paper_confusion(d.y[te], m.predict(d.X[te]))
         out[name] = {'cm': cm, 'f1': f1_score(cm), 'n_test': len(te)}
     return out

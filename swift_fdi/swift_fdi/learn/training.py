@@ -130,9 +130,12 @@ def monitor_datasets(
     out: dict[str, Dataset] = {}
     for surface in ('elevator', 'aileron'):
         out[surface] = concatenate(
-            [d for f, d in zip(flights, per_flight, strict=True)
-             if fault_surface(f) in (None, surface)]
-        )  # fmt: skip
+            [
+                d
+                for f, d in zip(flights, per_flight, strict=True)
+                if fault_surface(f) in (None, surface)
+            ]
+        )
     faulty = []
     for f, d in zip(flights, per_flight, strict=True):
         s = fault_surface(f)
@@ -170,8 +173,17 @@ def train_monitors(
     models, tuning = {}, {}
     for name in MODEL_NAMES:
         d = data[name]
-        result = tune(d.X, d.y, d.groups, n_evaluations, n_splits=10, seed=seed,
-                      n_jobs=n_jobs, progress=progress, label=f'tune {name}')  # fmt: skip
+        result = tune(
+            d.X,
+            d.y,
+            d.groups,
+            n_evaluations,
+            n_splits=10,
+            seed=seed,
+            n_jobs=n_jobs,
+            progress=progress,
+            label=f'tune {name}',
+        )
         models[name] = SVMClassifier(result.sigma, result.C, random_state=seed).fit(d.X, d.y)
         tuning[name] = result
         log(
@@ -191,7 +203,7 @@ def train_monitors(
                 'turbulence': f.scenario.turbulence,
             }
             for f in flights
-        ],  # fmt: skip
+        ],
         {
             'sample_rate_hz': MONITOR_RATE_HZ,
             'filter': {'kind': 'causal', 'window': MONITOR_WINDOW},

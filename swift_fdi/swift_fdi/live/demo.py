@@ -77,12 +77,17 @@ def run_demo(
     writer = BagWriter(bag, topics, split_duration_s=DEMO_SPLIT_S)
     graph = LaunchedGraph(
         sil_launch_file(),
-        {'real_time_factor': cfg.real_time_factor, 'turbulence': cfg.turbulence,
-         'seed': cfg.seed, 'wait_for_imu_subscribers': 2,  # the filter and the recorder
-         'open_loop': str(cfg.open_loop).lower(), 'excitation': cfg.excitation,
-         **({'model_dir': cfg.model_dir} if cfg.model_dir else {})},
+        {
+            'real_time_factor': cfg.real_time_factor,
+            'turbulence': cfg.turbulence,
+            'seed': cfg.seed,
+            'wait_for_imu_subscribers': 2,  # the filter and the recorder
+            'open_loop': str(cfg.open_loop).lower(),
+            'excitation': cfg.excitation,
+            **({'model_dir': cfg.model_dir} if cfg.model_dir else {}),
+        },
         log_path=out / 'graph.log',
-    )  # fmt: skip
+    )
     observer = GraphObserver(record=writer, name='swift_demo', follow_clock=True)
     try:
         graph.start()
@@ -119,8 +124,10 @@ def run_demo(
     (out / 'summary.json').write_text(json.dumps(summary, indent=1) + '\n')
     for line in summary['lines']:
         log(line)
-    log(f'plot: {summary["plot"]}; summary: {out / "summary.json"}; bag: {bag} '
-        f'({writer.count} messages)')  # fmt: skip
+    log(
+        f'plot: {summary["plot"]}; summary: {out / "summary.json"}; bag: {bag} '
+        f'({writer.count} messages)'
+    )
     return summary
 
 
@@ -223,8 +230,12 @@ def plot_demo(bag: Path, obs: GraphObserver, cfg: DemoConfig, path: Path) -> Pat
     axes[1].legend(loc='upper left')
     iso = [r for r in obs.statuses.get(DIAG_ISOLATION, []) if r.values.get(KEY_P_AILERON)]
     if iso:
-        axes[2].step([r.t_s for r in iso], [float(r.values[KEY_P_ELEVATOR]) for r in iso],
-                     where='post', label='p_elevator (isolator, episode mean)')  # fmt: skip
+        axes[2].step(
+            [r.t_s for r in iso],
+            [float(r.values[KEY_P_ELEVATOR]) for r in iso],
+            where='post',
+            label='p_elevator (isolator, episode mean)',
+        )
     axes[2].set_ylim(-0.05, 1.05)
     axes[2].set_ylabel('isolator')
     axes[2].set_xlabel('sim time, s')

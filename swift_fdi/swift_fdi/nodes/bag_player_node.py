@@ -67,8 +67,9 @@ class BagPlayer(Node):
         wanted = set(topics) if topics else recorded
         missing = sorted(wanted - recorded)
         if missing:
-            raise BagError(f'{self.bag}: no topic {", ".join(missing)}; topics: '
-                           f'{", ".join(sorted(recorded))}')  # fmt: skip
+            raise BagError(
+                f'{self.bag}: no topic {", ".join(missing)}; topics: {", ".join(sorted(recorded))}'
+            )
         if clock:
             wanted.discard(CLOCK_TOPIC)
         self.connections = [c for c in self.reader.connections if c.topic in wanted]

@@ -56,9 +56,11 @@ class ControlResponse(MonitorNode):
         self.status_name, self.hardware_id = DIAG_CONTROL_RESPONSE, HARDWARE_IDS['response']
         self.start_status()
         self.create_subscription(
-            JointState, relative(ACTUATOR_DEMAND_TOPIC), self.demand_callback,
+            JointState,
+            relative(ACTUATOR_DEMAND_TOPIC),
+            self.demand_callback,
             SENSOR_SUBSCRIBER_QOS,
-        )  # fmt: skip
+        )
         self.create_subscription(
             Imu, relative(IMU_FILTERED_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS
         )

@@ -72,10 +72,14 @@ class ImuFilter(Node):
                 HARDWARE_IDS['imu'],
                 level,
                 self.last_problem or f'moving mean over {f.mean.window} samples',
-                {'samples': str(f.samples), 'dropped_samples': str(self.dropped),
-                 'restarts': str(f.resets), 'window': str(f.mean.window)},
+                {
+                    'samples': str(f.samples),
+                    'dropped_samples': str(self.dropped),
+                    'restarts': str(f.resets),
+                    'window': str(f.mean.window),
+                },
             )
-        )  # fmt: skip
+        )
         self.last_problem = ''
 
 

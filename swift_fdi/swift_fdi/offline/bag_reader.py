@@ -57,8 +57,9 @@ def open_bag(path: str | Path) -> AnyReader:
     if path.is_file() and path.suffix in ('.mcap', '.db3'):
         path = path.parent
     if path.is_dir() and not (path / 'metadata.yaml').exists():
-        raise BagError(f'{path}: not a rosbag2 folder (no metadata.yaml); an unfinished '
-                       'recording has none')  # fmt: skip
+        raise BagError(
+            f'{path}: not a rosbag2 folder (no metadata.yaml); an unfinished recording has none'
+        )
     reader = AnyReader([path], default_typestore=TYPESTORE)
     try:
         reader.open()

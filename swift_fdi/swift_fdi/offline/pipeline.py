@@ -198,8 +198,9 @@ def _response(t_s, idx, filtered, demand, params, status_period_s, events):
         if params.statistic == 'gain':
             stats[ch.name] = gain_statistic(ch, u, y, params.forgetting, params.scale_window)
         else:
-            ze, zg = residual_series(ch, u, y, params.forgetting, params.horizon,
-                                     params.scale_window)  # fmt: skip
+            ze, zg = residual_series(
+                ch, u, y, params.forgetting, params.horizon, params.scale_window
+            )
             stats[ch.name] = statistic(ze, zg, params.statistic)
     mon = ResponseMonitor(SIL_CHANNELS, params)
     pub = _Publisher(DIAG_CONTROL_RESPONSE, HARDWARE_IDS['response'], status_period_s, events)

@@ -50,10 +50,14 @@ class Replay:
         r, s = self.result, self.stream
         lines = [
             f'{s.bag}: {s.topic}, {len(s)} samples at {s.rate_hz:.3g} Hz'
-            + (f' (resampled to {1 / np.median(np.diff(self.t_s)):.3g} Hz, {len(self.t_s)} '
-               'samples)' if self.resampled_from_hz else '')
+            + (
+                f' (resampled to {1 / np.median(np.diff(self.t_s)):.3g} Hz, {len(self.t_s)} '
+                'samples)'
+                if self.resampled_from_hz
+                else ''
+            )
             + f', {self.t_s[0]:.3f} to {self.t_s[-1]:.3f} s, frame {s.frame_id!r}'
-        ]  # fmt: skip
+        ]
         if r.dropped:
             lines.append(f'  imu filter: {r.dropped} samples dropped (NaN/Inf)')
         for surface, mon in r.detectors.items():
@@ -73,10 +77,13 @@ class Replay:
             at = resp.fault_detected_at_s
             lines.append(
                 f'  {DIAG_CONTROL_RESPONSE}: '
-                + (f'fault detected at {at:.2f} s ({resp.worst})' if at is not None
-                   else 'no fault detected')
+                + (
+                    f'fault detected at {at:.2f} s ({resp.worst})'
+                    if at is not None
+                    else 'no fault detected'
+                )
                 + f'; now {LEVEL_NAMES[resp.level]}'
-            )  # fmt: skip
+            )
         iso = r.isolator
         if iso.surface:
             lines.append(
@@ -141,8 +148,9 @@ def replay_bag(
     demand, params = stream.demand, None
     if demand is not None and from_hz is None and (model_dir / PARAMS_FILE).exists():
         params = load_params(model_dir / PARAMS_FILE)
-    result = run_offline(t, X, detectors, isolator, window=window, demand=demand,
-                         response_params=params)  # fmt: skip
+    result = run_offline(
+        t, X, detectors, isolator, window=window, demand=demand, response_params=params
+    )
     return Replay(stream, t, X, result, from_hz)
 
 

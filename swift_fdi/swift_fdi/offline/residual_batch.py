@@ -81,8 +81,14 @@ def gain_statistic(
     model = ChannelModel(channel, forgetting, 1, scale_window, 'gain')
     rls = model.rls
     z = _gain_kernel(
-        np.ascontiguousarray(u, dtype=float), np.ascontiguousarray(y, dtype=float),
-        channel.na, channel.nb, channel.delay, rls.forgetting, rls.initial_covariance,
-        rls.max_trace, 1.0 / scale_window,
-    )  # fmt: skip
+        np.ascontiguousarray(u, dtype=float),
+        np.ascontiguousarray(y, dtype=float),
+        channel.na,
+        channel.nb,
+        channel.delay,
+        rls.forgetting,
+        rls.initial_covariance,
+        rls.max_trace,
+        1.0 / scale_window,
+    )
     return np.abs(z)

@@ -82,9 +82,14 @@ class Reproduction:
         if key not in self.flights:
             c = self.config
             sc = paper_flight_scenario(
-                surface, loe, fault_time_s=c.fault_time_s, duration_s=c.duration_s,
-                seed=c.seed, name=key, **kw,
-            )  # fmt: skip
+                surface,
+                loe,
+                fault_time_s=c.fault_time_s,
+                duration_s=c.duration_s,
+                seed=c.seed,
+                name=key,
+                **kw,
+            )
             f = simulate(sc)
             if not f.ok:
                 raise RuntimeError(f'flight {key} ended early: {f.status} at {f.end_time_s:.1f} s')
@@ -94,8 +99,9 @@ class Reproduction:
     def split(self, data: Dataset) -> tuple[Dataset, Dataset]:
         """The paper's random 80/20 split (seeded)."""
         idx = np.arange(len(data))
-        tr, te = train_test_split(idx, test_size=self.config.test_size,
-                                  random_state=self.config.seed)  # fmt: skip
+        tr, te = train_test_split(
+            idx, test_size=self.config.test_size, random_state=self.config.seed
+        )
         return data.subset(np.sort(tr)), data.subset(np.sort(te))
 
     # -- one case -----------------------------------------------------------------------
@@ -116,13 +122,22 @@ class Reproduction:
         result = None
         sigma, C = 1.0, 1.0
         if tuned:
-            result = tune(train.X, train.y, n_evaluations=c.n_evaluations, seed=c.seed,
-                          n_jobs=c.n_jobs, label=f'{table} {case}')  # fmt: skip
+            result = tune(
+                train.X,
+                train.y,
+                n_evaluations=c.n_evaluations,
+                seed=c.seed,
+                n_jobs=c.n_jobs,
+                label=f'{table} {case}',
+            )
             sigma, C = result.sigma, result.C
         model = SVMClassifier(sigma, C, random_state=c.seed).fit(train.X, train.y)
         # the tuned optimum's loss is the same 10-fold CV loss (same folds), already computed
-        cv = result.loss if result else kfold_loss(train.X, train.y, 1.0, 1.0, None, 10, c.seed,
-                                                   c.n_jobs)  # fmt: skip
+        cv = (
+            result.loss
+            if result
+            else kfold_loss(train.X, train.y, 1.0, 1.0, None, 10, c.seed, c.n_jobs)
+        )
         row = self.score(table, case, model, test, full, positive)
         row['cv_error'] = cv
         found = Case(row, model, data, result)
@@ -192,8 +207,9 @@ class Reproduction:
             self.progress(_row_line(row))
         e = flight_dataset(self.flights['elevator_loe50'], segment='faulty')
         a = flight_dataset(self.flights['aileron_loe15'], segment='faulty', group=1)
-        iso = concatenate([e.relabelled(np.zeros(len(e), int)),
-                           a.relabelled(np.ones(len(a), int))])  # fmt: skip
+        iso = concatenate(
+            [e.relabelled(np.zeros(len(e), int)), a.relabelled(np.ones(len(a), int))]
+        )
         self.fit_case('table7_isolator', 'untuned', iso)
         self.fit_case('table7_isolator', 'tuned', iso, tuned=True)
 
@@ -215,8 +231,7 @@ class Reproduction:
     def test5_closed_loop(self) -> None:
         """Tables 9 and 10: the tuned closed-loop model, and the open-loop model (Table 3,
         50%) on the closed-loop flight."""
-        d = flight_dataset(self.flight('elevator_loe50_closed', 'elevator', 0.5,
-                                       closed_loop=True))  # fmt: skip
+        d = flight_dataset(self.flight('elevator_loe50_closed', 'elevator', 0.5, closed_loop=True))
         self.fit_case('table9_closed_loop_elevator_loe50_tuned', '', d, True, full=d)
         open_model = self.cases[('table3_elevator_untuned', 'loe_50')].model
         _, test = self.split(d)
@@ -270,32 +285,57 @@ def write_figures(rep: Reproduction, out) -> list:
     fl = rep.flights
     t_f = rep.config.fault_time_s
     written = [
-        plot_surface([fl[f'elevator_loe{k}'] for k in (25, 50, 75)],
-                     ['25% LOE', '50% LOE', '75% LOE'], out / 'fig06_elevator_actual.png',
-                     title='Actual elevator, open loop (Fig. 6)'),
-        plot_imu(fl['elevator_loe50'], out / 'fig07_08_features_elevator50.png',
-                 'Features, elevator 50% LOE (Figs. 7-8)'),
-        plot_dynamics(fl['elevator_loe50'], out / 'fig09_dynamics_elevator50.png',
-                      'Dynamics, elevator 50% LOE (Fig. 9)'),
-        plot_imu(fl['aileron_loe15'], out / 'fig11_12_features_aileron15.png',
-                 'Features, aileron 15% LOE (Figs. 11-12)'),
-        plot_dynamics(fl['aileron_loe15'], out / 'fig13_dynamics_aileron15.png',
-                      'Dynamics, aileron 15% LOE (Fig. 13)'),
-        plot_surface([fl['elevator_loe50_closed']], ['50% LOE, LQR'],
-                     out / 'fig18_elevator_actual_closed_loop.png',
-                     title='Actual elevator, closed loop (Fig. 18)'),
-    ]  # fmt: skip
+        plot_surface(
+            [fl[f'elevator_loe{k}'] for k in (25, 50, 75)],
+            ['25% LOE', '50% LOE', '75% LOE'],
+            out / 'fig06_elevator_actual.png',
+            title='Actual elevator, open loop (Fig. 6)',
+        ),
+        plot_imu(
+            fl['elevator_loe50'],
+            out / 'fig07_08_features_elevator50.png',
+            'Features, elevator 50% LOE (Figs. 7-8)',
+        ),
+        plot_dynamics(
+            fl['elevator_loe50'],
+            out / 'fig09_dynamics_elevator50.png',
+            'Dynamics, elevator 50% LOE (Fig. 9)',
+        ),
+        plot_imu(
+            fl['aileron_loe15'],
+            out / 'fig11_12_features_aileron15.png',
+            'Features, aileron 15% LOE (Figs. 11-12)',
+        ),
+        plot_dynamics(
+            fl['aileron_loe15'],
+            out / 'fig13_dynamics_aileron15.png',
+            'Dynamics, aileron 15% LOE (Fig. 13)',
+        ),
+        plot_surface(
+            [fl['elevator_loe50_closed']],
+            ['50% LOE, LQR'],
+            out / 'fig18_elevator_actual_closed_loop.png',
+            title='Actual elevator, closed loop (Fig. 18)',
+        ),
+    ]
     noisy = fl['elevator_loe50_snr20']
     from swift_fdi.learn.features import moving_mean
 
     written.append(
         plot_noise(
             noisy.t_s,
-            {'no noise': noisy.imu_clean[:, 4], '20 dB SNR': noisy.imu[:, 4],
-             f'moving mean {rep.config.window}': moving_mean(noisy.imu, rep.config.window)[:, 4]},
-            t_f, out / 'fig17_q_noise.png', 'q with and without noise (Fig. 17)',
+            {
+                'no noise': noisy.imu_clean[:, 4],
+                '20 dB SNR': noisy.imu[:, 4],
+                f'moving mean {rep.config.window}': moving_mean(noisy.imu, rep.config.window)[
+                    :, 4
+                ],
+            },
+            t_f,
+            out / 'fig17_q_noise.png',
+            'q with and without noise (Fig. 17)',
         )
-    )  # fmt: skip
+    )
     for fig, key, title in (
         ('fig10', ('table3_elevator_untuned', 'loe_50'), 'elevator 50% LOE, open loop (Fig. 10)'),
         ('fig19', ('table9_closed_loop_elevator_loe50_tuned', ''), 'closed loop (Fig. 19)'),
@@ -323,6 +363,9 @@ def write_figures(rep: Reproduction, out) -> list:
     ):
         case = rep.cases.get(key)
         if case is not None and case.tuning is not None:
-            written.append(plot_tuning(case.tuning, out / f'{name}.png',
-                                       f'Bayesian optimisation, {key[0]} {key[1]}'))  # fmt: skip
+            written.append(
+                plot_tuning(
+                    case.tuning, out / f'{name}.png', f'Bayesian optimisation, {key[0]} {key[1]}'
+                )
+            )
     return written
