@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 PACKAGES := swift_msgs_py swift_sim swift_control swift_fdi
 SETUP_FILES := $(foreach p,$(PACKAGES),$(p)/setup.py $(p)/package.xml)
 
-# Keep DDS discovery on this machine unless the user says otherwise (DESIGN.md).
+# Keep DDS discovery on this machine unless the user says otherwise (docs/design.md).
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export MPLBACKEND ?= Agg
 # The real ALFA flights (the development copy beside the repository; ALFA=... elsewhere).

@@ -95,6 +95,12 @@ def _number(name: str, x: object) -> tuple[float | None, str]:
     return x, ''
 
 
+def _fault_value(name: str, kind: str, x: object) -> tuple[float | None, str]:
+    """The request field ``name`` as the fault's value, or why not (the fault type's rule)."""
+    why = value_error(kind, x)
+    return (None, f'{name} {why}') if why else (float(x), '')
+
+
 def validate(
     params: list[tuple[str, object]], now_s: float
 ) -> tuple[Fault | None, list[tuple[bool, str]]]:
@@ -134,9 +140,7 @@ def validate(
         if LOSS_OF_EFFECTIVENESS not in values:
             missing.append(f'{LOSS_OF_EFFECTIVENESS} is required (0..1; 0 clears the fault)')
         else:
-            value, why = _number(LOSS_OF_EFFECTIVENESS, values[LOSS_OF_EFFECTIVENESS])
-            if value is not None and value_error(kind, value):
-                value, why = None, f'{LOSS_OF_EFFECTIVENESS} {value_error(kind, value)}'
+            value, why = _fault_value(LOSS_OF_EFFECTIVENESS, kind, values[LOSS_OF_EFFECTIVENESS])
             if why:
                 errors[seen[LOSS_OF_EFFECTIVENESS]] = why
     elif kind in KINDS:
@@ -147,11 +151,7 @@ def validate(
         if VALUE not in values:
             missing.append(f'{VALUE} is required for kind {kind}')
         else:
-            raw = values[VALUE]
-            is_nan = isinstance(raw, float) and math.isnan(raw)
-            value, why = (raw, '') if kind == 'stuck' and is_nan else _number(VALUE, raw)
-            if value is not None and value_error(kind, value):
-                value, why = None, f'{VALUE} {value_error(kind, value)}'
+            value, why = _fault_value(VALUE, kind, values[VALUE])
             if why:
                 errors[seen[VALUE]] = why
 

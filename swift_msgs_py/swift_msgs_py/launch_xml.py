@@ -1,7 +1,7 @@
 """``swift-launch``: run a ROS 2 XML launch file where the ``ros2`` CLI is missing.
 
-The subset the project's launch files use (DESIGN.md): ``launch``, ``arg`` (name, default,
-description), ``let``, ``node`` (pkg, exec, name, namespace, output, args, on_exit) with
+The subset the project's launch files use (docs/design.md, "Command line"): ``launch``,
+``arg`` (name, default, description), ``let``, ``node`` (pkg, exec, name, namespace, output, args, on_exit) with
 ``param`` (name/value or from=YAML file) and ``remap``, ``include`` with ``arg``, ``group``,
 the ``if``/``unless`` attributes, and the substitutions ``$(var)``, ``$(find-pkg-share)``,
 ``$(env)``. Anything else is refused with the element named, so a file never half-runs. On a
@@ -333,7 +333,11 @@ class Launcher:
 def _parse_args(argv: list[str]) -> tuple[argparse.Namespace, dict[str, str]]:
     parser = argparse.ArgumentParser(
         prog='swift-launch',
-        description='Run a ROS 2 XML launch file (the subset in DESIGN.md) without ros2.',
+        description=(
+            'Run a ROS 2 XML launch file where the ros2 CLI is missing (the subset the '
+            "project's launch files use). The graph's topics, services and parameters: "
+            'docs/design.md.'
+        ),
     )
     parser.add_argument('file', help='a .launch.xml file, or PACKAGE FILE to find it in share/')
     parser.add_argument('more', nargs='*', help='launch arguments name:=value')

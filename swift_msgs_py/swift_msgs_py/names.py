@@ -1,4 +1,4 @@
-"""Names of the graph's topics, services, diagnostics and actuator joints (DESIGN.md)."""
+"""Names of the graph's topics, services, diagnostics and actuator joints (docs/design.md)."""
 
 IMU_TOPIC = '/swift/imu'
 IMU_FILTERED_TOPIC = '/swift/imu/filtered'
@@ -34,7 +34,7 @@ HARDWARE_IDS = {
     'response': 'swift',
 }
 
-#: Diagnostic value keys (DESIGN.md).
+#: Diagnostic value keys (docs/design.md).
 KEY_P_FAULT = 'p_fault'
 KEY_P_NOMINAL = 'p_nominal'
 KEY_FAULT_DETECTED_AT = 'fault_detected_at'

@@ -1,4 +1,4 @@
-"""QoS profiles of the graph's topics (DESIGN.md): the one place they are defined.
+"""QoS profiles of the graph's topics (docs/design.md): the one place they are defined.
 
 Sensor streams are best effort, keep last 5 (a late sample is worth less than the next one,
 and a reliable subscriber would not match a best-effort publisher). Commands and diagnostics

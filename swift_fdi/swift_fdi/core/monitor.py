@@ -156,7 +156,7 @@ class DetectorMonitor:
         return changed
 
     def status(self) -> Status:
-        """The current status with the values of DESIGN.md."""
+        """The current status with the values of docs/design.md "Diagnostics"."""
         p = self.p_fault
         return Status(
             self.level,

@@ -219,12 +219,22 @@ def plot_demo(bag: Path, obs: GraphObserver, cfg: DemoConfig, path: Path) -> Pat
     axes[0].plot(t, X[:, 3], lw=0.8, label='p (filtered)')
     axes[0].set_ylabel('rad/s')
     axes[0].legend(loc='upper left')
-    for surface, name in DETECTOR_DIAG.items():
+    for surface in DETECTOR_DIAG:
         axes[1].plot(t, offline.p_fault[surface], lw=0.8, label=f'P({surface} fault)')
+    # where each node published ERROR, labelled with its delay after the fault
+    raised = [(DIAG_CONTROL_RESPONSE, 'control response')]
+    raised += [(name, surface) for surface, name in DETECTOR_DIAG.items()]
+    for k, (name, label) in enumerate(raised):
         hit = first_error(obs.statuses.get(name, []), cfg.fault_time_s)
         if hit:
             axes[1].axvline(hit.t_s, ls=':', color='k')
-            axes[1].annotate(f'{surface} ERROR', (hit.t_s, 0.95), fontsize=8)
+            axes[1].annotate(
+                f'{label} ERROR, +{hit.t_s - cfg.fault_time_s:.2f} s',
+                (hit.t_s, 0.95 - 0.1 * k),
+                xytext=(4, 0),
+                textcoords='offset points',
+                fontsize=8,
+            )
     axes[1].axhline(THRESHOLD, ls='--', color='grey', lw=0.8, label='threshold')
     axes[1].set_ylabel('posterior')
     axes[1].legend(loc='upper left')
@@ -246,7 +256,16 @@ def plot_demo(bag: Path, obs: GraphObserver, cfg: DemoConfig, path: Path) -> Pat
         ax.grid(alpha=0.3)
     axes[0].set_title(
         f'SIL graph: {cfg.surface} LOE {cfg.loss_of_effectiveness:g} injected at '
-        f'{cfg.fault_time_s:g} s (red)'
+        f'{cfg.fault_time_s:g} s (red) through /swift/inject_fault'
+    )
+    axes[0].annotate(
+        'fault injected',
+        (cfg.fault_time_s, 0.0),
+        xycoords=('data', 'axes fraction'),
+        xytext=(4, 4),
+        textcoords='offset points',
+        color='r',
+        fontsize=8,
     )
     fig.tight_layout()
     fig.savefig(path, dpi=110)

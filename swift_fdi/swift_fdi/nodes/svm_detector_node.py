@@ -2,7 +2,7 @@
 
 One executable, one instance per surface (parameter ``surface``: elevator or aileron), each
 loading its model (joblib, checked against the manifest's sha256) and publishing the
-DiagnosticStatus of DESIGN.md on ``/diagnostics``: immediately when the level changes, and
+DiagnosticStatus of docs/design.md on ``/diagnostics``: immediately when the level changes, and
 every ``status_period_s`` in any case. The decision logic is
 :class:`swift_fdi.core.monitor.DetectorMonitor`.
 """

@@ -1,8 +1,7 @@
 """The recorder and the player as users run them: separate processes over DDS.
 
 ``swift-fdi record`` killed mid-flight leaves every closed piece readable; ``swift-fdi play``
-feeds a recorded flight to the live monitor nodes, which reach the offline replay's decisions.
-"""
+feeds a recorded flight to the live monitor nodes, which reach the offline replay's decisions."""
 
 from __future__ import annotations
 
@@ -36,9 +35,12 @@ from swift_msgs_py.qos import CLOCK_QOS, SENSOR_QOS
 
 from swift_msgs_py import conversions as cv
 
-pytestmark = pytest.mark.slow
 BIN = Path(sys.executable).parent
-BAGS = Path(__file__).resolve().parents[1] / 'bags'
+
+
+BAGS = Path(__file__).resolve().parents[2] / 'bags'
+
+
 _DOMAINS = itertools.count(110 + os.getpid() % 40 * 2)
 
 

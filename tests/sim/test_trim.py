@@ -1,14 +1,10 @@
 """Trim: residuals at machine precision, figures beside the paper's, bad input refused."""
 
-import json
-from pathlib import Path
-
 import numpy as np
 import pytest
+from swift_fdi.paper.report import paper_results
 from swift_sim.dynamics import state_derivative
 from swift_sim.trim import trim
-
-PAPER = Path(__file__).resolve().parents[2] / 'shared' / 'paper' / 'paper_results.json'
 
 
 @pytest.mark.parametrize('airspeed', [14.0, 15.0, 18.0])
@@ -26,9 +22,8 @@ def test_trim_elevator_next_to_paper(trim_cruise, trim_slow):
     # the closed-loop operating point trims trailing edge up, like the paper's -10.824 deg
     assert trim_slow.elevator_deg < 0
     assert 0.3 < trim_cruise.throttle < 0.9
-    if PAPER.exists():  # the paper's figure where shared/ is present
-        paper = json.loads(PAPER.read_text())['flight']['trim_elevator_deg_open_loop']
-        assert abs(trim_cruise.elevator_deg - paper) < 0.5
+    paper = paper_results()['flight']['trim_elevator_deg_open_loop']  # the shipped copy
+    assert abs(trim_cruise.elevator_deg - paper) < 0.5
 
 
 def test_faster_flight_needs_less_alpha_and_more_down_elevator():

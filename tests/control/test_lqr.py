@@ -19,6 +19,10 @@ from swift_sim.scenario import Scenario
 FLIGHT_STATES = [3, 4, 5, 6, 7, 9, 10, 11]  # u v w phi theta p q r (no position, heading)
 
 
+def _theta_deg(flight):
+    return np.degrees(flight.state[:, THETA])
+
+
 def test_jacobian_predicts_the_nonlinear_response(trim_cruise):
     model = linearise(trim_cruise)
     rng = np.random.default_rng(1)
@@ -67,10 +71,6 @@ def test_lqr_closed_loop_is_stable_also_with_half_the_elevator(lqr, trim_slow):
     assert lon.real.max() < 0 and lat.real.max() < 0
     assert np.count_nonzero(lqr.K[ELEVATOR]) == len(LONGITUDINAL_STATES)
     assert np.count_nonzero(lqr.K[1:3]) == 2 * len(LATERAL_STATES)
-
-
-def _theta_deg(flight):
-    return np.degrees(flight.state[:, THETA])
 
 
 def test_elevator_loe_open_loop_departs_and_oscillates():

@@ -12,6 +12,10 @@ from swift_sim.flight import simulate
 from swift_sim.scenario import Scenario
 
 
+def _open_loop(*faults, maneuvers=()):
+    return simulate(Scenario(faults=faults, maneuvers=maneuvers, duration_s=60.0))
+
+
 def test_servo_is_a_rate_limited_first_order_lag():
     lim = SWIFT.surface_limit_rad
     pos, dt = 0.0, 0.005
@@ -20,10 +24,6 @@ def test_servo_is_a_rate_limited_first_order_lag():
     big = servo_step(pos, 0.4, SWIFT.servo_tau_s, SWIFT.servo_rate_radps, -lim, lim, dt)
     assert big == pytest.approx(SWIFT.servo_rate_radps * dt)  # rate limited
     assert servo_step(lim, 1.0, SWIFT.servo_tau_s, 100.0, -lim, lim, dt) == lim  # position limit
-
-
-def _open_loop(*faults, maneuvers=()):
-    return simulate(Scenario(faults=faults, maneuvers=maneuvers, duration_s=60.0))
 
 
 def test_loe_halves_the_surface_deflection(trim_cruise):

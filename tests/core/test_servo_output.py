@@ -1,5 +1,4 @@
-"""The servo-output monitor (swift_fdi/servo_output.py): evidence that a surface output is
-held, learned from the same flight; channels that move together; a loop demand; refusals."""
+"""The servo-output monitor: evidence that a surface output is held, and its refusals."""
 
 from __future__ import annotations
 
@@ -23,6 +22,47 @@ def _run(mon: ServoOutputMonitor, values: dict[str, np.ndarray]) -> float | None
     for k in range(len(next(iter(values.values())))):
         mon.update(k / RATE_HZ, {n: v[k] for n, v in values.items()})
     return mon.fault_detected_at_s
+
+
+def _driven(rng: np.random.Generator, drive: np.ndarray, gain: float) -> np.ndarray:
+    """A healthy output that follows ``gain`` times its drive's change, quantised to 1 us
+    (so a small change of the drive often leaves it still, a large one never), plus a
+    rare 1 us jitter."""
+    out = np.round(1500.0 + gain * drive)
+    jitter = rng.random(len(drive)) < 0.02
+    return out + np.cumsum(jitter)
+
+
+def _found(chans: list[ServoChannel], healthy: dict, held: dict, demand=None, hold=0) -> float:
+    """Delay (s) to the first alarm over ``held`` with thresholds set from the monitor's
+    own scores over ``healthy`` (1.5x the largest plus 1, as a user would); asserts the
+    healthy record raises none and the alarm comes after the hold."""
+    dem_h = (
+        None
+        if demand is None
+        else {k: v[: len(next(iter(healthy.values())))] for k, v in demand.items()}
+    )
+    peaks = servo_scores(chans, healthy, dem_h)
+    thr = {c: 1.5 * v[int(10 * RATE_HZ) :].max() + 1.0 for c, v in peaks.items()}
+    quiet = ServoOutputMonitor(chans, thr, warmup_s=10.0)
+    n = len(next(iter(healthy.values())))
+    for k in range(n):
+        quiet.update(
+            k / RATE_HZ,
+            {c: v[k] for c, v in healthy.items()},
+            None if dem_h is None else {d: v[k] for d, v in dem_h.items()},
+        )
+    assert quiet.fault_detected_at_s is None
+    mon = ServoOutputMonitor(chans, thr, warmup_s=10.0)
+    for k in range(len(next(iter(held.values())))):
+        mon.update(
+            k / RATE_HZ,
+            {c: v[k] for c, v in held.items()},
+            None if demand is None else {d: v[k] for d, v in demand.items()},
+        )
+    at = mon.fault_detected_at_s
+    assert at is not None and at >= hold / RATE_HZ
+    return at - hold / RATE_HZ
 
 
 def test_a_held_busy_output_is_found_faster_than_a_held_quiet_one():
@@ -87,47 +127,6 @@ def test_bad_samples_are_refused_and_change_nothing():
         ServoOutputMonitor([ServoChannel('a', 0, ('b',))], {'a': 1.0})
     with pytest.raises(ValueError, match='demand_step'):
         ServoOutputMonitor([ServoChannel('a', 0, demand='e', demand_step=0.0)], {'a': 1.0})
-
-
-def _driven(rng: np.random.Generator, drive: np.ndarray, gain: float) -> np.ndarray:
-    """A healthy output that follows ``gain`` times its drive's change, quantised to 1 us
-    (so a small change of the drive often leaves it still, a large one never), plus a
-    rare 1 us jitter."""
-    out = np.round(1500.0 + gain * drive)
-    jitter = rng.random(len(drive)) < 0.02
-    return out + np.cumsum(jitter)
-
-
-def _found(chans: list[ServoChannel], healthy: dict, held: dict, demand=None, hold=0) -> float:
-    """Delay (s) to the first alarm over ``held`` with thresholds set from the monitor's
-    own scores over ``healthy`` (1.5x the largest plus 1, as a user would); asserts the
-    healthy record raises none and the alarm comes after the hold."""
-    dem_h = (
-        None
-        if demand is None
-        else {k: v[: len(next(iter(healthy.values())))] for k, v in demand.items()}
-    )
-    peaks = servo_scores(chans, healthy, dem_h)
-    thr = {c: 1.5 * v[int(10 * RATE_HZ) :].max() + 1.0 for c, v in peaks.items()}
-    quiet = ServoOutputMonitor(chans, thr, warmup_s=10.0)
-    n = len(next(iter(healthy.values())))
-    for k in range(n):
-        quiet.update(
-            k / RATE_HZ,
-            {c: v[k] for c, v in healthy.items()},
-            None if dem_h is None else {d: v[k] for d, v in dem_h.items()},
-        )
-    assert quiet.fault_detected_at_s is None
-    mon = ServoOutputMonitor(chans, thr, warmup_s=10.0)
-    for k in range(len(next(iter(held.values())))):
-        mon.update(
-            k / RATE_HZ,
-            {c: v[k] for c, v in held.items()},
-            None if demand is None else {d: v[k] for d, v in demand.items()},
-        )
-    at = mon.fault_detected_at_s
-    assert at is not None and at >= hold / RATE_HZ
-    return at - hold / RATE_HZ
 
 
 def test_a_rudder_held_while_its_ailerons_move_hard_is_found_sooner():

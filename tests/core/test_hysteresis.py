@@ -1,0 +1,70 @@
+"""The one persistence rule: set and clear after ``persistence`` samples; its whole-record
+forms agree with it sample by sample; the stale rule."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from swift_fdi.core.hysteresis import Hysteresis, first_set, held_peak
+from swift_fdi.core.status import StaleWatch, fmt_number, status_due
+
+
+def test_sets_and_clears_only_after_persistence_samples():
+    h = Hysteresis(3)
+    assert [h.update(c) for c in (1, 1, 0, 1, 1)] == [False] * 5 and not h.state
+    assert h.update(1) and h.state  # the third in a row
+    assert not h.update(0) and not h.update(0) and h.state
+    assert h.update(0) and not h.state
+
+
+def test_restart_forgets_the_count_and_reset_sets_at_once():
+    h = Hysteresis(2)
+    h.update(True)
+    h.restart()
+    assert not h.update(True) and not h.state
+    assert h.update(True) and h.state
+    h.reset(False)
+    assert not h.state and not h.update(True)
+
+
+@pytest.mark.parametrize('bad', [0, -3, 2.5, True])
+def test_persistence_must_be_a_whole_number_of_samples(bad):
+    with pytest.raises(ValueError, match='persistence'):
+        Hysteresis(bad)
+
+
+def test_the_record_forms_equal_the_sample_rule():
+    rng = np.random.default_rng(0)
+    for persistence in (1, 2, 5):
+        for _ in range(50):
+            score = rng.normal(size=40).cumsum()
+            cond = score > 1.0
+            h, expected = Hysteresis(persistence), None
+            for k, c in enumerate(cond):
+                if h.update(c) and h.state:
+                    expected = k
+                    break
+            assert first_set(cond, persistence) == expected
+            # a threshold at held_peak never sets; just below it does
+            peak = held_peak(score, persistence)
+            assert first_set(score > peak, persistence) is None
+            assert first_set(score > peak - 1e-9, persistence) is not None
+
+
+def test_stale_after_silence_once_and_input_ends_it():
+    w = StaleWatch(1.0)
+    assert not w.check(5.0)  # nothing seen yet: not stale, nothing to claim
+    w.seen(1.0)
+    assert not w.check(1.9) and w.check(2.1) and w.stale
+    assert not w.check(3.0)  # already stale: no second change
+    w.seen(3.1)
+    assert not w.stale and 'no input for more than 1 s' == w.message()
+    with pytest.raises(ValueError, match='stale_after'):
+        StaleWatch(0.0)
+
+
+def test_status_due_and_number_format():
+    assert status_due(10.0, 9.0, 1.0) and not status_due(10.0, 9.5, 1.0)
+    assert status_due(5.0, 9.5, 1.0)  # time went back: a new flight
+    assert fmt_number(None) == fmt_number(float('nan')) == fmt_number(float('inf')) == ''
+    assert fmt_number(0.123456789) == '0.123457' and fmt_number(None, '.2f', '-') == '-'

@@ -1,0 +1,80 @@
+"""The detector and isolator decisions: persistence, NaN, gaps, stale input, settings."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from swift_fdi.core.monitor import DetectorMonitor, IsolatorMonitor
+from swift_msgs_py.levels import ERROR, OK, STALE, WARN
+
+
+def _detector(**kw) -> DetectorMonitor:
+    return DetectorMonitor(lambda x: x[0], 'test@0', 50.0, **kw)  # p_fault = first feature
+
+
+def _feed(m: DetectorMonitor, t0: float, values: list[float]) -> list[int]:
+    levels = []
+    for i, v in enumerate(values):
+        m.update(t0 + i * 0.02, np.array([v, 0, 0, 0, 0, 0.0]))
+        levels.append(m.level)
+    return levels
+
+
+def test_one_outlier_raises_nothing_and_persistence_confirms():
+    m = _detector(threshold=0.7, persistence=5)
+    assert _feed(m, 0.0, [0.1] * 10 + [0.99] + [0.1] * 10)[-1] == OK
+    assert m.fault_detected_at_s is None
+    levels = _feed(m, 1.0, [0.9] * 6)
+    assert levels[3] == OK and levels[4] == ERROR  # the fifth sample above confirms
+    assert m.fault_detected_at_s == pytest.approx(1.08)
+    # back to nominal after as many samples below; the first detection stays on record
+    levels = _feed(m, 2.0, [0.1] * 5)
+    assert levels[-1] == OK and m.fault_detected_at_s == pytest.approx(1.08)
+    assert m.alarms == 1
+
+
+def test_nan_is_rejected_counted_and_warned_then_recovers():
+    m = _detector()
+    _feed(m, 0.0, [0.1] * 3)
+    assert m.update(0.06, np.array([math.nan] * 6)) and m.level == WARN
+    assert m.rejected == 1 and m.samples == 3
+    assert m.update(0.08, np.zeros(6)) and m.level == OK
+    m.update(0.10, np.zeros(5))
+    assert m.level == WARN and 'shape' in m.message
+    assert m.update(0.12, np.zeros(6)) and m.level == OK
+    assert m.reject("imu frame_id 'imu_link'") and m.level == WARN and 'imu_link' in m.message
+    assert m.rejected == 3 and m.samples == 5
+
+
+def test_gap_warns_and_stale_after_silence():
+    m = _detector(stale_after_s=1.0)
+    assert m.level == STALE  # nothing received yet
+    _feed(m, 0.0, [0.1] * 3)
+    assert m.level == OK
+    m.update(0.5, np.zeros(6))  # 0.46 s after the last: more than 5 periods
+    assert m.level == WARN and m.gaps == 1
+    assert not m.check_stale(1.2)
+    assert m.check_stale(1.6) and m.level == STALE
+    _feed(m, 2.0, [0.1, 0.1])
+    assert m.level == OK
+
+
+def test_detector_refuses_bad_settings():
+    for kw in ({'threshold': 1.5}, {'persistence': 0}, {'stale_after_s': 0.0}):
+        with pytest.raises(ValueError):
+            _detector(**kw)
+
+
+def test_isolator_decides_on_the_episode_mean():
+    iso = IsolatorMonitor(lambda x: x[0], 'iso@0')
+    assert iso.update(0.0, np.full(6, 0.9)) is False  # no fault reported: nothing to do
+    iso.set_detectors(('elevator',))
+    assert iso.level == WARN
+    for v in (0.9, 0.2, 0.1, 0.1):
+        iso.update(1.0, np.array([v, 0, 0, 0, 0, 0]))
+    assert iso.surface == 'elevator' and iso.level == ERROR
+    assert float(iso.status().values['p_elevator']) == pytest.approx(1 - 0.325)
+    iso.set_detectors(())
+    assert iso.level == OK and 'elevator' in iso.message

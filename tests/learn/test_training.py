@@ -1,0 +1,33 @@
+"""swift-fdi train --quick: deterministic files that load back."""
+
+from pathlib import Path
+import subprocess
+import sys
+
+from swift_fdi.learn.artifacts import (
+    load_manifest,
+    load_model,
+)
+
+BIN = Path(sys.executable).parent
+
+
+def _run(*args, timeout=300):
+    return subprocess.run(
+        [str(BIN / 'swift-fdi'), *args], capture_output=True, text=True, timeout=timeout
+    )
+
+
+def test_train_quick_is_deterministic_and_loadable(tmp_path):
+    for d in ('a', 'b'):
+        r = _run('train', '--out', str(tmp_path / d), '--quick', '--evaluations', '3')
+        assert r.returncode == 0, r.stderr[-2000:]
+    a, b = load_manifest(tmp_path / 'a'), load_manifest(tmp_path / 'b')
+    for name in ('elevator', 'aileron', 'isolator'):
+        assert a['models'][name]['sha256'] == b['models'][name]['sha256']
+        m = load_model(tmp_path / 'a', name).model
+        assert m.n_features_in_ == 6
+    assert a['filter'] == {'kind': 'causal', 'window': 25}
+    assert a['sample_rate_hz'] == 50.0
+    assert len(a['training']['flights']) == 8
+    assert a['evaluation']['elevator']['cm']

@@ -1,0 +1,48 @@
+"""Helpers the tests share: a serialized Imu and a bag of them, a known ARX record."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from swift_msgs_py.bags import TYPESTORE, BagWriter
+from swift_msgs_py.names import IMU_TOPIC
+
+T = TYPESTORE.types
+
+
+def imu_cdr(t_ns: int, row_flu, frame: str = 'base_link') -> bytes:
+    """A serialized Kilted Imu (FLU values as given)."""
+    V3, z = T['geometry_msgs/msg/Vector3'], np.zeros(9)
+    header = T['std_msgs/msg/Header'](
+        T['builtin_interfaces/msg/Time'](t_ns // 10**9, t_ns % 10**9), frame
+    )
+    msg = T['sensor_msgs/msg/Imu'](
+        header,
+        T['geometry_msgs/msg/Quaternion'](0, 0, 0, 1),
+        z,
+        V3(*row_flu[3:]),
+        z,
+        V3(*row_flu[:3]),
+        z,
+    )
+    return TYPESTORE.serialize_cdr(msg, 'sensor_msgs/msg/Imu')
+
+
+def write_imu_bag(path: Path, t_s, rows=None, frame='base_link', storage='mcap', **kw) -> Path:
+    rows = np.tile([0.5, 0.0, 9.8, 0.0, 0.0, 0.0], (len(t_s), 1)) if rows is None else rows
+    with BagWriter(path, [IMU_TOPIC], storage, **kw) as w:
+        for t, r in zip(t_s, rows, strict=True):
+            w.write(IMU_TOPIC, int(round(t * 1e9)), imu_cdr(int(round(t * 1e9)), r, frame))
+    return path
+
+
+def arx_record(n: int, gain_after: float = 1.0, change_at: int | None = None, seed: int = 0):
+    """u: a random binary command; y: y_k = 0.8 y_{k-1} + g 0.2 u_{k-1} + 0.05 + noise."""
+    rng = np.random.default_rng(seed)
+    u = np.repeat(rng.choice([-1.0, 1.0], size=n // 10 + 1), 10)[:n]
+    y = np.zeros(n)
+    for k in range(1, n):
+        g = gain_after if change_at is not None and k >= change_at else 1.0
+        y[k] = 0.8 * y[k - 1] + 0.2 * g * u[k - 1] + 0.05 + 0.002 * rng.standard_normal()
+    return u, y

@@ -1,0 +1,75 @@
+"""swift-fdi: every subcommand dispatched and listed; tune; errors in one line."""
+
+import json
+from pathlib import Path
+import subprocess
+import sys
+
+import pytest
+
+BIN = Path(sys.executable).parent
+
+
+def _run(*args, timeout=300):
+    return subprocess.run(
+        [str(BIN / 'swift-fdi'), *args], capture_output=True, text=True, timeout=timeout
+    )
+
+
+def test_tune_one_flight(tmp_path):
+    flight = tmp_path / 'f.npz'
+    r = subprocess.run(
+        [
+            str(BIN / 'swift-fdi'),
+            'simulate',
+            '--out',
+            str(flight),
+            '--surface',
+            'elevator',
+            '--duration',
+            '30',
+            '--at',
+            '20',
+            '--no-maneuvers',
+            '--output-rate',
+            '10',
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 0, r.stderr
+    r = _run('tune', '--flight', str(flight), '--out', str(tmp_path / 't'), '--evaluations', '4')
+    assert r.returncode == 0, r.stderr
+    result = json.loads((tmp_path / 't' / 'tuning.json').read_text())
+    assert len(result['history']) == 4
+    assert (tmp_path / 't' / 'tuning.png').stat().st_size > 10_000
+
+
+@pytest.mark.parametrize(
+    ('args', 'msg'),
+    [
+        (('tune', '--flight', 'missing.npz', '--out', 'x'), 'missing.npz'),
+        (('tune', '--flight', 'bad.npz', '--out', 'x'), 'bad.npz: not a swift_sim flight file'),
+    ],
+)
+def test_cli_errors_are_one_line(tmp_path, args, msg):
+    (tmp_path / 'bad.npz').write_bytes(b'not a flight')
+    r = subprocess.run(
+        [str(BIN / 'swift-fdi'), *args], capture_output=True, text=True, cwd=tmp_path
+    )
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and 'error' in lines[0] and msg in lines[0]
+
+
+def test_every_subcommand_is_dispatched_and_listed():
+    import argparse
+
+    from swift_fdi import cli
+
+    sub = next(
+        a for a in cli._build_parser()._actions if isinstance(a, argparse._SubParsersAction)
+    )
+    assert set(sub.choices) == set(cli.COMMANDS)
+    for name in cli.COMMANDS:
+        assert f'``{name}``' in cli.__doc__, f'the cli docstring does not list {name}'
