@@ -1,11 +1,11 @@
 """``swift-launch``: run a ROS 2 XML launch file where the ``ros2`` CLI is missing.
 
 The subset the project's launch files use (docs/design.md, "Command line"): ``launch``,
-``arg`` (name, default, description), ``let``, ``node`` (pkg, exec, name, namespace, output, args, on_exit) with
-``param`` (name/value or from=YAML file) and ``remap``, ``include`` with ``arg``, ``group``,
-the ``if``/``unless`` attributes, and the substitutions ``$(var)``, ``$(find-pkg-share)``,
-``$(env)``. Anything else is refused with the element named, so a file never half-runs. On a
-ROS 2 install ``ros2 launch`` runs the same files.
+``arg`` (name, default, description), ``let``, ``node`` (pkg, exec, name, namespace, output,
+args, on_exit) with ``param`` (name/value or from=YAML file) and ``remap``, ``include`` with
+``arg``, ``group``, the ``if``/``unless`` attributes, and the substitutions ``$(var)``,
+``$(find-pkg-share)``, ``$(env)``. Anything else is refused with the element named, so a file
+never half-runs. On a ROS 2 install ``ros2 launch`` runs the same files.
 
 Each node is its own process; its output is prefixed ``[name]``; Ctrl-C or SIGTERM stops them
 all (SIGINT, then SIGTERM, then SIGKILL), and a node that dies is reported with its exit code.

@@ -234,6 +234,7 @@ def plot_demo(bag: Path, obs: GraphObserver, cfg: DemoConfig, path: Path) -> Pat
                 xytext=(4, 0),
                 textcoords='offset points',
                 fontsize=8,
+                bbox={'fc': 'white', 'alpha': 0.85, 'lw': 0},
             )
     axes[1].axhline(THRESHOLD, ls='--', color='grey', lw=0.8, label='threshold')
     axes[1].set_ylabel('posterior')
