@@ -23,26 +23,43 @@ SMALL_UAV_NOISE_STD: tuple[float, ...] = (0.1, 0.1, 0.1, 0.01, 0.01, 0.01)
 @dataclass(frozen=True)
 class ImuModel:
     """Noise and bias of the six IMU channels. ``snr_db`` (one figure for all channels, as
-    the paper's 20 dB) or ``noise_std`` (six figures, SI units); ``bias`` (six, SI)."""
+    the paper's 20 dB) or ``noise_std`` (six figures, SI units); ``bias`` (six, SI).
+
+    With ``snr_db``, a channel whose signal is zero in a flight (ay, p, r of a calm
+    longitudinal flight) would get no noise at all; ``noise_floor_std`` (six figures, SI) is
+    the least noise each channel gets whatever its power (a real sensor's own noise)."""
 
     snr_db: float | None = None
     noise_std: tuple[float, ...] | None = None
     bias: tuple[float, ...] = (0.0,) * 6
+    noise_floor_std: tuple[float, ...] | None = None
+    #: What the SNR refers to: each channel's own power (``'channel'``), or the mean power of
+    #: all six together (``'all'``, as MATLAB's ``awgn(X, snr, 'measured')`` on a matrix
+    #: measures it), which gives every channel the same noise.
+    snr_reference: str = 'channel'
 
     def __post_init__(self) -> None:
         if self.snr_db is not None and not math.isfinite(self.snr_db):
             raise ValueError(f'imu snr_db must be finite, got {self.snr_db}')
         if self.snr_db is not None and self.noise_std is not None:
             raise ValueError('imu: give snr_db or noise_std, not both')
-        for name in ('noise_std', 'bias'):
+        if self.noise_floor_std is not None and self.snr_db is None:
+            raise ValueError(
+                'imu: noise_floor_std goes with snr_db (noise_std is already per channel)'
+            )
+        if self.snr_reference not in ('channel', 'all'):
+            raise ValueError(
+                f"imu snr_reference must be 'channel' or 'all', got {self.snr_reference!r}"
+            )
+        for name in ('noise_std', 'bias', 'noise_floor_std'):
             v = getattr(self, name)
             if v is None:
                 continue
             arr = np.asarray(v, dtype=float)
             if arr.shape != (6,) or not np.isfinite(arr).all():
                 raise ValueError(f'imu {name} must be six finite numbers, got {v}')
-            if name == 'noise_std' and (arr < 0).any():
-                raise ValueError('imu noise_std must be >= 0')
+            if name != 'bias' and (arr < 0).any():
+                raise ValueError(f'imu {name} must be >= 0')
             object.__setattr__(self, name, tuple(float(x) for x in arr))
 
     def noise_std_for(self, clean: np.ndarray) -> np.ndarray:
@@ -52,7 +69,10 @@ class ImuModel:
         if self.snr_db is None or len(clean) == 0:
             return np.zeros(6)
         power = np.mean(clean**2, axis=0)
-        return np.sqrt(power / 10.0 ** (self.snr_db / 10.0))
+        if self.snr_reference == 'all':
+            power = np.full(6, power.mean())
+        std = np.sqrt(power / 10.0 ** (self.snr_db / 10.0))
+        return std if self.noise_floor_std is None else np.maximum(std, self.noise_floor_std)
 
     def measure(self, clean: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """Measured IMU signals from the clean ones (N, 6)."""
@@ -66,4 +86,7 @@ class ImuModel:
             'snr_db': self.snr_db,
             'noise_std': None if self.noise_std is None else list(self.noise_std),
             'bias': list(self.bias),
+            'noise_floor_std': None
+            if self.noise_floor_std is None
+            else list(self.noise_floor_std),
         }

@@ -151,6 +151,10 @@ class Scenario:
                 snr_db=imu.get('snr_db'),
                 noise_std=None if imu.get('noise_std') is None else tuple(imu['noise_std']),
                 bias=tuple(imu.get('bias', (0.0,) * 6)),
+                noise_floor_std=None
+                if imu.get('noise_floor_std') is None
+                else tuple(imu['noise_floor_std']),
+                snr_reference=imu.get('snr_reference', 'channel'),
             ),
             seed=int(d.get('seed', 0)),
             controller=None

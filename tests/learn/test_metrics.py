@@ -62,6 +62,12 @@ def test_detection_delay_false_alarms_and_persistence():
     assert alarm_onsets(t, p, persistence=3, before_s=5.0) == 0
     assert detection_delay_s(t, p, 5.0, persistence=3) == pytest.approx(0.4)
     assert math.isnan(detection_delay_s(t, np.zeros_like(t), 5.0))
+    # an alarm that began before the fault and runs across it is no detection at 0 s
+    across = np.zeros_like(t)
+    across[45:] = 0.9
+    assert math.isnan(detection_delay_s(t, across, 5.0))
+    across[60:62] = 0.1  # it drops, then a new alarm starts 1.2 s after the fault
+    assert detection_delay_s(t, across, 5.0) == pytest.approx(1.2)
     assert alarms(p, persistence=3).sum() == len(t) - 54
     with pytest.raises(ValueError, match='persistence'):
         alarms(p, persistence=0)

@@ -41,7 +41,13 @@ def test_reproduce_quick_writes_every_paper_row(reproduction):
             'C',
             'detection_delay_s',
             'n_test',
+            'f1_trivial',
+            'f1_blocked',
+            'conditions',
         } <= r.keys()
+        # the trivial predictor says the positive class for every test sample
+        n_pos = r['cm'][0][0] + r['cm'][1][0]
+        assert r['f1_trivial'] == pytest.approx(2 * n_pos / (n_pos + r['n_test']))
         cm = np.array(r['cm'])
         assert cm.shape == (2, 2) and cm.sum() == r['n_test']
         assert 0.0 <= r['f1'] <= 1.0
@@ -52,8 +58,28 @@ def test_reproduce_quick_writes_every_paper_row(reproduction):
     for loe in ('loe_10', 'loe_15', 'loe_20'):
         tuned = rows[('table5_aileron_tuned', loe)]['cv_error']
         assert tuned <= rows[('table4_aileron_untuned', loe)]['cv_error'] + 1e-12
-    causal = {r['case'] for r in results['extra_rows']}
-    assert causal == {'untuned_causal_moving_mean', 'tuned_causal_moving_mean'}
+    extra = {(r['table'], r['case']): r for r in results['extra_rows']}
+    assert {'untuned_causal_moving_mean', 'tuned_causal_moving_mean'} <= {c for _, c in extra}
+    # the variants our setup forces: turbulent cross test, noise variants, 14 m/s Table 10
+    t6 = 'table6_cross_correlation'
+    assert (
+        extra[(t6, 'elevator_model_loe50_on_aileron_loe15_data_light_turbulence')]['conditions'][
+            'turbulence'
+        ]
+        == 'light'
+    )
+    assert (
+        rows[(t6, 'elevator_model_loe50_on_aileron_loe15_data')]['conditions']['turbulence']
+        == 'none'
+    )
+    t10 = 'table10_open_loop_model_on_closed_loop_data'
+    assert rows[(t10, '')]['conditions']['airspeed_mps'] == 15.0
+    assert extra[(t10, 'at_14_mps')]['conditions']['airspeed_mps'] == 14.0
+    t8 = 'table8_noise_snr20_elevator_loe50'
+    assert 'floor' in rows[(t8, 'untuned_no_filter')]['conditions']['noise']
+    assert (t8, 'untuned_no_filter_snr_of_all_channels') in extra
+    still = results['measurements']['aileron_still_open_loop']
+    assert still['max_abs_p_radps_after_fault_loe15'] < 1e-6  # a still aileron's LOE: nothing
     ev = results['flight_level']
     assert {'elevator', 'aileron', 'isolator', 'paper_protocol'} <= ev.keys()
     assert ev['elevator']['nominal_hours'] > 0

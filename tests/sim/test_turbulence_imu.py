@@ -43,6 +43,27 @@ def test_snr_sets_the_noise_power_per_signal():
     assert snr == pytest.approx(np.full(6, 20.0), abs=0.2)
 
 
+def test_a_noise_floor_keeps_a_silent_channel_noisy_and_all_channels_share_one_power():
+    t = np.linspace(0, 100, 20000)
+    clean = np.column_stack(
+        [np.sin(t) * 5.0, np.zeros_like(t), np.full_like(t, 9.8)] + [np.zeros_like(t)] * 3
+    )
+    floor = (0.1, 0.1, 0.1, 0.01, 0.01, 0.01)
+    per_channel = ImuModel(snr_db=20.0).noise_std_for(clean)
+    assert per_channel[1] == 0.0 and per_channel[3] == 0.0  # the SNR rule alone: noiseless
+    floored = ImuModel(snr_db=20.0, noise_floor_std=floor).noise_std_for(clean)
+    assert np.allclose(floored[[1, 3, 4, 5]], [0.1, 0.01, 0.01, 0.01])
+    assert floored[2] == pytest.approx(per_channel[2])  # above the floor: the SNR rule
+    shared = ImuModel(snr_db=20.0, snr_reference='all').noise_std_for(clean)
+    assert np.allclose(shared, shared[0]) and shared[0] == pytest.approx(
+        np.sqrt(np.mean(clean**2) / 100.0)
+    )
+    with pytest.raises(ValueError, match='snr_reference'):
+        ImuModel(snr_db=20.0, snr_reference='frame')
+    with pytest.raises(ValueError, match='noise_floor_std'):
+        ImuModel(noise_floor_std=floor)
+
+
 def test_imu_is_seeded_and_biased():
     clean = np.zeros((1000, 6))
     model = ImuModel(noise_std=(0.1,) * 6, bias=(0.5, 0, 0, 0, 0, 0.01))

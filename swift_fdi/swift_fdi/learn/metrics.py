@@ -72,9 +72,13 @@ def detection_delay_s(
     threshold: float = 0.5,
     persistence: int = 1,
 ) -> float:
-    """Time from the fault to the first confirmed alarm at or after it (NaN if none)."""
+    """Time from the fault to the first confirmed alarm that *begins* at or after it (NaN if
+    none). An alarm episode that began before the fault and runs across it is a false alarm,
+    not a detection at 0 s: the detection is the next alarm that starts after the fault."""
     t_s = np.asarray(t_s, dtype=float)
-    hits = np.flatnonzero(alarms(p_fault, threshold, persistence) & (t_s >= fault_time_s))
+    a = alarms(p_fault, threshold, persistence)
+    onsets = a & ~np.r_[False, a[:-1]]
+    hits = np.flatnonzero(onsets & (t_s >= fault_time_s))
     return float(t_s[hits[0]] - fault_time_s) if len(hits) else math.nan
 
 

@@ -2,7 +2,9 @@
 
 As MATLAB's ``bayesopt`` in ``fitcsvm(..., 'OptimizeHyperparameters', {'KernelScale',
 'BoxConstraint'})``: a Gaussian-process model of the 10-fold cross-validation loss over
-log10 sigma and log10 C, each in [-3, 3] (1e-3 .. 1e3), 30 evaluations, expected improvement.
+log10 sigma and log10 C, each in [-3, 3] (MATLAB's default range, 1e-3 .. 1e3) unless told,
+30 evaluations, expected improvement. The paper's own optima (sigma 4.5e-4 and 2.5e-5, C up to
+about 1400) lie outside that range, so its reproduction searches :data:`PAPER_BOUNDS`.
 We use the ``bayesian-optimization`` package (GP with a Matern 5/2 kernel, seeded). With
 ``groups`` the folds are whole flights, the honest objective (a random split lets the SVM
 score by memorising neighbouring samples of the same flight).
@@ -21,8 +23,10 @@ from tqdm.auto import tqdm
 
 from swift_fdi.learn.svm import kfold_loss
 
-#: log10 bounds of sigma and C, the paper's search range.
-LOG10_BOUNDS = (-3.0, 3.0)
+#: log10 bounds of (sigma, C): MATLAB's default range, what the monitors' training searches.
+DEFAULT_BOUNDS = ((-3.0, 3.0), (-3.0, 3.0))
+#: The range that holds the paper's optima, what ``swift-fdi reproduce`` searches.
+PAPER_BOUNDS = ((-5.0, 3.0), (-3.0, 4.0))
 N_EVALUATIONS = 30
 N_RANDOM_STARTS = 4
 
@@ -37,6 +41,7 @@ class TuneResult:
     loss: float
     history: list[dict] = field(default_factory=list)
     grouped: bool = False
+    bounds: tuple = DEFAULT_BOUNDS  # log10 (sigma, C) ranges searched
 
     def to_dict(self) -> dict:
         """JSON-ready form."""
@@ -53,6 +58,7 @@ def tune(
     n_jobs: int | None = None,
     progress: bool = True,
     label: str = 'tuning',
+    bounds: tuple = DEFAULT_BOUNDS,
 ) -> TuneResult:
     """Minimise the ``n_splits``-fold CV loss over (log10 sigma, log10 C) in ``n_evaluations``
     evaluations (sigma = C = 1 first, then up to 4 random), with a progress bar.
@@ -74,7 +80,7 @@ def tune(
 
     optimiser = BayesianOptimization(
         objective,
-        {'log10_sigma': LOG10_BOUNDS, 'log10_C': LOG10_BOUNDS},
+        {'log10_sigma': bounds[0], 'log10_C': bounds[1]},
         acquisition_function=acquisition.ExpectedImprovement(xi=0.01),
         random_state=seed,
         verbose=0,
@@ -95,6 +101,7 @@ def tune(
         loss=best['loss'],
         history=history,
         grouped=groups is not None,
+        bounds=bounds,
     )
 
 
@@ -115,8 +122,8 @@ def objective_surface(result: TuneResult, n: int = 60) -> tuple[np.ndarray, ...]
         with warnings.catch_warnings():  # a flat or tiny history makes the GP fit complain
             warnings.simplefilter('ignore', ConvergenceWarning)
             gp.fit(pts, loss)
-    grid = np.linspace(*LOG10_BOUNDS, n)
-    gs, gc = np.meshgrid(grid, grid)
+    (s_lo, s_hi), (c_lo, c_hi) = result.bounds
+    gs, gc = np.meshgrid(np.linspace(s_lo, s_hi, n), np.linspace(c_lo, c_hi, n))
     if len(pts) > 1 and np.ptp(loss) > 0:
         z = gp.predict(np.column_stack([gs.ravel(), gc.ravel()])).reshape(gs.shape)
     else:

@@ -8,48 +8,30 @@ from pathlib import Path
 
 from swift_fdi.core.status import fmt_number
 
-#: Why our figures can differ from the paper's, per table: mechanisms of our simulator and
-#: data, not results (the numbers beside each sentence are measured in the run).
-REASONS: dict[str, str] = {
-    'table3_elevator_untuned': (
-        'In calm air without inputs every nominal sample is the same trim point, so any '
-        'departure after the fault separates cleanly, as in the paper.'
-    ),
-    'table4_aileron_untuned': (
-        'Our aileron trims at 0 deg and the spiral mode diverges open loop, so our aileron '
-        'flights close a lateral loop and fly doublets in light turbulence (paper.py); a '
-        '10-20% LOE then only scales the roll response, which single samples barely show, '
-        "while the paper's aircraft diverged in roll after the fault."
-    ),
-    'table5_aileron_tuned': (
-        'Tuning cannot create a separation the samples lack; the paper reached its figures '
-        'with kernel scales near 5e-4, which on a diverging flight separate by memorising '
-        'neighbouring samples.'
-    ),
-    'table6_cross_correlation': (
-        'Each model learnt "nominal" from its own flights: the elevator model one calm trim '
-        "point, the aileron model a lateral loop in turbulence, so the other surface's flights "
-        'are off their nominal and a cross test measures that domain shift.'
-    ),
-    'table7_isolator': (
-        'The faulty segments of the two flights differ in kind (a pitch departure in calm air '
-        'against roll doublets in turbulence), so they separate easily.'
-    ),
-    'table8_noise_snr20_elevator_loe50': (
-        "Noise at 20 dB SNR scales with each channel's power; our flight's nominal part "
-        "is one trim point, so the fault's departure stays visible above the noise, and a "
-        '10-sample moving mean almost removes the noise; the causal filter (extra rows) lags '
-        'by half a window.'
-    ),
-    'table9_closed_loop_elevator_loe50_tuned': (
-        'Our LQR leaves a small steady-state offset after the fault in calm air, so nominal '
-        'and faulty samples stay apart, as in the paper.'
-    ),
-    'table10_open_loop_model_on_closed_loop_data': (
-        "The closed-loop flight trims at 14 m/s, another point than the open-loop model's "
-        'only nominal point at 15 m/s, so our open-loop model calls every sample faulty.'
-    ),
+#: The paper's setup per table (Sections 2.3 and 4; facts about its flights, not results),
+#: in the terms each row's ``conditions`` use. A key missing here is not compared.
+_OPEN_CALM = {'airspeed_mps': 15.0, 'turbulence': 'none', 'loop': 'open', 'excitation': 'none'}
+PAPER_SETUP: dict[str, dict] = {
+    'table3_elevator_untuned': _OPEN_CALM,
+    'table4_aileron_untuned': _OPEN_CALM,
+    'table5_aileron_tuned': _OPEN_CALM,
+    'table6_cross_correlation': _OPEN_CALM,
+    'table7_isolator': _OPEN_CALM,
+    'table8_noise_snr20_elevator_loe50': _OPEN_CALM,
+    # the paper's closed loop trims at another point (elevator -10.8 deg), airspeed not given
+    'table9_closed_loop_elevator_loe50_tuned': {
+        'turbulence': 'none',
+        'loop': 'closed (elevator LQR)',
+        'excitation': 'none',
+    },
+    'table10_open_loop_model_on_closed_loop_data': {
+        'turbulence': 'none',
+        'loop': 'closed (elevator LQR)',
+        'excitation': 'none',
+    },
 }
+#: A row reproduces the paper's when its F1 is within this of the paper's.
+F1_TOLERANCE = 0.05
 
 
 def paper_results() -> dict:
@@ -78,12 +60,96 @@ def _fmt(x, spec: str = '.4f') -> str:
     return fmt_number(x, spec, '-')
 
 
-def _difference(ours: dict, paper: dict) -> str:
-    d = ours['f1'] - paper['f1']
-    if abs(d) <= 0.01:
-        return f'F1 within 0.01 of the paper ({ours["f1"]:.4f} vs {paper["f1"]:.4f}).'
-    side = 'higher' if d > 0 else 'lower'
-    return f'F1 {abs(d):.3f} {side} than the paper ({ours["f1"]:.4f} vs {paper["f1"]:.4f}).'
+def setup_differences(table: str, conditions: dict) -> list[str]:
+    """How a row's conditions differ from the paper's setup of ``table``, one phrase each."""
+    paper = PAPER_SETUP.get(table, {})
+    out = []
+    for key, want in paper.items():
+        have = conditions.get(key)
+        if have is not None and have != want:
+            out.append(f'{key.replace("_", " ")} {have} (paper: {want})')
+    return out
+
+
+def row_sentence(row: dict, paper: dict | None) -> str:
+    """What a row says, computed from its numbers: how far from the paper's F1, how far above
+    the trivial predictor, what a time-blocked split leaves, and where our setup differs."""
+    f1, parts = row['f1'], []
+    if paper is not None:
+        d = f1 - paper['f1']
+        if abs(d) <= F1_TOLERANCE:
+            parts.append(f"F1 {f1:.3f}, within {F1_TOLERANCE} of the paper's {paper['f1']:.3f}.")
+        else:
+            side = 'below' if d < 0 else 'above'
+            parts.append(f"F1 {f1:.3f}, {abs(d):.3f} {side} the paper's {paper['f1']:.3f}.")
+    else:
+        parts.append(f'F1 {f1:.3f}.')
+    trivial = row.get('f1_trivial')
+    if trivial is not None:
+        if f1 <= trivial + 0.01:
+            parts.append(f'No better than always saying the positive class ({trivial:.3f}).')
+        else:
+            parts.append(
+                f'{f1 - trivial:.3f} above always saying the positive class ({trivial:.3f}).'
+            )
+    blocked = row.get('f1_blocked')
+    if blocked is not None:
+        if f1 - blocked > F1_TOLERANCE:
+            parts.append(
+                f'On a time-blocked split {blocked:.3f}: {f1 - blocked:.3f} of the random '
+                "split's F1 comes from test samples whose neighbours were trained on."
+            )
+        else:
+            parts.append(f'On a time-blocked split {blocked:.3f}.')
+    diff = setup_differences(row['table'], row.get('conditions', {}))
+    if diff:
+        parts.append('Flown unlike the paper in ' + '; '.join(diff) + '.')
+    elif row.get('conditions'):
+        parts.append("Flown in the paper's conditions (airspeed, turbulence, loop, excitation).")
+    return ' '.join(parts)
+
+
+def aileron_still_sentence(measurements: dict) -> str:
+    """The measured reason the paper's open-loop aileron test cannot be flown here."""
+    m = measurements.get('aileron_still_open_loop')
+    if not m:
+        return ''
+    with_fault = m.get('max_abs_p_radps_after_fault_loe15')
+    without = m.get('max_abs_p_radps_after_fault_loe0')
+    if with_fault is None or without is None:
+        return ''
+    effect = 'changes nothing' if abs(with_fault - without) < 1e-6 else 'changes the roll rate'
+    return (
+        'An aileron LOE on a still aileron: in calm open-loop flight with the aileron at its '
+        f'0 deg trim, a 15 % LOE leaves the largest roll rate after the fault at '
+        f'{with_fault:.3g} rad/s against {without:.3g} rad/s without it, so it {effect}; the '
+        "paper's aileron experiment needs an aileron in motion (our doublets and lateral loop)."
+    )
+
+
+def summary_lines(results: dict) -> list[str]:
+    """Which rows reproduce the paper's F1, and for the others the first measured difference."""
+    rows = {(r['table'], r['case']): r for r in results['rows']}
+    ok, off = [], []
+    for table, case in paper_cases():
+        r = rows.get((table, case))
+        if r is None:
+            continue
+        name = f'{table} {case}'.strip()
+        if abs(r['f1'] - _paper_row(table, case)['f1']) <= F1_TOLERANCE:
+            ok.append(name)
+        else:
+            why = setup_differences(table, r.get('conditions', {}))
+            off.append(
+                f'- {name}: {row_sentence(r, _paper_row(table, case))}' if why or True else ''
+            )
+    lines = [
+        f"{len(ok)} of {len(ok) + len(off)} rows are within {F1_TOLERANCE} of the paper's F1.",
+        '',
+    ]
+    if off:
+        lines += ['The others:', ''] + off + ['']
+    return lines
 
 
 def render(results: dict) -> str:
@@ -102,6 +168,11 @@ def render(results: dict) -> str:
         '',
         f'Run: `{json.dumps(results.get("config", {}))}`',
         '',
+        'Trivial F1: always saying the positive class on the same test set. Blocked F1: the '
+        "same sigma and C refitted with each class's last 20 % in time held out. Every "
+        'sentence below is computed from the row it follows.',
+        '',
+        *summary_lines(results),
     ]
     current = None
     for table, case in paper_cases():
@@ -110,41 +181,50 @@ def render(results: dict) -> str:
             lines += [
                 f'## {table}',
                 '',
-                '| case | paper cm | ours cm | paper F1 | ours F1 | paper CV | ours CV | '
-                'ours sigma, C | delay s | alarms before fault | n test |',
-                '|---|---|---|---|---|---|---|---|---|---|---|',
+                '| case | paper cm | ours cm | paper F1 | ours F1 | trivial F1 | blocked F1 | '
+                'paper CV | ours CV | ours sigma, C | delay s | alarms before fault | n test |',
+                '|---|---|---|---|---|---|---|---|---|---|---|---|---|',
             ]
             notes = []
         paper = _paper_row(table, case)
         ours = rows.get((table, case))
         if ours is None:
-            lines.append(f'| {case or "-"} | {paper["cm"]} | not run | | | | | | | | |')
+            lines.append(f'| {case or "-"} | {paper["cm"]} | not run | | | | | | | | | | |')
             continue
         lines.append(
             f'| {case or "-"} | {paper["cm"]} | {ours["cm"]} | {paper["f1"]:.4f} | '
-            f'{ours["f1"]:.4f} | {_fmt(paper.get("cv_error"), ".4g")} | '
+            f'{ours["f1"]:.4f} | {_fmt(ours.get("f1_trivial"))} | '
+            f'{_fmt(ours.get("f1_blocked"))} | '
+            f'{_fmt(paper.get("cv_error"), ".4g")} | '
             f'{_fmt(ours["cv_error"], ".4g")} | {ours["sigma"]:.3g}, {ours["C"]:.3g} | '
             f'{_fmt(ours["detection_delay_s"], ".2f")} | '
             f'{_fmt(ours.get("false_alarms_before_fault"), "d")} | {ours["n_test"]} |'
         )
-        notes.append(f'- {case or table}: {_difference(ours, paper)}')
+        notes.append(f'- {case or table}: {row_sentence(ours, paper)}')
         last = (table, case) == [tc for tc in paper_cases() if tc[0] == table][-1]
         if last:
-            lines += [''] + notes + ['', REASONS[table], '']
+            lines += [''] + notes + ['']
+            if table in ('table4_aileron_untuned', 'table5_aileron_tuned'):
+                still = aileron_still_sentence(results.get('measurements', {}))
+                lines += [still, ''] if still else []
     extra = results.get('extra_rows', [])
     if extra:
         lines += [
-            '## Beyond the paper: the causal moving mean (what a node can compute)',
+            "## Extra rows: our setup's other variants, and the causal moving mean",
             '',
-            '| table | case | cm | F1 | CV | sigma, C | delay s |',
-            '|---|---|---|---|---|---|---|',
+            '| table | case | cm | F1 | trivial F1 | blocked F1 | CV | sigma, C | delay s |',
+            '|---|---|---|---|---|---|---|---|---|',
         ]
         for r in extra:
             lines.append(
                 f'| {r["table"]} | {r["case"]} | {r["cm"]} | {r["f1"]:.4f} | '
+                f'{_fmt(r.get("f1_trivial"))} | {_fmt(r.get("f1_blocked"))} | '
                 f'{_fmt(r["cv_error"], ".4g")} | {r["sigma"]:.3g}, {r["C"]:.3g} | '
                 f'{_fmt(r["detection_delay_s"], ".2f")} |'
             )
+        lines.append('')
+        for r in extra:
+            lines.append(f'- {r["table"]} {r["case"]}: {row_sentence(r, None)}')
         lines.append('')
     if 'flight_level' in results:
         lines += render_flight_level(results['flight_level'])
@@ -196,15 +276,9 @@ def render_flight_level(ev: dict) -> list[str]:
         'What the difference means: the random split tests a model on the neighbours of its '
         'training samples, so it measures how well the model remembers its flights. The '
         'unseen flights measure what a monitor would do on the next flight. Per-sample F1 '
-        'is dominated by the nominal class and hides the safety figures: a detector that '
-        'calls everything nominal scores F1 near 0.9 here. Read the missed-detection rate, '
-        'the missed flights and the false alarms per hour instead. '
+        'is dominated by the nominal class and hides the safety figures: read the '
+        'missed-detection rate, the missed flights and the false alarms per hour instead. '
         f"The largest F1 drop from the paper's protocol to unseen flights is {gap:+.3f}.",
-        '',
-        'Physically, with both loops closed the LQR compensates an LOE within seconds and '
-        'the IMU returns close to its nominal values; a classifier of single IMU samples can '
-        'only see the transient and a small steady-state offset, which turbulence masks. '
-        "The paper's near-perfect figures come from calm, open-loop or memorised data.",
         '',
     ]
     for name in ('elevator', 'aileron'):

@@ -53,17 +53,21 @@ def paper_scenario(
     physics_rate_hz: float = 200.0,
     snr_db: float | None = None,
     seed: int = 0,
+    airspeed_mps: float | None = None,
+    imu: ImuModel | None = None,
     **changes,
 ) -> Scenario:
-    """One of the paper's flights; ``changes`` override other Scenario fields."""
+    """One of the paper's flights; ``airspeed_mps`` moves the trim point (and the closed
+    loop's design point) off the paper's; ``imu`` replaces the SNR noise model; ``changes``
+    override other Scenario fields."""
     faults = (Fault(surface, 'loe', fault_time_s, loe),) if loe > 0 else ()
     loop = 'closed' if closed_loop else 'open'
     control_rate_hz = physics_rate_hz / round(physics_rate_hz / 50.0)
-    airspeed = CLOSED_LOOP_SPEED_MPS if closed_loop else CRUISE_SPEED_MPS
+    if airspeed_mps is None:
+        airspeed_mps = CLOSED_LOOP_SPEED_MPS if closed_loop else CRUISE_SPEED_MPS
+    airspeed = airspeed_mps
     controller = (
-        design_controller('elevator', CLOSED_LOOP_SPEED_MPS, rate_hz=control_rate_hz)
-        if closed_loop
-        else None
+        design_controller('elevator', airspeed, rate_hz=control_rate_hz) if closed_loop else None
     )
     fields = {
         'duration_s': duration_s,
@@ -73,7 +77,7 @@ def paper_scenario(
         'faults': faults,
         'maneuvers': (),
         'turbulence': 'none',
-        'imu': ImuModel(snr_db=snr_db),
+        'imu': ImuModel(snr_db=snr_db) if imu is None else imu,
         'seed': seed,
         'controller': controller,
         'name': f'{surface}_loe{round(loe * 100):02d}_{loop}_loop',
