@@ -41,6 +41,8 @@ def test_the_f1_sentence_follows_the_number():
     low = row_sentence(_row(f1=0.8), PAPER)
     assert 'within' not in low and '0.200 below' in low
     assert 'No better than always saying' in row_sentence(_row(f1=0.79), PAPER)
+    assert "paper's F1 is below" in row_sentence(_row(), {'f1': 0.455})
+    assert "paper's F1 is below" not in row_sentence(_row(), PAPER)
 
 
 def test_the_blocked_split_and_the_setup_are_reported_when_they_differ():

@@ -85,6 +85,11 @@ def row_sentence(row: dict, paper: dict | None) -> str:
     else:
         parts.append(f'F1 {f1:.3f}.')
     trivial = row.get('f1_trivial')
+    if trivial is not None and paper is not None and paper['f1'] < trivial:
+        parts.append(
+            f"The paper's F1 is below always saying the positive class ({trivial:.3f} at our "
+            "test set's class balance): its classifier called many nominal samples faulty."
+        )
     if trivial is not None:
         if f1 <= trivial + 0.01:
             parts.append(f'No better than always saying the positive class ({trivial:.3f}).')
