@@ -16,7 +16,8 @@ import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from swift_msgs_py.names import ACTUATOR_COMMAND_TOPIC, ODOM_TOPIC
-from swift_msgs_py.node import declare, relative, spin_node
+from swift_msgs_py.node import relative, spin_node
+from swift_msgs_py.params import Param, declare_params, on_set_params
 from swift_msgs_py.qos import COMMAND_QOS, SENSOR_SUBSCRIBER_QOS
 from swift_sim.airframe import SWIFT
 from swift_sim.dynamics import N_STATES, PD, PHI, PN, PSI, P, R, U, W
@@ -26,20 +27,41 @@ from swift_sim.scenario import ALTITUDE_M, CRUISE_SPEED_MPS
 from swift_control.lqr import LOOPS, design_controller
 from swift_msgs_py import conversions as cv
 
+#: The node's parameters (docs/design.md "Parameters"), all set at start-up.
+PARAMS = (
+    Param(
+        'design',
+        'lqr',
+        'lqr (elevator + lateral loops), elevator or lateral',
+        choices=tuple(LOOPS),
+    ),
+    Param(
+        'airspeed_mps',
+        CRUISE_SPEED_MPS,
+        'trim airspeed the gains are designed at, m/s',
+        minimum=0.0,
+        exclusive_minimum=True,
+    ),
+    Param('altitude_m', ALTITUDE_M, 'trim altitude the gains are designed at, m', minimum=0.0),
+    Param(
+        'control_rate_hz',
+        CONTROL_RATE_HZ,
+        'rate of the commands, Hz (sim time)',
+        minimum=0.0,
+        exclusive_minimum=True,
+    ),
+)
+
 
 class LqrController(Node):
     """State feedback u = sat(u_ref - K (x - x_ref)) from odometry to actuator commands."""
 
     def __init__(self) -> None:
         super().__init__('lqr_controller')
-        design = declare(self, 'design', 'lqr')
-        airspeed = declare(self, 'airspeed_mps', CRUISE_SPEED_MPS)
-        altitude = declare(self, 'altitude_m', ALTITUDE_M)
-        rate_hz = declare(self, 'control_rate_hz', CONTROL_RATE_HZ)
-        if design not in LOOPS:
-            raise ValueError(f'design must be one of {list(LOOPS)}, got {design!r}')
-        if not (math.isfinite(rate_hz) and rate_hz > 0):
-            raise ValueError(f'control_rate_hz must be > 0, got {rate_hz}')
+        v = declare_params(self, PARAMS)
+        on_set_params(self, PARAMS)
+        design, airspeed, altitude = v['design'], v['airspeed_mps'], v['altitude_m']
+        rate_hz = v['control_rate_hz']
         self.law = design_controller(design, float(airspeed), float(altitude), rate_hz=rate_hz)
         self.lo, self.hi = SWIFT.limits()
         self.period_s = 1.0 / rate_hz

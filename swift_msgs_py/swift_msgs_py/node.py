@@ -22,7 +22,6 @@ import signal
 import sys
 import threading
 
-from rcl_interfaces.msg import ParameterDescriptor
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.executors import ExternalShutdownException
@@ -75,15 +74,3 @@ def relative(name: str) -> str:
     """A contract topic or service name (``/swift/...``) relative to the node's namespace:
     the same name in the root namespace, prefixed by the namespace otherwise."""
     return name.lstrip('/')
-
-
-def declare(node: Node, name: str, default):
-    """``node.declare_parameter(name, default).value``, except that a float parameter also
-    accepts an integer (``real_time_factor:=10``), and a value of another type is a
-    ValueError naming the parameter."""
-    if not isinstance(default, float):
-        return node.declare_parameter(name, default).value
-    value = node.declare_parameter(name, default, ParameterDescriptor(dynamic_typing=True)).value
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ValueError(f'parameter {name} must be a number, got {value!r}')
-    return float(value)

@@ -22,7 +22,6 @@ says so until commands come back.
 
 from __future__ import annotations
 
-from functools import partial
 import math
 import time
 
@@ -47,7 +46,8 @@ from swift_msgs_py.names import (
     INJECT_FAULT_SERVICE,
     ODOM_TOPIC,
 )
-from swift_msgs_py.node import declare, relative, spin_node
+from swift_msgs_py.node import relative, spin_node
+from swift_msgs_py.params import Param, declare_params, on_set_params
 from swift_msgs_py.qos import CLOCK_QOS, COMMAND_QOS, DIAGNOSTICS_QOS, SENSOR_QOS
 
 from swift_msgs_py import conversions as cv
@@ -64,6 +64,7 @@ from swift_sim.scenario import (
     Scenario,
 )
 from swift_sim.stepper import FlightStepper
+from swift_sim.turbulence import TURBULENCE_LEVELS
 
 #: Wall-clock period of the stepping loop (s): each tick flies the samples that are due.
 TICK_S = 0.002
@@ -80,43 +81,56 @@ EXCITATIONS = {
 REST_PERIOD_S = 0.1
 
 
+def _positive(name: str, default: float, description: str) -> Param:
+    return Param(name, default, description, minimum=0.0, exclusive_minimum=True)
+
+
+#: The node's parameters (docs/design.md "Parameters"), all set at start-up.
+PARAMS = (
+    _positive('real_time_factor', 1.0, 'sim seconds per wall second, an upper bound'),
+    _positive('physics_rate_hz', PHYSICS_RATE_HZ, 'integration rate of the 6-DOF model, Hz'),
+    _positive('imu_rate_hz', OUTPUT_RATE_HZ, 'IMU rate, Hz (the shipped models: 50 Hz)'),
+    _positive('control_rate_hz', CONTROL_RATE_HZ, "the controller's command rate, Hz"),
+    _positive('duration_s', 3600.0, 'the flight ends after this many sim seconds'),
+    _positive('airspeed_mps', CRUISE_SPEED_MPS, 'trim airspeed, m/s'),
+    Param('altitude_m', ALTITUDE_M, 'trim altitude, m', minimum=0.0),
+    Param('turbulence', 'none', 'Dryden turbulence', choices=tuple(TURBULENCE_LEVELS)),
+    Param('excitation', 'default', "the pilot's inputs", choices=tuple(EXCITATIONS)),
+    Param('imu_noise_std', list(SMALL_UAV_NOISE_STD), 'IMU noise std per channel, SI units'),
+    Param('seed', 0, 'seed of turbulence and IMU noise', minimum=0),
+    _positive('command_timeout_s', 0.5, 'without lockstep: hold trim after this long silence'),
+    Param('open_loop', False, 'no controller: the surfaces hold trim plus the excitation'),
+    Param('wait_for_command', True, 'start the flight at the first actuator command'),
+    Param('lockstep', True, 'wait at each control tick for the command computed from it'),
+    _positive('lockstep_timeout_s', 5.0, 'wall seconds before a silent controller is given up'),
+    Param(
+        'wait_for_imu_subscribers', 0, 'start the flight when this many nodes subscribe', minimum=0
+    ),
+    Param('imu_frame_id', BODY_FRAME_FLU, "the Imu's frame_id", choices=tuple(cv.IMU_FRAMES)),
+)
+
+
 class Simulator(Node):
     """Flies the SWIFT and publishes its sensors; see the module docstring."""
 
     def __init__(self) -> None:
         super().__init__('simulator')
-        p = partial(declare, self)
-        self.rtf = p('real_time_factor', 1.0)
-        physics_hz = p('physics_rate_hz', PHYSICS_RATE_HZ)
-        imu_hz = p('imu_rate_hz', OUTPUT_RATE_HZ)
-        duration_s = p('duration_s', 3600.0)
-        airspeed = p('airspeed_mps', CRUISE_SPEED_MPS)
-        altitude = p('altitude_m', ALTITUDE_M)
-        turbulence = p('turbulence', 'none')
-        excitation = p('excitation', 'default')
-        noise_std = list(p('imu_noise_std', list(SMALL_UAV_NOISE_STD)))
-        seed = p('seed', 0)
-        self.command_timeout_s = p('command_timeout_s', 0.5)
+        v = declare_params(self, PARAMS)
+        on_set_params(self, PARAMS)
+        self.rtf = v['real_time_factor']
+        physics_hz, imu_hz = v['physics_rate_hz'], v['imu_rate_hz']
+        duration_s, airspeed, altitude = v['duration_s'], v['airspeed_mps'], v['altitude_m']
+        turbulence, excitation = v['turbulence'], v['excitation']
+        noise_std, seed = list(v['imu_noise_std']), v['seed']
+        self.command_timeout_s = v['command_timeout_s']
         # open loop: no controller; the surfaces hold trim plus the pilot's excitation
-        self.open_loop = p('open_loop', False)
-        self.wait_for_command = p('wait_for_command', True) and not self.open_loop
-        self.lockstep = p('lockstep', True) and not self.open_loop
-        self.lockstep_timeout_s = p('lockstep_timeout_s', 5.0)
-        self.min_imu_subscribers = p('wait_for_imu_subscribers', 0)
-        control_rate_hz = p('control_rate_hz', CONTROL_RATE_HZ)
-        self.frame_id = p('imu_frame_id', BODY_FRAME_FLU)
-        for name, value in (
-            ('real_time_factor', self.rtf),
-            ('control_rate_hz', control_rate_hz),
-            ('command_timeout_s', self.command_timeout_s),
-            ('lockstep_timeout_s', self.lockstep_timeout_s),
-        ):
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f'{name} must be > 0, got {value}')
-        if excitation not in EXCITATIONS:
-            raise ValueError(f'excitation must be one of {list(EXCITATIONS)}, got {excitation!r}')
-        if self.frame_id not in cv.IMU_FRAMES:
-            raise ValueError(f'imu_frame_id must be one of {list(cv.IMU_FRAMES)}')
+        self.open_loop = v['open_loop']
+        self.wait_for_command = v['wait_for_command'] and not self.open_loop
+        self.lockstep = v['lockstep'] and not self.open_loop
+        self.lockstep_timeout_s = v['lockstep_timeout_s']
+        self.min_imu_subscribers = v['wait_for_imu_subscribers']
+        control_rate_hz = v['control_rate_hz']
+        self.frame_id = v['imu_frame_id']
         scenario = Scenario(
             duration_s=float(duration_s),
             physics_rate_hz=float(physics_hz),

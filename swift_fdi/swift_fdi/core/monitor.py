@@ -31,7 +31,7 @@ from swift_msgs_py.names import (
     KEY_SAMPLES,
 )
 
-from swift_fdi.core.hysteresis import Hysteresis
+from swift_fdi.core.hysteresis import Hysteresis, check_persistence
 from swift_fdi.core.status import StaleWatch, Status, fmt_number
 
 #: Alarm threshold on P(fault) and confirmation length (samples; 0.5 s at 50 Hz). Chosen on
@@ -95,6 +95,27 @@ class DetectorMonitor:
     @property
     def stale_after_s(self) -> float:
         return self._watch.stale_after_s
+
+    def configure(
+        self,
+        threshold: float | None = None,
+        persistence: int | None = None,
+        stale_after_s: float | None = None,
+    ) -> None:
+        """Change the alarm rule in flight (a node's parameters); ValueError naming what is
+        wrong, and then nothing changes. The alarm state and the samples counted stay."""
+        if threshold is not None and not 0.0 < threshold < 1.0:
+            raise ValueError(f'threshold must be in (0, 1), got {threshold}')
+        if persistence is not None:
+            persistence = check_persistence(persistence)
+        if stale_after_s is not None and not stale_after_s > 0.0:
+            raise ValueError(f'stale_after must be > 0 s, got {stale_after_s}')
+        if threshold is not None:
+            self.threshold = float(threshold)
+        if persistence is not None:
+            self._alarm.persistence = persistence
+        if stale_after_s is not None:
+            self._watch.stale_after_s = float(stale_after_s)
 
     def update(self, t_s: float, x: np.ndarray) -> bool:
         """Classify one sample at sim time ``t_s``; True when the level changed.

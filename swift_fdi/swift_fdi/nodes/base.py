@@ -8,7 +8,7 @@ from __future__ import annotations
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from swift_msgs_py.names import DIAGNOSTICS_TOPIC
-from swift_msgs_py.node import declare
+from swift_msgs_py.params import Param
 from swift_msgs_py.qos import DIAGNOSTICS_QOS
 
 from swift_fdi.core.status import Status, status_due
@@ -16,6 +16,15 @@ from swift_msgs_py import conversions as cv
 
 #: How often (node time, s) the timer checks for a stale input and a periodic status due.
 CHECK_PERIOD_S = 0.1
+#: The parameter every monitor node has (its own tables add it).
+STATUS_PERIOD = Param(
+    'status_period_s',
+    1.0,
+    'seconds between periodic statuses (a level change is published at once)',
+    read_only=False,
+    minimum=0.0,
+    exclusive_minimum=True,
+)
 
 
 class MonitorNode(Node):
@@ -23,13 +32,18 @@ class MonitorNode(Node):
     ``status()`` and, for monitors of a stream, ``check_stale(now_s)``), ``status_name`` and
     ``hardware_id``, then call :meth:`start_status`."""
 
+    def set_status_period(self, period_s: float) -> None:
+        """The ``status_period_s`` parameter changed."""
+        self.status_period_s = float(period_s)
+
     monitor: object
     status_name: str
     hardware_id: str
 
-    def start_status(self) -> None:
-        """Declare ``status_period_s``, create the publisher and the timer."""
-        self.status_period_s = declare(self, 'status_period_s', 1.0)
+    def start_status(self, status_period_s: float) -> None:
+        """Create the publisher and the timer; ``status_period_s`` from the node's
+        parameters (:data:`STATUS_PERIOD`, changeable at run time)."""
+        self.status_period_s = float(status_period_s)
         self.last_published_s = -1e9
         self.status_pub = self.create_publisher(
             DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS

@@ -21,7 +21,8 @@ from swift_msgs_py.names import (
     HARDWARE_IDS,
     IMU_FILTERED_TOPIC,
 )
-from swift_msgs_py.node import declare, relative, spin_node
+from swift_msgs_py.node import relative, spin_node
+from swift_msgs_py.params import Param, declare_params, on_set_params
 from swift_msgs_py.qos import SENSOR_SUBSCRIBER_QOS
 
 from swift_fdi.core.control_response import (
@@ -33,11 +34,26 @@ from swift_fdi.core.control_response import (
 )
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR
 from swift_fdi.core.residual import ResponseMonitor
-from swift_fdi.nodes.base import MonitorNode
+from swift_fdi.nodes.base import STATUS_PERIOD, MonitorNode
 from swift_msgs_py import conversions as cv
 
 #: Demands kept to pair samples with (1 s at 50 Hz).
 DEMAND_HISTORY = 50
+
+
+#: The node's parameters (docs/design.md "Parameters"; config/fdi.yaml holds each default).
+PARAMS = (
+    Param('model_dir', '', f'folder of {PARAMS_FILE}; empty = the shipped models'),
+    Param(
+        'stale_after',
+        1.0,
+        'seconds without a sample before the status says STALE',
+        read_only=False,
+        minimum=0.0,
+        exclusive_minimum=True,
+    ),
+    STATUS_PERIOD,
+)
 
 
 class ControlResponse(MonitorNode):
@@ -45,16 +61,25 @@ class ControlResponse(MonitorNode):
 
     def __init__(self) -> None:
         super().__init__('control_response')
-        model_dir = declare(self, 'model_dir', '') or str(SHIPPED_MODEL_DIR)
-        stale_after = declare(self, 'stale_after', 1.0)
-        path = Path(model_dir) / PARAMS_FILE
+        v = declare_params(self, PARAMS)
+        path = Path(v['model_dir'] or str(SHIPPED_MODEL_DIR)) / PARAMS_FILE
         params = load_params(path)
-        self.monitor = ResponseMonitor(SIL_CHANNELS, params, f'rls-arx@{path.name}', stale_after)
+        self.monitor = ResponseMonitor(
+            SIL_CHANNELS, params, f'rls-arx@{path.name}', v['stale_after']
+        )
         # recent demands: the filtered sample comes through one more node than its demand,
         # so the demand for the next sample may already be here
         self.demands: deque[tuple[float, np.ndarray]] = deque(maxlen=DEMAND_HISTORY)
         self.status_name, self.hardware_id = DIAG_CONTROL_RESPONSE, HARDWARE_IDS['response']
-        self.start_status()
+        self.start_status(v['status_period_s'])
+        on_set_params(
+            self,
+            PARAMS,
+            {
+                'stale_after': lambda x: self.monitor.configure(stale_after_s=x),
+                'status_period_s': self.set_status_period,
+            },
+        )
         self.create_subscription(
             JointState,
             relative(ACTUATOR_DEMAND_TOPIC),

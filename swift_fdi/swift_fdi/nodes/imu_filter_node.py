@@ -19,11 +19,30 @@ from swift_msgs_py.names import (
     IMU_FILTERED_TOPIC,
     IMU_TOPIC,
 )
-from swift_msgs_py.node import declare, relative, spin_node
+from swift_msgs_py.node import relative, spin_node
+from swift_msgs_py.params import Param, declare_params, on_set_params
 from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_QOS, SENSOR_SUBSCRIBER_QOS
 
 from swift_fdi.core.stream_filter import MONITOR_WINDOW, RESET_AFTER_S, StreamFilter
 from swift_msgs_py import conversions as cv
+
+#: The node's parameters (docs/design.md "Parameters"; config/fdi.yaml holds each default).
+PARAMS = (
+    Param(
+        'window',
+        MONITOR_WINDOW,
+        'causal moving-mean window, samples (what the models were trained on)',
+        minimum=1,
+        maximum=10000,
+    ),
+    Param(
+        'reset_after_s',
+        RESET_AFTER_S,
+        'a gap longer than this (s), or time going back, restarts the mean',
+        minimum=0.0,
+        exclusive_minimum=True,
+    ),
+)
 
 
 class ImuFilter(Node):
@@ -31,8 +50,10 @@ class ImuFilter(Node):
 
     def __init__(self) -> None:
         super().__init__('imu_filter')
-        window = declare(self, 'window', MONITOR_WINDOW)
-        self.filter = StreamFilter(window, declare(self, 'reset_after_s', RESET_AFTER_S))
+        v = declare_params(self, PARAMS)
+        window = v['window']
+        self.filter = StreamFilter(window, v['reset_after_s'])
+        on_set_params(self, PARAMS)  # both read-only: refused with the reason
         self.dropped = 0
         self.last_problem = ''
         self.pub = self.create_publisher(Imu, relative(IMU_FILTERED_TOPIC), SENSOR_QOS)

@@ -9,17 +9,60 @@ every ``status_period_s`` in any case. The decision logic is
 
 from __future__ import annotations
 
-from functools import partial
-
 from sensor_msgs.msg import Imu
 from swift_msgs_py.names import DETECTOR_DIAG, HARDWARE_IDS, IMU_FILTERED_TOPIC
-from swift_msgs_py.node import declare, relative, spin_node
+from swift_msgs_py.node import relative, spin_node
+from swift_msgs_py.params import Param, declare_params, on_set_params
 from swift_msgs_py.qos import SENSOR_SUBSCRIBER_QOS
 
 from swift_fdi.core.monitor import PERSISTENCE, STALE_AFTER_S, THRESHOLD, DetectorMonitor
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
-from swift_fdi.nodes.base import MonitorNode
+from swift_fdi.nodes.base import STATUS_PERIOD, MonitorNode
 from swift_msgs_py import conversions as cv
+
+#: The node's parameters (docs/design.md "Parameters"; config/fdi.yaml holds each default).
+PARAMS = (
+    Param(
+        'surface', 'elevator', 'the surface this detector watches', choices=tuple(DETECTOR_DIAG)
+    ),
+    Param('model_dir', '', 'folder of the models and manifest.json; empty = the shipped models'),
+    Param('model', '', "the model's name in the manifest; empty = the surface"),
+    Param('monitor_name', '', 'the status name; empty = swift_fdi: <surface> actuator'),
+    Param('hardware_id', '', "the status's hardware_id; empty = swift/<surface>"),
+    Param(
+        'threshold',
+        THRESHOLD,
+        'P(fault) above which a sample counts towards an alarm',
+        read_only=False,
+        minimum=0.0,
+        maximum=1.0,
+        exclusive_minimum=True,
+    ),
+    Param(
+        'persistence',
+        PERSISTENCE,
+        'consecutive samples above (below) the threshold that raise (clear) the alarm',
+        read_only=False,
+        minimum=1,
+        maximum=100000,
+    ),
+    Param(
+        'stale_after',
+        STALE_AFTER_S,
+        'seconds without a sample before the status says STALE',
+        read_only=False,
+        minimum=0.0,
+        exclusive_minimum=True,
+    ),
+    STATUS_PERIOD,
+    Param(
+        'status_every_sample',
+        False,
+        'a status for every sample, stamped with its time (benchmarks, debugging; not for '
+        'flight: /diagnostics traffic at the IMU rate)',
+        read_only=False,
+    ),
+)
 
 
 class SvmDetector(MonitorNode):
@@ -27,30 +70,32 @@ class SvmDetector(MonitorNode):
 
     def __init__(self) -> None:
         super().__init__('svm_detector')
-        p = partial(declare, self)
-        surface = p('surface', 'elevator')
-        if surface not in DETECTOR_DIAG:
-            raise ValueError(f'surface must be one of {list(DETECTOR_DIAG)}, got {surface!r}')
-        model_dir = p('model_dir', '') or str(SHIPPED_MODEL_DIR)
-        model_name = p('model', surface)
-        self.status_name = p('monitor_name', DETECTOR_DIAG[surface])
-        self.hardware_id = p('hardware_id', HARDWARE_IDS[surface])
-        threshold = p('threshold', THRESHOLD)
-        persistence = p('persistence', PERSISTENCE)
-        stale_after = p('stale_after', STALE_AFTER_S)
-        # a status for every sample (stamped with the sample's time): for latency benchmarks
-        # and debugging, not for flight (it is /diagnostics traffic at the IMU rate)
-        self.status_every_sample = p('status_every_sample', False)
-        loaded = load_posterior(model_dir, model_name)
+        v = declare_params(self, PARAMS)
+        surface = v['surface']
+        self.status_name = v['monitor_name'] or DETECTOR_DIAG[surface]
+        self.hardware_id = v['hardware_id'] or HARDWARE_IDS[surface]
+        self.status_every_sample = v['status_every_sample']
+        loaded = load_posterior(v['model_dir'] or str(SHIPPED_MODEL_DIR), v['model'] or surface)
         self.monitor = DetectorMonitor(
             loaded.posterior.p1,
             loaded.artifact_id,
             float(loaded.manifest['sample_rate_hz']),
-            threshold,
-            persistence,
-            stale_after,
+            v['threshold'],
+            v['persistence'],
+            v['stale_after'],
         )
-        self.start_status()
+        self.start_status(v['status_period_s'])
+        on_set_params(
+            self,
+            PARAMS,
+            {
+                'threshold': lambda x: self.monitor.configure(threshold=x),
+                'persistence': lambda x: self.monitor.configure(persistence=x),
+                'stale_after': lambda x: self.monitor.configure(stale_after_s=x),
+                'status_period_s': self.set_status_period,
+                'status_every_sample': lambda x: setattr(self, 'status_every_sample', x),
+            },
+        )
         self.create_subscription(
             Imu, relative(IMU_FILTERED_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS
         )
@@ -58,7 +103,8 @@ class SvmDetector(MonitorNode):
         self.get_logger().info(
             f'{self.status_name}: model {loaded.artifact_id} (trained on a {f.get("kind")} mean '
             f'over {f.get("window")} samples at {loaded.manifest["sample_rate_hz"]:g} Hz), '
-            f'threshold {threshold:g}, persistence {persistence}, stale after {stale_after:g} s'
+            f'threshold {v["threshold"]:g}, persistence {v["persistence"]}, stale after '
+            f'{v["stale_after"]:g} s'
         )
 
     def imu_callback(self, msg: Imu) -> None:
