@@ -44,6 +44,7 @@ import rclpy
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from swift_fdi.live.graph import GraphObserver, LaunchedGraph, fdi_launch_file, sil_launch_file
+from swift_msgs_py.discovery import discovery_defaults
 from swift_msgs_py.names import DIAG_ELEVATOR, DIAG_SIMULATOR, IMU_TOPIC
 from swift_msgs_py.qos import DIAGNOSTICS_QOS
 
@@ -231,7 +232,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--seconds', type=float, default=60.0, help='length of the 1 kHz phase')
     args = parser.parse_args()
-    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    discovery_defaults(os.environ)
     log_dir = Path(tempfile.mkdtemp(prefix='graph_latency_'))
     figures = measure_graph(args.seconds, log_dir)
     print(

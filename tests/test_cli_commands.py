@@ -73,3 +73,24 @@ def test_every_subcommand_is_dispatched_and_listed():
     assert set(sub.choices) == set(cli.COMMANDS)
     for name in cli.COMMANDS:
         assert f'``{name}``' in cli.__doc__, f'the cli docstring does not list {name}'
+
+
+def test_swift_fdi_keeps_discovery_on_this_machine_unless_the_user_says():
+    """What record, inject, play and demo see: LOCALHOST by default, the user's value kept."""
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        'import os\n'
+        'from swift_fdi import cli\n'
+        "cli.main(['simulate', '--out', 'x.npz', '--duration', '-1'])\n"
+        "print(os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE'))\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != 'ROS_AUTOMATIC_DISCOVERY_RANGE'}
+    for given, want in ((None, 'LOCALHOST'), ('SUBNET', 'SUBNET')):
+        run_env = env if given is None else {**env, 'ROS_AUTOMATIC_DISCOVERY_RANGE': given}
+        r = subprocess.run(
+            [sys.executable, '-c', code], env=run_env, capture_output=True, text=True
+        )
+        assert r.stdout.strip().splitlines()[-1] == want, r.stderr

@@ -3,8 +3,8 @@
      aileron SVM detectors, the fault isolator and the control-response monitor (which also
      needs /swift/actuators/demand; without it, it says WARN). Subscribes to /swift/imu (sensor_msgs/Imu,
      FLU base_link or FRD base_link_frd), publishes /swift/imu/filtered and /diagnostics.
-     Thresholds, persistence and stale_after keep the node defaults (swift_fdi/monitor.py);
-     set them with a parameter file: params_file:=my.yaml. -->
+     Every parameter, at its default, is in config/fdi.yaml (docs/design.md "Parameters"); copy
+     it and pass params_file:=my.yaml, or change the changeable ones at run time. -->
 <launch>
   <arg name="namespace" default="" description="namespace of the monitor nodes and their topics"/>
   <arg name="model_dir" default="" description="folder with the models and manifest.json; empty = the models shipped with swift_fdi"/>

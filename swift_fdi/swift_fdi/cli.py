@@ -23,8 +23,10 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Callable, Sequence
+import os
 import sys
 
+from swift_msgs_py.discovery import discovery_defaults
 from swift_msgs_py.faults import FAULT_KINDS
 from swift_msgs_py.names import FAULTABLE_SURFACES
 from swift_sim.airframe import SURFACES
@@ -225,6 +227,8 @@ COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``swift-fdi``."""
     args = _build_parser().parse_args(argv)
+    # record, inject, play and demo talk DDS: on this machine only unless the user says
+    discovery_defaults(os.environ)
     try:
         return COMMANDS[args.command](args)
     except (ValueError, RuntimeError, OSError) as exc:

@@ -28,6 +28,8 @@ import threading
 import time
 import xml.etree.ElementTree as ET
 
+from swift_msgs_py.discovery import discovery_defaults
+
 _SUBST = re.compile(r'\$\(([^()$]*)\)')
 _TRUE = ('true', '1', 'yes')
 _FALSE = ('false', '0', 'no', '')
@@ -257,7 +259,7 @@ class Launcher:
     def start(self) -> None:
         """Start every node."""
         env = dict(os.environ)
-        env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+        discovery_defaults(env)
         env['PYTHONUNBUFFERED'] = '1'
         seen: dict[str, int] = {}
         for spec in self.launch.nodes:

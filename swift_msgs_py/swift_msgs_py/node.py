@@ -1,8 +1,9 @@
 """What every node's ``main()`` does (the ros2/demos pattern, written once).
 
-``rclpy.init``, build the node, spin, and on Ctrl-C, SIGTERM or an external shutdown destroy
-the node and shut down cleanly. A node that cannot start (a bad parameter, a model file
-that fails its checks) logs one readable line and exits with status 2.
+``rclpy.init``, build the node, spin, and on Ctrl-C, SIGTERM, an external shutdown or the
+node's own ``done`` flag destroy the node and shut down cleanly. A node that cannot start (a
+bad parameter, a model file that fails its checks) logs one readable line and exits with
+status 2.
 
 One change from ros2/demos: rclpy's own SIGINT/SIGTERM handlers shut the context down from
 a signal thread while the main thread may be inside the executor. With the events executor
@@ -50,7 +51,8 @@ def spin_node(make_node: Callable[[], Node], args: list[str] | None = None) -> i
         # (its spin() fired no timers in rclpy 9.1.2 here; spin_once in a loop does)
         executor = EventsExecutor()
         executor.add_node(node)
-        while not stop.is_set() and rclpy.ok():
+        # a node whose work is over (the simulator after its flight) sets ``done``
+        while not stop.is_set() and rclpy.ok() and not getattr(node, 'done', False):
             executor.spin_once(timeout_sec=SPIN_PERIOD_S)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass  # Ctrl-C before the handlers were in place; a shutdown from elsewhere

@@ -17,8 +17,9 @@
   <arg name="open_loop" default="false" description="no controller: the surfaces hold trim plus the excitation (use excitation:=elevator; the spiral mode is unstable)"/>
   <arg name="fdi" default="true" description="start the health monitor too"/>
   <arg name="wait_for_imu_subscribers" default="0" description="the flight starts when this many nodes subscribe to /swift/imu (e.g. a recorder)"/>
+  <arg name="keep_running" default="false" description="false: the launch ends when the flight does (duration_s); true: the nodes run on"/>
 
-  <node pkg="swift_sim" exec="simulator" name="simulator" namespace="$(var namespace)" output="screen">
+  <node pkg="swift_sim" exec="simulator" name="simulator" namespace="$(var namespace)" output="screen" on_exit="shutdown">
     <param name="real_time_factor" value="$(var real_time_factor)"/>
     <param name="imu_rate_hz" value="$(var imu_rate_hz)"/>
     <param name="physics_rate_hz" value="$(var physics_rate_hz)"/>
@@ -29,6 +30,7 @@
     <param name="duration_s" value="$(var duration_s)"/>
     <param name="wait_for_imu_subscribers" value="$(var wait_for_imu_subscribers)"/>
     <param name="open_loop" value="$(var open_loop)"/>
+    <param name="keep_running" value="$(var keep_running)"/>
   </node>
   <node pkg="swift_control" exec="lqr_controller" name="lqr_controller" namespace="$(var namespace)" output="screen" unless="$(var open_loop)">
     <param name="design" value="$(var design)"/>

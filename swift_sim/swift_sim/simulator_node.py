@@ -107,6 +107,11 @@ PARAMS = (
         'wait_for_imu_subscribers', 0, 'start the flight when this many nodes subscribe', minimum=0
     ),
     Param('imu_frame_id', BODY_FRAME_FLU, "the Imu's frame_id", choices=tuple(cv.IMU_FRAMES)),
+    Param(
+        'keep_running',
+        False,
+        'after the flight ends, keep publishing the last state and status instead of exiting',
+    ),
 )
 
 
@@ -131,6 +136,8 @@ class Simulator(Node):
         self.min_imu_subscribers = v['wait_for_imu_subscribers']
         control_rate_hz = v['control_rate_hz']
         self.frame_id = v['imu_frame_id']
+        self.keep_running = v['keep_running']
+        self.done = False  # spin_node ends the node when set: the flight is over
         scenario = Scenario(
             duration_s=float(duration_s),
             physics_rate_hz=float(physics_hz),
@@ -248,8 +255,10 @@ class Simulator(Node):
         if self.flight.finished:
             self.get_logger().info(
                 f'flight over at t = {self.flight.t_s:.2f} s: {self.flight.status}'
+                + ('' if self.keep_running else '; the simulator exits (keep_running:=true stays)')
             )
             self.publish_status()
+            self.done = not self.keep_running
 
     def _subscribers_ready(self) -> bool:
         """Hold the start until ``wait_for_imu_subscribers`` subscribers listen (a recorder,

@@ -400,3 +400,25 @@ def test_without_commands_the_simulator_holds_trim_and_says_so(tmp_path):
         assert g.observer.latest(DIAG_SIMULATOR).level == WARN
     finally:
         g.close()
+
+
+def test_the_launch_ends_when_the_flight_does():
+    """duration_s:=3: the simulator says the flight is over and exits, and swift-launch
+    stops every other node and exits 0 (keep_running:=true would keep them)."""
+    domain = next(_DOMAINS)
+    env = {**os.environ, 'ROS_DOMAIN_ID': str(domain)}
+    launcher = Path(sys.executable).parent / 'swift-launch'
+    cmd = [
+        str(launcher),
+        'swift_sim',
+        'sil.launch.xml',
+        'duration_s:=3.0',
+        'real_time_factor:=5.0',
+    ]
+    r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=120)
+    out = r.stdout + r.stderr
+    assert r.returncode == 0, out[-3000:]
+    assert 'flight over at t = 3.00 s' in out, out[-3000:]
+    assert 'simulator exited: shutting down' in out, out[-3000:]
+    for node in ('simulator', 'lqr_controller', 'imu_filter', 'elevator_detector'):
+        assert re.search(rf'{node}\S* finished cleanly', out), (node, out[-3000:])
