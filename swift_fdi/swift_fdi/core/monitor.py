@@ -32,7 +32,7 @@ from swift_msgs_py.names import (
 )
 
 from swift_fdi.core.hysteresis import Hysteresis, check_persistence
-from swift_fdi.core.status import StaleWatch, Status, fmt_number
+from swift_fdi.core.status import StaleWatch, Status, StreamMonitor, fmt_number
 
 #: Alarm threshold on P(fault) and confirmation length (samples; 0.5 s at 50 Hz). Chosen on
 #: validation flights (seeds 300-333, calm air, 50% LOE) that neither training nor the honest
@@ -46,7 +46,7 @@ STALE_AFTER_S = 1.0
 GAP_PERIODS = 5.0
 
 
-class DetectorMonitor:
+class DetectorMonitor(StreamMonitor):
     """One actuator's fault detector.
 
     ``p_fault`` maps one feature row (ax, ay, az m/s^2, p, q, r rad/s, body FRD) to
@@ -82,19 +82,6 @@ class DetectorMonitor:
         self._degraded = ''
         self.level = STALE
         self.message = 'waiting for the first sample'
-
-    @property
-    def alarm(self) -> bool:
-        """The alarm: P(fault) above the threshold for ``persistence`` samples."""
-        return self._alarm.state
-
-    @property
-    def persistence(self) -> int:
-        return self._alarm.persistence
-
-    @property
-    def stale_after_s(self) -> float:
-        return self._watch.stale_after_s
 
     def configure(
         self,
@@ -153,14 +140,6 @@ class DetectorMonitor:
         self._watch.seen()
         self.rejected += 1
         self._degraded = f'input sample rejected ({why}), {self.rejected} so far'
-        return self._set_level()
-
-    def check_stale(self, now_s: float) -> bool:
-        """Mark the monitor STALE when no sample came for ``stale_after_s``; True on a
-        change. No input: no claim either way, so the alarm clears."""
-        if not self._watch.check(now_s):
-            return False
-        self._alarm.reset(False)
         return self._set_level()
 
     def _set_level(self) -> bool:

@@ -31,7 +31,7 @@ from swift_msgs_py.names import KEY_FAULT_DETECTED_AT, KEY_SAMPLES
 
 from swift_fdi.core.hysteresis import Hysteresis, first_set
 from swift_fdi.core.rls import RecursiveLeastSquares
-from swift_fdi.core.status import StaleWatch, Status, fmt_number
+from swift_fdi.core.status import StaleWatch, Status, StreamMonitor, fmt_number
 
 
 @dataclass(frozen=True)
@@ -244,7 +244,7 @@ class ResponseParams:
         return dict(self.__dict__)
 
 
-class ResponseMonitor:
+class ResponseMonitor(StreamMonitor):
     """The decision over every channel; see the module docstring."""
 
     def __init__(
@@ -282,15 +282,6 @@ class ResponseMonitor:
         self.rejected = 0
         self.level = STALE
         self.message = 'waiting for the first sample'
-
-    @property
-    def alarm(self) -> bool:
-        """The alarm: a channel's CUSUM above its threshold for ``persistence`` samples."""
-        return self._alarm.state
-
-    @property
-    def stale_after_s(self) -> float:
-        return self._watch.stale_after_s
 
     def configure(self, stale_after_s: float | None = None) -> None:
         """Change the stale rule in flight; ValueError (and no change) for a bad value."""
@@ -347,14 +338,6 @@ class ResponseMonitor:
         self._watch.seen(t_s)
         self.rejected += 1
         self._rejected_why = why
-        return self._set_level()
-
-    def check_stale(self, now_s: float) -> bool:
-        """Mark the monitor STALE when no sample came for ``stale_after_s``; True on a
-        change. No input: no claim either way, so the alarm clears."""
-        if not self._watch.check(now_s):
-            return False
-        self._alarm.reset(False)
         return self._set_level()
 
     def _set_level(self) -> bool:

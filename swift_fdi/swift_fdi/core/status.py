@@ -7,6 +7,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 import math
 
+from swift_fdi.core.hysteresis import Hysteresis
+
 
 @dataclass
 class Status:
@@ -61,3 +63,36 @@ class StaleWatch:
     def message(self) -> str:
         """What a STALE status says."""
         return f'no input for more than {self.stale_after_s:g} s'
+
+
+class StreamMonitor:
+    """What the monitors of a sample stream share: an alarm kept by one
+    :class:`~swift_fdi.core.hysteresis.Hysteresis` and a :class:`StaleWatch` on the input.
+    Subclasses create ``_alarm`` and ``_watch`` and implement ``_set_level``."""
+
+    _alarm: Hysteresis
+    _watch: StaleWatch
+
+    @property
+    def alarm(self) -> bool:
+        """The alarm, as the hysteresis confirmed it."""
+        return self._alarm.state
+
+    @property
+    def persistence(self) -> int:
+        return self._alarm.persistence
+
+    @property
+    def stale_after_s(self) -> float:
+        return self._watch.stale_after_s
+
+    def check_stale(self, now_s: float) -> bool:
+        """Mark the monitor STALE when no sample came for ``stale_after_s``; True on a
+        change. No input: no claim either way, so the alarm clears."""
+        if not self._watch.check(now_s):
+            return False
+        self._alarm.reset(False)
+        return self._set_level()
+
+    def _set_level(self) -> bool:
+        raise NotImplementedError
