@@ -5,71 +5,79 @@
 
 /**/imu_filter:
   ros__parameters:
-    # causal moving-mean window, samples (what the models were trained on) [>= 1, <= 10000]
+    # causal moving-mean window, samples (what the models were trained on) [>= 1, <= 10000] (start-up)
     window: 25
-    # a gap longer than this (s), or time going back, restarts the mean [> 0]
+    # a gap longer than this (s), or time going back, restarts the mean [> 0] (start-up)
     reset_after_s: 0.5
 
 /**/elevator_detector:
   ros__parameters:
-    # the surface this detector watches [one of elevator, aileron]
+    # the surface this detector watches [one of elevator, aileron] (next configure)
     surface: elevator
-    # folder of the models and manifest.json; empty = the shipped models
+    # folder of the models and manifest.json; empty = the shipped models (next configure)
     model_dir: ''
-    # the model's name in the manifest; empty = the surface
+    # the model's name in the manifest; empty = the surface (next configure)
     model: ''
-    # the status name; empty = swift_fdi: <surface> actuator
+    # the status name; empty = swift_fdi: <surface> actuator (next configure)
     monitor_name: ''
-    # the status's hardware_id; empty = swift/<surface>
+    # the status's hardware_id; empty = swift/<surface> (next configure)
     hardware_id: ''
-    # P(fault) above which a sample counts towards an alarm [> 0, <= 1]  (changeable at run time)
+    # P(fault) above which a sample counts towards an alarm [> 0, <= 1] (run time)
     threshold: 0.7
-    # consecutive samples above (below) the threshold that raise (clear) the alarm [>= 1, <= 100000]  (changeable at run time)
+    # consecutive samples above (below) the threshold that raise (clear) the alarm [>= 1, <= 100000] (run time)
     persistence: 25
-    # seconds without a sample before the status says STALE [> 0]  (changeable at run time)
+    # seconds without a sample before the status says STALE [> 0] (run time)
     stale_after: 1.0
-    # seconds between periodic statuses (a level change is published at once) [> 0]  (changeable at run time)
+    # seconds between periodic statuses (a level change is published at once) [> 0] (run time)
     status_period_s: 1.0
-    # a status for every sample, stamped with its time (benchmarks, debugging; not for flight: /diagnostics traffic at the IMU rate)  (changeable at run time)
+    # configure and activate at start (false: wait for a lifecycle manager) (start-up)
+    autostart: true
+    # a status for every sample, stamped with its time (benchmarks, debugging; not for flight: /diagnostics traffic at the IMU rate) (run time)
     status_every_sample: false
 
 /**/aileron_detector:
   ros__parameters:
-    # the surface this detector watches [one of elevator, aileron]
+    # the surface this detector watches [one of elevator, aileron] (next configure)
     surface: aileron
-    # folder of the models and manifest.json; empty = the shipped models
+    # folder of the models and manifest.json; empty = the shipped models (next configure)
     model_dir: ''
-    # the model's name in the manifest; empty = the surface
+    # the model's name in the manifest; empty = the surface (next configure)
     model: ''
-    # the status name; empty = swift_fdi: <surface> actuator
+    # the status name; empty = swift_fdi: <surface> actuator (next configure)
     monitor_name: ''
-    # the status's hardware_id; empty = swift/<surface>
+    # the status's hardware_id; empty = swift/<surface> (next configure)
     hardware_id: ''
-    # P(fault) above which a sample counts towards an alarm [> 0, <= 1]  (changeable at run time)
+    # P(fault) above which a sample counts towards an alarm [> 0, <= 1] (run time)
     threshold: 0.7
-    # consecutive samples above (below) the threshold that raise (clear) the alarm [>= 1, <= 100000]  (changeable at run time)
+    # consecutive samples above (below) the threshold that raise (clear) the alarm [>= 1, <= 100000] (run time)
     persistence: 25
-    # seconds without a sample before the status says STALE [> 0]  (changeable at run time)
+    # seconds without a sample before the status says STALE [> 0] (run time)
     stale_after: 1.0
-    # seconds between periodic statuses (a level change is published at once) [> 0]  (changeable at run time)
+    # seconds between periodic statuses (a level change is published at once) [> 0] (run time)
     status_period_s: 1.0
-    # a status for every sample, stamped with its time (benchmarks, debugging; not for flight: /diagnostics traffic at the IMU rate)  (changeable at run time)
+    # configure and activate at start (false: wait for a lifecycle manager) (start-up)
+    autostart: true
+    # a status for every sample, stamped with its time (benchmarks, debugging; not for flight: /diagnostics traffic at the IMU rate) (run time)
     status_every_sample: false
 
 /**/control_response:
   ros__parameters:
-    # folder of control_response.json; empty = the shipped models
+    # folder of control_response.json; empty = the shipped models (next configure)
     model_dir: ''
-    # seconds without a sample before the status says STALE [> 0]  (changeable at run time)
+    # seconds without a sample before the status says STALE [> 0] (run time)
     stale_after: 1.0
-    # seconds between periodic statuses (a level change is published at once) [> 0]  (changeable at run time)
+    # seconds between periodic statuses (a level change is published at once) [> 0] (run time)
     status_period_s: 1.0
+    # configure and activate at start (false: wait for a lifecycle manager) (start-up)
+    autostart: true
 
 /**/fault_isolator:
   ros__parameters:
-    # folder of the models and manifest.json; empty = the shipped models
+    # folder of the models and manifest.json; empty = the shipped models (next configure)
     model_dir: ''
-    # the isolator model's name in the manifest
+    # the isolator model's name in the manifest (next configure)
     model: isolator
-    # seconds between periodic statuses (a level change is published at once) [> 0]  (changeable at run time)
+    # seconds between periodic statuses (a level change is published at once) [> 0] (run time)
     status_period_s: 1.0
+    # configure and activate at start (false: wait for a lifecycle manager) (start-up)
+    autostart: true

@@ -33,7 +33,9 @@ Value = bool | int | float | str | list
 class Param:
     """One node parameter. ``minimum``/``maximum`` are inclusive unless ``exclusive_minimum``;
     ``choices`` lists the values a string may take; ``read_only`` parameters are set at
-    start-up only."""
+    start-up only, unless ``at_configure``: a managed node reads those when it is
+    configured, so they may change while it is not active and apply at the next
+    configuration."""
 
     name: str
     default: Value
@@ -43,6 +45,14 @@ class Param:
     maximum: float | None = None
     exclusive_minimum: bool = False
     choices: tuple[str, ...] | None = None
+    at_configure: bool = False
+
+    @property
+    def when(self) -> str:
+        """When a change applies: 'run time', 'next configure' or 'start-up'."""
+        if not self.read_only:
+            return 'run time'
+        return 'next configure' if self.at_configure else 'start-up'
 
     def constraints(self) -> str:
         """The range or choices in words (the descriptor's ``additional_constraints``)."""
@@ -92,7 +102,7 @@ class Param:
         """The descriptor tools show; a float parameter also takes an integer (``:=10``)."""
         d = ParameterDescriptor(
             description=self.description,
-            read_only=self.read_only,
+            read_only=self.read_only and not self.at_configure,
             additional_constraints=self.constraints(),
             dynamic_typing=isinstance(self.default, float),
         )
@@ -128,10 +138,12 @@ def on_set_params(
     node: Node,
     params: Sequence[Param],
     apply: Mapping[str, Callable[[Value], None]] | None = None,
+    configurable: Callable[[], bool] | None = None,
 ) -> None:
     """Validate every change of ``params`` on ``node`` (all or none of a request) and hand
     each valid one to ``apply[name]``; a read-only parameter, a wrong value or an ``apply``
-    that raises ValueError refuses the request with the reason."""
+    that raises ValueError refuses the request with the reason. An ``at_configure``
+    parameter is accepted while ``configurable()`` says the node is not active."""
     table = {p.name: p for p in params}
     apply = dict(apply or {})
 
@@ -141,9 +153,10 @@ def on_set_params(
             spec = table.get(change.name)
             if spec is None:
                 continue  # use_sim_time and the like: rclpy's own
-            if spec.read_only:
+            if spec.read_only and not (spec.at_configure and configurable and configurable()):
+                when = 'while the node is not active' if spec.at_configure else 'at start-up'
                 return SetParametersResult(
-                    successful=False, reason=f'{change.name} is read-only: set it at start-up'
+                    successful=False, reason=f'{change.name} is read-only: set it {when}'
                 )
             why = spec.error(change.value)
             if why:

@@ -1,14 +1,27 @@
-"""The shell every monitor node shares: its status on ``/diagnostics``, at once when the
-level changes (the node calls :meth:`MonitorNode.publish`) and every ``status_period_s`` in
-any case, with the monitor's stale check on a timer (the ros2/diagnostics updater's rule,
-docs/design.md "Diagnostics")."""
+"""The shell every monitor node shares: a managed (lifecycle) node publishing one monitor's
+status on ``/diagnostics``, at once when the level changes (the node calls
+:meth:`MonitorNode.publish`) and every ``status_period_s`` in any case, with the monitor's
+stale check on a timer (the ros2/diagnostics updater's rule, docs/design.md "Diagnostics").
+
+Lifecycle (rclpy's ``LifecycleNode``, driven through the standard ``~/change_state``
+services): *configure* reads the parameters, loads and checks the models and subscribes;
+*activate* starts classifying and publishing; *deactivate* stops both (samples are dropped
+and counted nowhere: the monitor sees no input and says so when reactivated); *cleanup*
+drops the monitor and its subscriptions; *shutdown* the same. With ``autostart`` (the
+default, so a plain ``ros2 launch`` or ``swift-launch`` brings the graph up) the node
+configures and activates itself at start, and a configuration that fails ends the node in
+one line, as before; without it a lifecycle manager drives it.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
+from typing import Any
+
 from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.node import Node
+from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from swift_msgs_py.names import DIAGNOSTICS_TOPIC
-from swift_msgs_py.params import Param
+from swift_msgs_py.params import Param, Value, declare_params, on_set_params
 from swift_msgs_py.qos import DIAGNOSTICS_QOS
 
 from swift_fdi.core.status import Status, status_due
@@ -16,7 +29,7 @@ from swift_msgs_py import conversions as cv
 
 #: How often (node time, s) the timer checks for a stale input and a periodic status due.
 CHECK_PERIOD_S = 0.1
-#: The parameter every monitor node has (its own tables add it).
+#: The parameters every monitor node has (its own tables add them).
 STATUS_PERIOD = Param(
     'status_period_s',
     1.0,
@@ -25,35 +38,121 @@ STATUS_PERIOD = Param(
     minimum=0.0,
     exclusive_minimum=True,
 )
+AUTOSTART = Param(
+    'autostart',
+    True,
+    'configure and activate at start (false: wait for a lifecycle manager)',
+)
 
 
-class MonitorNode(Node):
-    """A node publishing one monitor's status. Subclasses set ``self.monitor`` (with
-    ``status()`` and, for monitors of a stream, ``check_stale(now_s)``), ``status_name`` and
-    ``hardware_id``, then call :meth:`start_status`."""
+class MonitorNode(LifecycleNode):
+    """A managed node publishing one monitor's status. Subclasses pass their parameter
+    table, implement :meth:`configure` (set ``monitor``, ``status_name``, ``hardware_id``;
+    subscribe with :meth:`subscribe`) and may give :meth:`appliers` for the parameters that
+    change at run time."""
 
-    def set_status_period(self, period_s: float) -> None:
-        """The ``status_period_s`` parameter changed."""
-        self.status_period_s = float(period_s)
+    monitor: Any = None
+    status_name: str = ''
+    hardware_id: str = ''
 
-    monitor: object
-    status_name: str
-    hardware_id: str
-
-    def start_status(self, status_period_s: float) -> None:
-        """Create the publisher and the timer; ``status_period_s`` from the node's
-        parameters (:data:`STATUS_PERIOD`, changeable at run time)."""
-        self.status_period_s = float(status_period_s)
+    def __init__(self, name: str, params: Sequence[Param]) -> None:
+        super().__init__(name)
+        self.params_table = tuple(params)
+        self.active = False
+        declare_params(self, self.params_table)
+        on_set_params(self, self.params_table, self.appliers(), lambda: not self.active)
+        self.configure_error = ''
         self.last_published_s = -1e9
-        self.status_pub = self.create_publisher(
-            DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS
-        )
-        self.create_timer(CHECK_PERIOD_S, self.timer_callback)
+        self._subscriptions_made: list = []
+        self._timer = None
+        self._status_pub = None
+        if self.param('autostart'):
+            if self.trigger_configure() != TransitionCallbackReturn.SUCCESS:
+                raise ValueError(self.configure_error or f'{name}: configuration failed')
+            self.trigger_activate()
+
+    # -- what a subclass provides ---------------------------------------------------------
+    def configure(self) -> None:
+        """Load what the monitor needs and subscribe; ValueError or OSError if it cannot."""
+        raise NotImplementedError
+
+    def appliers(self) -> dict[str, Callable[[Value], None]]:
+        """Run-time changes of parameters: name -> function applying the new value."""
+        return {'status_period_s': lambda x: setattr(self, 'status_period_s', float(x))}
+
+    # -- helpers ---------------------------------------------------------------------------
+    def param(self, name: str) -> Value:
+        """A parameter's current value (a float one as float)."""
+        value = self.get_parameter(name).value
+        spec = next(p for p in self.params_table if p.name == name)
+        return float(value) if isinstance(spec.default, float) else value
+
+    def on_monitor(self, apply: Callable[[Any], None]) -> None:
+        """Apply a change to the monitor if it exists (configured); the parameter keeps the
+        new value for the next configuration either way."""
+        if self.monitor is not None:
+            apply(self.monitor)
+
+    def subscribe(self, msg_type, topic: str, callback: Callable, qos) -> None:
+        """A subscription that hands messages on only while the node is active."""
+
+        def gated(msg) -> None:
+            if self.active:
+                callback(msg)
+
+        self._subscriptions_made.append(self.create_subscription(msg_type, topic, gated, qos))
 
     def now_s(self) -> float:
         """The node's time (sim time under ``use_sim_time``), s."""
         return self.get_clock().now().nanoseconds * 1e-9
 
+    # -- lifecycle ---------------------------------------------------------------------------
+    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.status_period_s = self.param('status_period_s')
+        try:
+            self.configure()
+        except (ValueError, OSError) as exc:
+            self.configure_error = str(exc)
+            self.get_logger().error(f'configuration failed: {exc}')
+            self._release()
+            return TransitionCallbackReturn.FAILURE
+        self._status_pub = self.create_publisher(
+            DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS
+        )
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.active = True
+        self._timer = self.create_timer(CHECK_PERIOD_S, self.timer_callback)
+        self.publish(self.now_s())
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.active = False
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+            self._timer = None
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._release()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.on_deactivate(state)
+        self._release()
+        return TransitionCallbackReturn.SUCCESS
+
+    def _release(self) -> None:
+        for sub in self._subscriptions_made:
+            self.destroy_subscription(sub)
+        self._subscriptions_made.clear()
+        if self._status_pub is not None:
+            self.destroy_publisher(self._status_pub)
+            self._status_pub = None
+        self.monitor = None
+
+    # -- status ------------------------------------------------------------------------------
     def timer_callback(self) -> None:
         """The stale check, and the periodic status."""
         now = self.now_s()
@@ -63,9 +162,12 @@ class MonitorNode(Node):
             self.publish(now)
 
     def publish(self, t_s: float) -> None:
-        """The monitor's status, stamped ``t_s``, as a one-status DiagnosticArray."""
+        """The monitor's status, stamped ``t_s``, as a one-status DiagnosticArray (only while
+        active)."""
+        if not self.active or self._status_pub is None or self.monitor is None:
+            return
         s: Status = self.monitor.status()
-        self.status_pub.publish(
+        self._status_pub.publish(
             cv.status_array(t_s, self.status_name, self.hardware_id, s.level, s.message, s.values)
         )
         self.last_published_s = t_s

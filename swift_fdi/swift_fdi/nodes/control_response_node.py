@@ -22,7 +22,7 @@ from swift_msgs_py.names import (
     IMU_FILTERED_TOPIC,
 )
 from swift_msgs_py.node import relative, spin_node
-from swift_msgs_py.params import Param, declare_params, on_set_params
+from swift_msgs_py.params import Param
 from swift_msgs_py.qos import SENSOR_SUBSCRIBER_QOS
 
 from swift_fdi.core.control_response import (
@@ -34,7 +34,7 @@ from swift_fdi.core.control_response import (
 )
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR
 from swift_fdi.core.residual import ResponseMonitor
-from swift_fdi.nodes.base import STATUS_PERIOD, MonitorNode
+from swift_fdi.nodes.base import AUTOSTART, STATUS_PERIOD, MonitorNode
 from swift_msgs_py import conversions as cv
 
 #: Demands kept to pair samples with (1 s at 50 Hz).
@@ -43,7 +43,9 @@ DEMAND_HISTORY = 50
 
 #: The node's parameters (docs/design.md "Parameters"; config/fdi.yaml holds each default).
 PARAMS = (
-    Param('model_dir', '', f'folder of {PARAMS_FILE}; empty = the shipped models'),
+    Param(
+        'model_dir', '', f'folder of {PARAMS_FILE}; empty = the shipped models', at_configure=True
+    ),
     Param(
         'stale_after',
         1.0,
@@ -53,6 +55,7 @@ PARAMS = (
         exclusive_minimum=True,
     ),
     STATUS_PERIOD,
+    AUTOSTART,
 )
 
 
@@ -60,35 +63,32 @@ class ControlResponse(MonitorNode):
     """Monitors the response to the surface demands; see the module docstring."""
 
     def __init__(self) -> None:
-        super().__init__('control_response')
-        v = declare_params(self, PARAMS)
-        path = Path(v['model_dir'] or str(SHIPPED_MODEL_DIR)) / PARAMS_FILE
+        super().__init__('control_response', PARAMS)
+
+    def appliers(self) -> dict:
+        return {
+            **super().appliers(),
+            'stale_after': lambda x: self.on_monitor(lambda m: m.configure(stale_after_s=x)),
+        }
+
+    def configure(self) -> None:
+        """Read the calibrated parameters, build the monitor, subscribe."""
+        path = Path(self.param('model_dir') or str(SHIPPED_MODEL_DIR)) / PARAMS_FILE
         params = load_params(path)
         self.monitor = ResponseMonitor(
-            SIL_CHANNELS, params, f'rls-arx@{path.name}', v['stale_after']
+            SIL_CHANNELS, params, f'rls-arx@{path.name}', self.param('stale_after')
         )
         # recent demands: the filtered sample comes through one more node than its demand,
         # so the demand for the next sample may already be here
         self.demands: deque[tuple[float, np.ndarray]] = deque(maxlen=DEMAND_HISTORY)
         self.status_name, self.hardware_id = DIAG_CONTROL_RESPONSE, HARDWARE_IDS['response']
-        self.start_status(v['status_period_s'])
-        on_set_params(
-            self,
-            PARAMS,
-            {
-                'stale_after': lambda x: self.monitor.configure(stale_after_s=x),
-                'status_period_s': self.set_status_period,
-            },
-        )
-        self.create_subscription(
+        self.subscribe(
             JointState,
             relative(ACTUATOR_DEMAND_TOPIC),
             self.demand_callback,
             SENSOR_SUBSCRIBER_QOS,
         )
-        self.create_subscription(
-            Imu, relative(IMU_FILTERED_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS
-        )
+        self.subscribe(Imu, relative(IMU_FILTERED_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS)
         self.get_logger().info(
             f'thresholds {params.threshold}, statistic {params.statistic}, drift '
             f'{params.drift:g}, persistence {params.persistence}, warm-up {params.warmup} samples'

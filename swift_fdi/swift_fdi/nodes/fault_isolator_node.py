@@ -19,19 +19,25 @@ from swift_msgs_py.names import (
     IMU_FILTERED_TOPIC,
 )
 from swift_msgs_py.node import relative, spin_node
-from swift_msgs_py.params import Param, declare_params, on_set_params
+from swift_msgs_py.params import Param
 from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_SUBSCRIBER_QOS
 
 from swift_fdi.core.monitor import IsolatorMonitor
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
-from swift_fdi.nodes.base import STATUS_PERIOD, MonitorNode
+from swift_fdi.nodes.base import AUTOSTART, STATUS_PERIOD, MonitorNode
 from swift_msgs_py import conversions as cv
 
 #: The node's parameters (docs/design.md "Parameters"; config/fdi.yaml holds each default).
 PARAMS = (
-    Param('model_dir', '', 'folder of the models and manifest.json; empty = the shipped models'),
-    Param('model', 'isolator', "the isolator model's name in the manifest"),
+    Param(
+        'model_dir',
+        '',
+        'folder of the models and manifest.json; empty = the shipped models',
+        at_configure=True,
+    ),
+    Param('model', 'isolator', "the isolator model's name in the manifest", at_configure=True),
     STATUS_PERIOD,
+    AUTOSTART,
 )
 
 
@@ -39,21 +45,20 @@ class FaultIsolator(MonitorNode):
     """Isolates the failed surface; see the module docstring."""
 
     def __init__(self) -> None:
-        super().__init__('fault_isolator')
-        v = declare_params(self, PARAMS)
-        loaded = load_posterior(v['model_dir'] or str(SHIPPED_MODEL_DIR), v['model'])
+        super().__init__('fault_isolator', PARAMS)
+
+    def configure(self) -> None:
+        """Load the isolator model (digest checked), build the monitor, subscribe."""
+        model_dir = self.param('model_dir') or str(SHIPPED_MODEL_DIR)
+        loaded = load_posterior(model_dir, self.param('model'))
         self.monitor = IsolatorMonitor(loaded.posterior.p1, loaded.artifact_id)
         self.detector_names = {name: surface for surface, name in DETECTOR_DIAG.items()}
         self.in_alarm: set[str] = set()
         self.status_name, self.hardware_id = DIAG_ISOLATION, HARDWARE_IDS['isolator']
-        self.start_status(v['status_period_s'])
-        on_set_params(self, PARAMS, {'status_period_s': self.set_status_period})
-        self.create_subscription(
+        self.subscribe(
             DiagnosticArray, DIAGNOSTICS_TOPIC, self.diagnostics_callback, DIAGNOSTICS_QOS
         )
-        self.create_subscription(
-            Imu, relative(IMU_FILTERED_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS
-        )
+        self.subscribe(Imu, relative(IMU_FILTERED_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS)
         self.get_logger().info(f'model {loaded.artifact_id}')
 
     def diagnostics_callback(self, msg: DiagnosticArray) -> None:

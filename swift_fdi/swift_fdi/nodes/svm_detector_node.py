@@ -12,23 +12,39 @@ from __future__ import annotations
 from sensor_msgs.msg import Imu
 from swift_msgs_py.names import DETECTOR_DIAG, HARDWARE_IDS, IMU_FILTERED_TOPIC
 from swift_msgs_py.node import relative, spin_node
-from swift_msgs_py.params import Param, declare_params, on_set_params
+from swift_msgs_py.params import Param
 from swift_msgs_py.qos import SENSOR_SUBSCRIBER_QOS
 
 from swift_fdi.core.monitor import PERSISTENCE, STALE_AFTER_S, THRESHOLD, DetectorMonitor
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
-from swift_fdi.nodes.base import STATUS_PERIOD, MonitorNode
+from swift_fdi.nodes.base import AUTOSTART, STATUS_PERIOD, MonitorNode
 from swift_msgs_py import conversions as cv
 
 #: The node's parameters (docs/design.md "Parameters"; config/fdi.yaml holds each default).
 PARAMS = (
     Param(
-        'surface', 'elevator', 'the surface this detector watches', choices=tuple(DETECTOR_DIAG)
+        'surface',
+        'elevator',
+        'the surface this detector watches',
+        choices=tuple(DETECTOR_DIAG),
+        at_configure=True,
     ),
-    Param('model_dir', '', 'folder of the models and manifest.json; empty = the shipped models'),
-    Param('model', '', "the model's name in the manifest; empty = the surface"),
-    Param('monitor_name', '', 'the status name; empty = swift_fdi: <surface> actuator'),
-    Param('hardware_id', '', "the status's hardware_id; empty = swift/<surface>"),
+    Param(
+        'model_dir',
+        '',
+        'folder of the models and manifest.json; empty = the shipped models',
+        at_configure=True,
+    ),
+    Param('model', '', "the model's name in the manifest; empty = the surface", at_configure=True),
+    Param(
+        'monitor_name',
+        '',
+        'the status name; empty = swift_fdi: <surface> actuator',
+        at_configure=True,
+    ),
+    Param(
+        'hardware_id', '', "the status's hardware_id; empty = swift/<surface>", at_configure=True
+    ),
     Param(
         'threshold',
         THRESHOLD,
@@ -55,6 +71,7 @@ PARAMS = (
         exclusive_minimum=True,
     ),
     STATUS_PERIOD,
+    AUTOSTART,
     Param(
         'status_every_sample',
         False,
@@ -69,42 +86,42 @@ class SvmDetector(MonitorNode):
     """Classifies every filtered sample; publishes the detector's status."""
 
     def __init__(self) -> None:
-        super().__init__('svm_detector')
-        v = declare_params(self, PARAMS)
-        surface = v['surface']
-        self.status_name = v['monitor_name'] or DETECTOR_DIAG[surface]
-        self.hardware_id = v['hardware_id'] or HARDWARE_IDS[surface]
-        self.status_every_sample = v['status_every_sample']
-        loaded = load_posterior(v['model_dir'] or str(SHIPPED_MODEL_DIR), v['model'] or surface)
+        super().__init__('svm_detector', PARAMS)
+
+    def appliers(self) -> dict:
+        return {
+            **super().appliers(),
+            'threshold': lambda x: self.on_monitor(lambda m: m.configure(threshold=x)),
+            'persistence': lambda x: self.on_monitor(lambda m: m.configure(persistence=x)),
+            'stale_after': lambda x: self.on_monitor(lambda m: m.configure(stale_after_s=x)),
+            'status_every_sample': lambda x: setattr(self, 'status_every_sample', x),
+        }
+
+    def configure(self) -> None:
+        """Load the model (digest checked), build the monitor, subscribe."""
+        surface = self.param('surface')
+        self.status_name = self.param('monitor_name') or DETECTOR_DIAG[surface]
+        self.hardware_id = self.param('hardware_id') or HARDWARE_IDS[surface]
+        self.status_every_sample = self.param('status_every_sample')
+        model_dir = self.param('model_dir') or str(SHIPPED_MODEL_DIR)
+        loaded = load_posterior(model_dir, self.param('model') or surface)
+        threshold, persistence = self.param('threshold'), self.param('persistence')
+        stale_after = self.param('stale_after')
         self.monitor = DetectorMonitor(
             loaded.posterior.p1,
             loaded.artifact_id,
             float(loaded.manifest['sample_rate_hz']),
-            v['threshold'],
-            v['persistence'],
-            v['stale_after'],
+            threshold,
+            persistence,
+            stale_after,
         )
-        self.start_status(v['status_period_s'])
-        on_set_params(
-            self,
-            PARAMS,
-            {
-                'threshold': lambda x: self.monitor.configure(threshold=x),
-                'persistence': lambda x: self.monitor.configure(persistence=x),
-                'stale_after': lambda x: self.monitor.configure(stale_after_s=x),
-                'status_period_s': self.set_status_period,
-                'status_every_sample': lambda x: setattr(self, 'status_every_sample', x),
-            },
-        )
-        self.create_subscription(
-            Imu, relative(IMU_FILTERED_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS
-        )
+        self.subscribe(Imu, relative(IMU_FILTERED_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS)
         f = loaded.manifest.get('filter', {})
         self.get_logger().info(
             f'{self.status_name}: model {loaded.artifact_id} (trained on a {f.get("kind")} mean '
             f'over {f.get("window")} samples at {loaded.manifest["sample_rate_hz"]:g} Hz), '
-            f'threshold {v["threshold"]:g}, persistence {v["persistence"]}, stale after '
-            f'{v["stale_after"]:g} s'
+            f'threshold {threshold:g}, persistence {persistence}, stale after '
+            f'{stale_after:g} s'
         )
 
     def imu_callback(self, msg: Imu) -> None:
