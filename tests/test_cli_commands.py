@@ -50,10 +50,18 @@ def test_tune_one_flight(tmp_path):
     [
         (('tune', '--flight', 'missing.npz', '--out', 'x'), 'missing.npz'),
         (('tune', '--flight', 'bad.npz', '--out', 'x'), 'bad.npz: not a swift_sim flight file'),
+        # play: a missing bag and a damaged one end in one line, no traceback after it
+        (('play', 'no_such_bag'), 'no such bag'),
+        (('play', 'damaged'), 'not a readable bag'),
     ],
 )
 def test_cli_errors_are_one_line(tmp_path, args, msg):
     (tmp_path / 'bad.npz').write_bytes(b'not a flight')
+    (tmp_path / 'damaged').mkdir()
+    (tmp_path / 'damaged' / 'metadata.yaml').write_text(
+        'rosbag2_bagfile_information:\n  version: 9\n'
+    )
+    (tmp_path / 'damaged' / 'damaged_0.mcap').write_bytes(bytes(range(256)) * 20)
     r = subprocess.run(
         [str(BIN / 'swift-fdi'), *args], capture_output=True, text=True, cwd=tmp_path
     )

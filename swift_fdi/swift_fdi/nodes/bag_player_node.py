@@ -140,6 +140,9 @@ class BagPlayer(Node):
         return self.published
 
     def destroy_node(self) -> None:
-        """Close the bag, then the node."""
-        self.reader.close()
+        """Close the bag (if it was opened), then the node."""
+        reader = getattr(self, 'reader', None)
+        if reader is not None:
+            reader.close()
+            self.reader = None
         super().destroy_node()
