@@ -109,6 +109,14 @@ def test_alfa_csv_to_bag_and_back(tmp_path):
         ),
         (lambda p: p.unlink(), 'no .*mavros-imu-data_raw.csv'),
         (lambda p: p.write_text(p.read_text().splitlines()[0] + '\n'), 'no data rows'),
+        (
+            lambda p: p.write_text(p.read_text().replace(',0.49,', ',nan,', 1)),
+            r"imu-data_raw.csv:2: field.angular_velocity.x = 'nan' is not finite",
+        ),
+        (
+            lambda p: p.write_bytes(bytes(range(128, 256)) * 40),
+            r'imu-data_raw.csv: not a text CSV \(byte 0 cannot be read as utf-8\)',
+        ),
     ],
 )
 def test_alfa_bad_csv_is_refused_naming_file_and_line(tmp_path, damage, pattern):

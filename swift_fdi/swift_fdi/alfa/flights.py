@@ -164,9 +164,19 @@ def topic_of_csv(folder: Path, csv_path: Path) -> str:
 
 
 def read_csv_topic(path: Path, topic: str) -> AlfaTopic:
-    """One CSV as an :class:`AlfaTopic`; AlfaError naming the file and line on bad input."""
+    """One CSV as an :class:`AlfaTopic`; AlfaError naming the file and line on bad input
+    (bytes that are not text, a NaN or infinite value: none of ALFA's flights has one)."""
+    try:
+        return _read_csv_topic(path, topic)
+    except UnicodeDecodeError as exc:
+        raise AlfaError(
+            f'{path}: not a text CSV (byte {exc.start} cannot be read as {exc.encoding})'
+        ) from None
+
+
+def _read_csv_topic(path: Path, topic: str) -> AlfaTopic:
     fmt = TOPICS[topic]
-    with path.open(newline='') as f:
+    with path.open(newline='', encoding='utf-8') as f:
         rows = csv.reader(f)
         header = next(rows, None)
         if not header or header[0] != '%time':
@@ -199,6 +209,9 @@ def read_csv_topic(path: Path, topic: str) -> AlfaTopic:
                 raise AlfaError(
                     f'{path}:{lineno}: {header[bad]} = {row[bad]!r} is not a number'
                 ) from None
+            if not all(math.isfinite(v) for v in values[-1]):
+                bad = next(i for i in v_idx if not math.isfinite(float(row[i])))
+                raise AlfaError(f'{path}:{lineno}: {header[bad]} = {row[bad]!r} is not finite')
             stamps.append([int(row[i]) for i in t_idx])  # exact: float64 cannot hold epoch ns
             if frame_col is not None:
                 frame_id = row[frame_col]
