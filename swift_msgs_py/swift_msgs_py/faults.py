@@ -34,13 +34,13 @@ VALUE_MEANING = {
 
 def kind_error(kind: object) -> str:
     """Why ``kind`` is not a fault kind ('' when it is)."""
-    return '' if kind in FAULT_KINDS else f'{kind!r} is not one of {list(FAULT_KINDS)}'
+    return '' if kind in FAULT_KINDS else f'{clip_text(kind)} is not one of {list(FAULT_KINDS)}'
 
 
 def value_error(kind: str, value: float) -> str:
     """Why ``value`` is not a valid value for a fault of ``kind`` ('' when it is)."""
     if isinstance(value, bool) or not isinstance(value, int | float):
-        return f'must be a number, got {value!r}'
+        return f'must be a number, got {clip_text(value)}'
     v = float(value)
     if kind == 'loe' and not (math.isfinite(v) and 0.0 <= v <= 1.0):
         return f'(loss of effectiveness) must be in 0..1, got {v}'
@@ -51,6 +51,26 @@ def value_error(kind: str, value: float) -> str:
     if kind == 'hard_over' and v not in (-1.0, 1.0):
         return f'(hard-over direction) must be +1 or -1, got {v}'
     return ''
+
+
+def travel_error(kind: str, value: float, travel: tuple[float, float]) -> str:
+    """Why ``value`` is outside what a surface with position limits ``travel`` (lo, hi, rad)
+    can do ('' when it is not): a stuck position beyond its stops, a bias larger than its
+    whole travel. The schema cannot know an airframe's limits; who knows them asks."""
+    lo, hi = travel
+    v = float(value)
+    if kind == 'stuck' and not math.isnan(v) and not lo <= v <= hi:
+        return f'(stuck position) must be within the surface travel {lo:g}..{hi:g} rad, got {v:g}'
+    if kind == 'bias' and abs(v) > hi - lo:
+        return f'(bias) must be within +-{hi - lo:g} rad (the whole surface travel), got {v:g}'
+    return ''
+
+
+def clip_text(text: object, limit: int = 40) -> str:
+    """``repr(text)`` cut to ``limit`` characters, saying how long it was: what a refusal
+    echoes of a value it refuses (an 8 MiB string is not echoed back)."""
+    r = repr(text)
+    return r if len(r) <= limit else f'{r[:limit]}... ({len(r)} characters)'
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,14 @@ import math
 
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue, SetParametersResult
 
-from swift_msgs_py.faults import FAULT_KINDS, Fault, kind_error, value_error
+from swift_msgs_py.faults import (
+    FAULT_KINDS,
+    Fault,
+    clip_text,
+    kind_error,
+    travel_error,
+    value_error,
+)
 from swift_msgs_py.names import FAULTABLE_SURFACES
 
 SURFACE = 'surface'
@@ -88,23 +95,33 @@ def to_parameters(
 
 def _number(name: str, x: object) -> tuple[float | None, str]:
     if isinstance(x, bool) or not isinstance(x, int | float):
-        return None, f'{name} must be a number, got {x!r}'
+        return None, f'{name} must be a number, got {clip_text(x)}'
     x = float(x)
     if not math.isfinite(x):
         return None, f'{name} must be finite, got {x}'
     return x, ''
 
 
-def _fault_value(name: str, kind: str, x: object) -> tuple[float | None, str]:
-    """The request field ``name`` as the fault's value, or why not (the fault type's rule)."""
+def _fault_value(
+    name: str, kind: str, x: object, travel: tuple[float, float] | None
+) -> tuple[float | None, str]:
+    """The request field ``name`` as the fault's value, or why not (the fault type's rule,
+    and the surface's travel when the server knows it)."""
     why = value_error(kind, x)
+    if not why and travel is not None:
+        why = travel_error(kind, float(x), travel)
     return (None, f'{name} {why}') if why else (float(x), '')
 
 
 def validate(
-    params: list[tuple[str, object]], now_s: float
+    params: list[tuple[str, object]],
+    now_s: float,
+    travel: dict[str, tuple[float, float]] | None = None,
+    end_s: float = math.inf,
 ) -> tuple[Fault | None, list[tuple[bool, str]]]:
-    """Check a request given as (name, Python value) pairs at sim time ``now_s``.
+    """Check a request given as (name, Python value) pairs at sim time ``now_s``; the
+    server's surface ``travel`` (lo, hi rad by surface) and the flight's ``end_s`` refuse a
+    stuck position past a stop, a bias beyond the travel and a start after the flight.
 
     Returns the request (None when refused) and one (successful, reason) per parameter.
     """
@@ -112,7 +129,7 @@ def validate(
     seen: dict[str, int] = {}
     for i, (name, _) in enumerate(params):
         if name not in FIELDS:
-            errors[i] = f'unknown parameter {name!r}; expected some of {list(FIELDS)}'
+            errors[i] = f'unknown parameter {clip_text(name)}; expected some of {list(FIELDS)}'
         elif name in seen:
             errors[i] = f'{name} is given twice'
         else:
@@ -124,7 +141,9 @@ def validate(
     if SURFACE not in values:
         missing.append(f'{SURFACE} is required (one of {list(FAULTABLE_SURFACES)})')
     elif surface not in FAULTABLE_SURFACES:
-        errors[seen[SURFACE]] = f'{SURFACE} {surface!r} is not one of {list(FAULTABLE_SURFACES)}'
+        errors[seen[SURFACE]] = (
+            f'{SURFACE} {clip_text(surface)} is not one of {list(FAULTABLE_SURFACES)}'
+        )
 
     kind = values.get(KIND, 'loe')
     if kind_error(kind):
@@ -140,7 +159,9 @@ def validate(
         if LOSS_OF_EFFECTIVENESS not in values:
             missing.append(f'{LOSS_OF_EFFECTIVENESS} is required (0..1; 0 clears the fault)')
         else:
-            value, why = _fault_value(LOSS_OF_EFFECTIVENESS, kind, values[LOSS_OF_EFFECTIVENESS])
+            value, why = _fault_value(
+                LOSS_OF_EFFECTIVENESS, kind, values[LOSS_OF_EFFECTIVENESS], None
+            )
             if why:
                 errors[seen[LOSS_OF_EFFECTIVENESS]] = why
     elif kind in KINDS:
@@ -151,7 +172,8 @@ def validate(
         if VALUE not in values:
             missing.append(f'{VALUE} is required for kind {kind}')
         else:
-            value, why = _fault_value(VALUE, kind, values[VALUE])
+            limits = (travel or {}).get(surface) if surface in FAULTABLE_SURFACES else None
+            value, why = _fault_value(VALUE, kind, values[VALUE], limits)
             if why:
                 errors[seen[VALUE]] = why
 
@@ -160,6 +182,8 @@ def validate(
         t, why = _number(START_TIME, values[START_TIME])
         if t is not None and t < now_s - PAST_TOLERANCE_S:
             why = f'{START_TIME} {t:g} s is in the past (sim time is {now_s:.3f} s)'
+        elif t is not None and t >= end_s:
+            why = f'{START_TIME} {t:g} s is after the flight ends at {end_s:g} s'
         if why:
             errors[seen[START_TIME]] = why
         else:

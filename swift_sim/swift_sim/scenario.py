@@ -11,7 +11,10 @@ from dataclasses import dataclass, field, replace
 import math
 import numbers
 
+from swift_msgs_py.faults import travel_error
+
 from swift_sim.actuators import Fault, fault_arrays
+from swift_sim.airframe import SURFACES, SWIFT
 from swift_sim.excitation import Maneuver, default_maneuvers
 from swift_sim.feedback import StateFeedback
 from swift_sim.imu import ImuModel
@@ -92,6 +95,11 @@ class Scenario:
         for f in self.faults:
             if not isinstance(f, Fault):
                 raise ValueError(f'scenario faults must be Fault objects, got {f!r}')
+            lo, hi = SWIFT.limits()
+            i = SURFACES.index(f.surface)
+            why = travel_error(f.kind, f.value, (float(lo[i]), float(hi[i])))
+            if why:
+                raise ValueError(f'fault value on the {f.surface} {why}')
             if f.start_s >= self.duration_s:
                 raise ValueError(
                     f'fault start_s {f.start_s} s on the {f.surface} is outside the flight '

@@ -52,6 +52,7 @@ from swift_msgs_py.qos import CLOCK_QOS, COMMAND_QOS, DIAGNOSTICS_QOS, SENSOR_QO
 
 from swift_msgs_py import conversions as cv
 from swift_msgs_py import inject_fault as inj
+from swift_sim.airframe import SURFACES
 from swift_sim.dynamics import PD, PHI, PN, PSI, P, R, U, W
 from swift_sim.excitation import default_maneuvers
 from swift_sim.feedback import CONTROL_RATE_HZ
@@ -151,6 +152,9 @@ class Simulator(Node):
             name='sil',
         )
         self.flight = FlightStepper(scenario)
+        lo, hi = self.flight.airframe.limits()
+        #: each surface's position limits (rad): what a stuck position or a bias may be
+        self.travel = {name: (float(lo[i]), float(hi[i])) for i, name in enumerate(SURFACES)}
 
         self.clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
         self.imu_pub = self.create_publisher(Imu, relative(IMU_TOPIC), SENSOR_QOS)
@@ -220,7 +224,12 @@ class Simulator(Node):
     ) -> SetParameters.Response:
         """Validate the request field by field; apply it only when every field is valid."""
         params = [(p.name, inj.parameter_value(p.value)) for p in request.parameters]
-        req, results = inj.validate(params, now_s=self.flight.t_s)
+        req, results = inj.validate(
+            params,
+            now_s=self.flight.t_s,
+            travel=self.travel,
+            end_s=self.flight.scenario.duration_s,
+        )
         response.results = inj.results_to_msgs(results)
         if req is None:
             why = inj.refusal_reason([r for _, r in results])

@@ -66,3 +66,42 @@ def test_request_parameters_round_trip_through_messages():
     params = inj.to_parameters('elevator', 0.5, 120.0)
     got = [(p.name, inj.parameter_value(p.value)) for p in params]
     assert got == [('surface', 'elevator'), ('loss_of_effectiveness', 0.5), ('start_time', 120.0)]
+
+
+TRAVEL = {s: (-0.44, 0.44) for s in ('elevator', 'aileron', 'rudder')}
+
+
+@pytest.mark.parametrize(
+    ('params', 'field', 'words'),
+    [
+        ([('kind', 'stuck'), ('value', 1e6)], 'value', 'within the surface travel -0.44..0.44'),
+        ([('kind', 'stuck'), ('value', -0.5)], 'value', 'within the surface travel'),
+        ([('kind', 'bias'), ('value', 1e300)], 'value', 'within +-0.88 rad'),
+        (
+            [('loss_of_effectiveness', 0.5), ('start_time', 1e300)],
+            'start_time',
+            'after the flight',
+        ),
+    ],
+)
+def test_a_fault_the_aircraft_cannot_have_is_refused_with_the_range(params, field, words):
+    req, results = inj.validate([('surface', 'elevator'), *params], 0.0, TRAVEL, 180.0)
+    assert req is None
+    why = inj.refusal_reason([r for _, r in results])
+    assert why.startswith(field) and words in why, why
+    # inside the travel, the same kinds are accepted
+    ok, _ = inj.validate([('surface', 'elevator'), ('kind', 'stuck'), ('value', 0.1)], 0.0, TRAVEL)
+    assert ok is not None and ok.value == 0.1
+
+
+def test_a_huge_string_is_not_echoed_back():
+    req, results = inj.validate([('surface', 'x' * 8_000_000), ('loss_of_effectiveness', 0.5)], 0)
+    assert req is None and max(len(r) for _, r in results) < 300
+    assert '8000002 characters' in inj.refusal_reason([r for _, r in results])
+
+
+def test_a_scenario_refuses_a_stuck_surface_past_its_stop():
+    from swift_sim.scenario import Scenario
+
+    with pytest.raises(ValueError, match='within the surface travel'):
+        Scenario(faults=(Fault('elevator', 'stuck', 10.0, 1e6),))
