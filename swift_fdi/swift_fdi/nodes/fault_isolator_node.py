@@ -8,6 +8,8 @@ isolated surface. The decision logic is :class:`swift_fdi.core.monitor.IsolatorM
 
 from __future__ import annotations
 
+import time
+
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import Imu
 from swift_msgs_py.levels import ERROR
@@ -24,7 +26,7 @@ from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_SUBSCRIBER_QOS
 
 from swift_fdi.core.monitor import IsolatorMonitor
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
-from swift_fdi.nodes.base import AUTOSTART, STATUS_PERIOD, MonitorNode
+from swift_fdi.nodes.base import AUTOSTART, CHECK_PERIOD_S, STATUS_PERIOD, MonitorNode
 from swift_msgs_py import conversions as cv
 
 #: The node's parameters (docs/design.md "Parameters"; config/fdi.yaml holds each default).
@@ -36,6 +38,14 @@ PARAMS = (
         at_configure=True,
     ),
     Param('model', 'isolator', "the isolator model's name in the manifest", at_configure=True),
+    Param(
+        'detector_stale_after',
+        3.0,
+        'seconds (steady clock) without a status from a detector before it counts as silent',
+        read_only=False,
+        minimum=0.0,
+        exclusive_minimum=True,
+    ),
     STATUS_PERIOD,
     AUTOSTART,
 )
@@ -48,12 +58,16 @@ class FaultIsolator(MonitorNode):
         super().__init__('fault_isolator', PARAMS)
 
     def configure(self) -> None:
-        """Load the isolator model (digest checked), build the monitor, subscribe."""
+        """Load the isolator model (digest checked), build the monitor, subscribe; watch the
+        detectors' statuses on a steady clock (a dead simulator stops sim time, and a dead
+        detector must still be noticed)."""
         model_dir = self.param('model_dir') or str(SHIPPED_MODEL_DIR)
         loaded = load_posterior(model_dir, self.param('model'))
         self.monitor = IsolatorMonitor(loaded.posterior.p1, loaded.artifact_id)
         self.detector_names = {name: surface for surface, name in DETECTOR_DIAG.items()}
         self.in_alarm: set[str] = set()
+        self.heard_s: dict[str, float] = {}  # monotonic receipt time of each detector's status
+        self.steady_timer(CHECK_PERIOD_S, self.silence_callback)
         self.status_name, self.hardware_id = DIAG_ISOLATION, HARDWARE_IDS['isolator']
         self.subscribe(
             DiagnosticArray, DIAGNOSTICS_TOPIC, self.diagnostics_callback, DIAGNOSTICS_QOS
@@ -62,18 +76,32 @@ class FaultIsolator(MonitorNode):
         self.get_logger().info(f'model {loaded.artifact_id}')
 
     def diagnostics_callback(self, msg: DiagnosticArray) -> None:
-        """Track which detectors are in ERROR."""
+        """Track which detectors are in ERROR, and when each was last heard."""
         before = set(self.in_alarm)
+        heard = False
         for status in msg.status:
             surface = self.detector_names.get(status.name)
             if surface is None:
                 continue
+            heard = heard or surface in self.monitor.silent
+            self.heard_s[surface] = time.monotonic()
             if cv.status_level(status) == ERROR:
                 self.in_alarm.add(surface)
             else:
                 self.in_alarm.discard(surface)
-        if self.in_alarm != before and self.monitor.set_detectors(tuple(self.in_alarm)):
+        if (self.in_alarm != before or heard) and self._update_detectors():
             self.publish(self.now_s())
+
+    def silence_callback(self) -> None:
+        """A detector heard before and silent since counts as silent: not in alarm."""
+        if self.monitor is not None and self._update_detectors():
+            self.publish(self.now_s())
+
+    def _update_detectors(self) -> bool:
+        limit_s = self.param('detector_stale_after')
+        now = time.monotonic()
+        silent = tuple(s for s, t in self.heard_s.items() if now - t > limit_s)
+        return self.monitor.set_detectors(tuple(self.in_alarm), silent)
 
     def imu_callback(self, msg: Imu) -> None:
         """Classify one filtered sample while a fault is reported."""
