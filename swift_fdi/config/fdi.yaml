@@ -9,6 +9,8 @@
     window: 25
     # a gap longer than this (s), or time going back, restarts the mean [> 0] (start-up)
     reset_after_s: 0.5
+    # wall seconds without an input sample before the status says STALE (a dead IMU, a dead simulator: a steady clock, since sim time stops with the simulator) [> 0] (run time)
+    stale_after: 1.0
 
 /**/elevator_detector:
   ros__parameters:

@@ -8,10 +8,13 @@ mean, so samples from before the gap are not mixed with those after it.
 
 from __future__ import annotations
 
+import time
+
 from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import Imu
-from swift_msgs_py.levels import OK, WARN
+from swift_msgs_py.levels import OK, STALE, WARN
 from swift_msgs_py.names import (
     DIAG_IMU_FILTER,
     DIAGNOSTICS_TOPIC,
@@ -42,6 +45,15 @@ PARAMS = (
         minimum=0.0,
         exclusive_minimum=True,
     ),
+    Param(
+        'stale_after',
+        1.0,
+        'wall seconds without an input sample before the status says STALE (a dead IMU, a '
+        'dead simulator: a steady clock, since sim time stops with the simulator)',
+        read_only=False,
+        minimum=0.0,
+        exclusive_minimum=True,
+    ),
 )
 
 
@@ -53,7 +65,9 @@ class ImuFilter(Node):
         v = declare_params(self, PARAMS)
         window = v['window']
         self.filter = StreamFilter(window, v['reset_after_s'])
-        on_set_params(self, PARAMS)  # both read-only: refused with the reason
+        on_set_params(self, PARAMS, {'stale_after': lambda x: setattr(self, 'stale_after_s', x)})
+        self.stale_after_s = v['stale_after']
+        self.last_input_s: float | None = None  # monotonic receipt time of the last sample
         self.dropped = 0
         self.last_problem = ''
         self.pub = self.create_publisher(Imu, relative(IMU_FILTERED_TOPIC), SENSOR_QOS)
@@ -61,11 +75,13 @@ class ImuFilter(Node):
         self.create_subscription(
             Imu, relative(IMU_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS
         )
-        self.create_timer(1.0, self.status_callback)
+        # the status runs on the steady clock, so it still says STALE when sim time stops
+        self.create_timer(1.0, self.status_callback, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'causal moving mean over {window} samples')
 
     def imu_callback(self, msg: Imu) -> None:
         """Filter one sample; drop and count a bad one."""
+        self.last_input_s = time.monotonic()
         try:
             t, row = cv.imu_to_array(msg)
             filtered = self.filter.update(t, row)  # ValueError for NaN/Inf, state unchanged
@@ -82,9 +98,21 @@ class ImuFilter(Node):
         self.pub.publish(cv.imu_like(msg, filtered))
 
     def status_callback(self) -> None:
-        """Once a second: samples filtered, dropped, restarts."""
-        level = WARN if self.last_problem else OK
+        """Once a second (wall): samples filtered, dropped, restarts; STALE without input."""
         f = self.filter
+        silent = self.last_input_s is None or (
+            time.monotonic() - self.last_input_s > self.stale_after_s
+        )
+        if silent:
+            level = STALE
+            message = (
+                'no input yet'
+                if self.last_input_s is None
+                else f'no input for more than {self.stale_after_s:g} s'
+            )
+        else:
+            level = WARN if self.last_problem else OK
+            message = self.last_problem or f'moving mean over {f.mean.window} samples'
         t = self.get_clock().now().nanoseconds * 1e-9
         self.diag_pub.publish(
             cv.status_array(
@@ -92,7 +120,7 @@ class ImuFilter(Node):
                 DIAG_IMU_FILTER,
                 HARDWARE_IDS['imu'],
                 level,
-                self.last_problem or f'moving mean over {f.mean.window} samples',
+                message,
                 {
                     'samples': str(f.samples),
                     'dropped_samples': str(self.dropped),
