@@ -1,8 +1,14 @@
-"""Helpers the tests share: a serialized Imu and a bag of them, a known ARX record."""
+"""Helpers the tests share: a serialized Imu and a bag of them, a known ARX record, and one
+node executable run as its own process beside a test-side rclpy node in its own domain."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
+import os
 from pathlib import Path
+import subprocess
+import sys
 
 import numpy as np
 from swift_msgs_py.bags import TYPESTORE, BagWriter
@@ -46,3 +52,45 @@ def arx_record(n: int, gain_after: float = 1.0, change_at: int | None = None, se
         g = gain_after if change_at is not None and k >= change_at else 1.0
         y[k] = 0.8 * y[k - 1] + 0.2 * g * u[k - 1] + 0.05 + 0.002 * rng.standard_normal()
     return u, y
+
+
+BIN = Path(sys.executable).parent
+
+
+@contextmanager
+def node_process(exe: str, *ros_args: str, domain: int) -> Iterator[tuple]:
+    """Run ``exe --ros-args *ros_args`` in DDS domain ``domain`` beside a test-side node;
+    yields (process, node, executor). On exit the node is shut down and the process is
+    sent SIGTERM; its output is ``process.output`` and its status ``process.returncode``."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    env = {**os.environ, 'ROS_DOMAIN_ID': str(domain)}
+    proc = subprocess.Popen(
+        [str(BIN / exe), '--ros-args', *ros_args],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    node = rclpy.create_node('test_client', context=ctx)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    try:
+        yield proc, node, ex
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+        proc.terminate()
+        proc.output, _ = proc.communicate(timeout=10)
+
+
+def call(ex, client, request):
+    """A service call answered within 10 s, or an AssertionError naming the service."""
+    future = client.call_async(request)
+    ex.spin_until_future_complete(future, timeout_sec=10.0)
+    assert future.done(), f'no answer from {client.srv_name}'
+    return future.result()

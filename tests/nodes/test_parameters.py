@@ -6,6 +6,7 @@ import subprocess
 import sys
 
 import pytest
+from support import call, node_process
 
 BIN = Path(sys.executable).parent
 
@@ -35,19 +36,12 @@ def test_a_node_with_a_bad_parameter_exits_in_one_line(exe, args, field):
     assert last.startswith('error: ') and field in last, r.stderr
 
 
-def _call(ex, client, request):
-    future = client.call_async(request)
-    ex.spin_until_future_complete(future, timeout_sec=10.0)
-    assert future.done(), f'no answer from {client.srv_name}'
-    return future.result()
-
-
 def _set(ex, client, name: str, value):
     from rcl_interfaces.srv import SetParameters
     from rclpy.parameter import Parameter
 
     req = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
-    return _call(ex, client, req).results[0]
+    return call(ex, client, req).results[0]
 
 
 def test_a_running_detector_refuses_bad_parameters_and_applies_good_ones():
@@ -56,27 +50,14 @@ def test_a_running_detector_refuses_bad_parameters_and_applies_good_ones():
     applied (the published status reports it)."""
     from diagnostic_msgs.msg import DiagnosticArray
     from rcl_interfaces.srv import GetParameters, SetParameters
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
     from swift_msgs_py.qos import DIAGNOSTICS_QOS
 
-    domain = 80 + os.getpid() % 20
-    env = {**os.environ, 'ROS_DOMAIN_ID': str(domain)}
-    cmd = [str(BIN / 'svm_detector'), '--ros-args', '-r', '__node:=det']
-    cmd += ['-p', 'status_period_s:=0.2']
-    proc = subprocess.Popen(
-        cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
-    )
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=domain)
-    node = rclpy.create_node('param_test', context=ctx)
-    ex = SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
-    statuses = []
-    node.create_subscription(
-        DiagnosticArray, '/diagnostics', lambda m: statuses.extend(m.status), DIAGNOSTICS_QOS
-    )
-    try:
+    args = ['-r', '__node:=det', '-p', 'status_period_s:=0.2']
+    with node_process('svm_detector', *args, domain=80 + os.getpid() % 20) as (proc, node, ex):
+        statuses = []
+        node.create_subscription(
+            DiagnosticArray, '/diagnostics', lambda m: statuses.extend(m.status), DIAGNOSTICS_QOS
+        )
         set_cli = node.create_client(SetParameters, '/det/set_parameters')
         get_cli = node.create_client(GetParameters, '/det/get_parameters')
         assert set_cli.wait_for_service(timeout_sec=30.0), 'the detector did not come up'
@@ -90,22 +71,14 @@ def test_a_running_detector_refuses_bad_parameters_and_applies_good_ones():
         good = _set(ex, set_cli, 'threshold', 0.8)
         assert good.successful, good.reason
         names = ['threshold', 'persistence', 'surface']
-        values = _call(ex, get_cli, GetParameters.Request(names=names)).values
+        values = call(ex, get_cli, GetParameters.Request(names=names)).values
         assert values[0].double_value == 0.8 and values[1].integer_value == 25
         assert values[2].string_value == 'elevator'
         statuses.clear()
         for _ in range(50):
-            if any(
-                kv.key == 'threshold' and kv.value == '0.8' for s in statuses for kv in s.values
-            ):
+            if ('threshold', '0.8') in [(kv.key, kv.value) for s in statuses for kv in s.values]:
                 break
             ex.spin_once(timeout_sec=0.1)
         else:
             raise AssertionError('the status never reported the new threshold')
-    finally:
-        ex.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown(context=ctx)
-        proc.terminate()
-        out, _ = proc.communicate(timeout=10)
-    assert proc.returncode == 0, out
+    assert proc.returncode == 0, proc.output

@@ -26,6 +26,7 @@ from swift_msgs_py.names import DIAGNOSTICS_TOPIC
 from swift_msgs_py.params import Param, Value, declare_params, on_set_params
 from swift_msgs_py.qos import DIAGNOSTICS_QOS
 
+from swift_fdi.core.monitor import STALE_AFTER_S
 from swift_fdi.core.status import Status, status_due
 from swift_msgs_py import conversions as cv
 
@@ -36,6 +37,20 @@ STATUS_PERIOD = Param(
     'status_period_s',
     1.0,
     'seconds between periodic statuses (a level change is published at once)',
+    read_only=False,
+    minimum=0.0,
+    exclusive_minimum=True,
+)
+MODEL_DIR = Param(
+    'model_dir',
+    '',
+    'folder of the models and manifest.json; empty = the shipped models',
+    at_configure=True,
+)
+STALE_AFTER = Param(
+    'stale_after',
+    STALE_AFTER_S,
+    'seconds without a sample before the status says STALE',
     read_only=False,
     minimum=0.0,
     exclusive_minimum=True,

@@ -34,7 +34,7 @@ from swift_fdi.core.control_response import (
 )
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR
 from swift_fdi.core.residual import ResponseMonitor
-from swift_fdi.nodes.base import AUTOSTART, STATUS_PERIOD, MonitorNode
+from swift_fdi.nodes.base import AUTOSTART, STALE_AFTER, STATUS_PERIOD, MonitorNode
 from swift_msgs_py import conversions as cv
 
 #: Demands kept to pair samples with (1 s at 50 Hz).
@@ -46,14 +46,7 @@ PARAMS = (
     Param(
         'model_dir', '', f'folder of {PARAMS_FILE}; empty = the shipped models', at_configure=True
     ),
-    Param(
-        'stale_after',
-        1.0,
-        'seconds without a sample before the status says STALE',
-        read_only=False,
-        minimum=0.0,
-        exclusive_minimum=True,
-    ),
+    STALE_AFTER,
     STATUS_PERIOD,
     AUTOSTART,
 )

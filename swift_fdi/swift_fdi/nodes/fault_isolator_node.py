@@ -26,17 +26,18 @@ from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_SUBSCRIBER_QOS
 
 from swift_fdi.core.monitor import IsolatorMonitor
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
-from swift_fdi.nodes.base import AUTOSTART, CHECK_PERIOD_S, STATUS_PERIOD, MonitorNode
+from swift_fdi.nodes.base import (
+    AUTOSTART,
+    CHECK_PERIOD_S,
+    MODEL_DIR,
+    STATUS_PERIOD,
+    MonitorNode,
+)
 from swift_msgs_py import conversions as cv
 
 #: The node's parameters (docs/design.md "Parameters"; config/fdi.yaml holds each default).
 PARAMS = (
-    Param(
-        'model_dir',
-        '',
-        'folder of the models and manifest.json; empty = the shipped models',
-        at_configure=True,
-    ),
+    MODEL_DIR,
     Param('model', 'isolator', "the isolator model's name in the manifest", at_configure=True),
     Param(
         'detector_stale_after',

@@ -15,9 +15,9 @@ from swift_msgs_py.node import relative, spin_node
 from swift_msgs_py.params import Param
 from swift_msgs_py.qos import SENSOR_SUBSCRIBER_QOS
 
-from swift_fdi.core.monitor import PERSISTENCE, STALE_AFTER_S, THRESHOLD, DetectorMonitor
+from swift_fdi.core.monitor import PERSISTENCE, THRESHOLD, DetectorMonitor
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
-from swift_fdi.nodes.base import AUTOSTART, STATUS_PERIOD, MonitorNode
+from swift_fdi.nodes.base import AUTOSTART, MODEL_DIR, STALE_AFTER, STATUS_PERIOD, MonitorNode
 from swift_msgs_py import conversions as cv
 
 #: The node's parameters (docs/design.md "Parameters"; config/fdi.yaml holds each default).
@@ -29,12 +29,7 @@ PARAMS = (
         choices=tuple(DETECTOR_DIAG),
         at_configure=True,
     ),
-    Param(
-        'model_dir',
-        '',
-        'folder of the models and manifest.json; empty = the shipped models',
-        at_configure=True,
-    ),
+    MODEL_DIR,
     Param('model', '', "the model's name in the manifest; empty = the surface", at_configure=True),
     Param(
         'monitor_name',
@@ -62,14 +57,7 @@ PARAMS = (
         minimum=1,
         maximum=100000,
     ),
-    Param(
-        'stale_after',
-        STALE_AFTER_S,
-        'seconds without a sample before the status says STALE',
-        read_only=False,
-        minimum=0.0,
-        exclusive_minimum=True,
-    ),
+    STALE_AFTER,
     STATUS_PERIOD,
     AUTOSTART,
     Param(
