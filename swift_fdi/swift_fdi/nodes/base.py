@@ -19,9 +19,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.clock import Clock, ClockType
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
-from rclpy.timer import Timer
 from swift_msgs_py.names import DIAGNOSTICS_TOPIC
 from swift_msgs_py.params import Param, Value, declare_params, on_set_params
 from swift_msgs_py.qos import DIAGNOSTICS_QOS
@@ -119,17 +117,6 @@ class MonitorNode(LifecycleNode):
 
         self._subscriptions_made.append(self.create_subscription(msg_type, topic, gated, qos))
 
-    def steady_timer(self, period_s: float, callback: Callable[[], None]) -> None:
-        """A timer on the steady (wall) clock that calls ``callback`` while active: for
-        checks that must run when sim time stands still (a dead simulator)."""
-
-        def gated() -> None:
-            if self.active:
-                callback()
-
-        clock = Clock(clock_type=ClockType.STEADY_TIME)
-        self._subscriptions_made.append(self.create_timer(period_s, gated, clock=clock))
-
     def now_s(self) -> float:
         """The node's time (sim time under ``use_sim_time``), s."""
         return self.get_clock().now().nanoseconds * 1e-9
@@ -172,11 +159,8 @@ class MonitorNode(LifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
     def _release(self) -> None:
-        for entity in self._subscriptions_made:
-            if isinstance(entity, Timer):
-                self.destroy_timer(entity)
-            else:
-                self.destroy_subscription(entity)
+        for sub in self._subscriptions_made:
+            self.destroy_subscription(sub)
         self._subscriptions_made.clear()
         if self._status_pub is not None:
             self.destroy_publisher(self._status_pub)

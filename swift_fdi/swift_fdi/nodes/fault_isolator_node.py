@@ -28,7 +28,6 @@ from swift_fdi.core.monitor import IsolatorMonitor
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
 from swift_fdi.nodes.base import (
     AUTOSTART,
-    CHECK_PERIOD_S,
     MODEL_DIR,
     STATUS_PERIOD,
     MonitorNode,
@@ -42,7 +41,8 @@ PARAMS = (
     Param(
         'detector_stale_after',
         3.0,
-        'seconds (steady clock) without a status from a detector before it counts as silent',
+        'seconds without a status from a detector, in node time and on the wall clock both, '
+        'before it counts as silent',
         read_only=False,
         minimum=0.0,
         exclusive_minimum=True,
@@ -59,16 +59,18 @@ class FaultIsolator(MonitorNode):
         super().__init__('fault_isolator', PARAMS)
 
     def configure(self) -> None:
-        """Load the isolator model (digest checked), build the monitor, subscribe; watch the
-        detectors' statuses on a steady clock (a dead simulator stops sim time, and a dead
-        detector must still be noticed)."""
+        """Load the isolator model (digest checked), build the monitor, subscribe, and watch
+        when each detector was last heard. Silent means silent in node time *and* on the
+        wall clock: the detectors publish on sim time, so while the simulator pauses nobody
+        is expected to speak, and at 10x real time a detector the OS holds back for a
+        fraction of a second has not died (a dead simulator is the imu_filter's STALE)."""
         model_dir = self.param('model_dir') or str(SHIPPED_MODEL_DIR)
         loaded = load_posterior(model_dir, self.param('model'))
         self.monitor = IsolatorMonitor(loaded.posterior.p1, loaded.artifact_id)
         self.detector_names = {name: surface for surface, name in DETECTOR_DIAG.items()}
         self.in_alarm: set[str] = set()
-        self.heard_s: dict[str, float] = {}  # monotonic receipt time of each detector's status
-        self.steady_timer(CHECK_PERIOD_S, self.silence_callback)
+        # node time and wall time each detector's status last came
+        self.heard_s: dict[str, tuple[float, float]] = {}
         self.status_name, self.hardware_id = DIAG_ISOLATION, HARDWARE_IDS['isolator']
         self.subscribe(
             DiagnosticArray, DIAGNOSTICS_TOPIC, self.diagnostics_callback, DIAGNOSTICS_QOS
@@ -85,7 +87,7 @@ class FaultIsolator(MonitorNode):
             if surface is None:
                 continue
             heard = heard or surface in self.monitor.silent
-            self.heard_s[surface] = time.monotonic()
+            self.heard_s[surface] = (self.now_s(), time.monotonic())
             if cv.status_level(status) == ERROR:
                 self.in_alarm.add(surface)
             else:
@@ -93,15 +95,19 @@ class FaultIsolator(MonitorNode):
         if (self.in_alarm != before or heard) and self._update_detectors():
             self.publish(self.now_s())
 
-    def silence_callback(self) -> None:
-        """A detector heard before and silent since counts as silent: not in alarm."""
+    def timer_callback(self) -> None:
+        """A detector heard before and silent since counts as silent (not in alarm); then
+        the periodic status."""
         if self.monitor is not None and self._update_detectors():
             self.publish(self.now_s())
+        super().timer_callback()
 
     def _update_detectors(self) -> bool:
         limit_s = self.param('detector_stale_after')
-        now = time.monotonic()
-        silent = tuple(s for s, t in self.heard_s.items() if now - t > limit_s)
+        now, wall = self.now_s(), time.monotonic()
+        silent = tuple(
+            s for s, (t, w) in self.heard_s.items() if now - t > limit_s and wall - w > limit_s
+        )
         return self.monitor.set_detectors(tuple(self.in_alarm), silent)
 
     def imu_callback(self, msg: Imu) -> None:
