@@ -79,8 +79,6 @@
     model_dir: ''
     # the isolator model's name in the manifest (next configure)
     model: isolator
-    # seconds without a status from a detector, in node time and on the wall clock both, before it counts as silent [> 0] (run time)
-    detector_stale_after: 3.0
     # seconds between periodic statuses (a level change is published at once) [> 0] (run time)
     status_period_s: 1.0
     # configure and activate at start (false: wait for a lifecycle manager) (start-up)

@@ -78,15 +78,3 @@ def test_isolator_decides_on_the_episode_mean():
     assert float(iso.status().values['p_elevator']) == pytest.approx(1 - 0.325)
     iso.set_detectors(())
     assert iso.level == OK and 'elevator' in iso.message
-
-
-def test_a_silent_detector_is_no_claim_of_a_fault():
-    iso = IsolatorMonitor(lambda x: 0.2, 'iso@test')
-    assert iso.set_detectors(('elevator',)) and iso.level == WARN  # isolating
-    iso.update(1.0, np.zeros(6))
-    assert iso.level == ERROR and iso.surface == 'elevator'
-    # the elevator detector stops reporting: its last ERROR is no longer believed
-    assert iso.set_detectors(('elevator',), silent=('elevator',))
-    assert iso.level == WARN and iso.active == () and 'no status from the elevator' in iso.message
-    assert iso.status().values['silent_detectors'] == 'elevator'
-    assert iso.set_detectors((), silent=()) and iso.level == OK

@@ -219,7 +219,9 @@ def test_a_nominal_flight_raises_no_fault(tmp_path_factory):
         for name in (DIAG_ELEVATOR, DIAG_AILERON):
             assert g.first_error(name) is None, g.first_error(name)
             assert g.observer.latest(name).values['fault_detected_at'] == ''
-        assert {r.level for r in g.records(DIAG_ISOLATION)} == {OK}
+        assert {r.level for r in g.records(DIAG_ISOLATION)} == {OK}, [
+            (r.t_s, r.level, r.message) for r in g.records(DIAG_ISOLATION) if r.level != OK
+        ]
         assert g.observer.latest(DIAG_SIMULATOR).values['active_faults'] == ''
     finally:
         assert g.close() == 0

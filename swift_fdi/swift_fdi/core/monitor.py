@@ -189,7 +189,6 @@ class IsolatorMonitor:
         p_aileron(np.zeros(6))  # the same check at start-up, not at the first fault
         self.model_id = model_id
         self.active: tuple[str, ...] = ()
-        self.silent: tuple[str, ...] = ()
         self.samples = 0
         self.rejected = 0
         self._sum = 0.0
@@ -204,12 +203,10 @@ class IsolatorMonitor:
         """Mean P(aileron) over the current (or last) episode."""
         return self._sum / self.samples if self.samples else math.nan
 
-    def set_detectors(self, in_alarm: tuple[str, ...], silent: tuple[str, ...] = ()) -> bool:
-        """The detectors (names) now in alarm, and those whose statuses stopped arriving
-        (a dead detector: its last word is no claim, so it is not in alarm and the status
-        says WARN); a new episode starts when the first raises. True on a change."""
-        in_alarm = tuple(sorted(set(in_alarm) - set(silent)))
-        self.silent = tuple(sorted(silent))
+    def set_detectors(self, in_alarm: tuple[str, ...]) -> bool:
+        """The detectors (names) now in alarm; a new episode starts when the first raises.
+        True when the level changed."""
+        in_alarm = tuple(sorted(in_alarm))
         if in_alarm and not self.active:
             self.samples, self._sum, self.surface, self.isolated_at_s = 0, 0.0, '', None
         self.active = in_alarm
@@ -239,10 +236,7 @@ class IsolatorMonitor:
         return self._set_level()
 
     def _set_level(self) -> bool:
-        if not self.active and self.silent:
-            level = WARN
-            msg = f'no status from the {", ".join(self.silent)} detector: it may be dead'
-        elif not self.active:
+        if not self.active:
             level = OK
             msg = 'no fault to isolate' if not self.surface else f'last fault: {self.surface}'
         elif not self.surface:
@@ -266,7 +260,6 @@ class IsolatorMonitor:
                 KEY_ISOLATED_SURFACE: self.surface,
                 'isolated_at': fmt_number(self.isolated_at_s),
                 'reported_by': ','.join(self.active),
-                'silent_detectors': ','.join(self.silent),
                 KEY_MODEL: self.model_id,
                 KEY_SAMPLES: str(self.samples),
             },

@@ -8,8 +8,6 @@ isolated surface. The decision logic is :class:`swift_fdi.core.monitor.IsolatorM
 
 from __future__ import annotations
 
-import time
-
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import Imu
 from swift_msgs_py.levels import ERROR
@@ -38,15 +36,6 @@ from swift_msgs_py import conversions as cv
 PARAMS = (
     MODEL_DIR,
     Param('model', 'isolator', "the isolator model's name in the manifest", at_configure=True),
-    Param(
-        'detector_stale_after',
-        3.0,
-        'seconds without a status from a detector, in node time and on the wall clock both, '
-        'before it counts as silent',
-        read_only=False,
-        minimum=0.0,
-        exclusive_minimum=True,
-    ),
     STATUS_PERIOD,
     AUTOSTART,
 )
@@ -59,18 +48,12 @@ class FaultIsolator(MonitorNode):
         super().__init__('fault_isolator', PARAMS)
 
     def configure(self) -> None:
-        """Load the isolator model (digest checked), build the monitor, subscribe, and watch
-        when each detector was last heard. Silent means silent in node time *and* on the
-        wall clock: the detectors publish on sim time, so while the simulator pauses nobody
-        is expected to speak, and at 10x real time a detector the OS holds back for a
-        fraction of a second has not died (a dead simulator is the imu_filter's STALE)."""
+        """Load the isolator model (digest checked), build the monitor, subscribe."""
         model_dir = self.param('model_dir') or str(SHIPPED_MODEL_DIR)
         loaded = load_posterior(model_dir, self.param('model'))
         self.monitor = IsolatorMonitor(loaded.posterior.p1, loaded.artifact_id)
         self.detector_names = {name: surface for surface, name in DETECTOR_DIAG.items()}
         self.in_alarm: set[str] = set()
-        # node time and wall time each detector's status last came
-        self.heard_s: dict[str, tuple[float, float]] = {}
         self.status_name, self.hardware_id = DIAG_ISOLATION, HARDWARE_IDS['isolator']
         self.subscribe(
             DiagnosticArray, DIAGNOSTICS_TOPIC, self.diagnostics_callback, DIAGNOSTICS_QOS
@@ -79,36 +62,18 @@ class FaultIsolator(MonitorNode):
         self.get_logger().info(f'model {loaded.artifact_id}')
 
     def diagnostics_callback(self, msg: DiagnosticArray) -> None:
-        """Track which detectors are in ERROR, and when each was last heard."""
+        """Track which detectors are in ERROR."""
         before = set(self.in_alarm)
-        heard = False
         for status in msg.status:
             surface = self.detector_names.get(status.name)
             if surface is None:
                 continue
-            heard = heard or surface in self.monitor.silent
-            self.heard_s[surface] = (self.now_s(), time.monotonic())
             if cv.status_level(status) == ERROR:
                 self.in_alarm.add(surface)
             else:
                 self.in_alarm.discard(surface)
-        if (self.in_alarm != before or heard) and self._update_detectors():
+        if self.in_alarm != before and self.monitor.set_detectors(tuple(self.in_alarm)):
             self.publish(self.now_s())
-
-    def timer_callback(self) -> None:
-        """A detector heard before and silent since counts as silent (not in alarm); then
-        the periodic status."""
-        if self.monitor is not None and self._update_detectors():
-            self.publish(self.now_s())
-        super().timer_callback()
-
-    def _update_detectors(self) -> bool:
-        limit_s = self.param('detector_stale_after')
-        now, wall = self.now_s(), time.monotonic()
-        silent = tuple(
-            s for s, (t, w) in self.heard_s.items() if now - t > limit_s and wall - w > limit_s
-        )
-        return self.monitor.set_detectors(tuple(self.in_alarm), silent)
 
     def imu_callback(self, msg: Imu) -> None:
         """Classify one filtered sample while a fault is reported."""

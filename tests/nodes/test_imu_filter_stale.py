@@ -1,7 +1,5 @@
-"""Silence is noticed where statuses and samples are consumed: the isolator, fed a
-detector's ERROR that then falls silent, stops believing it within ``detector_stale_after``
-and says WARN, never an alarm; the imu_filter says STALE before its first sample and after
-its input stops. Both on the steady clock: a dead simulator stops sim time."""
+"""The imu_filter says STALE before its first sample and after its input stops, on the
+steady clock: a dead simulator stops sim time, so a sim-time check would never fire."""
 
 from __future__ import annotations
 
@@ -11,8 +9,8 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import Imu
 from support import node_process
-from swift_msgs_py.levels import ERROR, OK, STALE, WARN
-from swift_msgs_py.names import DIAG_ELEVATOR, DIAG_IMU_FILTER, DIAG_ISOLATION, IMU_TOPIC
+from swift_msgs_py.levels import OK, STALE
+from swift_msgs_py.names import DIAG_IMU_FILTER, IMU_TOPIC
 from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_QOS
 
 from swift_msgs_py import conversions as cv
@@ -35,26 +33,6 @@ def _spin(ex, seconds: float, each=None) -> None:
         if each is not None:
             each()
         ex.spin_once(timeout_sec=0.05)
-
-
-def test_the_isolator_notices_a_silent_detector():
-    args = ['-p', 'detector_stale_after:=1.0', '-p', 'status_period_s:=0.2']
-    with node_process('fault_isolator', *args, domain=40 + os.getpid() % 20) as (proc, node, ex):
-        pub = node.create_publisher(DiagnosticArray, '/diagnostics', DIAGNOSTICS_QOS)
-        iso = _listen(node, DIAG_ISOLATION)
-        error = cv.status_array(0.0, DIAG_ELEVATOR, 'swift/elevator', ERROR, 'fault', {})
-        deadline = time.monotonic() + 30
-        while pub.get_subscription_count() < 2 and time.monotonic() < deadline:
-            ex.spin_once(timeout_sec=0.1)  # the isolator's subscription, and ours
-        _spin(ex, 2.0, lambda: pub.publish(error))
-        assert [s for s in iso if 'reported by elevator' in s.message], [s.message for s in iso]
-        iso.clear()
-        _spin(ex, 2.5)  # the detector falls silent
-        last = iso[-1]
-        assert cv.status_level(last) == WARN and 'no status from the elevator' in last.message
-        values = {kv.key: kv.value for kv in last.values}
-        assert values['silent_detectors'] == 'elevator' and values['reported_by'] == ''
-    assert proc.returncode == 0, proc.output
 
 
 def test_the_imu_filter_says_stale_when_its_input_stops():
