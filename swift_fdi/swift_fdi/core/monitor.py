@@ -151,9 +151,7 @@ class DetectorMonitor(StreamMonitor):
             level, msg = ERROR, f'fault detected (p_fault {self.p_fault:.3f})'
         else:
             level, msg = OK, 'nominal'
-        changed = level != self.level
-        self.level, self.message = level, msg
-        return changed
+        return self._change_level(level, msg)
 
     def status(self) -> Status:
         """The current status with the values of docs/design.md "Diagnostics"."""

@@ -353,9 +353,7 @@ class ResponseMonitor(StreamMonitor):
             level, msg = WARN, self._degraded
         else:
             level, msg = OK, 'nominal'
-        changed = level != self.level
-        self.level, self.message = level, msg
-        return changed
+        return self._change_level(level, msg)
 
     def status(self) -> Status:
         """Level, message and the figures: each channel's score / threshold."""

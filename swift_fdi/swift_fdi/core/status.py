@@ -72,6 +72,8 @@ class StreamMonitor:
 
     _alarm: Hysteresis
     _watch: StaleWatch
+    level: int
+    message: str
 
     @property
     def alarm(self) -> bool:
@@ -96,3 +98,10 @@ class StreamMonitor:
 
     def _set_level(self) -> bool:
         raise NotImplementedError
+
+    def _change_level(self, level: int, message: str) -> bool:
+        """Take ``level`` and ``message``; True when the level changed (what is published
+        at once)."""
+        changed = level != self.level
+        self.level, self.message = level, message
+        return changed

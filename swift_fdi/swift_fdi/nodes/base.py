@@ -25,6 +25,7 @@ from swift_msgs_py.params import Param, Value, declare_params, on_set_params
 from swift_msgs_py.qos import DIAGNOSTICS_QOS
 
 from swift_fdi.core.monitor import STALE_AFTER_S
+from swift_fdi.core.posterior import SHIPPED_MODEL_DIR
 from swift_fdi.core.status import Status, status_due
 from swift_msgs_py import conversions as cv
 
@@ -101,6 +102,10 @@ class MonitorNode(LifecycleNode):
         value = self.get_parameter(name).value
         spec = next(p for p in self.params_table if p.name == name)
         return float(value) if isinstance(spec.default, float) else value
+
+    def model_dir(self) -> str:
+        """The ``model_dir`` parameter, the shipped models when it is empty."""
+        return self.param('model_dir') or str(SHIPPED_MODEL_DIR)
 
     def on_monitor(self, apply: Callable[[Any], None]) -> None:
         """Apply a change to the monitor if it exists (configured); the parameter keeps the

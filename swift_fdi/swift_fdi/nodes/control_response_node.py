@@ -32,7 +32,6 @@ from swift_fdi.core.control_response import (
     SIL_CHANNELS,
     load_params,
 )
-from swift_fdi.core.posterior import SHIPPED_MODEL_DIR
 from swift_fdi.core.residual import ResponseMonitor
 from swift_fdi.nodes.base import AUTOSTART, STALE_AFTER, STATUS_PERIOD, MonitorNode
 from swift_msgs_py import conversions as cv
@@ -66,7 +65,7 @@ class ControlResponse(MonitorNode):
 
     def configure(self) -> None:
         """Read the calibrated parameters, build the monitor, subscribe."""
-        path = Path(self.param('model_dir') or str(SHIPPED_MODEL_DIR)) / PARAMS_FILE
+        path = Path(self.model_dir()) / PARAMS_FILE
         params = load_params(path)
         self.monitor = ResponseMonitor(
             SIL_CHANNELS, params, f'rls-arx@{path.name}', self.param('stale_after')

@@ -23,7 +23,7 @@ from swift_msgs_py.params import Param
 from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_SUBSCRIBER_QOS
 
 from swift_fdi.core.monitor import IsolatorMonitor
-from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
+from swift_fdi.core.posterior import load_posterior
 from swift_fdi.nodes.base import (
     AUTOSTART,
     MODEL_DIR,
@@ -49,8 +49,7 @@ class FaultIsolator(MonitorNode):
 
     def configure(self) -> None:
         """Load the isolator model (digest checked), build the monitor, subscribe."""
-        model_dir = self.param('model_dir') or str(SHIPPED_MODEL_DIR)
-        loaded = load_posterior(model_dir, self.param('model'))
+        loaded = load_posterior(self.model_dir(), self.param('model'))
         self.monitor = IsolatorMonitor(loaded.posterior.p1, loaded.artifact_id)
         self.detector_names = {name: surface for surface, name in DETECTOR_DIAG.items()}
         self.in_alarm: set[str] = set()

@@ -16,7 +16,7 @@ from swift_msgs_py.params import Param
 from swift_msgs_py.qos import SENSOR_SUBSCRIBER_QOS
 
 from swift_fdi.core.monitor import PERSISTENCE, THRESHOLD, DetectorMonitor
-from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
+from swift_fdi.core.posterior import load_posterior
 from swift_fdi.nodes.base import AUTOSTART, MODEL_DIR, STALE_AFTER, STATUS_PERIOD, MonitorNode
 from swift_msgs_py import conversions as cv
 
@@ -91,8 +91,7 @@ class SvmDetector(MonitorNode):
         self.status_name = self.param('monitor_name') or DETECTOR_DIAG[surface]
         self.hardware_id = self.param('hardware_id') or HARDWARE_IDS[surface]
         self.status_every_sample = self.param('status_every_sample')
-        model_dir = self.param('model_dir') or str(SHIPPED_MODEL_DIR)
-        loaded = load_posterior(model_dir, self.param('model') or surface)
+        loaded = load_posterior(self.model_dir(), self.param('model') or surface)
         threshold, persistence = self.param('threshold'), self.param('persistence')
         stale_after = self.param('stale_after')
         self.monitor = DetectorMonitor(
