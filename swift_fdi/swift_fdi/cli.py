@@ -15,6 +15,7 @@
 * ``import-alfa``: ALFA flights (CSV folders) to rosbag2
 * ``alfa-eval``: the monitors on real ALFA flights, leave one flight out
 * ``sample-bags``: the sample bags under ``bags/`` (``make bags``)
+* ``scorecard``: the Monte Carlo campaign that scores every monitor against the oracle
 
 Errors in the input end the command with one readable line on stderr and exit status 2.
 """
@@ -196,6 +197,27 @@ def _build_parser() -> argparse.ArgumentParser:
     rep.add_argument('--out', required=True, help='output folder')
     rep.add_argument('--quick', action='store_true', help='short flights, 5 BO evaluations')
     rep.add_argument('--jobs', type=int, default=2, help='parallel workers')
+
+    card = sub.add_parser(
+        'scorecard',
+        help='Monte Carlo campaign: every monitor against the oracle (docs/scorecard.md)',
+    )
+    card.add_argument('--out', required=True, help='output folder (new or empty)')
+    card.add_argument('--quick', action='store_true', help='the small campaign of the tests')
+    card.add_argument('--workers', type=int, default=2, help='parallel workers (joblib)')
+    card.add_argument(
+        '--dask',
+        default=None,
+        metavar='ADDRESS',
+        help="run on the Dask scheduler at ADDRESS ('local': a LocalCluster of --workers)",
+    )
+    card.add_argument('--hours', type=float, default=None, help='nominal flight-hours (20)')
+    card.add_argument('--seed', type=int, default=None, help='seed base (1000000 and up)')
+    card.add_argument('--model-dir', default='', help='model folder (default: the shipped models)')
+    card.add_argument('--turbulence', nargs='+', default=None, help='none light moderate')
+    card.add_argument('--excitation', nargs='+', default=None, help='none pilot')
+    card.add_argument('--kinds', nargs='+', default=None, help='loe stuck hard_over bias')
+    card.add_argument('--surfaces', nargs='+', default=None, help='elevator aileron')
     return parser
 
 
@@ -221,6 +243,7 @@ COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     'sample-bags': commands.do_sample_bags,
     'alfa-eval': commands.do_alfa_eval,
     'calibrate-response': commands.do_calibrate_response,
+    'scorecard': commands.do_scorecard,
 }
 
 

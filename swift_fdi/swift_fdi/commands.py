@@ -352,3 +352,41 @@ def do_record(args: argparse.Namespace) -> int:
         f'use_sim_time:={str(args.use_sim_time).lower()}',
     ]
     return recorder_main(ros_args)
+
+
+def do_scorecard(args: argparse.Namespace) -> int:
+    import time
+
+    from swift_fdi.scorecard.campaign import run_campaign
+    from swift_fdi.scorecard.protocol import QUICK, STANDARD
+    from swift_fdi.scorecard.report import summary_table, write_scorecard
+    from swift_fdi.scorecard.scoring import scorecard
+
+    if args.workers < 1:
+        raise ValueError(f'--workers must be >= 1, got {args.workers}')
+    changes = {
+        k: v
+        for k, v in {
+            'nominal_hours': args.hours,
+            'seed_base': args.seed,
+            'turbulence': args.turbulence and tuple(args.turbulence),
+            'excitation': args.excitation and tuple(args.excitation),
+            'kinds': args.kinds and tuple(args.kinds),
+            'surfaces': args.surfaces and tuple(args.surfaces),
+        }.items()
+        if v is not None
+    }
+    protocol = (QUICK if args.quick else STANDARD).with_(**changes)
+    out = Path(args.out)
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise ValueError(f'{out} exists and is not an empty folder: give a new --out folder')
+    start = time.perf_counter()
+    results = run_campaign(protocol, args.model_dir or None, args.workers, args.dask)
+    card = scorecard(protocol, results)
+    card['protocol']['campaign_s'] = time.perf_counter() - start
+    write_scorecard(card, out)
+    print('\n'.join(summary_table(card)))
+    print(
+        f'wrote {out}/scorecard.json, report.md and 3 plots in {card["protocol"]["campaign_s"]:.0f} s'
+    )
+    return 0

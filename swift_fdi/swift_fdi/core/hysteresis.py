@@ -64,3 +64,22 @@ def held_peak(score: np.ndarray, persistence: int) -> float:
     if len(score) < persistence:
         return 0.0
     return float(np.lib.stride_tricks.sliding_window_view(score, persistence).min(axis=1).max())
+
+
+def set_indices(condition: np.ndarray, persistence: int) -> np.ndarray:
+    """Indices of every sample at which a :class:`Hysteresis` starting clear sets over the
+    record ``condition`` (its alarm onsets), walking the record's runs rather than its
+    samples; tested equal to the sample-by-sample rule."""
+    persistence = check_persistence(persistence)
+    c = np.asarray(condition, dtype=bool)
+    if not len(c):
+        return np.zeros(0, dtype=int)
+    starts = np.flatnonzero(np.r_[True, c[1:] != c[:-1]])
+    lengths = np.diff(np.r_[starts, len(c)])
+    state, out = False, []
+    for start, length, value in zip(starts.tolist(), lengths.tolist(), c[starts].tolist()):
+        if value != state and length >= persistence:
+            state = value
+            if state:
+                out.append(start + persistence - 1)
+    return np.asarray(out, dtype=int)

@@ -1,0 +1,291 @@
+"""Fly a campaign and score every flight through the monitors as the nodes run them.
+
+Each flight is simulated, then replayed through :func:`swift_fdi.offline.pipeline.run_offline`
+(the nodes' classes; its batch posteriors are tested equal to the per-sample ones), and the
+statuses it would have published are read back as a user reads ``/diagnostics``: an alarm is
+a status turning ERROR, the surface a monitor names is the one in that status. Beside the
+monitors, the oracle (:mod:`swift_fdi.scorecard.oracle`) tests the same IMU and commands.
+A flight's score is small (counts, times, histograms), so a campaign of thousands of flights
+runs through joblib on one machine or a Dask cluster and is reduced in :mod:`.scoring`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+import math
+from pathlib import Path
+
+import joblib
+import numpy as np
+from swift_msgs_py.levels import ERROR
+from swift_msgs_py.names import (
+    DETECTOR_DIAG,
+    DIAG_CONTROL_RESPONSE,
+    DIAG_ISOLATION,
+    KEY_ISOLATED_SURFACE,
+)
+from swift_sim.airframe import SURFACES, SWIFT
+from swift_sim.flight import simulate
+from tqdm.auto import tqdm
+
+from swift_fdi.core.control_response import PAIRS, PARAMS_FILE, load_params
+from swift_fdi.core.hysteresis import set_indices
+from swift_fdi.core.monitor import PERSISTENCE
+from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
+from swift_fdi.offline.pipeline import run_offline
+from swift_fdi.scorecard.oracle import Hypothesis, Oracle, cusum, oracle_model, threshold_for
+from swift_fdi.scorecard.protocol import FlightSpec, Protocol
+
+#: The monitors scored, with the diagnostic status each publishes.
+MONITORS: dict[str, str] = {
+    'elevator_svm': DETECTOR_DIAG['elevator'],
+    'aileron_svm': DETECTOR_DIAG['aileron'],
+    'isolator': DIAG_ISOLATION,
+    'control_response': DIAG_CONTROL_RESPONSE,
+}
+ORACLE = 'oracle'
+#: Threshold sweeps of the delay/false-alarm curves: the detectors' posterior threshold, and
+#: the oracle's false-alarm budget (per hour) through Lorden's bound.
+SVM_THRESHOLDS: tuple[float, ...] = (0.5, 0.7, 0.9, 0.95, 0.99, 0.995, 0.999, 0.9999)
+ORACLE_BUDGETS: tuple[float, ...] = (1000.0, 100.0, 10.0, 1.0, 0.1, 0.01, 0.001)
+#: Reliability bins of the posteriors, and every how many samples one is taken.
+CALIBRATION_BINS = 10
+CALIBRATION_STRIDE = 10
+
+
+@dataclass(frozen=True)
+class Models:
+    """The monitors' models, loaded once per worker (digest-checked by load_posterior)."""
+
+    model_dir: str
+
+    def load(self):
+        d = Path(self.model_dir)
+        detectors = {s: load_posterior(d, s) for s in DETECTOR_DIAG}
+        isolator = load_posterior(d, 'isolator')
+        params = load_params(d / PARAMS_FILE) if (d / PARAMS_FILE).exists() else None
+        return detectors, isolator, params
+
+
+def check_models(model_dir: str | Path, sample_rate_hz: float) -> str:
+    """The model folder, checked to fit the campaign (digests, rate); ValueError if not."""
+    d = Path(model_dir) if model_dir else SHIPPED_MODEL_DIR
+    detectors, isolator, _ = Models(str(d)).load()
+    for name, loaded in (*detectors.items(), ('isolator', isolator)):
+        rate = float(loaded.manifest['sample_rate_hz'])
+        if abs(rate - sample_rate_hz) > 1e-9:
+            raise ValueError(
+                f'model {name} in {d} is trained at {rate:g} Hz, the campaign flies at '
+                f'{sample_rate_hz:g} Hz'
+            )
+    return str(d)
+
+
+_CACHE: dict[str, tuple] = {}
+
+
+def _models(model_dir: str) -> tuple:
+    if model_dir not in _CACHE:
+        _CACHE[model_dir] = Models(model_dir).load()
+    return _CACHE[model_dir]
+
+
+def _onsets(events, name: str) -> list[tuple[float, dict]]:
+    """(time, values) of every status of ``name`` that turned ERROR."""
+    out, level = [], None
+    for e in events:
+        if e.name != name:
+            continue
+        if e.status.level == ERROR and level != ERROR:
+            out.append((e.t_s, e.status.values))
+        level = e.status.level
+    return out
+
+
+def _named_surface(monitor: str, values: dict) -> str:
+    if monitor.endswith('_svm'):
+        return monitor.removesuffix('_svm')
+    if monitor == 'isolator':
+        return values.get(KEY_ISOLATED_SURFACE, '')
+    channel = values.get('worst_channel', '')
+    return SURFACES[PAIRS[channel][0]] if channel in PAIRS else ''
+
+
+def _reliability(p: np.ndarray, label: np.ndarray) -> np.ndarray:
+    """(3, bins): samples, sum of posteriors, sum of labels per posterior bin."""
+    ok = np.isfinite(p)
+    p, label = p[ok][::CALIBRATION_STRIDE], label[ok][::CALIBRATION_STRIDE]
+    b = np.clip((p * CALIBRATION_BINS).astype(int), 0, CALIBRATION_BINS - 1)
+    out = np.zeros((3, CALIBRATION_BINS))
+    np.add.at(out[0], b, 1.0)
+    np.add.at(out[1], b, p)
+    np.add.at(out[2], b, label.astype(float))
+    return out
+
+
+def _excursion_peaks(g: np.ndarray) -> np.ndarray:
+    """Peak of every excursion of a CUSUM above 0 (one false alarm each when above h)."""
+    pos = g > 0
+    if not pos.any():
+        return np.zeros(0)
+    starts = np.flatnonzero(pos & ~np.r_[False, pos[:-1]])
+    ends = np.flatnonzero(pos & ~np.r_[pos[1:], False])
+    return np.array([g[a : b + 1].max() for a, b in zip(starts, ends, strict=True)])
+
+
+def _first_at_or_after(t: np.ndarray, hit: np.ndarray, t0: float) -> float | None:
+    idx = np.flatnonzero(hit & (t >= t0))
+    return float(t[idx[0]] - t0) if len(idx) else None
+
+
+def hypotheses(protocol_cells, stuck_at: dict[str, float]) -> list[tuple[object, Hypothesis]]:
+    """The oracle's hypothesis for each fault cell; a stuck surface at ``stuck_at``."""
+    out = []
+    for cell in protocol_cells:
+        value = {
+            'loe': cell.level,
+            'stuck': stuck_at[cell.surface],
+            'hard_over': 1.0,
+            'bias': math.radians(2.0),
+        }[cell.kind]
+        out.append((cell, Hypothesis(cell.surface, cell.kind, value)))
+    return out
+
+
+def score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
+    """Fly one campaign flight and score every monitor and the oracle on it."""
+    flight = simulate(spec.scenario())
+    out: dict = {'index': spec.index, 'status': flight.status, 'end_time_s': flight.end_time_s}
+    if not flight.ok:
+        return out
+    detectors, isolator, params = _models(model_dir)
+    rate = spec.scenario().output_rate_hz
+    result = run_offline(
+        flight.t_s,
+        flight.imu,
+        detectors,
+        isolator,
+        demand=(flight.t_s, flight.command),
+        response_params=params,
+    )
+    t = flight.t_s
+    t_f = spec.fault_time_s if spec.cell is not None else math.inf
+    monitors = {}
+    for mon, diag in MONITORS.items():
+        onsets = _onsets(result.events, diag)
+        after = [(ts, v) for ts, v in onsets if ts >= t_f - 1e-9]
+        monitors[mon] = {
+            'alarms_before_fault': sum(ts < t_f - 1e-9 for ts, _ in onsets),
+            'delay_s': after[0][0] - t_f if after else None,
+            'named': _named_surface(mon, after[0][1]) if after else None,
+        }
+    # threshold sweeps of the detectors (the node's hysteresis rule at each threshold)
+    sweep = {}
+    for s in DETECTOR_DIAG:
+        p = result.p_fault[s]
+        rows = []
+        for thr in SVM_THRESHOLDS:
+            on = set_indices(p > thr, PERSISTENCE)
+            on_t = t[on]
+            rows.append(
+                (
+                    int((on_t < t_f - 1e-9).sum()),
+                    float(on_t[on_t >= t_f - 1e-9][0] - t_f)
+                    if (on_t >= t_f - 1e-9).any()
+                    else None,
+                )
+            )
+        sweep[f'{s}_svm'] = rows
+    # the oracle
+    noise = tuple(spec.scenario().imu.noise_std)
+    model = oracle_model(spec.condition.airspeed_mps, spec.condition.turbulence, noise, rate)
+    orc = Oracle(model, SWIFT.limits())
+    e0 = orc.innovations(flight.command, flight.imu)
+    hs = [threshold_for(b, rate) for b in ORACLE_BUDGETS]
+    oracle = {}
+    if spec.cell is None:
+        stuck_at = {s: float(model.u0[SURFACES.index(s)]) for s in DETECTOR_DIAG}
+        for cell, hyp in hypotheses(cells, stuck_at):
+            peaks = _excursion_peaks(cusum(orc.llr(hyp, flight.command, e0)))
+            oracle[cell.name] = [int((peaks >= h).sum()) for h in hs]
+    else:
+        k0 = int(np.searchsorted(t, t_f - 1e-9))
+        i = SURFACES.index(spec.cell.surface)
+        stuck_at = {s: float(flight.actual[min(k0, len(t) - 1), i]) for s in DETECTOR_DIAG}
+        hyp = dict((c.name, h) for c, h in hypotheses([spec.cell], stuck_at))[spec.cell.name]
+        if spec.cell.kind in ('hard_over', 'bias'):
+            hyp = Hypothesis(hyp.surface, hyp.kind, spec.fault().value)
+        g = cusum(orc.llr(hyp, flight.command, e0))
+        oracle['delays'] = [_first_at_or_after(t, g >= h, t_f) for h in hs]
+    # posterior calibration: each detector against its surface's fault, the isolator's
+    # P(aileron) against an aileron fault while it is isolating
+    active = flight.fault_active
+    calib = {
+        f'{s}_svm': _reliability(result.p_fault[s], active[:, SURFACES.index(s)])
+        for s in DETECTOR_DIAG
+    }
+    calib['isolator'] = _reliability(result.p_aileron, active[:, SURFACES.index('aileron')])
+    out.update(
+        monitors=monitors,
+        sweep=sweep,
+        oracle=oracle,
+        calibration={k: v.tolist() for k, v in calib.items()},
+        flight_s=float(t[-1] - t[0] + 1.0 / rate),
+        samples=len(t),
+    )
+    return out
+
+
+def run_campaign(
+    protocol: Protocol,
+    model_dir: str | Path | None = None,
+    workers: int = 1,
+    dask: str | None = None,
+    progress: bool = True,
+) -> list[dict]:
+    """Score every flight of ``protocol``; in index order whatever the engine. ``dask`` is
+    a scheduler address (or ``'local'`` for a LocalCluster of ``workers`` processes)."""
+    model_dir = check_models(model_dir or SHIPPED_MODEL_DIR, 50.0)
+    specs = protocol.flights()
+    cells = protocol.cells()
+    jobs = (joblib.delayed(score_flight)(s, model_dir, cells) for s in specs)
+    bar = dict(total=len(specs), desc='scorecard flights', unit='flight', disable=not progress)
+    if dask is None:
+        parallel = joblib.Parallel(n_jobs=workers, return_as='generator', batch_size=4)
+        results = list(tqdm(parallel(jobs), **bar))
+    else:
+        results = _run_dask(dask, workers, specs, model_dir, cells, bar)
+    return sorted(results, key=lambda r: r['index'])
+
+
+def _run_dask(address: str, workers: int, specs, model_dir, cells, bar) -> list[dict]:
+    """The same flights on a Dask distributed cluster (client.map, results as they come)."""
+    from distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    try:
+        if address == 'local':
+            cluster = LocalCluster(
+                n_workers=max(1, workers),
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+            )
+            client = Client(cluster)
+        else:
+            client = Client(address, timeout='10s')
+    except (OSError, TimeoutError) as exc:
+        if cluster is not None:
+            cluster.close()
+        raise ConnectionError(f'no Dask scheduler answers at {address!r} ({exc})') from exc
+    try:
+        futures = client.map(score_flight, specs, model_dir=model_dir, cells=cells, pure=False)
+        results = []
+        for fut in tqdm(as_completed(futures), **bar):
+            results.append(fut.result())
+        return results
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()

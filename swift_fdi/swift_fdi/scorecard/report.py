@@ -1,0 +1,277 @@
+"""``report.md`` and the plots of a scorecard, written into a new folder atomically."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+import shutil
+import tempfile
+
+import numpy as np
+
+from swift_fdi.scorecard.campaign import MONITORS, ORACLE
+from swift_fdi.scorecard.protocol import TARGETS
+from swift_fdi.scorecard.scoring import cell_label, condition_label
+
+
+def _f(v, digits: int = 2, unit: str = '') -> str:
+    if v is None:
+        return '-'
+    if isinstance(v, float) and math.isinf(v):
+        return 'inf'
+    return f'{v:.{digits}f}{unit}'
+
+
+def monitor_summary(card: dict) -> list[dict]:
+    """Per monitor, over the targeted cells: how many meet every target, and the figures
+    that decide it (the README's table)."""
+    out = []
+    nominal = {r['monitor']: r for r in card['nominal'] if r['turbulence'] == 'all'}
+    for mon in MONITORS:
+        rows = [r for r in card['rows'] if r['monitor'] == mon and r['targeted']]
+        det = [r['detection_rate'] for r in rows]
+        odet = [r['oracle_detection_rate'] for r in rows]
+        ratio = [r['delay_vs_oracle'] for r in rows if r['delay_vs_oracle'] is not None]
+        iso = [r['isolation_accuracy'] for r in rows if r['isolation_accuracy'] is not None]
+        out.append(
+            {
+                'monitor': mon,
+                'targeted_cells': len(rows),
+                'cells_meeting_targets': sum(not r['misses'] for r in rows),
+                'detection_rate_mean': float(np.mean(det)) if det else None,
+                'oracle_detection_rate_mean': float(np.mean(odet)) if odet else None,
+                'delay_vs_oracle_median': float(np.median(ratio)) if ratio else None,
+                'isolation_accuracy_mean': float(np.mean(iso)) if iso else None,
+                'fa_per_hour': nominal.get(mon, {}).get('fa_per_hour'),
+                'fa_per_hour_upper95': nominal.get(mon, {}).get('fa_per_hour_upper95'),
+            }
+        )
+    return out
+
+
+def summary_table(card: dict) -> list[str]:
+    """The per-monitor summary as markdown lines."""
+    o = next(
+        (r for r in card['nominal'] if r['monitor'] == ORACLE and r['turbulence'] == 'all'), {}
+    )
+    lines = [
+        '| monitor | targeted cells meeting all targets | detection (oracle) | median delay / oracle | isolation | false alarms / h (95 % upper) |',
+        '|---|---|---|---|---|---|',
+    ]
+    for s in monitor_summary(card):
+        lines.append(
+            f'| {s["monitor"]} | {s["cells_meeting_targets"]} of {s["targeted_cells"]} | '
+            f'{_f(s["detection_rate_mean"])} ({_f(s["oracle_detection_rate_mean"])}) | '
+            f'{_f(s["delay_vs_oracle_median"], 1)} | {_f(s["isolation_accuracy_mean"])} | '
+            f'{_f(s["fa_per_hour"], 1)} ({_f(s["fa_per_hour_upper95"], 1)}) |'
+        )
+    if o:
+        lines.append(
+            f'| oracle (worst of its tests) | - | - | 1 | - | '
+            f'{_f(o["fa_per_hour"], 2)} ({_f(o["fa_per_hour_upper95"], 2)}) |'
+        )
+    return lines
+
+
+def miss_sentence(row: dict) -> str:
+    """One computed sentence for a targeted row that misses a target."""
+    parts = []
+    if 'detection' in row['misses']:
+        parts.append(
+            f'detects {_f(row["detection_rate"] * 100, 0)} % of the flights where the oracle '
+            f'detects {_f(row["oracle_detection_rate"] * 100, 0)} %'
+        )
+    if 'delay' in row['misses']:
+        limit = max(
+            TARGETS['delay_s_floor'], TARGETS['delay_vs_oracle'] * row['oracle_delay_median_s']
+        )
+        parts.append(
+            f'its median delay is {_f(row["delay_median_s"], 1, " s")} against a limit of '
+            f'{limit:.1f} s (oracle {row["oracle_delay_median_s"]:.2f} s)'
+        )
+    if 'isolation' in row['misses']:
+        parts.append(
+            'it names no surface'
+            if row['isolation_accuracy'] is None
+            else f'it names the right surface in {row["isolation_accuracy"] * 100:.0f} % of its detections'
+        )
+    return (
+        f'{row["monitor"]}, {cell_label(row)}, {condition_label(row)}: ' + '; '.join(parts) + '.'
+    )
+
+
+def report_lines(card: dict) -> list[str]:
+    p = card['protocol']
+    lines = [
+        '# Detection scorecard',
+        '',
+        f'{p["flights"]} flights ({p["left_envelope_total"]} left the envelope and are left out: '
+        f'{p["left_envelope"]}); seeds from {p["seed_base"]}; oracle threshold '
+        f'{p["oracle_threshold_nats"]:.1f} nats (false-alarm budget {p["fa_budget_per_hour"]} per hour).',
+        '',
+        '## Per monitor (targeted cells: LOE >= 20 %, stuck, hard-over, pilot excitation on)',
+        '',
+        *summary_table(card),
+        '',
+        '## False alarms on nominal flights',
+        '',
+        '| monitor | condition | flight-hours | false alarms | per hour | 95 % upper |',
+        '|---|---|---|---|---|---|',
+    ]
+    for r in card['nominal']:
+        cond = 'all' if r['turbulence'] == 'all' else condition_label(r)
+        lines.append(
+            f'| {r["monitor"]} | {cond} | {r["flight_hours"]:.2f} | {r["false_alarms"]} | '
+            f'{r["fa_per_hour"]:.2f} | {r["fa_per_hour_upper95"]:.2f} |'
+        )
+    lines += ['', '## Posterior calibration', '', '| posterior | ECE | samples |', '|---|---|---|']
+    lines += [
+        f'| {c["monitor"]} | {_f(c["ece"], 3)} | {c["samples"]} |' for c in card['calibration']
+    ]
+    lines += [
+        '',
+        '## Every cell',
+        '',
+        '| monitor | condition | fault | flights | detected | median / p95 delay s | oracle detected | oracle median / p95 s | isolation |',
+        '|---|---|---|---|---|---|---|---|---|',
+    ]
+    for r in card['rows']:
+        lines.append(
+            f'| {r["monitor"]} | {condition_label(r)} | {cell_label(r)} | {r["flights"]} | '
+            f'{r["detection_rate"]:.2f} | {_f(r["delay_median_s"], 1)} / {_f(r["delay_p95_s"], 1)} | '
+            f'{r["oracle_detection_rate"]:.2f} | {_f(r["oracle_delay_median_s"], 2)} / '
+            f'{_f(r["oracle_delay_p95_s"], 2)} | {_f(r["isolation_accuracy"])} |'
+        )
+    missing = [r for r in card['rows'] if r['misses']]
+    lines += [
+        '',
+        f'## Targets missed ({len(missing)} of {sum(r["targeted"] for r in card["rows"])} targeted rows)',
+        '',
+    ]
+    lines += [f'- {miss_sentence(r)}' for r in missing]
+    lines += [
+        '',
+        'Plots: `curves.png` (delay against false-alarm rate), `heatmap.png` (detection per '
+        'condition and fault), `reliability.png` (posterior calibration).',
+    ]
+    return lines
+
+
+def plot_curves(card: dict, path: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    surfaces = sorted({c['surface'] for c in card['curves']})
+    fig, axes = plt.subplots(
+        1, max(1, len(surfaces)), figsize=(6 * max(1, len(surfaces)), 4.5), squeeze=False
+    )
+    for ax, surface in zip(axes[0], surfaces):
+        for c in (c for c in card['curves'] if c['surface'] == surface):
+            pts = [p for p in c['points'] if p['delay_median_s'] is not None]
+            x = [max(p['fa_per_hour'], 1e-3) for p in pts]
+            ax.plot(x, [p['delay_median_s'] for p in pts], 'o-', label=c['monitor'])
+        for r in card['nominal']:
+            if r['turbulence'] != 'all' or r['monitor'] in (ORACLE, f'{surface}_svm'):
+                continue
+            rows = [
+                x
+                for x in card['rows']
+                if x['monitor'] == r['monitor'] and x['surface'] == surface and x['targeted']
+            ]
+            d = [x['delay_median_s'] for x in rows if x['delay_median_s'] is not None]
+            if d:
+                ax.plot(
+                    [max(r['fa_per_hour'], 1e-3)],
+                    [np.median(d)],
+                    's',
+                    label=f'{r["monitor"]} (as shipped)',
+                )
+        ax.axvline(TARGETS['fa_per_hour_upper95'], color='k', ls='--', lw=0.8, label='target FA/h')
+        ax.axhline(TARGETS['delay_s_floor'], color='grey', ls=':', lw=0.8, label='delay floor 1 s')
+        ax.set_xscale('log')
+        ax.set_yscale('log')
+        ax.set_xlabel('false alarms per flight-hour (nominal flights)')
+        ax.set_ylabel('median delay, targeted faults (s)')
+        ax.set_title(f'{surface} faults')
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_heatmap(card: dict, path: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    rows = card['rows']
+    conds = sorted({condition_label(r) for r in rows})
+    cells = list(dict.fromkeys(cell_label(r) for r in rows))
+    panels = [*MONITORS, ORACLE]
+    fig, axes = plt.subplots(
+        1, len(panels), figsize=(3.2 * len(panels), 0.3 * len(cells) + 2), squeeze=False
+    )
+    for ax, mon in zip(axes[0], panels):
+        grid = np.full((len(cells), len(conds)), np.nan)
+        for r in rows:
+            if r['monitor'] == (mon if mon != ORACLE else 'elevator_svm'):
+                key = 'oracle_detection_rate' if mon == ORACLE else 'detection_rate'
+                grid[cells.index(cell_label(r)), conds.index(condition_label(r))] = r[key]
+        im = ax.imshow(grid, vmin=0, vmax=1, cmap='viridis', aspect='auto')
+        ax.set_title(mon, fontsize=9)
+        ax.set_xticks(range(len(conds)), conds, rotation=90, fontsize=6)
+        ax.set_yticks(
+            range(len(cells)), cells if mon == panels[0] else [''] * len(cells), fontsize=6
+        )
+    fig.colorbar(im, ax=axes[0].tolist(), shrink=0.6, label='detection rate')
+    fig.savefig(path, dpi=110, bbox_inches='tight')
+    plt.close(fig)
+
+
+def plot_reliability(card: dict, path: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    cal = card['calibration']
+    fig, axes = plt.subplots(1, max(1, len(cal)), figsize=(4 * max(1, len(cal)), 4), squeeze=False)
+    for ax, c in zip(axes[0], cal):
+        pts = [
+            (p, f)
+            for p, f in zip(c['bin_mean_posterior'], c['bin_fault_frequency'])
+            if p is not None
+        ]
+        ax.plot([0, 1], [0, 1], 'k:', lw=0.8)
+        if pts:
+            ax.plot(*zip(*pts), 'o-')
+        ax.set_title(f'{c["monitor"]} (ECE {_f(c["ece"], 3)})', fontsize=9)
+        ax.set_xlabel('published posterior')
+        ax.set_ylabel('observed fault frequency')
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def write_scorecard(card: dict, out: str | Path) -> Path:
+    """Write scorecard.json, report.md and the plots into ``out`` (new or empty), through a
+    temporary folder renamed at the end: nothing half-written is ever left."""
+    out = Path(out)
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise ValueError(f'{out} exists and is not an empty folder: give a new --out folder')
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f'.{out.name}.', dir=out.parent))
+    try:
+        (tmp / 'scorecard.json').write_text(
+            json.dumps(card, indent=1, allow_nan=False, default=_json)
+        )
+        (tmp / 'report.md').write_text('\n'.join(report_lines(card)) + '\n')
+        plot_curves(card, tmp / 'curves.png')
+        plot_heatmap(card, tmp / 'heatmap.png')
+        plot_reliability(card, tmp / 'reliability.png')
+        if out.exists():
+            out.rmdir()
+        tmp.replace(out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return out
+
+
+def _json(v):
+    raise TypeError(f'not JSON: {v!r}')

@@ -1,0 +1,262 @@
+"""Reduce a campaign's flight scores to ``scorecard.json`` (keys in docs/scorecard.md)."""
+
+from __future__ import annotations
+
+from collections import Counter, defaultdict
+import math
+
+import numpy as np
+from scipy import stats
+
+from swift_fdi.scorecard.campaign import MONITORS, ORACLE, ORACLE_BUDGETS, SVM_THRESHOLDS
+from swift_fdi.scorecard.protocol import TARGETS, Condition, FaultCell, Protocol
+
+HOUR_S = 3600.0
+
+
+def poisson_upper95(count: int, hours: float) -> float:
+    """One-sided 95 % upper bound of a Poisson rate (per hour) from ``count`` in ``hours``."""
+    return float(stats.chi2.ppf(0.95, 2 * (count + 1)) / 2.0 / hours)
+
+
+def _q(values: list[float], q: float) -> float | None:
+    return float(np.quantile(values, q)) if values else None
+
+
+def _cond_key(c: Condition) -> tuple:
+    return (c.turbulence, c.excitation, c.airspeed_mps)
+
+
+def _ratio(a: float | None, b: float | None) -> float | None:
+    if a is None or b is None:
+        return None
+    return a / b if b > 0 else None
+
+
+def scorecard(protocol: Protocol, results: list[dict]) -> dict:
+    """The scorecard of a campaign: protocol, fault rows, nominal rows, calibration."""
+    specs = protocol.flights()
+    oracle_index = ORACLE_BUDGETS.index(protocol.fa_budget_per_hour)
+    left = Counter(r['status'] for r in results if r['status'] != 'ok')
+    groups: dict[tuple, list] = defaultdict(list)
+    nominal: dict[tuple, list] = defaultdict(list)
+    left_by_cell: Counter = Counter()
+    for spec, r in zip(specs, results, strict=True):
+        key = _cond_key(spec.condition)
+        if r['status'] != 'ok':
+            left_by_cell[(key, spec.cell.name if spec.cell else 'nominal')] += 1
+            continue
+        if spec.cell is None:
+            nominal[key].append(r)
+        else:
+            groups[(key, spec.cell)].append((spec, r))
+
+    rows = []
+    for (key, cell), flights in sorted(groups.items(), key=lambda kv: (kv[0][0], kv[0][1].name)):
+        o_delays = [r['oracle']['delays'][oracle_index] for _, r in flights]
+        o_hit = [d for d in o_delays if d is not None]
+        for mon in MONITORS:
+            delays = [r['monitors'][mon]['delay_s'] for _, r in flights]
+            named = [r['monitors'][mon]['named'] for _, r in flights]
+            hit = [d for d in delays if d is not None]
+            right = [
+                n == cell.surface for d, n in zip(delays, named, strict=True) if d is not None
+            ]
+            rows.append(
+                {
+                    'monitor': mon,
+                    'turbulence': key[0],
+                    'excitation': key[1],
+                    'airspeed_mps': key[2],
+                    'surface': cell.surface,
+                    'kind': cell.kind,
+                    'level': cell.level,
+                    'flights': len(flights),
+                    'left_envelope': left_by_cell[(key, cell.name)],
+                    'detection_rate': len(hit) / len(flights),
+                    'delay_median_s': _q(hit, 0.5),
+                    'delay_p95_s': _q(hit, 0.95),
+                    'oracle_detection_rate': len(o_hit) / len(flights),
+                    'oracle_delay_median_s': _q(o_hit, 0.5),
+                    'oracle_delay_p95_s': _q(o_hit, 0.95),
+                    'delay_vs_oracle': _ratio(_q(hit, 0.5), _q(o_hit, 0.5)),
+                    'isolation_accuracy': float(np.mean(right)) if right else None,
+                    'kind_accuracy': None,  # no monitor names the fault kind yet
+                    'magnitude_error_p95': None,  # nor estimates the LOE
+                    'targeted': cell.targeted and key[1] == 'pilot',
+                }
+            )
+    for row in rows:
+        row['misses'] = misses(row)
+
+    nominal_rows = []
+    for scope, lists in [('all', [r for v in nominal.values() for r in v])] + [
+        (key, v) for key, v in sorted(nominal.items())
+    ]:
+        hours = sum(r['flight_s'] for r in lists) / HOUR_S
+        if not hours:
+            continue
+        cond = (
+            {'turbulence': 'all', 'excitation': 'all', 'airspeed_mps': None}
+            if scope == 'all'
+            else {'turbulence': scope[0], 'excitation': scope[1], 'airspeed_mps': scope[2]}
+        )
+        for mon in MONITORS:
+            n = sum(r['monitors'][mon]['alarms_before_fault'] for r in lists)
+            nominal_rows.append(_nominal_row(mon, cond, n, hours))
+        per_hyp = defaultdict(int)
+        for r in lists:
+            for name, counts in r['oracle'].items():
+                per_hyp[name] += counts[oracle_index]
+        worst = max(per_hyp, key=per_hyp.get) if per_hyp else ''
+        row = _nominal_row(ORACLE, cond, per_hyp.get(worst, 0), hours)
+        row['worst_hypothesis'] = worst
+        row['mean_fa_per_hour'] = sum(per_hyp.values()) / max(1, len(per_hyp)) / hours
+        nominal_rows.append(row)
+
+    return {
+        'protocol': {
+            **protocol.to_dict(),
+            'flights': len(results),
+            'left_envelope': dict(left),
+            'left_envelope_total': sum(left.values()),
+            'oracle_threshold_nats': math.log(HOUR_S * 50.0 / protocol.fa_budget_per_hour),
+        },
+        'rows': rows,
+        'nominal': nominal_rows,
+        'calibration': calibration(results),
+        'curves': curves(protocol, specs, results),
+    }
+
+
+def _nominal_row(monitor: str, cond: dict, n: int, hours: float) -> dict:
+    return {
+        'monitor': monitor,
+        **cond,
+        'flight_hours': hours,
+        'false_alarms': n,
+        'fa_per_hour': n / hours,
+        'fa_per_hour_upper95': poisson_upper95(n, hours),
+    }
+
+
+def misses(row: dict) -> list[str]:
+    """Which targets a targeted row misses ([] for a row the targets do not cover)."""
+    if not row['targeted']:
+        return []
+    out = []
+    od, d = row['oracle_delay_median_s'], row['delay_median_s']
+    if row['oracle_detection_rate'] > 0 and (
+        row['detection_rate'] < TARGETS['detection_vs_oracle'] * row['oracle_detection_rate']
+    ):
+        out.append('detection')
+    if od is not None and (
+        d is None or d > max(TARGETS['delay_s_floor'], TARGETS['delay_vs_oracle'] * od)
+    ):
+        out.append('delay')
+    iso = row['isolation_accuracy']
+    if iso is None or iso < TARGETS['isolation_accuracy']:
+        out.append('isolation')
+    return out
+
+
+def calibration(results: list[dict]) -> list[dict]:
+    """Reliability curve and expected calibration error of each published posterior."""
+    sums: dict[str, np.ndarray] = {}
+    for r in results:
+        for name, h in r.get('calibration', {}).items():
+            sums[name] = sums.get(name, 0) + np.asarray(h)
+    out = []
+    for name, (n, sp, sl) in sums.items():
+        total = n.sum()
+        with np.errstate(invalid='ignore', divide='ignore'):
+            mean_p, freq = sp / n, sl / n
+        ece = float(np.nansum(n / total * np.abs(mean_p - freq))) if total else None
+        out.append(
+            {
+                'monitor': name,
+                'ece': ece,
+                'samples': int(total),
+                'bin_samples': n.astype(int).tolist(),
+                'bin_mean_posterior': [None if math.isnan(v) else float(v) for v in mean_p],
+                'bin_fault_frequency': [None if math.isnan(v) else float(v) for v in freq],
+            }
+        )
+    return out
+
+
+def curves(protocol: Protocol, specs, results: list[dict]) -> list[dict]:
+    """Delay against false-alarm rate, swept over each detector's threshold and the oracle's
+    budget, over the targeted fault flights of that detector's surface (an undetected flight
+    counts as an infinite delay, so the median is None once half are missed)."""
+    nominal_s = sum(
+        r['flight_s']
+        for s, r in zip(specs, results, strict=True)
+        if r['status'] == 'ok' and s.cell is None
+    )
+    hours = nominal_s / HOUR_S
+    out = []
+    for surface in protocol.surfaces:
+        faults = [
+            (s, r)
+            for s, r in zip(specs, results, strict=True)
+            if r['status'] == 'ok'
+            and s.cell is not None
+            and s.cell.surface == surface
+            and s.cell.targeted
+            and s.condition.excitation == 'pilot'
+        ]
+        if not faults or not hours:
+            continue
+        mon = f'{surface}_svm'
+        points = []
+        for j, thr in enumerate(SVM_THRESHOLDS):
+            fa = sum(
+                r['sweep'][mon][j][0]
+                for s, r in zip(specs, results, strict=True)
+                if r['status'] == 'ok' and s.cell is None
+            )
+            delays = [r['sweep'][mon][j][1] for _, r in faults]
+            points.append(_point(thr, fa, hours, delays))
+        out.append(
+            {'monitor': mon, 'surface': surface, 'parameter': 'threshold', 'points': points}
+        )
+        points = []
+        for j, budget in enumerate(ORACLE_BUDGETS):
+            fa = 0
+            for s, r in zip(specs, results, strict=True):
+                if r['status'] == 'ok' and s.cell is None:
+                    fa = fa + max(
+                        (v[j] for k, v in r['oracle'].items() if k.startswith(surface)), default=0
+                    )
+            delays = [r['oracle']['delays'][j] for _, r in faults]
+            points.append(_point(budget, fa, hours, delays))
+        out.append(
+            {
+                'monitor': ORACLE,
+                'surface': surface,
+                'parameter': 'budget_per_hour',
+                'points': points,
+            }
+        )
+    return out
+
+
+def _point(param: float, fa: int, hours: float, delays: list) -> dict:
+    d = np.array([np.inf if v is None else v for v in delays])
+    med = float(np.median(d)) if len(d) else None
+    return {
+        'parameter': param,
+        'false_alarms': fa,
+        'fa_per_hour': fa / hours,
+        'delay_median_s': med if med is not None and math.isfinite(med) else None,
+        'detection_rate': float(np.isfinite(d).mean()) if len(d) else None,
+    }
+
+
+def condition_label(row: dict) -> str:
+    return f'{row["turbulence"]}/{row["excitation"]}/{row["airspeed_mps"]:g}'
+
+
+def cell_label(row: dict) -> str:
+    return FaultCell(row['surface'], row['kind'], row['level']).name
