@@ -386,7 +386,6 @@ def do_scorecard(args: argparse.Namespace) -> int:
     card['protocol']['campaign_s'] = time.perf_counter() - start
     write_scorecard(card, out)
     print('\n'.join(summary_table(card)))
-    print(
-        f'wrote {out}/scorecard.json, report.md and 3 plots in {card["protocol"]["campaign_s"]:.0f} s'
-    )
+    took_s = card['protocol']['campaign_s']
+    print(f'wrote {out}/scorecard.json, report.md and 3 plots in {took_s:.0f} s')
     return 0

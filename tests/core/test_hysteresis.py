@@ -68,3 +68,18 @@ def test_status_due_and_number_format():
     assert status_due(5.0, 9.5, 1.0)  # time went back: a new flight
     assert fmt_number(None) == fmt_number(float('nan')) == fmt_number(float('inf')) == ''
     assert fmt_number(0.123456789) == '0.123457' and fmt_number(None, '.2f', '-') == '-'
+
+
+def test_set_indices_are_the_onsets_of_the_sample_rule():
+    from swift_fdi.core.hysteresis import set_indices
+
+    rng = np.random.default_rng(1)
+    for persistence in (1, 3, 25):
+        for _ in range(40):
+            condition = rng.random(400) < rng.uniform(0.2, 0.95)
+            h, onsets = Hysteresis(persistence), []
+            for k, c in enumerate(condition):
+                if h.update(c) and h.state:
+                    onsets.append(k)
+            assert set_indices(condition, persistence).tolist() == onsets
+    assert set_indices(np.zeros(0, dtype=bool), 3).tolist() == []

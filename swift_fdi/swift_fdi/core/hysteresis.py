@@ -77,7 +77,8 @@ def set_indices(condition: np.ndarray, persistence: int) -> np.ndarray:
     starts = np.flatnonzero(np.r_[True, c[1:] != c[:-1]])
     lengths = np.diff(np.r_[starts, len(c)])
     state, out = False, []
-    for start, length, value in zip(starts.tolist(), lengths.tolist(), c[starts].tolist()):
+    runs = zip(starts.tolist(), lengths.tolist(), c[starts].tolist(), strict=True)
+    for start, length, value in runs:
         if value != state and length >= persistence:
             state = value
             if state:

@@ -34,7 +34,14 @@ from swift_fdi.core.hysteresis import set_indices
 from swift_fdi.core.monitor import PERSISTENCE
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
 from swift_fdi.offline.pipeline import run_offline
-from swift_fdi.scorecard.oracle import Hypothesis, Oracle, cusum, oracle_model, threshold_for
+from swift_fdi.scorecard.oracle import (
+    Hypothesis,
+    Oracle,
+    cusum,
+    log_likelihood_ratio,
+    oracle_model,
+    threshold_for,
+)
 from swift_fdi.scorecard.protocol import FlightSpec, Protocol
 
 #: The monitors scored, with the diagnostic status each publishes.
@@ -201,13 +208,19 @@ def score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
     noise = tuple(spec.scenario().imu.noise_std)
     model = oracle_model(spec.condition.airspeed_mps, spec.condition.turbulence, noise, rate)
     orc = Oracle(model, SWIFT.limits())
-    e0 = orc.innovations(flight.command, flight.imu)
+    e0, gains, si = orc.run(flight.command, flight.imu)
     hs = [threshold_for(b, rate) for b in ORACLE_BUDGETS]
     oracle = {}
     if spec.cell is None:
         stuck_at = {s: float(model.u0[SURFACES.index(s)]) for s in DETECTOR_DIAG}
         for cell, hyp in hypotheses(cells, stuck_at):
-            peaks = _excursion_peaks(cusum(orc.llr(hyp, flight.command, e0)))
+            peaks = _excursion_peaks(
+                cusum(
+                    log_likelihood_ratio(
+                        e0, orc.innovations(flight.command, flight.imu, gains, hyp), si
+                    )
+                )
+            )
             oracle[cell.name] = [int((peaks >= h).sum()) for h in hs]
     else:
         k0 = int(np.searchsorted(t, t_f - 1e-9))
@@ -216,7 +229,9 @@ def score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
         hyp = dict((c.name, h) for c, h in hypotheses([spec.cell], stuck_at))[spec.cell.name]
         if spec.cell.kind in ('hard_over', 'bias'):
             hyp = Hypothesis(hyp.surface, hyp.kind, spec.fault().value)
-        g = cusum(orc.llr(hyp, flight.command, e0))
+        g = cusum(
+            log_likelihood_ratio(e0, orc.innovations(flight.command, flight.imu, gains, hyp), si)
+        )
         oracle['delays'] = [_first_at_or_after(t, g >= h, t_f) for h in hs]
     # posterior calibration: each detector against its surface's fault, the isolator's
     # P(aileron) against an aileron fault while it is isolating

@@ -30,8 +30,29 @@ import numba
 import numpy as np
 from scipy import linalg, signal
 from swift_control.linearisation import linearise
+from swift_sim.actuators import (
+    FAULT_KINDS,
+    HARD_OVER,
+    NO_FAULT,
+    STUCK,
+    faulted_command,
+    servo_step,
+)
 from swift_sim.airframe import SURFACES, SWIFT, THROTTLE, Airframe
-from swift_sim.dynamics import PHI, THETA, P, Q, R, U, V, W, specific_force, state_derivative
+from swift_sim.dynamics import (
+    PHI,
+    THETA,
+    P,
+    Q,
+    R,
+    U,
+    V,
+    W,
+    derivatives,
+    rk4_step,
+    specific_force,
+    state_derivative,
+)
 from swift_sim.jit import JIT
 from swift_sim.trim import trim
 from swift_sim.turbulence import DRYDEN, dryden_filters
@@ -40,6 +61,12 @@ from swift_sim.turbulence import DRYDEN, dryden_filters
 RIGID_STATES: tuple[int, ...] = (U, V, W, PHI, THETA, P, Q, R)
 #: Model-error noise of the rigid-body states (per sqrt(s)): what the linear model misses of
 #: the nonlinear aircraft near trim. Fixed before any campaign was run (docs/scorecard.md).
+#: The filters step the aircraft at the simulator's physics rate: four RK4 steps a sample.
+SUBSTEPS = 4
+#: The extended filter's Jacobians are taken every this many samples (0.1 s at 50 Hz): the
+#: aircraft's operating point moves slower than that; its covariance steps every sample.
+RELINEARISE_EVERY = 5
+FAULT_CODES = {k: v for k, v in FAULT_KINDS.items() if k != 'none'}
 MODEL_NOISE_STD = {U: 0.05, V: 0.05, W: 0.05, PHI: 0.002, THETA: 0.002, P: 0.01, Q: 0.01, R: 0.01}
 
 
@@ -54,24 +81,29 @@ def threshold_for(fa_per_hour: float, sample_rate_hz: float) -> float:
 class OracleModel:
     """The discrete linear model of one flight condition and its steady-state filter.
 
-    ``z[k+1] = F z[k] + G c[k]``, ``y[k] = H z[k] + J c[k]`` (deviations from trim; ``c``
-    the four commands, ``y`` the six IMU channels); ``K`` the Kalman gain, ``S_inv`` the
-    inverse innovation covariance, ``u0`` and ``y0`` the trim inputs and outputs."""
+    ``z[k+1] = F z[k] + G c[k]``, ``y[k] = H z[k] + J c[k]`` (deviations from trim on the
+    states [rigid body (:data:`RIGID_STATES`), servos, gust filters]; ``c`` the four commands,
+    ``y`` the six IMU channels); ``gain`` the steady-state Kalman gain of the update
+    (``P H' S^-1``), ``S_inv`` the inverse innovation covariance; ``x0``, ``u0`` and ``y0``
+    the trim state, inputs and outputs; ``Fg`` and ``Cg`` the gust filters over one physics
+    step and their output (body gusts, m/s)."""
 
     F: np.ndarray
     G: np.ndarray
     H: np.ndarray
     J: np.ndarray
-    K: np.ndarray
+    gain: np.ndarray
     S_inv: np.ndarray
+    P0: np.ndarray
+    Qd: np.ndarray
+    Rn: np.ndarray
+    Ag: np.ndarray
+    x0: np.ndarray
     u0: np.ndarray
     y0: np.ndarray
+    Fg: np.ndarray
+    Cg: np.ndarray
     dt_s: float
-
-    @property
-    def filter_matrices(self) -> tuple[np.ndarray, np.ndarray]:
-        """``F - K H`` and ``G - K J``: the predictor's own dynamics and input."""
-        return self.F - self.K @ self.H, self.G - self.K @ self.J
 
 
 def _output(x: np.ndarray, delta: np.ndarray, wind: np.ndarray, a: Airframe) -> np.ndarray:
@@ -95,7 +127,9 @@ def _gust_model(airspeed_mps: float, turbulence: str) -> tuple[np.ndarray, ...]:
         return np.zeros((0, 0)), np.zeros((0, 3)), np.zeros((3, 0))
     blocks = []
     sigmas = DRYDEN[turbulence][3:]
-    for (num, den), sigma in zip(dryden_filters(airspeed_mps, DRYDEN[turbulence]), sigmas):
+    for (num, den), sigma in zip(
+        dryden_filters(airspeed_mps, DRYDEN[turbulence]), sigmas, strict=True
+    ):
         a, b, c, _ = signal.tf2ss(num, den)
         var = (c @ linalg.solve_continuous_lyapunov(a, -b @ b.T) @ c.T).item()
         blocks.append((a, b * sigma / math.sqrt(var), c))
@@ -153,8 +187,27 @@ def oracle_model(
     Rn = np.diag(np.asarray(noise_std, dtype=float) ** 2)
     Pp = linalg.solve_discrete_are(F.T, Hc.T, Qd + 1e-12 * np.eye(n), Rn)
     S = Hc @ Pp @ Hc.T + Rn
-    K = F @ Pp @ Hc.T @ np.linalg.inv(S)
-    return OracleModel(F, G, Hc, J, K, np.linalg.inv(S), u0, y0, dt)
+    gain = Pp @ Hc.T @ np.linalg.inv(S)
+    Fg = linalg.expm(Ag * dt / SUBSTEPS) if ng else np.zeros((0, 0))
+    Cg = Cg if ng else np.zeros((3, 0))
+    return OracleModel(
+        F,
+        G,
+        Hc,
+        J,
+        gain,
+        np.linalg.inv(S),
+        Pp,
+        Qd,
+        Rn,
+        np.ascontiguousarray(Ag if ng else np.zeros((0, 0))),
+        x0,
+        u0,
+        y0,
+        np.ascontiguousarray(Fg),
+        np.ascontiguousarray(Cg),
+        dt,
+    )
 
 
 def _van_loan(A: np.ndarray, Qc: np.ndarray, dt: float) -> np.ndarray:
@@ -171,21 +224,6 @@ def _van_loan(A: np.ndarray, Qc: np.ndarray, dt: float) -> np.ndarray:
 
 
 @numba.njit(**JIT)
-def lti_response(
-    A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, u: np.ndarray
-) -> np.ndarray:
-    """Output of ``x[k+1] = A x[k] + B u[k]``, ``y[k] = C x[k] + D u[k]`` from ``x[0] = 0``
-    (what :func:`scipy.signal.dlsim` computes, in compiled code; a test holds them equal)."""
-    n, m = u.shape[0], C.shape[0]
-    x = np.zeros(A.shape[0])
-    y = np.empty((n, m))
-    for k in range(n):
-        y[k] = C @ x + D @ u[k]
-        x = A @ x + B @ u[k]
-    return y
-
-
-@numba.njit(**JIT)
 def cusum(llr: np.ndarray) -> np.ndarray:
     """Page's statistic ``g_k = max(0, g_k-1 + llr_k)`` of a log-likelihood-ratio series."""
     g = np.empty(llr.shape[0])
@@ -194,6 +232,187 @@ def cusum(llr: np.ndarray) -> np.ndarray:
         s = max(0.0, s + llr[k])
         g[k] = s
     return g
+
+
+@numba.njit(**JIT)
+def _wind(Cg: np.ndarray, g: np.ndarray, out: np.ndarray) -> None:
+    for j in range(3):
+        out[j] = 0.0
+        for m in range(g.shape[0]):
+            out[j] += Cg[j, m] * g[m]
+
+
+@numba.njit(**JIT)
+def _measure(x, seen, wind, a, out) -> None:
+    ax, ay, az = specific_force(x, seen, wind, a)
+    out[0], out[1], out[2] = ax, ay, az
+    out[3], out[4], out[5] = x[P], x[Q], x[R]
+
+
+@numba.njit(**JIT)
+def _jacobians(x, pos, seen, g, rigid, Cg, Ag, tau, frozen, a, A, H) -> None:
+    """Continuous Jacobian ``A`` of the augmented dynamics and ``H`` of the IMU reading at
+    the current estimate, by one-sided differences of the nonlinear model."""
+    nr, ng = rigid.shape[0], g.shape[0]
+    nz = nr + 4 + ng
+    wind = np.empty(3)
+    _wind(Cg, g, wind)
+    f0 = np.empty(x.shape[0])
+    f1 = np.empty(x.shape[0])
+    y0 = np.empty(6)
+    y1 = np.empty(6)
+    derivatives(x, pos, wind, a, f0)
+    _measure(x, seen, wind, a, y0)
+    A[:, :] = 0.0
+    H[:, :] = 0.0
+    eps = 1e-6
+    for j in range(nr):
+        xp = x.copy()
+        xp[rigid[j]] += eps
+        derivatives(xp, pos, wind, a, f1)
+        _measure(xp, seen, wind, a, y1)
+        for i in range(nr):
+            A[i, j] = (f1[rigid[i]] - f0[rigid[i]]) / eps
+        H[:, j] = (y1 - y0) / eps
+    for j in range(4):
+        dp = pos.copy()
+        dp[j] += eps
+        derivatives(x, dp, wind, a, f1)
+        ds = seen.copy()
+        ds[j] += eps
+        _measure(x, ds, wind, a, y1)
+        for i in range(nr):
+            A[i, nr + j] = (f1[rigid[i]] - f0[rigid[i]]) / eps
+        H[:, nr + j] = (y1 - y0) / eps
+        A[nr + j, nr + j] = 0.0 if frozen[j] else -1.0 / tau[j]
+    dw = np.empty((nr, 3))
+    dy = np.empty((6, 3))
+    for j in range(3):
+        wp = wind.copy()
+        wp[j] += eps
+        derivatives(x, pos, wp, a, f1)
+        _measure(x, seen, wp, a, y1)
+        for i in range(nr):
+            dw[i, j] = (f1[rigid[i]] - f0[rigid[i]]) / eps
+        dy[:, j] = (y1 - y0) / eps
+    if ng:
+        A[:nr, nr + 4 :] = dw @ Cg
+        H[:, nr + 4 :] = dy @ Cg
+        A[nr + 4 :, nr + 4 :] = Ag
+    _ = nz
+
+
+@numba.njit(**JIT)
+def _filter(
+    x0: np.ndarray,
+    u0: np.ndarray,
+    command: np.ndarray,
+    imu: np.ndarray,
+    gains: np.ndarray,
+    s_inv: np.ndarray,
+    adapt: bool,
+    P0: np.ndarray,
+    Qd: np.ndarray,
+    Rn: np.ndarray,
+    rigid: np.ndarray,
+    Ag: np.ndarray,
+    Fg: np.ndarray,
+    Cg: np.ndarray,
+    kind: int,
+    surface: int,
+    value: float,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    a: Airframe,
+    dt_s: float,
+    n_sub: int,
+) -> np.ndarray:
+    """Innovations (n, 6) of a filter whose prediction is the nonlinear aircraft itself
+    (RK4 of :func:`swift_sim.dynamics.rk4_step`, the servos of
+    :func:`swift_sim.actuators.servo_step`, the gust filters), with the surface ``surface``
+    behaving as fault ``kind`` (``value``) says from the start (``kind`` 0: no fault).
+
+    ``adapt``: an extended Kalman filter, its gain and inverse innovation covariance of every
+    sample written to ``gains`` (n, nz, 6) and ``s_inv`` (n, 6, 6); otherwise the filter
+    corrects with those (the hypotheses' filters share the no-fault filter's gains, so their
+    innovations have one covariance and their likelihoods compare sample by sample)."""
+    n = command.shape[0]
+    ng = Fg.shape[0]
+    nr = rigid.shape[0]
+    nz = nr + 4 + ng
+    x = x0.copy()
+    pos = u0.copy()
+    g = np.zeros(ng)
+    wind = np.zeros(3)
+    target = np.zeros(4)
+    tau = np.empty(4)
+    frozen = np.zeros(4, dtype=np.bool_)
+    for i in range(4):
+        tau[i] = a.throttle_tau_s if i == THROTTLE else a.servo_tau_s
+        frozen[i] = i == surface and kind == STUCK
+    work = np.empty((5, x.shape[0]))
+    out = np.empty((n, 6))
+    yhat = np.empty(6)
+    Pm = P0.copy()
+    A = np.zeros((nz, nz))
+    H = np.zeros((6, nz))
+    eye = np.eye(nz)
+    h = dt_s / n_sub
+    F = eye.copy()
+    for k in range(n):
+        for i in range(4):
+            c = command[k, i]
+            if i == surface and kind != NO_FAULT:
+                if kind == HARD_OVER:
+                    c = hi[i] if value > 0.0 else lo[i]
+                elif kind == STUCK:
+                    c = value
+                else:
+                    c = faulted_command(kind, value, c)
+            target[i] = c
+        _wind(Cg, g, wind)
+        # what the IMU read: the servos have taken one physics step towards the command
+        seen = pos.copy()
+        for i in range(4):
+            rate = a.throttle_rate_ps if i == THROTTLE else a.servo_rate_radps
+            if not frozen[i]:
+                seen[i] = servo_step(pos[i], target[i], tau[i], rate, lo[i], hi[i], 0.005)
+        _measure(x, seen, wind, a, yhat)
+        e = out[k]
+        for j in range(6):
+            e[j] = imu[k, j] - yhat[j]
+        if adapt:
+            if k % RELINEARISE_EVERY == 0:
+                _jacobians(x, pos, seen, g, rigid, Cg, Ag, tau, frozen, a, A, H)
+                Ad = A * dt_s
+                Ad2 = Ad @ Ad
+                F = eye + Ad + Ad2 / 2.0 + Ad2 @ Ad / 6.0
+            PHt = Pm @ H.T
+            Si = np.linalg.inv(H @ PHt + Rn)
+            K = PHt @ Si
+            Pm = Pm - K @ PHt.T
+            Pm = F @ Pm @ F.T + Qd
+            Pm = 0.5 * (Pm + Pm.T)
+            gains[k] = K
+            s_inv[k] = Si
+        dz = gains[k] @ e
+        for j in range(nr):
+            x[rigid[j]] += dz[j]
+        for i in range(4):
+            pos[i] += dz[nr + i]
+        for m in range(ng):
+            g[m] += dz[nr + 4 + m]
+        for _ in range(n_sub):
+            _wind(Cg, g, wind)
+            for i in range(4):
+                if frozen[i]:
+                    pos[i] = value
+                    continue
+                rate = a.throttle_rate_ps if i == THROTTLE else a.servo_rate_radps
+                pos[i] = servo_step(pos[i], target[i], tau[i], rate, lo[i], hi[i], h)
+            rk4_step(x, pos, wind, a, h, work)
+            g = Fg @ g
+    return out
 
 
 @dataclass(frozen=True)
@@ -207,50 +426,80 @@ class Hypothesis:
 
 
 class Oracle:
-    """The optimal test of one flight's IMU and commands, for any fault hypothesis."""
+    """The optimal test of one flight's IMU and commands, for any fault hypothesis.
 
-    def __init__(self, model: OracleModel, limits: tuple[np.ndarray, np.ndarray]) -> None:
+    The filter of each hypothesis predicts with the nonlinear aircraft (so that a gust's
+    change of airspeed, which scales every surface's effect as an LOE would, is no evidence
+    of one) and corrects with the linear model's steady-state gain."""
+
+    def __init__(
+        self, model: OracleModel, limits: tuple[np.ndarray, np.ndarray], airframe: Airframe = SWIFT
+    ) -> None:
         self.model = model
-        self.lo, self.hi = limits
-        Af, Bf = model.filter_matrices
-        self._A, self._B = np.ascontiguousarray(Af), np.ascontiguousarray(Bf)
+        self.lo, self.hi = (np.asarray(v, dtype=float) for v in limits)
+        self.airframe = airframe
 
-    def innovations(self, command: np.ndarray, imu: np.ndarray) -> np.ndarray:
-        """H0's innovations (n, 6) for commands (n, 4) and IMU samples (n, 6)."""
+    def run(
+        self, command: np.ndarray, imu: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The no-fault extended Kalman filter over a flight: its innovations (n, 6), and
+        the gains and inverse innovation covariances every hypothesis' filter then uses."""
+        n = len(command)
+        nz = self.model.P0.shape[0]
+        gains, s_inv = np.zeros((n, nz, 6)), np.zeros((n, 6, 6))
+        e0 = self._run(command, imu, gains, s_inv, True, None)
+        return e0, gains, s_inv
+
+    def innovations(
+        self, command: np.ndarray, imu: np.ndarray, gains: np.ndarray, hypothesis: Hypothesis
+    ) -> np.ndarray:
+        """The innovations (n, 6) of the filter of ``hypothesis`` with the no-fault
+        filter's ``gains`` (from :meth:`run`)."""
+        return self._run(command, imu, gains, np.zeros((0, 6, 6)), False, hypothesis)
+
+    def _run(self, command, imu, gains, s_inv, adapt, hypothesis) -> np.ndarray:
         m = self.model
-        c = np.asarray(command, dtype=float) - m.u0
-        y = np.asarray(imu, dtype=float) - m.y0
-        B = np.hstack([self._B, m.K])
-        D = np.hstack([-m.J, np.eye(6)])
-        return lti_response(self._A, B, -m.H, D, np.ascontiguousarray(np.hstack([c, y])))
-
-    def input_response(self, surface: str, du: np.ndarray) -> np.ndarray:
-        """The change (n, 6) in the innovations when ``surface`` receives ``du`` (n,) more."""
-        i = SURFACES.index(surface)
-        B = np.ascontiguousarray(self._B[:, i : i + 1])
-        D = np.ascontiguousarray(-self.model.J[:, i : i + 1])
-        return lti_response(self._A, B, -self.model.H, D, np.ascontiguousarray(du[:, None]))
-
-    def input_change(self, h: Hypothesis, command: np.ndarray) -> np.ndarray:
-        """What H1 adds to the surface's command, sample by sample (rad)."""
-        i = SURFACES.index(h.surface)
-        c = np.asarray(command, dtype=float)[:, i]
-        if h.kind == 'loe':
-            return -h.value * c
-        if h.kind == 'bias':
-            return np.full(len(c), h.value)
-        if h.kind == 'hard_over':
-            return (self.hi[i] if h.value > 0 else self.lo[i]) - c
-        if h.kind == 'stuck':
-            return h.value - c
-        raise ValueError(f'oracle: no model of a {h.kind!r} fault')
-
-    def llr(self, h: Hypothesis, command: np.ndarray, e0: np.ndarray) -> np.ndarray:
-        """Per-sample log-likelihood ratio of H1 (``h``) against H0."""
-        de = self.input_response(h.surface, self.input_change(h, command))
-        Si = self.model.S_inv
-        return -np.einsum('ki,ij,kj->k', e0, Si, de) - 0.5 * np.einsum('ki,ij,kj->k', de, Si, de)
+        if hypothesis is None:
+            kind, surface, value = NO_FAULT, -1, 0.0
+        else:
+            if hypothesis.kind not in FAULT_CODES:
+                raise ValueError(f'oracle: no model of a {hypothesis.kind!r} fault')
+            kind = FAULT_CODES[hypothesis.kind]
+            surface, value = SURFACES.index(hypothesis.surface), float(hypothesis.value)
+        return _filter(
+            m.x0,
+            m.u0,
+            np.ascontiguousarray(command, dtype=float),
+            np.ascontiguousarray(imu, dtype=float),
+            gains,
+            s_inv,
+            adapt,
+            m.P0,
+            m.Qd,
+            m.Rn,
+            np.array(RIGID_STATES),
+            m.Ag,
+            m.Fg,
+            m.Cg,
+            kind,
+            surface,
+            value,
+            self.lo,
+            self.hi,
+            self.airframe,
+            m.dt_s,
+            SUBSTEPS,
+        )
 
     def statistic(self, h: Hypothesis, command: np.ndarray, imu: np.ndarray) -> np.ndarray:
         """The CUSUM ``g`` (nats) of the flight under hypothesis ``h``."""
-        return cusum(self.llr(h, command, self.innovations(command, imu)))
+        e0, gains, s_inv = self.run(command, imu)
+        e1 = self.innovations(command, imu, gains, h)
+        return cusum(log_likelihood_ratio(e0, e1, s_inv))
+
+
+def log_likelihood_ratio(e0: np.ndarray, e1: np.ndarray, s_inv: np.ndarray) -> np.ndarray:
+    """Per-sample ``log p(y | H1) - log p(y | H0)`` of two filters' innovations that share
+    their covariance (``s_inv`` its inverse, one (6, 6) or one per sample)."""
+    spec = 'ki,ij,kj->k' if s_inv.ndim == 2 else 'ki,kij,kj->k'
+    return -0.5 * (np.einsum(spec, e1, s_inv, e1) - np.einsum(spec, e0, s_inv, e0))

@@ -71,7 +71,8 @@ class Condition:
 
     @property
     def name(self) -> str:
-        return f'{self.turbulence} turbulence, excitation {self.excitation}, {self.airspeed_mps:g} m/s'
+        t, e, v = self.turbulence, self.excitation, self.airspeed_mps
+        return f'{t} turbulence, excitation {e}, {v:g} m/s'
 
 
 @dataclass(frozen=True)

@@ -56,7 +56,8 @@ def summary_table(card: dict) -> list[str]:
         (r for r in card['nominal'] if r['monitor'] == ORACLE and r['turbulence'] == 'all'), {}
     )
     lines = [
-        '| monitor | targeted cells meeting all targets | detection (oracle) | median delay / oracle | isolation | false alarms / h (95 % upper) |',
+        '| monitor | targeted cells meeting all targets | detection (oracle) '
+        '| median delay / oracle | isolation | false alarms / h (95 % upper) |',
         '|---|---|---|---|---|---|',
     ]
     for s in monitor_summary(card):
@@ -94,7 +95,8 @@ def miss_sentence(row: dict) -> str:
         parts.append(
             'it names no surface'
             if row['isolation_accuracy'] is None
-            else f'it names the right surface in {row["isolation_accuracy"] * 100:.0f} % of its detections'
+            else f'it names the right surface in {row["isolation_accuracy"] * 100:.0f} % '
+            'of its detections'
         )
     return (
         f'{row["monitor"]}, {cell_label(row)}, {condition_label(row)}: ' + '; '.join(parts) + '.'
@@ -108,7 +110,8 @@ def report_lines(card: dict) -> list[str]:
         '',
         f'{p["flights"]} flights ({p["left_envelope_total"]} left the envelope and are left out: '
         f'{p["left_envelope"]}); seeds from {p["seed_base"]}; oracle threshold '
-        f'{p["oracle_threshold_nats"]:.1f} nats (false-alarm budget {p["fa_budget_per_hour"]} per hour).',
+        f'{p["oracle_threshold_nats"]:.1f} nats (false-alarm budget '
+        f'{p["fa_budget_per_hour"]} per hour).',
         '',
         '## Per monitor (targeted cells: LOE >= 20 %, stuck, hard-over, pilot excitation on)',
         '',
@@ -133,20 +136,23 @@ def report_lines(card: dict) -> list[str]:
         '',
         '## Every cell',
         '',
-        '| monitor | condition | fault | flights | detected | median / p95 delay s | oracle detected | oracle median / p95 s | isolation |',
+        '| monitor | condition | fault | flights | detected | median / p95 delay s '
+        '| oracle detected | oracle median / p95 s | isolation |',
         '|---|---|---|---|---|---|---|---|---|',
     ]
     for r in card['rows']:
         lines.append(
             f'| {r["monitor"]} | {condition_label(r)} | {cell_label(r)} | {r["flights"]} | '
-            f'{r["detection_rate"]:.2f} | {_f(r["delay_median_s"], 1)} / {_f(r["delay_p95_s"], 1)} | '
+            f'{r["detection_rate"]:.2f} | {_f(r["delay_median_s"], 1)} / '
+            f'{_f(r["delay_p95_s"], 1)} | '
             f'{r["oracle_detection_rate"]:.2f} | {_f(r["oracle_delay_median_s"], 2)} / '
             f'{_f(r["oracle_delay_p95_s"], 2)} | {_f(r["isolation_accuracy"])} |'
         )
     missing = [r for r in card['rows'] if r['misses']]
     lines += [
         '',
-        f'## Targets missed ({len(missing)} of {sum(r["targeted"] for r in card["rows"])} targeted rows)',
+        f'## Targets missed ({len(missing)} of '
+        f'{sum(r["targeted"] for r in card["rows"])} targeted rows)',
         '',
     ]
     lines += [f'- {miss_sentence(r)}' for r in missing]
@@ -165,7 +171,7 @@ def plot_curves(card: dict, path: Path) -> None:
     fig, axes = plt.subplots(
         1, max(1, len(surfaces)), figsize=(6 * max(1, len(surfaces)), 4.5), squeeze=False
     )
-    for ax, surface in zip(axes[0], surfaces):
+    for ax, surface in zip(axes[0], surfaces, strict=False):
         for c in (c for c in card['curves'] if c['surface'] == surface):
             pts = [p for p in c['points'] if p['delay_median_s'] is not None]
             x = [max(p['fa_per_hour'], 1e-3) for p in pts]
@@ -209,7 +215,7 @@ def plot_heatmap(card: dict, path: Path) -> None:
     fig, axes = plt.subplots(
         1, len(panels), figsize=(3.2 * len(panels), 0.3 * len(cells) + 2), squeeze=False
     )
-    for ax, mon in zip(axes[0], panels):
+    for ax, mon in zip(axes[0], panels, strict=True):
         grid = np.full((len(cells), len(conds)), np.nan)
         for r in rows:
             if r['monitor'] == (mon if mon != ORACLE else 'elevator_svm'):
@@ -231,15 +237,15 @@ def plot_reliability(card: dict, path: Path) -> None:
 
     cal = card['calibration']
     fig, axes = plt.subplots(1, max(1, len(cal)), figsize=(4 * max(1, len(cal)), 4), squeeze=False)
-    for ax, c in zip(axes[0], cal):
+    for ax, c in zip(axes[0], cal, strict=False):
         pts = [
             (p, f)
-            for p, f in zip(c['bin_mean_posterior'], c['bin_fault_frequency'])
+            for p, f in zip(c['bin_mean_posterior'], c['bin_fault_frequency'], strict=True)
             if p is not None
         ]
         ax.plot([0, 1], [0, 1], 'k:', lw=0.8)
         if pts:
-            ax.plot(*zip(*pts), 'o-')
+            ax.plot(*zip(*pts, strict=True), 'o-')
         ax.set_title(f'{c["monitor"]} (ECE {_f(c["ece"], 3)})', fontsize=9)
         ax.set_xlabel('published posterior')
         ax.set_ylabel('observed fault frequency')

@@ -1,0 +1,158 @@
+"""The scorecard end to end: the quick campaign through the CLI (its files, its figures
+computed from its flights), Dask equal to joblib, and bad input refused in one line with
+nothing written."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+import subprocess
+import sys
+
+import pytest
+from swift_fdi.scorecard.campaign import MONITORS, run_campaign
+from swift_fdi.scorecard.protocol import QUICK
+from swift_fdi.scorecard.report import miss_sentence
+from swift_fdi.scorecard.scoring import misses, poisson_upper95, scorecard
+
+BIN = Path(sys.executable).parent
+#: One condition, one fault cell, two flights each: enough to compare two engines.
+TINY = QUICK.with_(turbulence=('light',), kinds=('loe',), loe_levels=(0.5,), nominal_hours=0.1)
+
+
+def _cli(*args, timeout=600):
+    return subprocess.run(
+        [str(BIN / 'swift-fdi'), 'scorecard', *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+@pytest.fixture(scope='module')
+def quick_card(tmp_path_factory):
+    out = tmp_path_factory.mktemp('card') / 'quick'
+    r = _cli('--quick', '--out', str(out), '--workers', '2')
+    assert r.returncode == 0, r.stderr
+    return out, json.loads((out / 'scorecard.json').read_text())
+
+
+def test_quick_campaign_writes_the_documented_files(quick_card):
+    out, card = quick_card
+    assert {p.name for p in out.iterdir()} == {
+        'scorecard.json',
+        'report.md',
+        'curves.png',
+        'heatmap.png',
+        'reliability.png',
+    }
+    assert set(card) >= {'protocol', 'rows', 'nominal', 'calibration'}
+    row_keys = {
+        'monitor',
+        'turbulence',
+        'excitation',
+        'airspeed_mps',
+        'surface',
+        'kind',
+        'level',
+        'flights',
+        'detection_rate',
+        'delay_median_s',
+        'delay_p95_s',
+        'oracle_delay_median_s',
+        'oracle_delay_p95_s',
+        'oracle_detection_rate',
+        'isolation_accuracy',
+        'kind_accuracy',
+        'magnitude_error_p95',
+    }
+    assert all(row_keys <= set(r) for r in card['rows'])
+    cells = len(QUICK.conditions()) * len(QUICK.cells())
+    assert len(card['rows']) == cells * len(MONITORS)
+    assert {r['monitor'] for r in card['nominal']} == {*MONITORS, 'oracle'}
+    assert {c['monitor'] for c in card['calibration']} == {
+        'elevator_svm',
+        'aileron_svm',
+        'isolator',
+    }
+
+
+def test_quick_figures_follow_from_its_flights(quick_card):
+    out, card = quick_card
+    flown = card['protocol']['flights'] - card['protocol']['left_envelope_total']
+    fault_flights = sum(r['flights'] for r in card['rows'] if r['monitor'] == 'elevator_svm')
+    nominal = next(
+        r for r in card['nominal'] if r['monitor'] == 'oracle' and r['turbulence'] == 'all'
+    )
+    assert fault_flights + round(nominal['flight_hours'] * 3600 / QUICK.duration_s) == flown
+    for r in card['rows']:
+        assert 0.0 <= r['detection_rate'] <= 1.0
+        if r['delay_median_s'] is not None:
+            assert r['delay_median_s'] <= r['delay_p95_s'] + 1e-9
+    # the oracle sees a 50 % elevator LOE with the pilot's excitation in every flight
+    elev = [r for r in card['rows'] if r['surface'] == 'elevator' and r['level'] == 0.5]
+    assert all(r['oracle_detection_rate'] == 1.0 for r in elev)
+    report = (out / 'report.md').read_text()
+    for r in (r for r in card['rows'] if r['misses']):
+        assert miss_sentence(r) in report
+
+
+def test_the_upper_bound_and_the_targets():
+    assert poisson_upper95(0, 1.0) == pytest.approx(-math.log(0.05), rel=1e-6)
+    assert poisson_upper95(10, 2.0) > 5.0
+    row = {
+        'targeted': True,
+        'oracle_detection_rate': 1.0,
+        'detection_rate': 1.0,
+        'oracle_delay_median_s': 2.0,
+        'delay_median_s': 2.9,
+        'isolation_accuracy': 1.0,
+    }
+    assert misses(row) == []
+    assert misses({**row, 'delay_median_s': 3.1}) == ['delay']
+    assert misses({**row, 'detection_rate': 0.9, 'isolation_accuracy': 0.5}) == [
+        'detection',
+        'isolation',
+    ]
+    assert misses({**row, 'targeted': False, 'detection_rate': 0.0}) == []
+
+
+def test_dask_local_cluster_gives_the_joblib_campaign():
+    by_joblib = run_campaign(TINY, workers=1, progress=False)
+    by_dask = run_campaign(TINY, workers=2, dask='local', progress=False)
+    assert by_dask == by_joblib
+    assert scorecard(TINY, by_dask)['rows'] == scorecard(TINY, by_joblib)['rows']
+
+
+@pytest.mark.parametrize(
+    'args, words',
+    [
+        (['--hours', '0'], 'hours'),
+        (['--turbulence', 'gale'], 'turbulence'),
+        (['--kinds', 'jam'], 'kinds'),
+        (['--seed', '7'], 'seed base'),
+        (['--dask', 'tcp://127.0.0.1:9'], 'no Dask scheduler'),
+    ],
+)
+def test_bad_input_is_one_line_and_writes_nothing(tmp_path, args, words):
+    out = tmp_path / 'card'
+    r = _cli('--quick', '--out', str(out), *args, timeout=120)
+    assert r.returncode == 2
+    assert len(r.stderr.strip().splitlines()) == 1 and words in r.stderr
+    assert not out.exists() and not list(tmp_path.iterdir())
+
+
+def test_a_model_folder_for_another_rate_is_refused(tmp_path):
+    import shutil
+
+    from swift_fdi.core.posterior import SHIPPED_MODEL_DIR
+
+    models = tmp_path / 'models'
+    shutil.copytree(SHIPPED_MODEL_DIR, models)
+    manifest = json.loads((models / 'manifest.json').read_text())
+    manifest['sample_rate_hz'] = 21.0
+    (models / 'manifest.json').write_text(json.dumps(manifest))
+    r = _cli('--quick', '--out', str(tmp_path / 'card'), '--model-dir', str(models), timeout=120)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+    assert '21' in r.stderr and not (tmp_path / 'card').exists()
