@@ -12,7 +12,7 @@ export MPLBACKEND ?= Agg
 # The real ALFA flights (the development copy beside the repository; ALFA=... elsewhere).
 ALFA ?= ../shared/data/alfa
 
-.PHONY: setup test test-fast demo figures launch reproduce models bags lint format bench colcon clean
+.PHONY: setup test test-fast demo figures launch reproduce scorecard models bags lint format bench colcon clean
 
 setup: $(STAMP)
 
@@ -48,6 +48,10 @@ launch: $(STAMP)
 reproduce: $(STAMP)
 	$(BIN)/swift-fdi reproduce --out reproduce_out
 
+# Every monitor against the detection limit on a Monte Carlo campaign (docs/scorecard.md).
+scorecard: $(STAMP)
+	$(BIN)/swift-fdi scorecard --out scorecard_out
+
 # The three models the monitor nodes load, shipped in swift_fdi/swift_fdi/models (joblib files
 # + manifest.json with their sha256); the same command writes the same model files.
 models: $(STAMP)
@@ -73,6 +77,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/fdi_speed.py
 	$(BIN)/python bench/graph_latency.py
 	$(BIN)/python bench/replay_speed.py
+	$(BIN)/python bench/scorecard_speed.py
 	$(if $(wildcard $(ALFA)),$(BIN)/python bench/alfa_eval.py --path $(ALFA))
 
 # The ROS 2 way: build the four packages with colcon into build/ and install/.

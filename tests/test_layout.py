@@ -49,6 +49,7 @@ PURE = [
     + _modules('swift_fdi/swift_fdi/learn')
     + _modules('swift_fdi/swift_fdi/paper')
     + _modules('swift_fdi/swift_fdi/alfa')
+    + _modules('swift_fdi/swift_fdi/scorecard')
     + ['swift_fdi.offline.pipeline', 'swift_fdi.offline.batch', 'swift_fdi.cli']
     + ['swift_msgs_py.frames', 'swift_msgs_py.names', 'swift_msgs_py.faults']
     if not m.endswith('_node')
