@@ -36,7 +36,10 @@ def imu_cdr(t_ns: int, row_flu, frame: str = 'base_link') -> bytes:
 
 
 def write_imu_bag(path: Path, t_s, rows=None, frame='base_link', storage='mcap', **kw) -> Path:
-    rows = np.tile([0.5, 0.0, 9.8, 0.0, 0.0, 0.0], (len(t_s), 1)) if rows is None else rows
+    if rows is None:  # a live sensor: gravity, and noise (a constant stream reads as frozen)
+        scale = np.array([0.1, 0.1, 0.1, 0.01, 0.01, 0.01])
+        noise = np.random.default_rng(0).standard_normal((len(t_s), 6)) * scale
+        rows = np.tile([0.5, 0.0, 9.8, 0.0, 0.0, 0.0], (len(t_s), 1)) + noise
     with BagWriter(path, [IMU_TOPIC], storage, **kw) as w:
         for t, r in zip(t_s, rows, strict=True):
             w.write(IMU_TOPIC, int(round(t * 1e9)), imu_cdr(int(round(t * 1e9)), r, frame))

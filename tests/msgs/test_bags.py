@@ -32,7 +32,7 @@ def test_split_bag_lists_every_closed_piece_and_reads_as_one(tmp_path, storage):
     assert stamps == [int(round(x * 1e9)) for x in t]
     stream = read_imu(bag)
     assert np.allclose(stream.t_s, t) and stream.rate_hz == pytest.approx(50.0)
-    assert np.allclose(stream.imu_frd[0], [0.5, 0.0, -9.8, 0, 0, 0])  # FLU -> FRD
+    assert np.allclose(stream.imu_frd.mean(axis=0), [0.5, 0, -9.8, 0, 0, 0], atol=0.02)  # FLU->FRD
 
 
 def test_split_by_size(tmp_path):

@@ -160,7 +160,7 @@ def test_a_stream_of_nan_samples_is_refused_in_one_line(tmp_path):
 
 def test_frames_and_rates(tmp_path):
     t = np.arange(200) * 0.02
-    flu = write_imu_bag(tmp_path / 'flu', t)
+    flu = write_imu_bag(tmp_path / 'flu', t, np.tile([0.5, 0, 9.8, 0, 0, 0], (200, 1)))
     frd = write_imu_bag(
         tmp_path / 'frd', t, np.tile([0.5, 0, -9.8, 0, 0, 0], (200, 1)), frame='base_link_frd'
     )

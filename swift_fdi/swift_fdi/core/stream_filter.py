@@ -13,6 +13,8 @@ from collections import deque
 import numpy as np
 from swift_msgs_py.names import IMU_CHANNELS
 
+from swift_fdi.core.plausibility import ImuPlausibility
+
 #: The monitors' causal moving-mean window, samples (0.5 s at 50 Hz): the filter node's
 #: default and what the models are trained on.
 MONITOR_WINDOW = 25
@@ -76,14 +78,20 @@ class StreamFilter:
         if not reset_after_s > 0.0:
             raise ValueError(f'reset_after must be > 0 s, got {reset_after_s}')
         self.mean = CausalMovingMean(window)
+        self.plausibility = ImuPlausibility()
         self.reset_after_s = float(reset_after_s)
         self.last_t_s: float | None = None
         self.samples = 0
         self.resets = 0
 
-    def update(self, t_s: float, sample: np.ndarray) -> np.ndarray:
-        """The filtered sample at ``t_s``; ValueError for a NaN/Inf or mis-shaped one, which
-        changes nothing."""
+    def update(self, t_s: float, sample: np.ndarray, now_s: float | None = None) -> np.ndarray:
+        """The filtered sample at ``t_s``; ValueError (saying why) for a sample that is not
+        plausible (:mod:`swift_fdi.core.plausibility`: NaN/Inf, shape, range, dead or frozen
+        sensor, duplicate, out-of-order or future stamp; ``now_s`` the receiver's clock),
+        which changes nothing."""
+        why = self.plausibility.check(t_s, sample, now_s)
+        if why:
+            raise ValueError(why)
         mean = self.mean.update(sample)
         last = self.last_t_s
         if last is not None and not 0.0 < t_s - last <= self.reset_after_s:

@@ -1,9 +1,13 @@
 """The ``imu_filter`` node: the causal moving mean from ``/swift/imu`` to ``/swift/imu/filtered``.
 
-The detectors were trained on this filter (window in their manifest). A NaN/Inf sample is
-dropped, counted and reported (status ``swift_fdi: imu filter``, WARN), never averaged in. A
-gap longer than ``reset_after_s`` or time going back (a new flight, a looped bag) restarts the
-mean, so samples from before the gap are not mixed with those after it.
+The detectors were trained on this filter (window in their manifest). A sample that is not
+plausible (:mod:`swift_fdi.core.plausibility`: NaN/Inf, beyond the sensor's range, a dead or
+frozen sensor, a duplicate, out-of-order or future stamp) is dropped, counted and reported
+(status ``swift_fdi: imu filter``: WARN, or ERROR "IMU implausible" when no sample of the last
+second was usable), never averaged in: the monitors downstream see no sample and say STALE, a
+sensor fault is never an actuator alarm. A gap longer than ``reset_after_s`` or time going
+back by more than a restart (a new flight, a looped bag) restarts the mean, so samples from
+before the gap are not mixed with those after it.
 """
 
 from __future__ import annotations
@@ -14,7 +18,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import Imu
-from swift_msgs_py.levels import OK, STALE, WARN
+from swift_msgs_py.levels import ERROR, OK, STALE, WARN
 from swift_msgs_py.names import (
     DIAG_IMU_FILTER,
     DIAGNOSTICS_TOPIC,
@@ -69,7 +73,8 @@ class ImuFilter(Node):
         self.stale_after_s = v['stale_after']
         self.last_input_s: float | None = None  # monotonic receipt time of the last sample
         self.dropped = 0
-        self.last_problem = ''
+        self.last_problem = ''  # why the last sample of this status period was refused
+        self.used_in_period = 0  # samples passed on in this status period
         self.pub = self.create_publisher(Imu, relative(IMU_FILTERED_TOPIC), SENSOR_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
         self.create_subscription(
@@ -82,9 +87,12 @@ class ImuFilter(Node):
     def imu_callback(self, msg: Imu) -> None:
         """Filter one sample; drop and count a bad one."""
         self.last_input_s = time.monotonic()
+        now_ns = self.get_clock().now().nanoseconds
         try:
             t, row = cv.imu_to_array(msg)
-            filtered = self.filter.update(t, row)  # ValueError for NaN/Inf, state unchanged
+            # ValueError for an implausible sample, state unchanged; a clock that has not
+            # started yet (sim time before the first /clock) cannot judge stamps
+            filtered = self.filter.update(t, row, now_ns * 1e-9 if now_ns > 0 else None)
         except ValueError as exc:
             self.dropped += 1
             first = not self.last_problem
@@ -93,12 +101,17 @@ class ImuFilter(Node):
                 f'{self.last_problem} ({self.dropped} so far)', throttle_duration_sec=1.0
             )
             if first:
-                self.status_callback()
+                self.publish_status(whole_period=False)
             return
+        self.used_in_period += 1
         self.pub.publish(cv.imu_like(msg, filtered))
 
     def status_callback(self) -> None:
         """Once a second (wall): samples filtered, dropped, restarts; STALE without input."""
+        self.publish_status(whole_period=True)
+
+    def publish_status(self, whole_period: bool) -> None:
+        """The status now; ERROR only when a whole period had refused samples and none used."""
         f = self.filter
         silent = self.last_input_s is None or (
             time.monotonic() - self.last_input_s > self.stale_after_s
@@ -110,6 +123,8 @@ class ImuFilter(Node):
                 if self.last_input_s is None
                 else f'no input for more than {self.stale_after_s:g} s'
             )
+        elif whole_period and self.last_problem and not self.used_in_period:
+            level, message = ERROR, f'IMU implausible: {self.last_problem}'
         else:
             level = WARN if self.last_problem else OK
             message = self.last_problem or f'moving mean over {f.mean.window} samples'
@@ -126,10 +141,13 @@ class ImuFilter(Node):
                     'dropped_samples': str(self.dropped),
                     'restarts': str(f.resets),
                     'window': str(f.mean.window),
+                    'refused': ', '.join(f'{k}: {v}' for k, v in f.plausibility.refused.items()),
                 },
             )
         )
-        self.last_problem = ''
+        if whole_period:
+            self.last_problem = ''
+            self.used_in_period = 0
 
 
 def main(args: list[str] | None = None) -> int:

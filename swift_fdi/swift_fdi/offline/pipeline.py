@@ -30,6 +30,7 @@ from swift_fdi.core.monitor import (
     DetectorMonitor,
     IsolatorMonitor,
 )
+from swift_fdi.core.plausibility import plausible_mask
 from swift_fdi.core.posterior import LoadedPosterior
 from swift_fdi.core.residual import ResponseMonitor, ResponseParams, residual_series, statistic
 from swift_fdi.core.status import Status, status_due
@@ -52,7 +53,7 @@ class OfflineResult:
     """Per-sample traces (NaN/-1 where a sample was dropped) and the final monitors."""
 
     t_s: np.ndarray  # (n,) s, every input sample
-    kept: np.ndarray  # (n,) bool, the samples the filter passed (finite, in a known frame)
+    kept: np.ndarray  # (n,) bool, the samples the filter passed (plausible, in a known frame)
     filtered: np.ndarray  # (n, 6) the filter's output, FRD
     p_fault: dict[str, np.ndarray]  # surface -> (n,) P(fault)
     level: dict[str, np.ndarray]  # surface or 'isolation' -> (n,) level after the sample
@@ -65,7 +66,7 @@ class OfflineResult:
 
     @property
     def dropped(self) -> int:
-        """Samples the filter dropped (NaN/Inf, unknown frame)."""
+        """Samples the filter dropped (not plausible, unknown frame)."""
         return int((~self.kept).sum())
 
 
@@ -112,11 +113,16 @@ def run_offline(
     if unknown:
         raise ValueError(f'no detector for {unknown}; surfaces are {list(DETECTOR_DIAG)}')
 
-    # the imu_filter node: drop what is not finite, restart after gaps
-    kept = np.isfinite(imu_frd).all(axis=1)
+    # the imu_filter node: drop what is not plausible (NaN/Inf, range, dead or frozen sensor,
+    # stamps that do not move forward), restart after gaps
+    kept, refused = plausible_mask(t_s, imu_frd)
     idx = np.flatnonzero(kept)
     if not len(idx):
-        raise ValueError(f'none of the {n} IMU samples is finite: nothing to replay')
+        if not np.isfinite(imu_frd).all(axis=1).any():
+            raise ValueError(f'none of the {n} IMU samples is finite: nothing to replay')
+        raise ValueError(
+            f'none of the {n} IMU samples is plausible ({refused}): nothing to replay'
+        )
     filtered = np.full((n, 6), np.nan)
     filtered[idx], resets = stream_filter_batch(t_s[idx], imu_frd[idx], window, reset_after_s)
     times = t_s[idx].tolist()

@@ -34,14 +34,7 @@ from swift_fdi.core.hysteresis import set_indices
 from swift_fdi.core.monitor import PERSISTENCE
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
 from swift_fdi.offline.pipeline import run_offline
-from swift_fdi.scorecard.oracle import (
-    Hypothesis,
-    Oracle,
-    cusum,
-    log_likelihood_ratio,
-    oracle_model,
-    threshold_for,
-)
+from swift_fdi.scorecard.oracle import Hypothesis, Oracle, lost_at, oracle_model, threshold_for
 from swift_fdi.scorecard.protocol import FlightSpec, Protocol
 
 #: The monitors scored, with the diagnostic status each publishes.
@@ -208,19 +201,14 @@ def score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
     noise = tuple(spec.scenario().imu.noise_std)
     model = oracle_model(spec.condition.airspeed_mps, spec.condition.turbulence, noise, rate)
     orc = Oracle(model, SWIFT.limits())
-    e0, gains, si = orc.run(flight.command, flight.imu)
+    run = orc.run(flight.command, flight.imu)
+    lost = lost_at(run[0])
     hs = [threshold_for(b, rate) for b in ORACLE_BUDGETS]
-    oracle = {}
+    oracle = {'lost_at_s': None if lost is None else float(t[lost])}
     if spec.cell is None:
         stuck_at = {s: float(model.u0[SURFACES.index(s)]) for s in DETECTOR_DIAG}
         for cell, hyp in hypotheses(cells, stuck_at):
-            peaks = _excursion_peaks(
-                cusum(
-                    log_likelihood_ratio(
-                        e0, orc.innovations(flight.command, flight.imu, gains, hyp), si
-                    )
-                )
-            )
+            peaks = _excursion_peaks(orc.statistic(hyp, flight.command, flight.imu, run))
             oracle[cell.name] = [int((peaks >= h).sum()) for h in hs]
     else:
         k0 = int(np.searchsorted(t, t_f - 1e-9))
@@ -229,9 +217,7 @@ def score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
         hyp = dict((c.name, h) for c, h in hypotheses([spec.cell], stuck_at))[spec.cell.name]
         if spec.cell.kind in ('hard_over', 'bias'):
             hyp = Hypothesis(hyp.surface, hyp.kind, spec.fault().value)
-        g = cusum(
-            log_likelihood_ratio(e0, orc.innovations(flight.command, flight.imu, gains, hyp), si)
-        )
+        g = orc.statistic(hyp, flight.command, flight.imu, run)
         oracle['delays'] = [_first_at_or_after(t, g >= h, t_f) for h in hs]
     # posterior calibration: each detector against its surface's fault, the isolator's
     # P(aileron) against an aileron fault while it is isolating

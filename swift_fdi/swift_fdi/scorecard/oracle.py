@@ -63,6 +63,9 @@ RIGID_STATES: tuple[int, ...] = (U, V, W, PHI, THETA, P, Q, R)
 #: the nonlinear aircraft near trim. Fixed before any campaign was run (docs/scorecard.md).
 #: The filters step the aircraft at the simulator's physics rate: four RK4 steps a sample.
 SUBSTEPS = 4
+#: An innovation this large (m/s^2 or rad/s) means the filter lost the aircraft: its
+#: hypothesis no longer describes the flight (the no-fault filter, long after a fault).
+DIVERGED = 1e3
 #: The extended filter's Jacobians are taken every this many samples (0.1 s at 50 Hz): the
 #: aircraft's operating point moves slower than that; its covariance steps every sample.
 RELINEARISE_EVERY = 5
@@ -381,6 +384,9 @@ def _filter(
         e = out[k]
         for j in range(6):
             e[j] = imu[k, j] - yhat[j]
+        if not (np.isfinite(e).all() and np.abs(e).max() < DIVERGED):
+            out[k:] = np.nan  # the model no longer describes the flight: no evidence after
+            return out
         if adapt:
             if k % RELINEARISE_EVERY == 0:
                 _jacobians(x, pos, seen, g, rigid, Cg, Ag, tau, frozen, a, A, H)
@@ -388,7 +394,11 @@ def _filter(
                 Ad2 = Ad @ Ad
                 F = eye + Ad + Ad2 / 2.0 + Ad2 @ Ad / 6.0
             PHt = Pm @ H.T
-            Si = np.linalg.inv(H @ PHt + Rn)
+            S = H @ PHt + Rn
+            if not np.isfinite(S).all():
+                out[k:] = np.nan
+                return out
+            Si = np.linalg.inv(S)
             K = PHt @ Si
             Pm = Pm - K @ PHt.T
             Pm = F @ Pm @ F.T + Qd
@@ -491,11 +501,26 @@ class Oracle:
             SUBSTEPS,
         )
 
-    def statistic(self, h: Hypothesis, command: np.ndarray, imu: np.ndarray) -> np.ndarray:
-        """The CUSUM ``g`` (nats) of the flight under hypothesis ``h``."""
-        e0, gains, s_inv = self.run(command, imu)
+    def statistic(
+        self,
+        h: Hypothesis,
+        command: np.ndarray,
+        imu: np.ndarray,
+        run: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+    ) -> np.ndarray:
+        """The CUSUM ``g`` (nats) of the flight under hypothesis ``h`` (``run``: the no-fault
+        filter's :meth:`run`, when several hypotheses test one flight). Samples after a
+        filter lost the aircraft (:func:`lost_at`) add no evidence."""
+        e0, gains, s_inv = self.run(command, imu) if run is None else run
         e1 = self.innovations(command, imu, gains, h)
-        return cusum(log_likelihood_ratio(e0, e1, s_inv))
+        llr = log_likelihood_ratio(e0, e1, s_inv)
+        return cusum(np.where(np.isfinite(llr), llr, 0.0))
+
+
+def lost_at(e: np.ndarray) -> int | None:
+    """The first sample at which a filter lost the aircraft (its innovations NaN), or None."""
+    bad = np.flatnonzero(~np.isfinite(e).all(axis=1))
+    return int(bad[0]) if len(bad) else None
 
 
 def log_likelihood_ratio(e0: np.ndarray, e1: np.ndarray, s_inv: np.ndarray) -> np.ndarray:

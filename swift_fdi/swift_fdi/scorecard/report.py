@@ -177,7 +177,7 @@ def plot_curves(card: dict, path: Path) -> None:
             x = [max(p['fa_per_hour'], 1e-3) for p in pts]
             ax.plot(x, [p['delay_median_s'] for p in pts], 'o-', label=c['monitor'])
         for r in card['nominal']:
-            if r['turbulence'] != 'all' or r['monitor'] in (ORACLE, f'{surface}_svm'):
+            if r['turbulence'] != 'all' or r['monitor'] == ORACLE:
                 continue
             rows = [
                 x
@@ -190,13 +190,13 @@ def plot_curves(card: dict, path: Path) -> None:
                     [max(r['fa_per_hour'], 1e-3)],
                     [np.median(d)],
                     's',
-                    label=f'{r["monitor"]} (as shipped)',
+                    label=f'{r["monitor"]} as shipped (median of detected)',
                 )
         ax.axvline(TARGETS['fa_per_hour_upper95'], color='k', ls='--', lw=0.8, label='target FA/h')
         ax.axhline(TARGETS['delay_s_floor'], color='grey', ls=':', lw=0.8, label='delay floor 1 s')
         ax.set_xscale('log')
         ax.set_yscale('log')
-        ax.set_xlabel('false alarms per flight-hour (nominal flights)')
+        ax.set_xlabel('false alarms per flight-hour, nominal flights (none: drawn at 0.001)')
         ax.set_ylabel('median delay, targeted faults (s)')
         ax.set_title(f'{surface} faults')
         ax.legend(fontsize=7)

@@ -107,7 +107,8 @@ def scorecard(protocol: Protocol, results: list[dict]) -> dict:
         per_hyp = defaultdict(int)
         for r in lists:
             for name, counts in r['oracle'].items():
-                per_hyp[name] += counts[oracle_index]
+                if name != 'lost_at_s':
+                    per_hyp[name] += counts[oracle_index]
         worst = max(per_hyp, key=per_hyp.get) if per_hyp else ''
         row = _nominal_row(ORACLE, cond, per_hyp.get(worst, 0), hours)
         row['worst_hypothesis'] = worst
@@ -120,6 +121,20 @@ def scorecard(protocol: Protocol, results: list[dict]) -> dict:
             'flights': len(results),
             'left_envelope': dict(left),
             'left_envelope_total': sum(left.values()),
+            # flights in which the oracle's no-fault filter lost the aircraft (nominal: a
+            # model failure; faulty: after the fault, when its hypothesis no longer holds)
+            'oracle_lost_nominal': sum(
+                1
+                for s, r in zip(specs, results, strict=True)
+                if r['status'] == 'ok' and s.cell is None and r['oracle']['lost_at_s'] is not None
+            ),
+            'oracle_lost_faulty': sum(
+                1
+                for s, r in zip(specs, results, strict=True)
+                if r['status'] == 'ok'
+                and s.cell is not None
+                and r['oracle']['lost_at_s'] is not None
+            ),
             'oracle_threshold_nats': math.log(HOUR_S * 50.0 / protocol.fa_budget_per_hour),
         },
         'rows': rows,
@@ -227,7 +242,8 @@ def curves(protocol: Protocol, specs, results: list[dict]) -> list[dict]:
             for s, r in zip(specs, results, strict=True):
                 if r['status'] == 'ok' and s.cell is None:
                     fa = fa + max(
-                        (v[j] for k, v in r['oracle'].items() if k.startswith(surface)), default=0
+                        (v[j] for k, v in r['oracle'].items() if k.startswith(surface)),
+                        default=0,
                     )
             delays = [r['oracle']['delays'][j] for _, r in faults]
             points.append(_point(budget, fa, hours, delays))
