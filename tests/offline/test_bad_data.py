@@ -6,11 +6,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from swift_msgs_py.levels import ERROR
-
 from swift_fdi.core.control_response import PARAMS_FILE, load_params
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
 from swift_fdi.offline.pipeline import run_offline
+from swift_msgs_py.levels import ERROR
 
 
 @pytest.fixture(scope='module')

@@ -6,11 +6,10 @@ import numpy as np
 
 
 def test_batch_filter_and_posterior_equal_the_online_ones():
+    from swift_fdi.core.plausibility import plausible_mask
     from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
     from swift_fdi.core.stream_filter import StreamFilter
     from swift_fdi.offline.batch import stream_filter_batch
-
-    from swift_fdi.core.plausibility import plausible_mask
 
     rng = np.random.default_rng(3)
     t = np.cumsum(
