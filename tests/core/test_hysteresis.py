@@ -83,3 +83,17 @@ def test_set_indices_are_the_onsets_of_the_sample_rule():
                     onsets.append(k)
             assert set_indices(condition, persistence).tolist() == onsets
     assert set_indices(np.zeros(0, dtype=bool), 3).tolist() == []
+
+
+def test_the_stale_rule_runs_on_receipt_times_when_the_node_gives_them():
+    """Samples stamped 5 s in the past keep arriving: no STALE (before: STALE and back at
+    every check); one stamped 1e6 s ahead does not switch the rule off."""
+    w = StaleWatch(1.0)
+    for k in range(50):
+        now = 10.0 + 0.1 * k
+        w.seen(now - 5.0)
+        w.received(now)
+        assert not w.check(now + 0.05)
+    w.seen(1e6)
+    w.received(15.0)
+    assert not w.check(15.5) and w.check(16.1) and w.stale

@@ -37,14 +37,22 @@ def fmt_number(x: float | int | None, spec: str = '.6g', missing: str = '') -> s
 class StaleWatch:
     """The stale rule of a monitor's input: STALE when no sample came for ``stale_after_s``.
     The monitor tells it of every sample (:meth:`seen`) and asks it on a timer
-    (:meth:`check`)."""
+    (:meth:`check`). Online, the node also tells it when a sample was received
+    (:meth:`received`): the rule then runs on receipt times, so samples stamped in the past
+    (a lagging clock) do not flip it to STALE and back, and one stamped far in the future does
+    not switch it off."""
 
     def __init__(self, stale_after_s: float) -> None:
         if not stale_after_s > 0.0:
             raise ValueError(f'stale_after must be > 0 s, got {stale_after_s}')
         self.stale_after_s = float(stale_after_s)
         self.last_t_s: float | None = None
+        self.received_s: float | None = None
         self.stale = False
+
+    def received(self, now_s: float) -> None:
+        """A sample was received at ``now_s`` on the receiver's clock."""
+        self.received_s = float(now_s)
 
     def seen(self, t_s: float | None = None) -> None:
         """Input came (stamped ``t_s``; None: input that carries no usable time)."""
@@ -54,7 +62,7 @@ class StaleWatch:
 
     def check(self, now_s: float) -> bool:
         """True when the input has just gone stale at ``now_s``."""
-        last = self.last_t_s
+        last = self.last_t_s if self.received_s is None else self.received_s
         if last is not None and now_s - last > self.stale_after_s and not self.stale:
             self.stale = True
             return True
@@ -87,6 +95,10 @@ class StreamMonitor:
     @property
     def stale_after_s(self) -> float:
         return self._watch.stale_after_s
+
+    def received(self, now_s: float) -> None:
+        """The node received the last sample at ``now_s`` (its clock): see :class:`StaleWatch`."""
+        self._watch.received(now_s)
 
     def check_stale(self, now_s: float) -> bool:
         """Mark the monitor STALE when no sample came for ``stale_after_s``; True on a

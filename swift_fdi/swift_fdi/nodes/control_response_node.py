@@ -106,6 +106,7 @@ class ControlResponse(MonitorNode):
 
     def imu_callback(self, msg: Imu) -> None:
         """One filtered sample against the demand in force."""
+        self.monitor.received(self.now_s())  # the stale rule runs on receipt times
         try:
             t, row = cv.imu_to_array(msg)
         except ValueError as exc:

@@ -113,6 +113,7 @@ class SvmDetector(MonitorNode):
 
     def imu_callback(self, msg: Imu) -> None:
         """Classify one filtered sample; publish at once if the level changed."""
+        self.monitor.received(self.now_s())  # the stale rule runs on receipt times
         try:
             t, row = cv.imu_to_array(msg)
         except ValueError as exc:  # a frame it cannot convert: counted like a NaN sample
