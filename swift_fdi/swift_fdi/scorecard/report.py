@@ -77,30 +77,31 @@ def summary_table(card: dict) -> list[str]:
 
 def miss_sentence(row: dict) -> str:
     """One computed sentence for a targeted row that misses a target."""
+    head = f'{row["monitor"]}, {cell_label(row)}, {condition_label(row)}: '
+    if row['detection_rate'] == 0:
+        return head + (
+            f'detects none of its {row["flights"]} flights, of which the oracle detects '
+            f'{row["oracle_detection_rate"] * 100:.0f} %.'
+        )
     parts = []
     if 'detection' in row['misses']:
         parts.append(
-            f'detects {_f(row["detection_rate"] * 100, 0)} % of the flights where the oracle '
-            f'detects {_f(row["oracle_detection_rate"] * 100, 0)} %'
+            f'detects {row["detection_rate"] * 100:.0f} % of the flights where the oracle '
+            f'detects {row["oracle_detection_rate"] * 100:.0f} %'
         )
     if 'delay' in row['misses']:
-        limit = max(
-            TARGETS['delay_s_floor'], TARGETS['delay_vs_oracle'] * row['oracle_delay_median_s']
-        )
+        od = row['oracle_delay_median_s']
+        limit = max(TARGETS['delay_s_floor'], TARGETS['delay_vs_oracle'] * od)
         parts.append(
-            f'its median delay is {_f(row["delay_median_s"], 1, " s")} against a limit of '
-            f'{limit:.1f} s (oracle {row["oracle_delay_median_s"]:.2f} s)'
+            f'its median delay is {row["delay_median_s"]:.1f} s against a limit of '
+            f'{limit:.1f} s (oracle {od:.2f} s)'
         )
     if 'isolation' in row['misses']:
         parts.append(
-            'it names no surface'
-            if row['isolation_accuracy'] is None
-            else f'it names the right surface in {row["isolation_accuracy"] * 100:.0f} % '
-            'of its detections'
+            f'it names the right surface in {row["isolation_accuracy"] * 100:.0f} % of its '
+            'detections'
         )
-    return (
-        f'{row["monitor"]}, {cell_label(row)}, {condition_label(row)}: ' + '; '.join(parts) + '.'
-    )
+    return head + '; '.join(parts) + '.'
 
 
 def report_lines(card: dict) -> list[str]:
