@@ -4,7 +4,10 @@ Prints a few readable lines, then, as its last line, one JSON object:
 
 * ``campaign_s``: wall time of the standard campaign (``swift-fdi scorecard``'s protocol,
   ``--workers`` joblib processes, 2 by default), flying and scoring included (target <= 900);
-* ``flights``, ``flight_s_per_s``: its flights, and flight-seconds monitored per wall second;
+* ``flights``, ``flight_s_per_s``: its flights, and flight-seconds flown, monitored and
+  tested by the oracle per wall second;
+* ``monitor_flight_s_per_s``: the monitor pass alone (``run_offline``, the nodes' classes, all
+  four monitors) on 20 of the campaign's flights, flight-seconds per second of one core;
 * ``joblib_s``, ``dask_s``, ``dask_vs_joblib``: the quick campaign with joblib (2 workers)
   and on a Dask LocalCluster of 2 worker processes, in the same run; the ratio is
   joblib_s / dask_s (target >= 0.8; below 1 means Dask is slower);
@@ -19,7 +22,7 @@ import argparse
 import json
 import time
 
-from swift_fdi.scorecard.campaign import run_campaign
+from swift_fdi.scorecard.campaign import _models, check_models, run_campaign
 from swift_fdi.scorecard.protocol import QUICK, STANDARD
 
 
@@ -29,12 +32,30 @@ def _timed(protocol, **kw) -> tuple[float, list[dict]]:
     return time.perf_counter() - start, results
 
 
+def _monitor_pass(n: int = 20) -> float:
+    """Flight-seconds per second of the monitor pass alone, on ``n`` campaign flights."""
+    from swift_fdi.core.posterior import SHIPPED_MODEL_DIR
+    from swift_fdi.offline.pipeline import run_offline
+    from swift_sim.flight import simulate
+
+    detectors, isolator, params = _models(check_models(SHIPPED_MODEL_DIR, 50.0))
+    specs = [s for s in STANDARD.flights()[:: len(STANDARD.flights()) // n]][:n]
+    flights = [f for f in (simulate(s.scenario()) for s in specs) if f.ok]
+    start = time.perf_counter()
+    for f in flights:
+        run_offline(
+            f.t_s, f.imu, detectors, isolator, demand=(f.t_s, f.command), response_params=params
+        )
+    took = time.perf_counter() - start
+    return sum(f.t_s[-1] + 0.02 for f in flights) / took
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--workers', type=int, default=2)
     ap.add_argument('--skip-standard', action='store_true', help='only the Dask comparison')
     args = ap.parse_args()
-    figures: dict = {}
+    figures: dict = {'monitor_flight_s_per_s': round(_monitor_pass(), 1)}
     # warm-up: numba's cached kernels and the models load once in this process
     run_campaign(
         QUICK.with_(nominal_hours=0.05, kinds=('loe',), loe_levels=(0.5,)), progress=False

@@ -143,7 +143,11 @@ def test_bad_input_is_one_line_and_writes_nothing(tmp_path, args, words):
     assert not out.exists() and not list(tmp_path.iterdir())
 
 
-def test_a_model_folder_for_another_rate_is_refused(tmp_path):
+@pytest.mark.parametrize(
+    'change, words',
+    [({'sample_rate_hz': 21.0}, '21 Hz'), ({'features': ['ax_mps2', 'ay_mps2']}, 'features')],
+)
+def test_a_model_folder_that_does_not_fit_is_refused(tmp_path, change, words):
     import shutil
 
     from swift_fdi.core.posterior import SHIPPED_MODEL_DIR
@@ -151,8 +155,8 @@ def test_a_model_folder_for_another_rate_is_refused(tmp_path):
     models = tmp_path / 'models'
     shutil.copytree(SHIPPED_MODEL_DIR, models)
     manifest = json.loads((models / 'manifest.json').read_text())
-    manifest['sample_rate_hz'] = 21.0
+    manifest.update(change)
     (models / 'manifest.json').write_text(json.dumps(manifest))
     r = _cli('--quick', '--out', str(tmp_path / 'card'), '--model-dir', str(models), timeout=120)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
-    assert '21' in r.stderr and not (tmp_path / 'card').exists()
+    assert words in r.stderr and not (tmp_path / 'card').exists()

@@ -23,6 +23,7 @@ from swift_msgs_py.names import (
     DETECTOR_DIAG,
     DIAG_CONTROL_RESPONSE,
     DIAG_ISOLATION,
+    IMU_CHANNELS,
     KEY_ISOLATED_SURFACE,
 )
 from swift_sim.airframe import SURFACES, SWIFT
@@ -33,6 +34,7 @@ from swift_fdi.core.control_response import PAIRS, PARAMS_FILE, load_params
 from swift_fdi.core.hysteresis import set_indices
 from swift_fdi.core.monitor import PERSISTENCE
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
+from swift_fdi.core.stream_filter import MONITOR_WINDOW
 from swift_fdi.offline.pipeline import run_offline
 from swift_fdi.scorecard.oracle import Hypothesis, Oracle, lost_at, oracle_model, threshold_for
 from swift_fdi.scorecard.protocol import FlightSpec, Protocol
@@ -73,6 +75,12 @@ def check_models(model_dir: str | Path, sample_rate_hz: float) -> str:
     d = Path(model_dir) if model_dir else SHIPPED_MODEL_DIR
     detectors, isolator, _ = Models(str(d)).load()
     for name, loaded in (*detectors.items(), ('isolator', isolator)):
+        features = loaded.manifest.get('features')
+        if features is not None and list(features) != list(IMU_CHANNELS):
+            raise ValueError(
+                f'model {name} in {d} reads features {features}, the monitors give '
+                f'{list(IMU_CHANNELS)}'
+            )
         rate = float(loaded.manifest['sample_rate_hz'])
         if abs(rate - sample_rate_hz) > 1e-9:
             raise ValueError(
@@ -161,11 +169,13 @@ def score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
         return out
     detectors, isolator, params = _models(model_dir)
     rate = spec.scenario().output_rate_hz
+    window = int(isolator.manifest.get('filter', {}).get('window', MONITOR_WINDOW))
     result = run_offline(
         flight.t_s,
         flight.imu,
         detectors,
         isolator,
+        window=window,
         demand=(flight.t_s, flight.command),
         response_params=params,
     )
