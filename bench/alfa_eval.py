@@ -5,19 +5,18 @@ Keipour, Mousaei, Scherer (ICRA 2019) scored theirs: see ``swift_fdi/swift_fdi/a
 the report's table, then, as its last line, one JSON object:
 
 * ``accuracy``, ``precision``, ``recall``, ``mean_delay_s``, ``max_delay_s``,
-  ``false_alarm_flights`` over the surface-failure and fault-free flights, of the monitors
-  together (an alarm from either; targets: accuracy >= 0.95, mean delay <= 1.0 s, no false
-  alarm in a fault-free flight);
-* the same with ``response_`` and ``servo_`` in front: the command/response monitor alone
-  (what the anchor reads) and the servo-output monitor alone (ALFA's rc/out, which shows
-  its emulated failures);
-* ``engine_accuracy``, ``engine_mean_delay_s``, ``engine_max_delay_s``,
-  ``engine_false_alarm_flights``: the throttle-output monitor over the engine-failure and
+  ``false_alarm_flights`` over the surface-failure and fault-free flights, of the headline:
+  the command/response monitor (what the anchor reads; issue 17's targets: accuracy,
+  precision, recall >= 0.90, mean delay <= 2.0 s, worst <= 5 s, no fault-free flight with an
+  alarm);
+* ``output_hold_...``: the output-channel integrity check (a surface's rc/out held), which
+  sees ALFA's emulation of a failure rather than the aircraft, reported beside it;
+* ``throttle_hold_...``: the same check on the throttle over the engine-failure and
   fault-free flights (no target; the anchor reports no engine figures);
 * ``anchor_accuracy`` (0.8636) and ``anchor_mean_delay_s`` (2.02): the published figures;
 * ``baseline_accuracy``: the paper's SVM pipeline on the same flights (``--no-baseline``
-  skips it); ``engines_accuracy``: the monitors together on the engine failures, scored
-  apart; ``flights``; ``wall_s``.
+  skips it); ``engines_accuracy``: the headline on the engine failures, scored apart;
+  ``flights``; ``wall_s``.
 
 Run: ``.venv/bin/python bench/alfa_eval.py [--path ../shared/data/alfa] [--out DIR]``.
 """
@@ -67,7 +66,7 @@ def main() -> None:
             'false_alarm_flights',
         )
     }
-    for m in ('response', 'servo', 'engine'):
+    for m in ('response', 'output_hold', 'throttle_hold'):
         sub = t['monitors'][m]['totals']
         for k in ('accuracy', 'mean_delay_s', 'max_delay_s', 'false_alarm_flights'):
             figures[f'{m}_{k}'] = sub[k]

@@ -158,7 +158,11 @@ def _build_parser() -> argparse.ArgumentParser:
     ae = sub.add_parser(
         'alfa-eval', help='the health monitors on ALFA flights, leave one flight out'
     )
-    ae.add_argument('path', help='ALFA flights: CSV folders or converted bags (or one flight)')
+    ae.add_argument(
+        'path', nargs='?', help='ALFA flights: CSV folders or converted bags (leave one out)'
+    )
+    ae.add_argument('--train', help='fit on the flights here ... (with --test, no path)')
+    ae.add_argument('--test', help='... and score the flights here, without refitting')
     ae.add_argument('--out', default='alfa_eval_out', help='report, JSON and plots')
     ae.add_argument('--no-baseline', action='store_true', help="skip the paper's SVM row")
 

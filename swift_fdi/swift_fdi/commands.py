@@ -299,11 +299,19 @@ def do_alfa_eval(args: argparse.Namespace) -> int:
     from swift_fdi.alfa.baseline import svm_baseline
     from swift_fdi.alfa.flights import flight_folders, load_flight
     from swift_fdi.alfa.report import write_report
-    from swift_fdi.alfa.score import evaluate
+    from swift_fdi.alfa.score import evaluate, evaluate_split
 
-    report, results = evaluate(args.path)
+    split = args.train is not None or args.test is not None
+    if split and (args.train is None or args.test is None or args.path is not None):
+        raise ValueError('give a flights folder (leave one out), or --train and --test')
+    if not split and args.path is None:
+        raise ValueError('give a flights folder (leave one out), or --train and --test')
+    if split:
+        report, results = evaluate_split(args.train, args.test)
+    else:
+        report, results = evaluate(args.path)
     baseline = None
-    if not args.no_baseline:
+    if not args.no_baseline and not split:  # the SVM baseline is a leave-one-out row
         flights = [load_flight(p) for p in flight_folders(args.path, alfa_only=True)]
         baseline = svm_baseline(flights)
     paths = write_report(report, results, baseline, Path(args.out))

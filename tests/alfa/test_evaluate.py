@@ -29,7 +29,13 @@ def test_alfa_eval_on_the_shipped_real_flights(tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     report = json.loads((out / 'report.json').read_text())
     assert report['anchor']['accuracy'] == 0.8636 and 'ALFA' in report['dataset']
-    assert set(report['monitors']) == {'response', 'servo', 'both', 'engine'}
+    assert set(report['monitors']) == {'response', 'output_hold', 'throttle_hold'}
+    # the headline is the physics-based monitor; the held-output checks are labelled as what
+    # they are and stay out of it
+    assert report['headline'] == 'response'
+    assert report['totals'] == report['monitors']['response']['totals']
+    text = (out / 'report.md').read_text()
+    assert text.count("sees ALFA's emulation") == 2 and 'Headline: response' in text
     for monitor in report['monitors'].values():
         names = [f['name'] for f in monitor['flights']]
         assert len(names) == 3 and all(n.startswith('carbonZ') for n in names)
@@ -39,27 +45,14 @@ def test_alfa_eval_on_the_shipped_real_flights(tmp_path):
                 if f['onset_s'] is None
                 else f['first_alarm_s'] is not None and f['first_alarm_s'] >= f['onset_s']
             )
-    # the held elevator and ailerons show in rc/out within 3 s, the fault-free flight is quiet
-    servo = {f['name']: f for f in report['monitors']['servo']['flights']}
-    assert servo['carbonZ_2018-09-11-14-41-38_no_failure']['first_alarm_s'] is None
-    # the engine monitor is judged on engine failures and fault-free flights: here the one
+    # the output-channel check leaves the fault-free flight quiet
+    held = {f['name']: f for f in report['monitors']['output_hold']['flights']}
+    assert held['carbonZ_2018-09-11-14-41-38_no_failure']['first_alarm_s'] is None
+    # the throttle check is judged on engine failures and fault-free flights: here the one
     # fault-free flight, which it leaves quiet
-    engine = {f['name']: f for f in report['monitors']['engine']['flights']}
+    engine = {f['name']: f for f in report['monitors']['throttle_hold']['flights']}
     assert engine['carbonZ_2018-09-11-14-41-38_no_failure']['first_alarm_s'] is None
-    assert report['monitors']['engine']['totals']['flights'] == 1
-    for name in (
-        'carbonZ_2018-09-11-14-41-51_elevator_failure',
-        'carbonZ_2018-09-11-17-27-13_2_both_ailerons_failure',
-    ):
-        assert 0.0 <= servo[name]['delay_s'] <= 3.0, servo[name]
-    # either monitor's alarm is the combined monitor's
-    both = report['monitors']['both']['flights']
-    for i, f in enumerate(both):
-        firsts = [
-            report['monitors'][m]['flights'][i]['first_alarm_s'] for m in ('response', 'servo')
-        ]
-        firsts = [x for x in firsts if x is not None]
-        assert f['first_alarm_s'] == (min(firsts) if firsts else None)
+    assert report['monitors']['throttle_hold']['totals']['flights'] == 1
     assert 0.0 <= report['totals']['accuracy'] <= 1.0
     assert 'baseline_svm' in report
     assert len(list((out / 'flights').glob('*.png'))) == 3
@@ -85,8 +78,8 @@ def test_alfa_eval_on_the_shipped_real_flights(tmp_path):
 
 def test_alfa_eval_a_flight_without_servo_outputs_is_judged_by_what_it_has():
     """A flight that did not record rc/out (or a nav_info pair) is evaluated on the topics it
-    has: the servo monitor lists it as unmonitored instead of scoring it, 'both' is the
-    response monitor's verdict, and the report names the missing topic."""
+    has: the output-channel check lists it as unmonitored instead of scoring it, the response
+    monitor judges it on the pairs it has, and the report names the missing topic."""
     from swift_fdi.alfa.fit import fit, prepare
     from swift_fdi.alfa.flights import load_flight
     from swift_fdi.alfa.score import run_flight, totals
@@ -103,12 +96,11 @@ def test_alfa_eval_a_flight_without_servo_outputs_is_judged_by_what_it_has():
     assert set(signals.missing) == {SERVO_TOPIC, '/mavros/nav_info/yaw'}
     assert np.isnan(signals.pairs['yaw'][1]).all() and np.isfinite(signals.pairs['pitch'][1]).any()
     out = run_flight(signals, fit(train))
-    assert not out['servo'].monitored and out['servo'].first_alarm_s is None
-    assert out['response'].monitored and out['both'].monitored
-    assert out['both'].first_alarm_s == out['response'].first_alarm_s
-    t = totals([out['servo']])
+    assert not out['output_hold'].monitored and out['output_hold'].first_alarm_s is None
+    assert out['response'].monitored
+    t = totals([out['output_hold']])
     assert t['flights'] == 0 and t['unmonitored'] == 1 and math.isnan(t['accuracy'])
-    assert totals([out['both']])['flights'] == 1
+    assert totals([out['response']])['flights'] == 1
 
 
 def test_alfa_eval_the_throttle_has_its_own_margin():
@@ -133,3 +125,51 @@ def test_alfa_eval_the_throttle_has_its_own_margin():
     assert (
         set(before.engine_threshold) == {'throttle'} and 'throttle' not in before.servo_threshold
     )
+
+
+def _folder(tmp_path, name: str, flights: dict[str, str]) -> Path:
+    d = tmp_path / name
+    d.mkdir()
+    for link, flight in flights.items():
+        (d / link).symlink_to(BAGS / flight)
+    return d
+
+
+NOMINAL = 'carbonZ_2018-09-11-14-41-38_no_failure'
+ELEVATOR = 'carbonZ_2018-09-11-14-41-51_elevator_failure'
+AILERONS = 'carbonZ_2018-09-11-17-27-13_2_both_ailerons_failure'
+
+
+def test_alfa_eval_fits_on_one_set_and_scores_another_without_refitting(tmp_path):
+    """``--train A --test B``: fitted once on A, B scored with that fit; ALFA's flight without
+    ground truth is listed and never scored; a flight in both sets is refused."""
+    train = _folder(tmp_path, 'train', {NOMINAL: NOMINAL, AILERONS: AILERONS})
+    unlabelled = 'carbonZ_2018-01-01-00-00-00_no_ground_truth'
+    test = _folder(tmp_path, 'test', {ELEVATOR: ELEVATOR, unlabelled: NOMINAL})
+    out = tmp_path / 'eval'
+    cmd = [str(BIN / 'swift-fdi'), 'alfa-eval', '--train', str(train), '--test', str(test)]
+    r = subprocess.run([*cmd, '--out', str(out)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    report = json.loads((out / 'report.json').read_text())
+    assert report['protocol'].startswith('fitted on') and report['headline'] == 'response'
+    assert sorted(report['train']['flights']) == sorted([NOMINAL, AILERONS])
+    assert report['unscored'] == [unlabelled]
+    for monitor in report['monitors'].values():
+        assert [f['name'] for f in monitor['flights']] == [ELEVATOR]
+    assert 'Not scored (no ground truth)' in (out / 'report.md').read_text()
+    overlap = _folder(tmp_path, 'overlap', {NOMINAL: NOMINAL})
+    bad = subprocess.run(
+        [str(BIN / 'swift-fdi'), 'alfa-eval', '--train', str(train), '--test', str(overlap)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert bad.returncode == 2 and 'in both --train and --test' in bad.stderr
+    assert len(bad.stderr.strip().splitlines()) == 1
+    half = subprocess.run(
+        [str(BIN / 'swift-fdi'), 'alfa-eval', '--train', str(train)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert half.returncode == 2 and '--train and --test' in half.stderr

@@ -33,9 +33,14 @@ def _fmt(x, spec: str = '.2f') -> str:
 #: How the report names each monitor.
 MONITOR_LABELS = {
     'response': 'RLS response monitor, command/response pairs (what the anchor reads)',
-    'servo': 'servo-output monitor (rc/out)',
-    'both': 'both (an alarm from either)',
-    'engine': 'engine monitor: throttle output held (rc/out; engine failures, fault-free)',
+    'output_hold': (
+        "output-channel integrity check: a surface's rc/out held (sees ALFA's emulation, "
+        'not the aircraft; not the headline)'
+    ),
+    'throttle_hold': (
+        "output-channel integrity check: the throttle's rc/out held (engine failures, "
+        "fault-free; sees ALFA's emulation; not the headline)"
+    ),
 }
 
 
@@ -65,9 +70,14 @@ def write_report(
         report['baseline_svm'] = summarise(baseline)
     (out / 'report.json').write_text(json.dumps(_clean(report), indent=1) + '\n')
     lines = [
-        '# Health monitors on ALFA flights, leave one flight out',
+        f'# Health monitors on ALFA flights, {report.get("protocol", "leave one flight out")}',
         '',
-        f'Data: {report["dataset"]}, `{report["path"]}`. Command: `swift-fdi alfa-eval`.',
+        f'Data: {report["dataset"]}, `{report["path"]}`. Command: `swift-fdi alfa-eval`.'
+        + (
+            f' Not scored (no ground truth): {", ".join(report["unscored"])}.'
+            if report.get('unscored')
+            else ''
+        ),
         '',
         '| method | flights | accuracy | precision | recall | mean delay (s) | max delay (s) '
         '| fault-free flights with a false alarm | false alarms per flight-hour |',
@@ -83,12 +93,15 @@ def write_report(
         f'| Keipour et al. 2019 (anchor, 22 flights) | 22 | {a["accuracy"]} | {a["precision"]} '
         f'| {a["recall"]} | {a["mean_delay_s"]} | {a["max_delay_s"]} | | |',
         '',
-        'Headline rows: surface failures (elevator, aileron, rudder) and fault-free flights. '
-        'A fault flight is correct when the first alarm follows the onset; a fault-free one '
-        'when it raises none. ALFA emulates its surface failures by overriding the servo '
-        'outputs, so rc/out shows the held surface: the servo-output monitor has what a real '
-        'aircraft has only from servo position feedback, and would not see a surface jammed '
-        'downstream of a working servo. The response monitor reads what the anchor reads.',
+        f'Headline: {HEADLINE}. Rows over surface failures (elevator, aileron, rudder) and '
+        'fault-free flights (the throttle check: engine failures and fault-free flights). A '
+        'fault flight is correct when the first alarm follows the onset; a fault-free one when '
+        'it raises none. ALFA emulates a failure by holding the failed channel in the '
+        "autopilot's output, so rc/out of that channel stops moving: the output-channel "
+        'checks read that emulation, not the aircraft (rc/out is the command sent to the servo, '
+        'not the surface position), and cannot see a jammed surface whose servo is still '
+        'commanded or a loss of effectiveness. The response monitor reads what the anchor '
+        'reads (commanded and measured attitude and rates).',
         '',
         '| group | flights | '
         + ' | '.join(f'{m}: accuracy, mean delay (s)' for m in MONITORS)

@@ -20,6 +20,7 @@ from swift_fdi.alfa.signals import (
     SERVO_CHANNELS,
     SERVO_WARMUP_S,
     SURFACE_KINDS,
+    UNLABELLED,
     FlightSignals,
     flight_signals,
     zoh,
@@ -50,7 +51,7 @@ class FlightResult:
     t_s: np.ndarray
     params: MonitorParams | None
     signals: FlightSignals | None = None
-    monitor: str = 'both'
+    monitor: str = 'response'
     servo_scores: dict[str, np.ndarray] = field(default_factory=dict)  # / threshold
     #: False when the flight lacks every input of this monitor: it is listed, not scored
     monitored: bool = True
@@ -73,7 +74,7 @@ def _outcome(t_s: np.ndarray, alarm: np.ndarray, onset_s: float | None) -> tuple
 def run_flight(signals: FlightSignals, params: MonitorParams) -> dict[str, FlightResult]:
     """The monitors over a held-out flight, sample by sample as a node runs them: the
     response monitor on the grid, the servo-output monitor on each output message; the
-    result of each and of both together (an alarm from either), by :data:`MONITORS`."""
+    result of each, by :data:`MONITORS`."""
     p = params.response
     mon = ResponseMonitor(CHANNELS, p)
     n = len(signals.t_s)
@@ -94,19 +95,17 @@ def run_flight(signals: FlightSignals, params: MonitorParams) -> dict[str, Fligh
 
     timelines = {
         'response': on(signals.t_s, resp_alarm),
-        'servo': on(st, servo_alarm),
-        'engine': on(st, engine_alarm),
+        'output_hold': on(st, servo_alarm),
+        'throttle_hold': on(st, engine_alarm),
     }
-    timelines['both'] = timelines['response'] | timelines['servo']
     has_response = any(
         np.isfinite(u).any() and np.isfinite(y).any() for u, y in signals.pairs.values()
     )
     has_servo = bool(signals.servo) and bool(params.servo_threshold)
     monitored = {
         'response': has_response,
-        'servo': has_servo,
-        'both': has_response or has_servo,
-        'engine': bool(signals.servo) and bool(params.engine_threshold),
+        'output_hold': has_servo,
+        'throttle_hold': bool(signals.servo) and bool(params.engine_threshold),
     }
     onset = signals.onset_s
     free = float(signals.t_s[-1]) if onset is None else float(onset)
@@ -223,8 +222,9 @@ def quiet_runs(signals: list[FlightSignals]) -> dict[str, dict]:
     return out
 
 
-#: The monitor whose figures are the headline (``totals``); the others are reported beside it.
-HEADLINE = 'both'
+#: The monitor whose figures are the headline (``totals``): the physics-based one, which reads
+#: what the aircraft did in answer to its commands; the others are reported beside it.
+HEADLINE = 'response'
 
 
 def _flight_rows(results: list[FlightResult]) -> list[dict]:
@@ -244,33 +244,77 @@ def _flight_rows(results: list[FlightResult]) -> list[dict]:
     ]
 
 
-def evaluate(path: str | Path) -> tuple[dict, dict[str, list[FlightResult]]]:
-    """Leave-one-flight-out over the flights in ``path``: the report (per flight, totals,
-    for each of :data:`MONITORS`) and the per-flight results by monitor."""
+def _load(path: str | Path, what: str) -> list:
+    flights = [load_flight(p) for p in flight_folders(path, alfa_only=True)]
+    if not flights:
+        raise ValueError(f'{path}: no ALFA flights to {what}')
+    return flights
+
+
+def _prepare(flights: list, desc: str) -> tuple[list, list[str]]:
+    """The flights' signals, and the names of those without ground truth (listed apart)."""
     from tqdm import tqdm
 
-    flights = [load_flight(p) for p in flight_folders(path, alfa_only=True)]
-    if len(flights) < 2:
-        raise ValueError(
-            f'{path}: leave one flight out needs at least 2 ALFA flights, found {len(flights)}'
-        )
-    prepared = [prepare(flight_signals(f)) for f in tqdm(flights, desc='innovations')]
-    results: dict[str, list[FlightResult]] = {m: [] for m in MONITORS}
-    for i, held in enumerate(tqdm(prepared, desc='leave one flight out')):
-        params = fit([p for j, p in enumerate(prepared) if j != i])
-        for m, r in run_flight(held.signals, params).items():
-            results[m].append(r)
-    report = {
+    prepared = [prepare(flight_signals(f)) for f in tqdm(flights, desc=desc)]
+    unscored = [p.signals.name for p in prepared if p.signals.kind == UNLABELLED]
+    return [p for p in prepared if p.signals.kind != UNLABELLED], unscored
+
+
+def _report(path, results, prepared, unscored, protocol: str) -> dict:
+    return {
         'dataset': f'ALFA ({CITATION})',
         'path': str(path),
+        'protocol': protocol,
         'headline': HEADLINE,
         **summarise(results[HEADLINE]),
         'monitors': {
             m: summarise(rs, MONITOR_KINDS.get(m, HEADLINE_KINDS)) | {'flights': _flight_rows(rs)}
             for m, rs in results.items()
         },
+        'unscored': unscored,
         'servo_quiet_runs': quiet_runs([p.signals for p in prepared]),
         'anchor': ANCHOR,
         'params': {r.name: r.params.to_dict() for r in results[HEADLINE]},
     }
+
+
+def evaluate(path: str | Path) -> tuple[dict, dict[str, list[FlightResult]]]:
+    """Leave-one-flight-out over the flights in ``path``: the report (per flight, totals,
+    for each of :data:`MONITORS`) and the per-flight results by monitor. A flight without
+    ground truth is listed in ``unscored``, never scored nor fitted on."""
+    from tqdm import tqdm
+
+    prepared, unscored = _prepare(_load(path, 'evaluate'), 'innovations')
+    if len(prepared) < 2:
+        raise ValueError(
+            f'{path}: leave one flight out needs at least 2 ALFA flights, found {len(prepared)}'
+        )
+    results: dict[str, list[FlightResult]] = {m: [] for m in MONITORS}
+    for i, held in enumerate(tqdm(prepared, desc='leave one flight out')):
+        params = fit([p for j, p in enumerate(prepared) if j != i])
+        for m, r in run_flight(held.signals, params).items():
+            results[m].append(r)
+    return _report(path, results, prepared, unscored, 'leave one flight out'), results
+
+
+def evaluate_split(
+    train: str | Path, test: str | Path
+) -> tuple[dict, dict[str, list[FlightResult]]]:
+    """Fit once on the flights in ``train``, score the flights in ``test`` with that fit (no
+    refitting): the report of :func:`evaluate` for the test flights. A flight in both is
+    refused (it would be scored on its own fit)."""
+    fitted, _ = _prepare(_load(train, 'fit on'), 'innovations (train)')
+    scored, unscored = _prepare(_load(test, 'score'), 'innovations (test)')
+    both = {p.signals.name for p in fitted} & {p.signals.name for p in scored}
+    if both:
+        raise ValueError(f'flights in both --train and --test: {sorted(both)}')
+    if not fitted:
+        raise ValueError(f'{train}: no labelled ALFA flight to fit on')
+    params = fit(fitted)
+    results: dict[str, list[FlightResult]] = {m: [] for m in MONITORS}
+    for held in scored:
+        for m, r in run_flight(held.signals, params).items():
+            results[m].append(r)
+    report = _report(test, results, scored, unscored, f'fitted on {train}, no refitting')
+    report['train'] = {'path': str(train), 'flights': [p.signals.name for p in fitted]}
     return report, results

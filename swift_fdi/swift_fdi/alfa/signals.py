@@ -37,14 +37,27 @@ SERVO_CHANNELS = [
 #: the throttle output to idle). Its healthy idle stretches are long (gliding), so it gets
 #: its own threshold margin and its own monitor: shared with the surfaces it slowed them.
 ENGINE_CHANNELS = [ServoChannel('throttle', 2)]
-#: What the monitor reads: the command/response pairs (what the anchor reads), the surface
-#: servo outputs, both (an alarm from either: the headline), and the throttle output.
-MONITORS = ('response', 'servo', 'both', 'engine')
+#: What the monitors read: the command/response pairs (what the anchor reads: the headline),
+#: and two output-channel integrity checks, a surface's or the throttle's ``rc/out`` held
+#: constant. Those see ALFA's emulation of a failure (it holds the failed channel's output),
+#: not the aircraft: a jammed surface whose servo is still commanded, or a weakened one, shows
+#: nothing there. They are reported beside the headline, never in it.
+MONITORS = ('response', 'output_hold', 'throttle_hold')
 SURFACE_KINDS = ('elevator', 'aileron', 'rudder')
 #: The flights each monitor's headline totals are over (the engine monitor: engine failures
 #: and fault-free flights; the others: surface failures and fault-free flights).
 HEADLINE_KINDS = (*SURFACE_KINDS, 'none')
-MONITOR_KINDS = {'engine': ('engines', 'none')}
+MONITOR_KINDS = {'throttle_hold': ('engines', 'none')}
+
+
+#: ALFA's flight without ground truth: it has no failure topic, but that does not make it
+#: fault-free. It is listed, never scored, never fitted on.
+UNLABELLED = 'unlabelled'
+
+
+def is_unlabelled(name: str) -> bool:
+    """Whether a flight's name says it has no ground truth (ALFA's ``no_ground_truth``)."""
+    return 'no_ground_truth' in name
 
 
 def watched_kinds(monitor: str) -> tuple[str, ...]:
@@ -116,7 +129,7 @@ def flight_signals(flight: AlfaFlight) -> FlightSignals:
         pairs[ch.name] = (zoh(t, u, grid), zoh(t, y, grid))
         errors[f'{ch.name}_error_rad'] = (t, u - y)
     failures = flight.failures
-    kind = next(iter(failures), 'none')
+    kind = next(iter(failures), UNLABELLED if is_unlabelled(flight.name) else 'none')
     onset = failures[kind] - t0 if failures else None
     servo_t, servo, demand = np.zeros(0), {}, {}
     rc = flight.topics.get(SERVO_TOPIC)
