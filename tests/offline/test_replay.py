@@ -160,12 +160,13 @@ def test_a_stream_of_nan_samples_is_refused_in_one_line(tmp_path):
 
 def test_frames_and_rates(tmp_path):
     t = np.arange(200) * 0.02
-    flu = write_imu_bag(tmp_path / 'flu', t, np.tile([0.5, 0, 9.8, 0, 0, 0], (200, 1)))
+    still = np.tile([0.5, 0, 9.8, 0, 0, 0], (200, 1))
+    flu = write_imu_bag(tmp_path / 'flu', t, still)
     frd = write_imu_bag(
         tmp_path / 'frd', t, np.tile([0.5, 0, -9.8, 0, 0, 0], (200, 1)), frame='base_link_frd'
     )
     assert np.allclose(read_imu(flu).imu_frd, read_imu(frd).imu_frd)
-    other = write_imu_bag(tmp_path / 'imu_link', t, frame='imu_link')
+    other = write_imu_bag(tmp_path / 'imu_link', t, still, frame='imu_link')
     with pytest.raises(BagError, match="frame_id 'imu_link'.*--frame"):
         read_imu(other)
     assert np.allclose(read_imu(other, frame='flu').imu_frd, read_imu(flu).imu_frd)

@@ -303,11 +303,12 @@ def evaluate_split(
     """Fit once on the flights in ``train``, score the flights in ``test`` with that fit (no
     refitting): the report of :func:`evaluate` for the test flights. A flight in both is
     refused (it would be scored on its own fit)."""
-    fitted, _ = _prepare(_load(train, 'fit on'), 'innovations (train)')
-    scored, unscored = _prepare(_load(test, 'score'), 'innovations (test)')
-    both = {p.signals.name for p in fitted} & {p.signals.name for p in scored}
+    train_flights, test_flights = _load(train, 'fit on'), _load(test, 'score')
+    both = {f.name for f in train_flights} & {f.name for f in test_flights}
     if both:
         raise ValueError(f'flights in both --train and --test: {sorted(both)}')
+    fitted, _ = _prepare(train_flights, 'innovations (train)')
+    scored, unscored = _prepare(test_flights, 'innovations (test)')
     if not fitted:
         raise ValueError(f'{train}: no labelled ALFA flight to fit on')
     params = fit(fitted)
