@@ -148,7 +148,9 @@ def _first_at_or_after(t: np.ndarray, hit: np.ndarray, t0: float) -> float | Non
 
 
 def hypotheses(protocol_cells, stuck_at: dict[str, float]) -> list[tuple[object, Hypothesis]]:
-    """The oracle's hypothesis for each fault cell; a stuck surface at ``stuck_at``."""
+    """The oracle's hypothesis for each fault cell: a stuck surface at ``stuck_at`` (by
+    surface), a hard-over to the upper stop and a +2 degree bias (a fault flight's own
+    direction and sign replace these: the oracle knows its fault)."""
     out = []
     for cell in protocol_cells:
         value = {
@@ -221,9 +223,10 @@ def score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
             peaks = _excursion_peaks(orc.statistic(hyp, flight.command, flight.imu, run))
             oracle[cell.name] = [int((peaks >= h).sum()) for h in hs]
     else:
-        k0 = int(np.searchsorted(t, t_f - 1e-9))
-        i = SURFACES.index(spec.cell.surface)
-        stuck_at = {s: float(flight.actual[min(k0, len(t) - 1), i]) for s in DETECTOR_DIAG}
+        # the oracle knows the fault: a stuck surface's position at onset, a sign
+        k0 = min(int(np.searchsorted(t, t_f - 1e-9)), len(t) - 1)
+        surface = spec.cell.surface
+        stuck_at = {surface: float(flight.actual[k0, SURFACES.index(surface)])}
         hyp = dict((c.name, h) for c, h in hypotheses([spec.cell], stuck_at))[spec.cell.name]
         if spec.cell.kind in ('hard_over', 'bias'):
             hyp = Hypothesis(hyp.surface, hyp.kind, spec.fault().value)

@@ -170,7 +170,8 @@ def misses(row: dict) -> list[str]:
     ):
         out.append('delay')
     iso = row['isolation_accuracy']
-    if iso is None or iso < TARGETS['isolation_accuracy']:
+    nothing_to_isolate = row['detection_rate'] == 0 and row['oracle_detection_rate'] == 0
+    if not nothing_to_isolate and (iso is None or iso < TARGETS['isolation_accuracy']):
         out.append('isolation')
     return out
 
