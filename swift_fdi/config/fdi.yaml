@@ -83,3 +83,10 @@
     status_period_s: 1.0
     # configure and activate at start (false: wait for a lifecycle manager) (start-up)
     autostart: true
+
+/**/diagnostic_aggregator:
+  ros__parameters:
+    # wall seconds without a status before it is published STALE (a dead node) [> 0] (run time)
+    stale_after: 5.0
+    # wall seconds between two publications of the tree [0.01 .. 60] (start-up)
+    period: 1.0

@@ -10,6 +10,7 @@
   <arg name="model_dir" default="" description="folder with the models and manifest.json; empty = the models shipped with swift_fdi"/>
   <arg name="use_sim_time" default="true" description="follow /clock (the simulator, or a bag played with its clock)"/>
   <arg name="params_file" default="$(find-pkg-share swift_fdi)/config/fdi.yaml" description="ROS 2 parameter file for the monitor nodes"/>
+  <arg name="aggregate" default="true" description="run the diagnostic_aggregator (/diagnostics_agg, the tree rqt_robot_monitor reads)"/>
 
   <node pkg="swift_fdi" exec="imu_filter" name="imu_filter" namespace="$(var namespace)" output="screen">
     <param from="$(var params_file)"/>
@@ -35,6 +36,10 @@
   <node pkg="swift_fdi" exec="fault_isolator" name="fault_isolator" namespace="$(var namespace)" output="screen">
     <param from="$(var params_file)"/>
     <param name="model_dir" value="$(var model_dir)"/>
+    <param name="use_sim_time" value="$(var use_sim_time)"/>
+  </node>
+  <node pkg="swift_fdi" exec="diagnostic_aggregator" name="diagnostic_aggregator" namespace="$(var namespace)" output="screen" if="$(var aggregate)">
+    <param from="$(var params_file)"/>
     <param name="use_sim_time" value="$(var use_sim_time)"/>
   </node>
 </launch>

@@ -9,6 +9,8 @@ ACTUATOR_STATE_TOPIC = '/swift/actuators/state'
 #: any fault: what a flight computer sends its servos (ALFA's rc/out).
 ACTUATOR_DEMAND_TOPIC = '/swift/actuators/demand'
 DIAGNOSTICS_TOPIC = '/diagnostics'
+#: The aggregated tree (diagnostic_aggregator's topic), what rqt_robot_monitor reads.
+DIAGNOSTICS_AGG_TOPIC = '/diagnostics_agg'
 CLOCK_TOPIC = '/clock'
 INJECT_FAULT_SERVICE = '/swift/inject_fault'
 
@@ -32,6 +34,17 @@ HARDWARE_IDS = {
     'imu': 'swift/imu',
     'simulator': 'swift',
     'response': 'swift',
+}
+
+#: Where each of the graph's statuses sits in the aggregated tree: its subsystem and item
+#: (``/<vehicle>/<subsystem>/<item>``); a status not listed goes under ``other``.
+DIAG_TREE = {
+    DIAG_ELEVATOR: ('actuators', 'elevator'),
+    DIAG_AILERON: ('actuators', 'aileron'),
+    DIAG_ISOLATION: ('actuators', 'isolation'),
+    DIAG_CONTROL_RESPONSE: ('actuators', 'control response'),
+    DIAG_IMU_FILTER: ('sensors', 'imu filter'),
+    DIAG_SIMULATOR: ('simulation', 'simulator'),
 }
 
 #: Diagnostic value keys (docs/design.md).

@@ -24,6 +24,7 @@ def test_sil_launch_file_starts_the_graph_with_its_arguments():
         'aileron_detector',
         'control_response',
         'fault_isolator',
+        'diagnostic_aggregator',
     ]
     sim = lf.nodes[0]
     assert sim.params['real_time_factor'] == '5'
@@ -31,6 +32,8 @@ def test_sil_launch_file_starts_the_graph_with_its_arguments():
     surfaces = [n.params.get('surface') for n in lf.nodes[3:5]]
     assert surfaces == ['elevator', 'aileron']
     assert all(n.params.get('use_sim_time') == 'true' for n in lf.nodes[1:])
+    without = LaunchFile(ROOT / 'swift_sim/launch/sil.launch.xml', {'aggregate': 'false'})
+    assert [n.name for n in without.nodes] == names[:-1]
     no_fdi = LaunchFile(ROOT / 'swift_sim/launch/sil.launch.xml', {'fdi': 'false'})
     assert [n.name for n in no_fdi.nodes] == ['simulator', 'lqr_controller']
     open_loop = LaunchFile(ROOT / 'swift_sim/launch/sil.launch.xml', {'open_loop': 'true'})

@@ -9,6 +9,7 @@ import pytest
 from swift_fdi.nodes import (
     bag_recorder_node,
     control_response_node,
+    diagnostic_aggregator_node,
     fault_isolator_node,
     imu_filter_node,
     svm_detector_node,
@@ -25,6 +26,7 @@ FILE_NODES = {
     'aileron_detector': svm_detector_node.PARAMS,
     'control_response': control_response_node.PARAMS,
     'fault_isolator': fault_isolator_node.PARAMS,
+    'diagnostic_aggregator': diagnostic_aggregator_node.PARAMS,
 }
 ALL = {
     **{k: v for k, v in FILE_NODES.items() if k != 'aileron_detector'},
