@@ -102,3 +102,18 @@ def test_swift_fdi_keeps_discovery_on_this_machine_unless_the_user_says():
             [sys.executable, '-c', code], env=run_env, capture_output=True, text=True
         )
         assert r.stdout.strip().splitlines()[-1] == want, r.stderr
+
+
+def test_diagnostics_without_an_aggregator_is_one_line(tmp_path):
+    import os
+
+    env = {**os.environ, 'ROS_DOMAIN_ID': str(60 + os.getpid() % 30)}
+    r = subprocess.run(
+        [str(BIN / 'swift-fdi'), 'diagnostics', '--timeout', '1'],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env=env,
+    )
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+    assert 'no /diagnostics_agg in 1 s' in r.stderr

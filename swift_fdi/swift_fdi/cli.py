@@ -16,6 +16,7 @@
 * ``alfa-eval``: the monitors on real ALFA flights, leave one flight out
 * ``sample-bags``: the sample bags under ``bags/`` (``make bags``)
 * ``scorecard``: the Monte Carlo campaign that scores every monitor against the oracle
+* ``diagnostics``: the running graph's ``/diagnostics_agg`` tree, once, as text
 
 Errors in the input end the command with one readable line on stderr and exit status 2.
 """
@@ -222,6 +223,9 @@ def _build_parser() -> argparse.ArgumentParser:
     card.add_argument('--excitation', nargs='+', default=None, help='none pilot')
     card.add_argument('--kinds', nargs='+', default=None, help='loe stuck hard_over bias')
     card.add_argument('--surfaces', nargs='+', default=None, help='elevator aileron')
+
+    diag = sub.add_parser('diagnostics', help="the running graph's /diagnostics_agg tree, as text")
+    diag.add_argument('--timeout', type=float, default=10.0, help='wait this long (s) for it')
     return parser
 
 
@@ -248,6 +252,7 @@ COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     'alfa-eval': commands.do_alfa_eval,
     'calibrate-response': commands.do_calibrate_response,
     'scorecard': commands.do_scorecard,
+    'diagnostics': commands.do_diagnostics,
 }
 
 

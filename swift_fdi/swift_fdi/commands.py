@@ -397,3 +397,40 @@ def do_scorecard(args: argparse.Namespace) -> int:
     took_s = card['protocol']['campaign_s']
     print(f'wrote {out}/scorecard.json, report.md and 3 plots in {took_s:.0f} s')
     return 0
+
+
+def do_diagnostics(args: argparse.Namespace) -> int:
+    from diagnostic_msgs.msg import DiagnosticArray
+    import rclpy
+    from rclpy.node import Node
+    from swift_msgs_py.names import DIAGNOSTICS_AGG_TOPIC
+    from swift_msgs_py.qos import DIAGNOSTICS_QOS
+
+    from swift_fdi.core.aggregate import LEVEL_WORDS
+    from swift_msgs_py import conversions as cv
+
+    if not args.timeout > 0:
+        raise ValueError(f'--timeout must be > 0 s, got {args.timeout}')
+    rclpy.init()
+    node = Node('swift_fdi_diagnostics')
+    got: list = []
+    node.create_subscription(DiagnosticArray, DIAGNOSTICS_AGG_TOPIC, got.append, DIAGNOSTICS_QOS)
+    try:
+        deadline = time.monotonic() + args.timeout
+        while not got and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.1)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    if not got:
+        raise RuntimeError(
+            f'no {DIAGNOSTICS_AGG_TOPIC} in {args.timeout:g} s: is a diagnostic_aggregator '
+            'running (fdi.launch.xml starts one), in this ROS_DOMAIN_ID?'
+        )
+    for s in got[-1].status:
+        depth = s.name.count('/') - 1
+        level = LEVEL_WORDS.get(cv.status_level(s), '?')
+        print(
+            f'{"  " * depth}{s.name.rsplit("/", 1)[-1]:<{28 - 2 * depth}} {level:<8} {s.message}'
+        )
+    return 0

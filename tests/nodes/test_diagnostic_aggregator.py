@@ -5,6 +5,9 @@ wall seconds, up to the vehicle's line (a dead node shows)."""
 from __future__ import annotations
 
 import os
+from pathlib import Path
+import subprocess
+import sys
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -60,4 +63,17 @@ def test_the_tree_and_a_dead_node():
         assert last['/swift/actuators/elevator'][0] == STALE, last
         assert 'no status for' in last['/swift/actuators/elevator'][1]
         assert last['/swift'][0] == STALE and last['/swift/sensors'][0] == OK
+        # swift-fdi diagnostics prints the same tree
+        env = {**os.environ, 'ROS_DOMAIN_ID': str(domain)}
+        r = subprocess.run(
+            [str(Path(sys.executable).parent / 'swift-fdi'), 'diagnostics'],
+            capture_output=True,
+            text=True,
+            timeout=60,
+            env=env,
+        )
+        assert r.returncode == 0, r.stderr
+        lines = r.stdout.splitlines()
+        assert lines[0].split()[:2] == ['swift', 'Stale'], r.stdout
+        assert any(ln.split()[:2] == ['elevator', 'Stale'] for ln in lines), r.stdout
     assert proc.returncode == 0, proc.output
