@@ -9,6 +9,10 @@ ACTUATOR_STATE_TOPIC = '/swift/actuators/state'
 #: any fault: what a flight computer sends its servos (ALFA's rc/out).
 ACTUATOR_DEMAND_TOPIC = '/swift/actuators/demand'
 DIAGNOSTICS_TOPIC = '/diagnostics'
+#: The detectors' statuses for the isolator (relative to the graph's namespace): the isolator
+#: reads them here, not on the shared /diagnostics bus, so a status from another graph or any
+#: other node with a detector's name is not a detection (docs/design.md "Threat model").
+DETECTOR_STATUS_TOPIC = '/swift/fdi/detector_status'
 #: The aggregated tree (diagnostic_aggregator's topic), what rqt_robot_monitor reads.
 DIAGNOSTICS_AGG_TOPIC = '/diagnostics_agg'
 CLOCK_TOPIC = '/clock'

@@ -82,6 +82,9 @@ class MonitorNode(LifecycleNode):
         self._subscriptions_made: list = []
         self._timer = None
         self._status_pub = None
+        #: a second topic the status also goes to (the detectors: the isolator's feed)
+        self.also_publish_on: str | None = None
+        self._also_pub = None
         if self.param('autostart'):
             if self.trigger_configure() != TransitionCallbackReturn.SUCCESS:
                 raise ValueError(self.configure_error or f'{name}: configuration failed')
@@ -139,6 +142,10 @@ class MonitorNode(LifecycleNode):
         self._status_pub = self.create_publisher(
             DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS
         )
+        if self.also_publish_on:
+            self._also_pub = self.create_publisher(
+                DiagnosticArray, self.also_publish_on, DIAGNOSTICS_QOS
+            )
         return TransitionCallbackReturn.SUCCESS
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
@@ -167,9 +174,10 @@ class MonitorNode(LifecycleNode):
         for sub in self._subscriptions_made:
             self.destroy_subscription(sub)
         self._subscriptions_made.clear()
-        if self._status_pub is not None:
-            self.destroy_publisher(self._status_pub)
-            self._status_pub = None
+        for pub in (self._status_pub, self._also_pub):
+            if pub is not None:
+                self.destroy_publisher(pub)
+        self._status_pub = self._also_pub = None
         self.monitor = None
 
     # -- status ------------------------------------------------------------------------------
@@ -187,7 +195,10 @@ class MonitorNode(LifecycleNode):
         if not self.active or self._status_pub is None or self.monitor is None:
             return
         s: Status = self.monitor.status()
-        self._status_pub.publish(
-            cv.status_array(t_s, self.status_name, self.hardware_id, s.level, s.message, s.values)
+        msg = cv.status_array(
+            t_s, self.status_name, self.hardware_id, s.level, s.message, s.values
         )
+        self._status_pub.publish(msg)
+        if self._also_pub is not None:
+            self._also_pub.publish(msg)
         self.last_published_s = t_s

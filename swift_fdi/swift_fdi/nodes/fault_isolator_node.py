@@ -1,6 +1,8 @@
 """The ``fault_isolator`` node: elevator or aileron, while a detector reports a fault.
 
-Reads the detectors' levels from ``/diagnostics`` (their status names), classifies every
+Reads the detectors' levels from their own topic (``swift/fdi/detector_status`` in the
+graph's namespace, not the shared ``/diagnostics``: a status there with a detector's name,
+from another graph or any other node, is no detection), classifies every
 filtered IMU sample while one of them is in ERROR, and publishes ``swift_fdi: fault
 isolation`` with ``p_elevator``, ``p_aileron`` (means over the fault episode) and the
 isolated surface. The decision logic is :class:`swift_fdi.core.monitor.IsolatorMonitor`.
@@ -13,8 +15,8 @@ from sensor_msgs.msg import Imu
 from swift_msgs_py.levels import ERROR
 from swift_msgs_py.names import (
     DETECTOR_DIAG,
+    DETECTOR_STATUS_TOPIC,
     DIAG_ISOLATION,
-    DIAGNOSTICS_TOPIC,
     HARDWARE_IDS,
     IMU_FILTERED_TOPIC,
 )
@@ -55,7 +57,10 @@ class FaultIsolator(MonitorNode):
         self.in_alarm: set[str] = set()
         self.status_name, self.hardware_id = DIAG_ISOLATION, HARDWARE_IDS['isolator']
         self.subscribe(
-            DiagnosticArray, DIAGNOSTICS_TOPIC, self.diagnostics_callback, DIAGNOSTICS_QOS
+            DiagnosticArray,
+            relative(DETECTOR_STATUS_TOPIC),
+            self.diagnostics_callback,
+            DIAGNOSTICS_QOS,
         )
         self.subscribe(Imu, relative(IMU_FILTERED_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS)
         self.get_logger().info(f'model {loaded.artifact_id}')

@@ -10,7 +10,12 @@ every ``status_period_s`` in any case. The decision logic is
 from __future__ import annotations
 
 from sensor_msgs.msg import Imu
-from swift_msgs_py.names import DETECTOR_DIAG, HARDWARE_IDS, IMU_FILTERED_TOPIC
+from swift_msgs_py.names import (
+    DETECTOR_DIAG,
+    DETECTOR_STATUS_TOPIC,
+    HARDWARE_IDS,
+    IMU_FILTERED_TOPIC,
+)
 from swift_msgs_py.node import relative, spin_node
 from swift_msgs_py.params import Param
 from swift_msgs_py.qos import SENSOR_SUBSCRIBER_QOS
@@ -90,6 +95,7 @@ class SvmDetector(MonitorNode):
         surface = self.param('surface')
         self.status_name = self.param('monitor_name') or DETECTOR_DIAG[surface]
         self.hardware_id = self.param('hardware_id') or HARDWARE_IDS[surface]
+        self.also_publish_on = relative(DETECTOR_STATUS_TOPIC)  # the isolator's feed
         self.status_every_sample = self.param('status_every_sample')
         loaded = load_posterior(self.model_dir(), self.param('model') or surface)
         threshold, persistence = self.param('threshold'), self.param('persistence')

@@ -1,0 +1,64 @@
+"""The isolator believes the detectors, not anyone on /diagnostics: a fake "elevator
+actuator" ERROR published there by another node leaves it at "no fault to isolate"; the same
+status on the detectors' own topic starts an isolation."""
+
+from __future__ import annotations
+
+import os
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray
+import numpy as np
+from sensor_msgs.msg import Imu
+from support import node_process
+from swift_msgs_py.levels import ERROR, OK
+from swift_msgs_py.names import (
+    DETECTOR_STATUS_TOPIC,
+    DIAG_ELEVATOR,
+    DIAG_ISOLATION,
+    DIAGNOSTICS_TOPIC,
+    IMU_FILTERED_TOPIC,
+)
+from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_QOS
+
+from swift_msgs_py import conversions as cv
+
+
+def test_a_spoofed_detector_status_on_diagnostics_is_no_detection():
+    domain = 40 + (os.getpid() + 17) % 20
+    with node_process('fault_isolator', domain=domain) as (proc, node, ex):
+        diag = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
+        feed = node.create_publisher(DiagnosticArray, DETECTOR_STATUS_TOPIC, DIAGNOSTICS_QOS)
+        imu = node.create_publisher(Imu, IMU_FILTERED_TOPIC, SENSOR_QOS)
+        heard = []
+        node.create_subscription(
+            DiagnosticArray,
+            DIAGNOSTICS_TOPIC,
+            lambda m: heard.extend(
+                (cv.status_level(s), s.message) for s in m.status if s.name == DIAG_ISOLATION
+            ),
+            DIAGNOSTICS_QOS,
+        )
+        rng = np.random.default_rng(0)
+        fault = cv.status_array(0.0, DIAG_ELEVATOR, 'swift/elevator', ERROR, 'fault', {})
+
+        def spin(seconds: float, pub) -> None:
+            end = time.monotonic() + seconds
+            while time.monotonic() < end:
+                pub.publish(fault)
+                row = [0.3, 0, -9.8, 0, 0, 0] + 0.05 * rng.standard_normal(6)
+                imu.publish(cv.imu_msg(time.monotonic(), row))
+                ex.spin_once(timeout_sec=0.05)
+
+        deadline = time.monotonic() + 30
+        while not heard and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.1)
+        while feed.get_subscription_count() < 1 and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.1)
+        assert heard, proc.output if proc.poll() is not None else 'no isolator status'
+        spin(2.0, diag)  # the spoof
+        assert all(level == OK for level, _ in heard), heard[-5:]
+        assert heard[-1][1] == 'no fault to isolate'
+        spin(2.0, feed)  # the detector's own topic
+        assert any('reported by elevator' in msg for _, msg in heard), heard[-5:]
+    assert proc.returncode == 0, proc.output
