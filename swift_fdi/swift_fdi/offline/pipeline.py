@@ -7,7 +7,7 @@ once (:meth:`~swift_fdi.core.posterior.FastPosterior.p1_batch`), so a bag replay
 reads. What the nodes would have published on ``/diagnostics`` comes out as
 :class:`StatusEvent` records: on every level change and every ``status_period_s``.
 
-Ordering: a detector's alarm reaches the live isolator through ``/diagnostics`` after the
+Ordering: a detector's alarm reaches the live isolator through its status topic after the
 isolator has usually taken the same sample, so here the isolator starts with the sample after
 the alarm. Its episode mean can differ from the live node's by a sample at the episode's
 ends; the detectors' decisions are the same sample for sample.
