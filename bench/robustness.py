@@ -1,0 +1,243 @@
+"""Robustness: bad requests to a live graph, and bad sensor data through the monitors.
+
+Prints a line per case that went wrong (none, when all is well), then, as its last line, one
+JSON object:
+
+* ``bad_requests_tried``, ``bad_requests_refused``: malformed ``/swift/inject_fault``
+  requests sent to a running SIL graph (``swift-launch swift_sim sil.launch.xml fdi:=false``,
+  its own DDS domain): unknown, empty, huge and mistyped surfaces and kinds, LOE, start times
+  and values out of range or not finite, missing, repeated and unknown fields (target: all
+  refused); ``faults_after_bad_requests``: the simulator's active faults after them (target
+  none: a refused request changes nothing);
+* ``false_alarms_bad_data``: actuator alarms (detector, isolator or control-response ERROR
+  onsets) raised by the offline graph (``run_offline``, the nodes' rules) on four fault-free
+  simulated flights in calm air (seeds 620-626, even: the monitors raise no alarm of their
+  own there, so every alarm is the bad data's) into which 10 s of bad data is
+  written: values beyond the sensor's range, a dead (all-zero) or frozen sensor, NaN, every
+  other sample stamped twice or 0.5 s back, one sample stamped 1e6 s ahead (target 0);
+  an alarm made by bad data is an ERROR episode where the same flight without bad data has
+  none; ``false_alarms_clean``: the monitors' own false alarms on the clean flights (0
+  expected). In light turbulence the elevator SVM's own false alarms move in time after a
+  stretch of refused samples, which this measure would count: that is why the flights are calm.
+
+Not measured here yet (issue 18): a killed controller or detector in a live graph, the
+recorder's losses under load and when killed.
+
+Run: ``.venv/bin/python bench/robustness.py``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+import tempfile
+import time
+
+import numpy as np
+
+DOMAIN = 90 + os.getpid() % 9
+
+
+def bad_requests() -> list[list[tuple[str, object]]]:
+    """Requests the inject_fault schema refuses (swift_msgs_py/inject_fault.py)."""
+    loe = ('loss_of_effectiveness', 0.5)
+    out: list[list[tuple[str, object]]] = []
+    # (a NUL inside a string is cut by the transport: 'aileron\0' arrives as 'aileron')
+    for surface in (
+        'flap',
+        '',
+        'ELEVATOR',
+        'Aileron',
+        'throttle',
+        'elevator ',
+        ' rudder',
+        'rudder2',
+        'x' * 100_000,
+    ):
+        out.append([('surface', surface), loe])
+    for bad in (
+        -0.1,
+        -1e-9,
+        1.0000001,
+        1.5,
+        math.nan,
+        math.inf,
+        -math.inf,
+        1e300,
+        'half',
+        True,
+        3,
+    ):
+        out.append([('surface', 'elevator'), ('loss_of_effectiveness', bad)])
+    for bad in (1.0, 7, True, ['elevator']):
+        out.append([('surface', bad), loe])
+    for start in (-5.0, math.nan, math.inf, 1e300, 1e9, 'now'):
+        out.append([('surface', 'aileron'), loe, ('start_time', start)])
+    for kind in ('jam', '', 'LOE', 'hard-over', 3, 'x' * 10_000):
+        out.append([('surface', 'elevator'), ('kind', kind), ('value', 0.1)])
+    for kind, value in (
+        ('stuck', 1e6),
+        ('stuck', -1.0),
+        ('stuck', math.inf),
+        ('stuck', 'middle'),
+        ('bias', 1e300),
+        ('bias', math.nan),
+        ('bias', 10.0),
+        ('bias', -math.inf),
+        ('hard_over', 0.0),
+        ('hard_over', 2.0),
+        ('hard_over', math.nan),
+        ('hard_over', -0.5),
+    ):
+        out.append([('surface', 'rudder'), ('kind', kind), ('value', value)])
+    out += [
+        [],
+        [loe],
+        [('surface', 'elevator')],
+        [('surface', 'elevator'), ('kind', 'loe')],
+        [('surface', 'elevator'), ('kind', 'stuck')],
+        [('surface', 'elevator'), loe, ('priority', 1)],
+        [('surface', 'elevator'), ('surface', 'aileron'), loe],
+        [('surface', 'elevator'), loe, loe],
+        [('surface', 'elevator'), loe, ('value', 0.1)],
+        [('surface', 'elevator'), ('kind', 'bias'), ('value', 0.1), loe],
+        [('surface', 'elevator'), ('kind', 'bias')],
+        [('surface', 'aileron'), ('kind', 'hard_over')],
+        [('surface', 'elevator'), ('', 0.5)],
+        [('surface', 'elevator'), ('Loss_Of_Effectiveness', 0.5)],
+    ]
+    return out
+
+
+def _parameter(name: str, value: object):
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+
+    pv = ParameterValue()
+    if isinstance(value, bool):
+        pv.type, pv.bool_value = ParameterType.PARAMETER_BOOL, value
+    elif isinstance(value, int):
+        pv.type, pv.integer_value = ParameterType.PARAMETER_INTEGER, value
+    elif isinstance(value, float):
+        pv.type, pv.double_value = ParameterType.PARAMETER_DOUBLE, value
+    elif isinstance(value, str):
+        pv.type, pv.string_value = ParameterType.PARAMETER_STRING, value
+    else:
+        pv.type, pv.string_array_value = ParameterType.PARAMETER_STRING_ARRAY, list(value)
+    return Parameter(name=name, value=pv)
+
+
+def live_requests() -> dict:
+    """Send every bad request to a running SIL graph; count the refusals."""
+    import rclpy
+    from swift_fdi.live.graph import GraphObserver, LaunchedGraph, sil_launch_file
+    from swift_msgs_py.discovery import discovery_defaults
+    from swift_msgs_py.names import DIAG_SIMULATOR
+
+    discovery_defaults(os.environ)
+    env = {'ROS_DOMAIN_ID': str(DOMAIN)}
+    log = Path(tempfile.mkdtemp(prefix='robustness_')) / 'graph.log'
+    args = {'fdi': 'false', 'real_time_factor': '1', 'duration_s': '300'}
+    requests = bad_requests()
+    refused, accepted = 0, []
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=DOMAIN)
+    with LaunchedGraph(sil_launch_file(), args, log, env):
+        obs = GraphObserver(name='robustness', context=ctx)
+        try:
+            for params in requests:
+                results = obs.inject(None, parameters=[_parameter(n, v) for n, v in params])
+                if any(ok for ok, _ in results) or not results:
+                    accepted.append(params)
+                else:
+                    refused += 1
+            obs.spin_until(lambda: obs.latest(DIAG_SIMULATOR) is not None, 10)
+            obs.spin_for(1.5)
+            sim = obs.latest(DIAG_SIMULATOR)
+            active = sim.values.get('active_faults', '?') if sim else '?'
+        finally:
+            obs.destroy_node()
+            rclpy.try_shutdown(context=ctx)
+    for params in accepted:
+        print(f'accepted: {[(n, str(v)[:40]) for n, v in params]}')
+    return {
+        'bad_requests_tried': len(requests),
+        'bad_requests_refused': refused,
+        'faults_after_bad_requests': active,
+    }
+
+
+def _corruptions(t: np.ndarray, imu: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    seg = (t >= 40.0) & (t < 50.0)
+    out = {}
+    for name, fn in (
+        ('beyond range', lambda x: x * 1e6),
+        ('dead sensor', lambda x: np.zeros_like(x)),
+        ('frozen sensor', lambda x: np.tile(x[:1], (len(x), 1))),
+        ('gyro beyond range', lambda x: x + [0, 0, 0, 1e3, 0, 0]),
+        ('NaN', lambda x: np.full_like(x, np.nan)),
+    ):
+        bad = imu.copy()
+        bad[seg] = fn(bad[seg])
+        out[name] = (t, bad)
+    idx = np.flatnonzero(seg)
+    dup = t.copy()
+    dup[idx[1::2]] = dup[idx[0::2]][: len(idx[1::2])]
+    out['duplicate stamps'] = (dup, imu)
+    back = t.copy()
+    back[idx[1::2]] -= 0.5
+    out['stamps 0.5 s back'] = (back, imu)
+    future = t.copy()
+    future[idx[0]] += 1e6
+    out['one stamp 1e6 s ahead'] = (future, imu)
+    return out
+
+
+def offline_bad_data() -> dict:
+    """Actuator alarms raised by bad data on fault-free flights (offline graph)."""
+    from swift_fdi.core.control_response import PARAMS_FILE, load_params
+    from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
+    from swift_fdi.learn.calibrate_response import simulated_flights
+    from swift_fdi.offline.pipeline import run_offline
+    from swift_msgs_py.levels import ERROR
+
+    detectors = {s: load_posterior(SHIPPED_MODEL_DIR, s) for s in ('elevator', 'aileron')}
+    isolator = load_posterior(SHIPPED_MODEL_DIR, 'isolator')
+    params = load_params(SHIPPED_MODEL_DIR / PARAMS_FILE)
+    monitors = ('elevator', 'aileron', 'isolation', 'control_response')
+
+    def alarm(t, imu, f) -> dict[str, np.ndarray]:
+        r = run_offline(
+            t, imu, detectors, isolator, demand=(f.t_s, f.command), response_params=params
+        )
+        return {m: r.level[m] == ERROR for m in monitors}
+
+    def episodes(on: np.ndarray) -> int:
+        return int((on & ~np.r_[False, on[:-1]]).sum())
+
+    clean = bad = 0
+    for f in simulated_flights([620, 622, 624, 626], duration_s=90.0):
+        base = alarm(f.t_s, f.imu, f)
+        clean += sum(episodes(v) for v in base.values())
+        for name, (t, imu) in _corruptions(f.t_s, f.imu).items():
+            dirty = alarm(t, imu, f)
+            # alarms the bad data made: ERROR where the clean flight had none
+            by = {m: episodes(dirty[m] & ~base[m]) for m in monitors}
+            extra = sum(by.values())
+            if extra > 0:
+                who = ', '.join(f'{m} {n}' for m, n in by.items() if n)
+                print(f'{f.scenario.name}: {name} raised {extra} actuator alarm(s): {who}')
+            bad += extra
+    return {'false_alarms_bad_data': bad, 'false_alarms_clean': clean}
+
+
+def main() -> None:
+    t0 = time.perf_counter()
+    figures = {**offline_bad_data(), **live_requests()}
+    figures['wall_s'] = round(time.perf_counter() - t0, 1)
+    print(json.dumps(figures))
+
+
+if __name__ == '__main__':
+    main()
