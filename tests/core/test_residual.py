@@ -144,3 +144,54 @@ def test_a_rate_limited_channel_follows_large_steps_and_still_finds_a_lost_gain(
 
     with pytest.raises(ValueError, match='roll: the compiled kernel has no rate limit'):
         gain_statistic(ResponseChannel('roll', rate_limited=True), u, y, 0.99, 300)
+
+
+def test_the_spacing_rule_breaks_on_a_gap_or_a_sustained_change_not_on_one_lost_sample():
+    from swift_fdi.core.residual import SPACING_SAMPLES, SpacingRule, spacing_breaks
+
+    t = np.arange(200) * 0.02
+    one_lost = np.delete(t, 50)
+    assert not spacing_breaks(one_lost).any()
+    gap = np.concatenate([t[:100], t[100:] + 1.0])
+    assert np.flatnonzero(spacing_breaks(gap)).tolist() == [100]
+    every_other = np.concatenate([t[:100], t[100:160:2], t[160:]])
+    brk = np.flatnonzero(spacing_breaks(every_other)).tolist()
+    assert brk == [101 + SPACING_SAMPLES - 1, 131 + SPACING_SAMPLES - 1]  # in, and back out
+    rule = SpacingRule()
+    assert [rule.check(x) for x in every_other] == spacing_breaks(every_other).tolist()
+
+
+def test_a_broken_spacing_restarts_the_monitor_the_same_online_and_offline():
+    """Every other sample of 10 s refused upstream: the node's monitor (sample by sample) and
+    the offline replay restart at the same samples, say WARN while they learn again, and
+    raise no alarm; their levels are equal sample for sample."""
+    from swift_fdi.core.control_response import PAIRS, PARAMS_FILE, SIL_CHANNELS, load_params
+    from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
+    from swift_fdi.learn.calibrate_response import simulated_flights
+    from swift_fdi.offline.pipeline import run_offline
+    from swift_msgs_py.levels import ERROR
+
+    f = simulated_flights([622], duration_s=90.0)[0]
+    t = f.t_s.copy()
+    seg = np.flatnonzero((t >= 40.0) & (t < 50.0))
+    t[seg[1::2]] = t[seg[0::2]][: len(seg[1::2])]  # stamped twice: refused by the filter
+    params = load_params(SHIPPED_MODEL_DIR / PARAMS_FILE)
+    detectors = {s: load_posterior(SHIPPED_MODEL_DIR, s) for s in ('elevator', 'aileron')}
+    r = run_offline(
+        t,
+        f.imu,
+        detectors,
+        load_posterior(SHIPPED_MODEL_DIR, 'isolator'),
+        demand=(f.t_s, f.command),
+        response_params=params,
+    )
+    mon = ResponseMonitor(SIL_CHANNELS, params)
+    online = []
+    for i in np.flatnonzero(r.kept):
+        pairs = {n: (f.command[i, a], r.filtered[i, b]) for n, (a, b) in PAIRS.items()}
+        mon.update(float(t[i]), pairs)
+        online.append(mon.level)
+    offline = r.level['control_response'][r.kept]
+    assert online == offline.tolist()
+    assert r.response.restarts == mon.restarts == 2
+    assert not (offline == ERROR).any()

@@ -19,10 +19,10 @@ def nominal():
     return simulated_flights([612], duration_s=90.0)[0]  # calm air
 
 
-def _run(flight, imu):
+def _run(flight, imu, t_s=None):
     detectors = {s: load_posterior(SHIPPED_MODEL_DIR, s) for s in ('elevator', 'aileron')}
     return run_offline(
-        flight.t_s,
+        flight.t_s if t_s is None else t_s,
         imu,
         detectors,
         load_posterior(SHIPPED_MODEL_DIR, 'isolator'),
@@ -50,3 +50,21 @@ def test_garbage_raises_no_actuator_alarm(nominal, garbage):
         assert not (clean.level[name] == ERROR).any()  # a flight without alarms ...
         assert not (dirty.level[name] == ERROR).any(), name  # ... stays without
     assert dirty.dropped >= seg.sum() - 25  # all of it, but for a frozen run's first samples
+
+
+@pytest.mark.parametrize('shift', ['twice', 'back'])
+def test_bad_stamps_on_every_other_sample_raise_no_actuator_alarm(nominal, shift):
+    """Every other sample of 10 s stamped like the one before, or 0.5 s back: the filter
+    refuses them, and the control-response monitor, whose models see the spacing change,
+    restarts instead of reading a changed response (before, it read one: bench/robustness.py)."""
+    t = nominal.t_s.copy()
+    seg = np.flatnonzero((t >= 40.0) & (t < 50.0))
+    if shift == 'twice':
+        t[seg[1::2]] = t[seg[0::2]][: len(seg[1::2])]
+    else:
+        t[seg[1::2]] -= 0.5
+    dirty = _run(nominal, nominal.imu, t)
+    assert dirty.dropped == len(seg[1::2])
+    for name in ('elevator', 'aileron', 'isolation', 'control_response'):
+        assert not (dirty.level[name] == ERROR).any(), name
+    assert dirty.response.restarts == 2

@@ -16,6 +16,11 @@ fixed scale) and feeds a one-sided CUSUM ``S_k = max(0, S_{k-1} + |z_k| - drift)
 monitor raises a fault when some channel's ``S`` stays above its threshold for
 ``persistence`` samples (one outlier raises nothing) and clears it after as many below. The
 first ``warmup`` samples only train the models.
+
+The models assume one sample spacing. Where it breaks (a gap, or a sustained change of the
+spacing: samples refused upstream, another rate; :class:`SpacingRule`), the monitor restarts:
+fresh models, a new warm-up, no alarm from what was learnt at another spacing; the node and
+the offline replay apply the same rule.
 """
 
 from __future__ import annotations
@@ -225,6 +230,53 @@ def cusum(z: np.ndarray, drift: float) -> np.ndarray:
     return out
 
 
+#: The sample spacing breaks when :data:`SPACING_SAMPLES` steps in a row differ from the
+#: spacing the models learnt by more than this factor (a rate change, every other sample
+#: refused upstream), or at once for a step longer than :data:`GAP_S` (a gap). One lost
+#: sample does not break it.
+SPACING_RATIO = 1.5
+SPACING_SAMPLES = 5
+GAP_S = 0.5
+
+
+class SpacingRule:
+    """Whether each sample breaks the stream's spacing (see :data:`SPACING_RATIO`)."""
+
+    def __init__(self) -> None:
+        self._last: float | None = None
+        self._spacing: float | None = None  # the spacing the models learnt
+        self._odd = 0  # steps in a row away from it
+
+    def check(self, t_s: float) -> bool:
+        """True when the sample at ``t_s`` breaks the spacing."""
+        t, last = float(t_s), self._last
+        self._last = t
+        if last is None:
+            return False
+        step = t - last
+        if step > GAP_S:
+            self._spacing, self._odd = None, 0
+            return True
+        if self._spacing is None:
+            self._spacing = step
+            return False
+        ratio = step / self._spacing if self._spacing > 0 else math.inf
+        if 1.0 / SPACING_RATIO <= ratio <= SPACING_RATIO:
+            self._odd = 0
+            return False
+        self._odd += 1
+        if self._odd < SPACING_SAMPLES:
+            return False
+        self._spacing, self._odd = step, 0
+        return True
+
+
+def spacing_breaks(t_s: np.ndarray) -> np.ndarray:
+    """bool (n,): the samples of a record at which :class:`SpacingRule` breaks."""
+    rule = SpacingRule()
+    return np.array([rule.check(t) for t in np.asarray(t_s, dtype=float).tolist()], dtype=bool)
+
+
 @dataclass
 class ResponseParams:
     """What the monitor is tuned with (on training flights): the CUSUM threshold per
@@ -280,8 +332,22 @@ class ResponseMonitor(StreamMonitor):
         self._degraded = ''
         self._rejected_why = ''
         self.rejected = 0
+        self.restarts = 0
+        self._restart_why = ''
+        self._spacing = SpacingRule()
         self.level = STALE
         self.message = 'waiting for the first sample'
+
+    def restart(self, t_s: float, why: str = 'the sample spacing changed') -> None:
+        """Start again at ``t_s``: fresh models, a new warm-up, the alarm cleared (the
+        models learnt at another spacing say nothing about this one)."""
+        for model in self.models.values():
+            model.reset()
+        self.score = dict.fromkeys(self.score, 0.0)
+        self.samples = 0
+        self._alarm.reset(False)
+        self.restarts += 1
+        self._restart_why = f'restarted at {t_s:.2f} s: {why}'
 
     def configure(self, stale_after_s: float | None = None) -> None:
         """Change the stale rule in flight; ValueError (and no change) for a bad value."""
@@ -294,7 +360,9 @@ class ResponseMonitor(StreamMonitor):
         """One grid sample: (command, response) per channel; True when the level changed.
         A channel missing or not finite this sample is skipped and says so in WARN; one
         whose statistic is not defined yet (history filling, a surface that never moved)
-        adds nothing."""
+        adds nothing. A sample that breaks the spacing restarts the monitor first."""
+        if self._spacing.check(t_s):
+            self.restart(t_s)
         stats, skipped = {}, []
         for name, model in self.models.items():
             u, y = (float(v) for v in pairs.get(name, (math.nan, math.nan)))
@@ -348,7 +416,10 @@ class ResponseMonitor(StreamMonitor):
         elif self.alarm:
             level, msg = ERROR, f'response to commands changed ({self.worst})'
         elif self.samples <= self.params.warmup:
-            level, msg = OK, f'learning the response ({self.samples}/{self.params.warmup})'
+            level = OK
+            msg = f'learning the response ({self.samples}/{self.params.warmup})'
+            if self._restart_why:
+                level, msg = WARN, f'{self._restart_why}; {msg}'
         elif self._degraded:
             level, msg = WARN, self._degraded
         else:
@@ -367,6 +438,7 @@ class ResponseMonitor(StreamMonitor):
                 'model': self.model_id,
                 'alarms': str(self.alarms),
                 'rejected_samples': str(self.rejected),
+                'restarts': str(self.restarts),
                 'worst_channel': self.worst,
             }
         )

@@ -32,7 +32,13 @@ from swift_fdi.core.monitor import (
 )
 from swift_fdi.core.plausibility import plausible_mask
 from swift_fdi.core.posterior import LoadedPosterior
-from swift_fdi.core.residual import ResponseMonitor, ResponseParams, residual_series, statistic
+from swift_fdi.core.residual import (
+    ResponseMonitor,
+    ResponseParams,
+    residual_series,
+    spacing_breaks,
+    statistic,
+)
 from swift_fdi.core.status import Status, status_due
 from swift_fdi.core.stream_filter import MONITOR_WINDOW, RESET_AFTER_S
 from swift_fdi.offline.batch import stream_filter_batch
@@ -197,17 +203,24 @@ def _response(t_s, idx, filtered, demand, params, status_period_s, events):
     j = np.searchsorted(t_d, t_s[idx] + 1e-6, side='right') - 1
     ok = (j >= 0) & (t_s[idx] - t_d[np.clip(j, 0, None)] <= DEMAND_MAX_AGE_S)
     used = idx[ok]
+    # the node restarts where the sample spacing breaks: the statistics start afresh there
+    breaks = spacing_breaks(t_s[used])
+    cuts = np.flatnonzero(breaks)
     stats = {}
     for ch in SIL_CHANNELS:
         a, b = PAIRS[ch.name]
-        u, y = d[j[ok], a], filtered[used, b]
-        if params.statistic == 'gain':
-            stats[ch.name] = gain_statistic(ch, u, y, params.forgetting, params.scale_window)
-        else:
-            ze, zg = residual_series(
-                ch, u, y, params.forgetting, params.horizon, params.scale_window
-            )
-            stats[ch.name] = statistic(ze, zg, params.statistic)
+        pieces = []
+        for u, y in zip(
+            np.split(d[j[ok], a], cuts), np.split(filtered[used, b], cuts), strict=True
+        ):
+            if params.statistic == 'gain':
+                pieces.append(gain_statistic(ch, u, y, params.forgetting, params.scale_window))
+            else:
+                ze, zg = residual_series(
+                    ch, u, y, params.forgetting, params.horizon, params.scale_window
+                )
+                pieces.append(statistic(ze, zg, params.statistic))
+        stats[ch.name] = np.concatenate(pieces) if pieces else np.zeros(0)
     mon = ResponseMonitor(SIL_CHANNELS, params)
     pub = _Publisher(DIAG_CONTROL_RESPONSE, HARDWARE_IDS['response'], status_period_s, events)
     level = np.full(len(t_s), -1, dtype=int)
@@ -216,6 +229,8 @@ def _response(t_s, idx, filtered, demand, params, status_period_s, events):
     for i, good in zip(idx.tolist(), ok.tolist(), strict=True):
         t = float(t_s[i])
         if good:
+            if breaks[m]:
+                mon.restart(t)
             changed = mon.update_statistics(t, {n: c[m] for n, c in columns.items()})
             m += 1
         else:
