@@ -164,6 +164,14 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     ae.add_argument('--train', help='fit on the flights here ... (with --test, no path)')
     ae.add_argument('--test', help='... and score the flights here, without refitting')
+    ae.add_argument(
+        '--learning-curve',
+        action='store_true',
+        help='fit on random sets of --sizes of the flights in path, score the rest',
+    )
+    ae.add_argument(
+        '--sizes', type=int, nargs='+', default=[5, 10, 15, 19], help='training-set sizes'
+    )
     ae.add_argument('--out', default='alfa_eval_out', help='report, JSON and plots')
     ae.add_argument('--no-baseline', action='store_true', help="skip the paper's SVM row")
 

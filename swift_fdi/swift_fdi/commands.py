@@ -301,6 +301,8 @@ def do_alfa_eval(args: argparse.Namespace) -> int:
     from swift_fdi.alfa.report import write_report
     from swift_fdi.alfa.score import evaluate, evaluate_split
 
+    if args.learning_curve:
+        return _learning_curve(args)
     split = args.train is not None or args.test is not None
     if split and (args.train is None or args.test is None or args.path is not None):
         raise ValueError('give a flights folder (leave one out), or --train and --test')
@@ -318,6 +320,33 @@ def do_alfa_eval(args: argparse.Namespace) -> int:
     print(paths['markdown'].read_text().split('\n\nHeadline')[0])
     for kind, path in paths.items():
         print(f'{kind}: {path}')
+    return 0
+
+
+def _learning_curve(args: argparse.Namespace) -> int:
+    from swift_fdi.alfa.report import _clean, plot_learning_curve
+    from swift_fdi.alfa.score import learning_curve
+
+    if args.path is None or args.train is not None or args.test is not None:
+        raise ValueError('--learning-curve takes a flights folder, not --train/--test')
+    curve = learning_curve(args.path, tuple(args.sizes))
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    tmp = out / 'learning_curve.json.part'
+    tmp.write_text(json.dumps(_clean(curve), indent=1) + '\n')
+    tmp.replace(out / 'learning_curve.json')
+    plot = plot_learning_curve(curve, out / 'learning_curve.png')
+    print('| training flights | draws | scored flights (mean) | accuracy | recall |', end='')
+    print(' false-alarm flights |')
+    print('|---|---|---|---|---|---|')
+    for r in curve['summary']:
+        acc, rec = r['accuracy_mean'], r['recall_mean']
+        print(
+            f'| {r["train_flights"]} | {r["draws"]} | {r["scored_flights_mean"]:.1f} | '
+            f'{"-" if acc is None else f"{acc:.2f}"} | {"-" if rec is None else f"{rec:.2f}"} | '
+            f'{r["false_alarm_flights_mean"]:.1f} |'
+        )
+    print(f'wrote {out / "learning_curve.json"} and {plot}')
     return 0
 
 

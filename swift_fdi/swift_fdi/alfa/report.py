@@ -205,3 +205,33 @@ def plot_flights(results: list[FlightResult], folder: Path) -> Path:
         fig.savefig(folder / f'{r.name}.png', dpi=90)
         plt.close(fig)
     return folder
+
+
+def plot_learning_curve(curve: dict, path: Path) -> Path:
+    """Accuracy, recall and false-alarm flights of the headline monitor against the number
+    of training flights (each draw a dot, the mean a line)."""
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.6))
+    for ax, key, label in zip(
+        axes,
+        ('accuracy', 'recall', 'false_alarm_flights'),
+        ('accuracy', 'recall', 'fault-free flights with an alarm'),
+        strict=True,
+    ):
+        xs = [r['train_flights'] for r in curve['rows']]
+        ys = [r[key] for r in curve['rows']]
+        ax.plot(xs, ys, 'o', alpha=0.4)
+        means = [(s['train_flights'], s.get(f'{key}_mean')) for s in curve['summary']]
+        ax.plot(
+            [m[0] for m in means if m[1] is not None],
+            [m[1] for m in means if m[1] is not None],
+            '-',
+        )
+        ax.set_xlabel('training flights')
+        ax.set_title(label)
+    fig.suptitle(f'{curve["headline"]} monitor, the flights left out scored ({curve["path"]})')
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path

@@ -319,3 +319,65 @@ def evaluate_split(
     report = _report(test, results, scored, unscored, f'fitted on {train}, no refitting')
     report['train'] = {'path': str(train), 'flights': [p.signals.name for p in fitted]}
     return report, results
+
+
+#: The learning curve's training-set sizes and random draws per size (seeded).
+LEARNING_SIZES: tuple[int, ...] = (5, 10, 15, 19)
+LEARNING_DRAWS = 10
+
+
+def learning_curve(
+    path: str | Path,
+    sizes: tuple[int, ...] = LEARNING_SIZES,
+    draws: int = LEARNING_DRAWS,
+    seed: int = 0,
+) -> dict:
+    """Fit the headline monitor on ``draws`` random sets of each size of the labelled
+    flights in ``path``, score the flights left out: whether more flights make it better.
+    Sizes that leave no flight out are skipped."""
+    from tqdm import tqdm
+
+    prepared, unscored = _prepare(_load(path, 'evaluate'), 'innovations')
+    n = len(prepared)
+    usable = [k for k in sizes if 1 <= k < n]
+    if not usable:
+        raise ValueError(f'{path}: {n} labelled flights leave none out at sizes {list(sizes)}')
+    rng = np.random.default_rng(seed)
+    rows = []
+    for size in usable:
+        for draw in tqdm(range(draws), desc=f'learning curve, {size} flights'):
+            chosen = set(rng.choice(n, size, replace=False).tolist())
+            params = fit([p for i, p in enumerate(prepared) if i in chosen])
+            scored = [
+                run_flight(p.signals, params)[HEADLINE]
+                for i, p in enumerate(prepared)
+                if i not in chosen
+            ]
+            t = totals([r for r in scored if r.kind in HEADLINE_KINDS])
+            rows.append({'train_flights': size, 'draw': draw, **t})
+    summary = []
+    for size in usable:
+        rs = [r for r in rows if r['train_flights'] == size]
+        summary.append(
+            {
+                'train_flights': size,
+                'draws': len(rs),
+                **{
+                    f'{k}_mean': float(np.nanmean([r[k] for r in rs]))
+                    if any(np.isfinite(r[k]) for r in rs)
+                    else None
+                    for k in ('accuracy', 'recall', 'precision', 'mean_delay_s')
+                },
+                'false_alarm_flights_mean': float(np.mean([r['false_alarm_flights'] for r in rs])),
+                'scored_flights_mean': float(np.mean([r['flights'] for r in rs])),
+            }
+        )
+    return {
+        'path': str(path),
+        'headline': HEADLINE,
+        'flights': n,
+        'unscored': unscored,
+        'seed': seed,
+        'rows': rows,
+        'summary': summary,
+    }
