@@ -224,7 +224,7 @@ def _build_parser() -> argparse.ArgumentParser:
         metavar='ADDRESS',
         help="run on the Dask scheduler at ADDRESS ('local': a LocalCluster of --workers)",
     )
-    card.add_argument('--hours', type=float, default=None, help='nominal flight-hours (20)')
+    card.add_argument('--hours', type=float, default=None, help='nominal flight-hours (21)')
     card.add_argument('--seed', type=int, default=None, help='seed base (1000000 and up)')
     card.add_argument('--model-dir', default='', help='model folder (default: the shipped models)')
     card.add_argument('--turbulence', nargs='+', default=None, help='none light moderate')

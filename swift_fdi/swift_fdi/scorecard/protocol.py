@@ -134,7 +134,7 @@ class Protocol:
     kinds: tuple[str, ...] = FAULT_KINDS
     loe_levels: tuple[float, ...] = (0.10, 0.20, 0.35, 0.50, 0.75, 0.90)
     fault_flights_per_cell: int = 6
-    nominal_hours: float = 20.0
+    nominal_hours: float = 21.0
     duration_s: float = 180.0
     fault_window_s: tuple[float, float] = (60.0, 150.0)
     seed_base: int = DEFAULT_SEED_BASE
