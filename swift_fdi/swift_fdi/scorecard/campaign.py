@@ -28,6 +28,7 @@ from swift_msgs_py.names import (
 )
 from swift_sim.airframe import SURFACES, SWIFT
 from swift_sim.flight import simulate
+from swift_sim.scenario import OUTPUT_RATE_HZ
 from tqdm.auto import tqdm
 
 from swift_fdi.core.control_response import PAIRS, PARAMS_FILE, load_params
@@ -260,7 +261,7 @@ def run_campaign(
 ) -> list[dict]:
     """Score every flight of ``protocol``; in index order whatever the engine. ``dask`` is
     a scheduler address (or ``'local'`` for a LocalCluster of ``workers`` processes)."""
-    model_dir = check_models(model_dir or SHIPPED_MODEL_DIR, 50.0)
+    model_dir = check_models(model_dir or SHIPPED_MODEL_DIR, OUTPUT_RATE_HZ)
     specs = protocol.flights()
     cells = protocol.cells()
     jobs = (joblib.delayed(score_flight)(s, model_dir, cells) for s in specs)

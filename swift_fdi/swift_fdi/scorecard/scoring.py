@@ -7,8 +7,10 @@ import math
 
 import numpy as np
 from scipy import stats
+from swift_sim.scenario import OUTPUT_RATE_HZ
 
 from swift_fdi.scorecard.campaign import MONITORS, ORACLE, ORACLE_BUDGETS, SVM_THRESHOLDS
+from swift_fdi.scorecard.oracle import threshold_for
 from swift_fdi.scorecard.protocol import TARGETS, Condition, FaultCell, Protocol
 
 HOUR_S = 3600.0
@@ -135,7 +137,7 @@ def scorecard(protocol: Protocol, results: list[dict]) -> dict:
                 and s.cell is not None
                 and r['oracle']['lost_at_s'] is not None
             ),
-            'oracle_threshold_nats': math.log(HOUR_S * 50.0 / protocol.fa_budget_per_hour),
+            'oracle_threshold_nats': threshold_for(protocol.fa_budget_per_hour, OUTPUT_RATE_HZ),
         },
         'rows': rows,
         'nominal': nominal_rows,
