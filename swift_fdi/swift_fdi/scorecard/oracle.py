@@ -66,6 +66,8 @@ SUBSTEPS = 4
 #: An innovation this large (m/s^2 or rad/s) means the filter lost the aircraft: its
 #: hypothesis no longer describes the flight (the no-fault filter, long after a fault).
 DIVERGED = 1e3
+#: ... and an innovation covariance this large (a blown-up filter: S could not be inverted).
+DIVERGED_COVARIANCE = 1e8
 #: The extended filter's Jacobians are taken every this many samples (0.1 s at 50 Hz): the
 #: aircraft's operating point moves slower than that; its covariance steps every sample.
 RELINEARISE_EVERY = 5
@@ -395,8 +397,8 @@ def _filter(
                 F = eye + Ad + Ad2 / 2.0 + Ad2 @ Ad / 6.0
             PHt = Pm @ H.T
             S = H @ PHt + Rn
-            if not np.isfinite(S).all():
-                out[k:] = np.nan
+            if not (np.isfinite(S).all() and np.abs(S).max() < DIVERGED_COVARIANCE):
+                out[k:] = np.nan  # the filter's covariance blew up: it lost the aircraft
                 return out
             Si = np.linalg.inv(S)
             K = PHt @ Si
