@@ -195,3 +195,26 @@ def test_a_broken_spacing_restarts_the_monitor_the_same_online_and_offline():
     assert online == offline.tolist()
     assert r.response.restarts == mon.restarts == 2
     assert not (offline == ERROR).any()
+
+
+def test_whole_record_scores_are_the_monitors():
+    from swift_fdi.core.residual import cusum_scores
+
+    rng = np.random.default_rng(4)
+    n = 700
+    stats = {'a': np.abs(rng.normal(size=n)) * 3, 'b': rng.normal(size=n) * 4}
+    stats['b'][100:120] = np.nan
+    restarts = np.zeros(n, dtype=bool)
+    restarts[[250, 480]] = True
+    params = ResponseParams(threshold={'a': 50.0, 'b': 50.0}, warmup=60, drift=2.0)
+    mon = ResponseMonitor([ResponseChannel('a'), ResponseChannel('b')], params)
+    online = {'a': [], 'b': []}
+    for k in range(n):
+        if restarts[k]:
+            mon.restart(float(k))
+        mon.update_statistics(float(k), {'a': stats['a'][k], 'b': stats['b'][k]})
+        for name in online:
+            online[name].append(mon.score[name])
+    batch = cusum_scores(stats, restarts, params)
+    for name in online:
+        assert batch[name].tolist() == online[name]

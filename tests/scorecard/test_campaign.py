@@ -96,6 +96,17 @@ def test_quick_figures_follow_from_its_flights(quick_card):
     report = (out / 'report.md').read_text()
     for r in (r for r in card['rows'] if r['misses']):
         assert miss_sentence(r) in report
+    # each sweep, at the threshold the node runs with, counts the node's own false alarms
+    from swift_fdi.core.monitor import THRESHOLD
+
+    nominal_fa = {
+        r['monitor']: r['false_alarms'] for r in card['nominal'] if r['turbulence'] == 'all'
+    }
+    for c in card['curves']:
+        at = {'threshold': THRESHOLD, 'threshold_scale': 1.0}.get(c['parameter'])
+        if at is not None:
+            point = next(p for p in c['points'] if p['parameter'] == at)
+            assert point['false_alarms'] == nominal_fa[c['monitor']], c['monitor']
 
 
 def test_the_upper_bound_and_the_targets():

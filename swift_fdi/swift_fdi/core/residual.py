@@ -445,6 +445,30 @@ class ResponseMonitor(StreamMonitor):
         return Status(self.level, self.message, values)
 
 
+def cusum_scores(
+    stats: Mapping[str, np.ndarray], restarts: np.ndarray, params: ResponseParams
+) -> dict[str, np.ndarray]:
+    """Each channel's CUSUM ``S`` after every sample, as :class:`ResponseMonitor` keeps it
+    (warm-up, drift, a restart at ``restarts``), from whole-record statistics: what a
+    threshold sweep compares with each threshold."""
+    names = list(stats)
+    n = len(restarts)
+    out = {name: np.zeros(n) for name in names}
+    cols = {name: np.asarray(stats[name], dtype=float).tolist() for name in names}
+    score = dict.fromkeys(names, 0.0)
+    samples = 0
+    for k, restart in enumerate(np.asarray(restarts, dtype=bool).tolist()):
+        if restart:
+            score, samples = dict.fromkeys(names, 0.0), 0
+        samples += 1
+        for name in names:
+            e = cols[name][k]
+            if math.isfinite(e) and samples > params.warmup:
+                score[name] = max(0.0, score[name] + abs(e) - params.drift)
+            out[name][k] = score[name]
+    return out
+
+
 def first_alarm(
     scores: dict[str, np.ndarray], threshold: Mapping[str, float], persistence: int
 ) -> int | None:

@@ -69,6 +69,9 @@ class OfflineResult:
     filter_resets: int
     events: list[StatusEvent] = field(default_factory=list)
     response: ResponseMonitor | None = None  # the control-response monitor, given demands
+    #: its per-sample inputs: ``index`` (the samples it used), ``stats`` (channel -> the
+    #: statistic of each), ``breaks`` (where it restarted); for threshold sweeps
+    response_stats: dict | None = None
 
     @property
     def dropped(self) -> int:
@@ -182,14 +185,25 @@ def run_offline(
     level['isolation'][idx] = iso_level
     p_ail = np.full(n, np.nan)
     p_ail[idx] = p_aileron
-    response = None
+    response = response_stats = None
     if demand is not None and response_params is not None:
-        response, level['control_response'] = _response(
+        response, level['control_response'], response_stats = _response(
             t_s, idx, filtered, demand, response_params, status_period_s, events
         )
     events.sort(key=lambda e: e.t_s)  # stable: at one time, detectors before the isolator
     return OfflineResult(
-        t_s, kept, filtered, p_fault, level, p_ail, mons, iso, resets, events, response
+        t_s,
+        kept,
+        filtered,
+        p_fault,
+        level,
+        p_ail,
+        mons,
+        iso,
+        resets,
+        events,
+        response,
+        response_stats,
     )
 
 
@@ -238,4 +252,4 @@ def _response(t_s, idx, filtered, demand, params, status_period_s, events):
         if changed or pub.due(t):
             pub(t, mon.status())
         level[i] = mon.level
-    return mon, level
+    return mon, level, {'index': used, 'stats': stats, 'breaks': breaks}

@@ -35,6 +35,7 @@ from swift_fdi.core.control_response import PAIRS, PARAMS_FILE, load_params
 from swift_fdi.core.hysteresis import set_indices
 from swift_fdi.core.monitor import PERSISTENCE
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
+from swift_fdi.core.residual import cusum_scores
 from swift_fdi.core.stream_filter import MONITOR_WINDOW
 from swift_fdi.offline.pipeline import run_offline
 from swift_fdi.scorecard.oracle import Hypothesis, Oracle, lost_at, oracle_model, threshold_for
@@ -52,6 +53,8 @@ ORACLE = 'oracle'
 #: the oracle's false-alarm budget (per hour) through Lorden's bound.
 SVM_THRESHOLDS: tuple[float, ...] = (0.5, 0.7, 0.9, 0.95, 0.99, 0.995, 0.999, 0.9999)
 ORACLE_BUDGETS: tuple[float, ...] = (1000.0, 100.0, 10.0, 1.0, 0.1, 0.01, 0.001)
+#: ... and the control-response monitor's thresholds, times these factors.
+RESPONSE_SCALES: tuple[float, ...] = (0.5, 0.7, 1.0, 1.5, 2.0, 3.0, 5.0)
 #: Reliability bins of the posteriors, and every how many samples one is taken.
 CALIBRATION_BINS = 10
 CALIBRATION_STRIDE = 10
@@ -148,6 +151,24 @@ def _first_at_or_after(t: np.ndarray, hit: np.ndarray, t0: float) -> float | Non
     return float(t[idx[0]] - t0) if len(idx) else None
 
 
+def _response_sweep(rs: dict, params, t: np.ndarray, t_f: float) -> list[tuple]:
+    """(alarms before the fault, delay) at each of :data:`RESPONSE_SCALES` times the
+    monitor's thresholds, from its own scores (the hysteresis over the whole record)."""
+    scores = cusum_scores(rs['stats'], rs['breaks'], params)
+    times = t[rs['index']]
+    rows = []
+    for scale in RESPONSE_SCALES:
+        above = np.zeros(len(times), dtype=bool)
+        for name, sc in scores.items():
+            above |= sc > scale * params.threshold[name]
+        on_t = times[set_indices(above, params.persistence)]
+        after = on_t[on_t >= t_f - 1e-9]
+        rows.append(
+            (int((on_t < t_f - 1e-9).sum()), float(after[0] - t_f) if len(after) else None)
+        )
+    return rows
+
+
 def hypotheses(protocol_cells, stuck_at: dict[str, float]) -> list[tuple[object, Hypothesis]]:
     """The oracle's hypothesis for each fault cell: a stuck surface at ``stuck_at`` (by
     surface), a hard-over to the upper stop and a +2 degree bias (a fault flight's own
@@ -210,6 +231,8 @@ def score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
                 )
             )
         sweep[f'{s}_svm'] = rows
+    if result.response_stats is not None and params is not None:
+        sweep['control_response'] = _response_sweep(result.response_stats, params, t, t_f)
     # the oracle
     noise = tuple(spec.scenario().imu.noise_std)
     model = oracle_model(spec.condition.airspeed_mps, spec.condition.turbulence, noise, rate)

@@ -9,7 +9,13 @@ import numpy as np
 from scipy import stats
 from swift_sim.scenario import OUTPUT_RATE_HZ
 
-from swift_fdi.scorecard.campaign import MONITORS, ORACLE, ORACLE_BUDGETS, SVM_THRESHOLDS
+from swift_fdi.scorecard.campaign import (
+    MONITORS,
+    ORACLE,
+    ORACLE_BUDGETS,
+    RESPONSE_SCALES,
+    SVM_THRESHOLDS,
+)
 from swift_fdi.scorecard.oracle import threshold_for
 from swift_fdi.scorecard.protocol import TARGETS, Condition, FaultCell, Protocol
 
@@ -239,6 +245,24 @@ def curves(protocol: Protocol, specs, results: list[dict]) -> list[dict]:
         out.append(
             {'monitor': mon, 'surface': surface, 'parameter': 'threshold', 'points': points}
         )
+        if all('control_response' in r.get('sweep', {}) for r in results if r['status'] == 'ok'):
+            points = []
+            for j, scale in enumerate(RESPONSE_SCALES):
+                fa = sum(
+                    r['sweep']['control_response'][j][0]
+                    for s, r in zip(specs, results, strict=True)
+                    if r['status'] == 'ok' and s.cell is None
+                )
+                delays = [r['sweep']['control_response'][j][1] for _, r in faults]
+                points.append(_point(scale, fa, hours, delays))
+            out.append(
+                {
+                    'monitor': 'control_response',
+                    'surface': surface,
+                    'parameter': 'threshold_scale',
+                    'points': points,
+                }
+            )
         points = []
         for j, budget in enumerate(ORACLE_BUDGETS):
             fa = 0
