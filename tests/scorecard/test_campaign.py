@@ -87,6 +87,9 @@ def test_quick_figures_follow_from_its_flights(quick_card):
     )
     assert fault_flights + round(nominal['flight_hours'] * 3600 / QUICK.duration_s) == flown
     for r in card['rows']:
+        if not r['flights']:  # every flight of the cell left the envelope: nothing scored
+            assert r['detection_rate'] is None and r['left_envelope'] > 0 and not r['misses']
+            continue
         assert 0.0 <= r['detection_rate'] <= 1.0
         if r['delay_median_s'] is not None:
             assert r['delay_median_s'] <= r['delay_p95_s'] + 1e-9
@@ -171,3 +174,27 @@ def test_a_model_folder_that_does_not_fit_is_refused(tmp_path, change, words):
     r = _cli('--quick', '--out', str(tmp_path / 'card'), '--model-dir', str(models), timeout=120)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
     assert words in r.stderr and not (tmp_path / 'card').exists()
+
+
+def test_a_cell_whose_every_flight_left_the_envelope_keeps_its_row():
+    from swift_fdi.scorecard.report import report_lines
+
+    protocol = TINY.with_(kinds=('loe', 'hard_over'), turbulence=('none',))
+    results = []
+    for spec in protocol.flights():
+        if spec.cell is not None and spec.cell.kind == 'hard_over':
+            results.append({'index': spec.index, 'status': 'ground_contact', 'end_time_s': 1.0})
+        else:
+            results.append(None)
+    # fly only what is not declared crashed: the scoring must not need the crashed flights
+    from swift_fdi.scorecard.campaign import check_models, score_flight
+
+    model_dir = check_models(None, 50.0)
+    results = [
+        r if r is not None else score_flight(spec, model_dir, protocol.cells())
+        for spec, r in zip(protocol.flights(), results, strict=True)
+    ]
+    card = scorecard(protocol, results)
+    gone = [r for r in card['rows'] if r['kind'] == 'hard_over']
+    assert gone and all(r['flights'] == 0 and r['left_envelope'] > 0 for r in gone)
+    assert any('every flight leave the envelope' in line for line in report_lines(card))

@@ -29,7 +29,7 @@ def monitor_summary(card: dict) -> list[dict]:
     out = []
     nominal = {r['monitor']: r for r in card['nominal'] if r['turbulence'] == 'all'}
     for mon in MONITORS:
-        rows = [r for r in card['rows'] if r['monitor'] == mon and r['targeted']]
+        rows = [r for r in card['rows'] if r['monitor'] == mon and r['targeted'] and r['flights']]
         det = [r['detection_rate'] for r in rows]
         odet = [r['oracle_detection_rate'] for r in rows]
         ratio = [r['delay_vs_oracle'] for r in rows if r['delay_vs_oracle'] is not None]
@@ -104,6 +104,23 @@ def miss_sentence(row: dict) -> str:
     return head + '; '.join(parts) + '.'
 
 
+def _left_lines(card: dict) -> list[str]:
+    """A sentence on the cells whose every flight left the envelope (nothing scored)."""
+    gone = sorted(
+        {
+            f'{cell_label(r)} ({condition_label(r)})'
+            for r in card['rows']
+            if not r['flights'] and r['monitor'] == next(iter(MONITORS))
+        }
+    )
+    if not gone:
+        return []
+    return [
+        f'{len(gone)} cells had every flight leave the envelope (ground contact, stall) and '
+        f'are not scored: {"; ".join(gone)}.'
+    ]
+
+
 def report_lines(card: dict) -> list[str]:
     p = card['protocol']
     lines = [
@@ -117,6 +134,8 @@ def report_lines(card: dict) -> list[str]:
         '## Per monitor (targeted cells: LOE >= 20 %, stuck, hard-over, pilot excitation on)',
         '',
         *summary_table(card),
+        '',
+        *_left_lines(card),
         '',
         '## False alarms on nominal flights',
         '',
@@ -144,9 +163,9 @@ def report_lines(card: dict) -> list[str]:
     for r in card['rows']:
         lines.append(
             f'| {r["monitor"]} | {condition_label(r)} | {cell_label(r)} | {r["flights"]} | '
-            f'{r["detection_rate"]:.2f} | {_f(r["delay_median_s"], 1)} / '
+            f'{_f(r["detection_rate"])} | {_f(r["delay_median_s"], 1)} / '
             f'{_f(r["delay_p95_s"], 1)} | '
-            f'{r["oracle_detection_rate"]:.2f} | {_f(r["oracle_delay_median_s"], 2)} / '
+            f'{_f(r["oracle_detection_rate"])} | {_f(r["oracle_delay_median_s"], 2)} / '
             f'{_f(r["oracle_delay_p95_s"], 2)} | {_f(r["isolation_accuracy"])} |'
         )
     missing = [r for r in card['rows'] if r['misses']]
@@ -221,7 +240,10 @@ def plot_heatmap(card: dict, path: Path) -> None:
         for r in rows:
             if r['monitor'] == (mon if mon != ORACLE else 'elevator_svm'):
                 key = 'oracle_detection_rate' if mon == ORACLE else 'detection_rate'
-                grid[cells.index(cell_label(r)), conds.index(condition_label(r))] = r[key]
+                value = r[key]
+                grid[cells.index(cell_label(r)), conds.index(condition_label(r))] = (
+                    np.nan if value is None else value
+                )
         im = ax.imshow(grid, vmin=0, vmax=1, cmap='viridis', aspect='auto')
         ax.set_title(mon, fontsize=9)
         ax.set_xticks(range(len(conds)), conds, rotation=90, fontsize=6)

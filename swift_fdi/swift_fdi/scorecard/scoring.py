@@ -60,7 +60,12 @@ def scorecard(protocol: Protocol, results: list[dict]) -> dict:
             groups[(key, spec.cell)].append((spec, r))
 
     rows = []
-    for (key, cell), flights in sorted(groups.items(), key=lambda kv: (kv[0][0], kv[0][1].name)):
+    every = [(_cond_key(c), cell) for c in protocol.conditions() for cell in protocol.cells()]
+    for key, cell in sorted(every, key=lambda kc: (kc[0], kc[1].name)):
+        # a cell whose every flight left the envelope keeps its row (flights 0): its absence
+        # from the figures is a finding, not a gap in the table
+        flights = groups.get((key, cell), [])
+        n = len(flights)
         o_delays = [r['oracle']['delays'][oracle_index] for _, r in flights]
         o_hit = [d for d in o_delays if d is not None]
         for mon in MONITORS:
@@ -79,12 +84,12 @@ def scorecard(protocol: Protocol, results: list[dict]) -> dict:
                     'surface': cell.surface,
                     'kind': cell.kind,
                     'level': cell.level,
-                    'flights': len(flights),
+                    'flights': n,
                     'left_envelope': left_by_cell[(key, cell.name)],
-                    'detection_rate': len(hit) / len(flights),
+                    'detection_rate': len(hit) / n if n else None,
                     'delay_median_s': _q(hit, 0.5),
                     'delay_p95_s': _q(hit, 0.95),
-                    'oracle_detection_rate': len(o_hit) / len(flights),
+                    'oracle_detection_rate': len(o_hit) / n if n else None,
                     'oracle_delay_median_s': _q(o_hit, 0.5),
                     'oracle_delay_p95_s': _q(o_hit, 0.95),
                     'delay_vs_oracle': _ratio(_q(hit, 0.5), _q(o_hit, 0.5)),
@@ -164,8 +169,9 @@ def _nominal_row(monitor: str, cond: dict, n: int, hours: float) -> dict:
 
 
 def misses(row: dict) -> list[str]:
-    """Which targets a targeted row misses ([] for a row the targets do not cover)."""
-    if not row['targeted']:
+    """Which targets a targeted row misses ([] for a row the targets do not cover, or one
+    whose every flight left the envelope: nothing to score)."""
+    if not row['targeted'] or not row['flights']:
         return []
     out = []
     od, d = row['oracle_delay_median_s'], row['delay_median_s']
