@@ -117,6 +117,7 @@ def test_the_upper_bound_and_the_targets():
     assert poisson_upper95(10, 2.0) > 5.0
     row = {
         'targeted': True,
+        'flights': 6,
         'oracle_detection_rate': 1.0,
         'detection_rate': 1.0,
         'oracle_delay_median_s': 2.0,
@@ -130,6 +131,7 @@ def test_the_upper_bound_and_the_targets():
         'isolation',
     ]
     assert misses({**row, 'targeted': False, 'detection_rate': 0.0}) == []
+    assert misses({**row, 'flights': 0, 'detection_rate': None}) == []  # nothing to score
 
 
 def test_dask_local_cluster_gives_the_joblib_campaign():
