@@ -187,12 +187,13 @@ def hypotheses(protocol_cells, stuck_at: dict[str, float]) -> list[tuple[object,
 
 def score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
     """Fly one campaign flight and score every monitor and the oracle on it."""
-    flight = simulate(spec.scenario())
+    scenario = spec.scenario()  # designs the flight's LQR: once
+    flight = simulate(scenario)
     out: dict = {'index': spec.index, 'status': flight.status, 'end_time_s': flight.end_time_s}
     if not flight.ok:
         return out
     detectors, isolator, params = _models(model_dir)
-    rate = spec.scenario().output_rate_hz
+    rate = scenario.output_rate_hz
     window = int(isolator.manifest.get('filter', {}).get('window', MONITOR_WINDOW))
     result = run_offline(
         flight.t_s,
@@ -234,7 +235,7 @@ def score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
     if result.response_stats is not None and params is not None:
         sweep['control_response'] = _response_sweep(result.response_stats, params, t, t_f)
     # the oracle
-    noise = tuple(spec.scenario().imu.noise_std)
+    noise = tuple(scenario.imu.noise_std)
     model = oracle_model(spec.condition.airspeed_mps, spec.condition.turbulence, noise, rate)
     orc = Oracle(model, SWIFT.limits())
     run = orc.run(flight.command, flight.imu)
