@@ -448,24 +448,18 @@ class ResponseMonitor(StreamMonitor):
 def cusum_scores(
     stats: Mapping[str, np.ndarray], restarts: np.ndarray, params: ResponseParams
 ) -> dict[str, np.ndarray]:
-    """Each channel's CUSUM ``S`` after every sample, as :class:`ResponseMonitor` keeps it
-    (warm-up, drift, a restart at ``restarts``), from whole-record statistics: what a
-    threshold sweep compares with each threshold."""
-    names = list(stats)
-    n = len(restarts)
-    out = {name: np.zeros(n) for name in names}
-    cols = {name: np.asarray(stats[name], dtype=float).tolist() for name in names}
-    score = dict.fromkeys(names, 0.0)
-    samples = 0
+    """Each channel's CUSUM ``S`` after every sample, from whole-record statistics: a
+    :class:`ResponseMonitor` fed them (restarted at ``restarts``), its scores recorded; what
+    a threshold sweep compares with each threshold."""
+    mon = ResponseMonitor([ResponseChannel(name) for name in stats], params)
+    cols = {name: np.asarray(v, dtype=float).tolist() for name, v in stats.items()}
+    out = {name: np.zeros(len(restarts)) for name in stats}
     for k, restart in enumerate(np.asarray(restarts, dtype=bool).tolist()):
         if restart:
-            score, samples = dict.fromkeys(names, 0.0), 0
-        samples += 1
-        for name in names:
-            e = cols[name][k]
-            if math.isfinite(e) and samples > params.warmup:
-                score[name] = max(0.0, score[name] + abs(e) - params.drift)
-            out[name][k] = score[name]
+            mon.restart(float(k))
+        mon.update_statistics(float(k), {name: c[k] for name, c in cols.items()})
+        for name, s in mon.score.items():
+            out[name][k] = s
     return out
 
 
