@@ -396,7 +396,7 @@ def do_scorecard(args: argparse.Namespace) -> int:
 
     from swift_fdi.scorecard.campaign import run_campaign
     from swift_fdi.scorecard.protocol import QUICK, STANDARD
-    from swift_fdi.scorecard.report import summary_table, write_scorecard
+    from swift_fdi.scorecard.report import check_out_folder, summary_table, write_scorecard
     from swift_fdi.scorecard.scoring import scorecard
 
     if args.workers < 1:
@@ -414,9 +414,7 @@ def do_scorecard(args: argparse.Namespace) -> int:
         if v is not None
     }
     protocol = (QUICK if args.quick else STANDARD).with_(**changes)
-    out = Path(args.out)
-    if out.exists() and (not out.is_dir() or any(out.iterdir())):
-        raise ValueError(f'{out} exists and is not an empty folder: give a new --out folder')
+    out = check_out_folder(args.out)  # before the campaign, not after it
     start = time.perf_counter()
     results = run_campaign(protocol, args.model_dir or None, args.workers, args.dask)
     card = scorecard(protocol, results)

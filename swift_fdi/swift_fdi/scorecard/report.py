@@ -277,12 +277,19 @@ def plot_reliability(card: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def write_scorecard(card: dict, out: str | Path) -> Path:
-    """Write scorecard.json, report.md and the plots into ``out`` (new or empty), through a
-    temporary folder renamed at the end: nothing half-written is ever left."""
+def check_out_folder(out: str | Path) -> Path:
+    """``out`` as a Path; ValueError when it exists and is not an empty folder (checked
+    before a campaign, and again before writing)."""
     out = Path(out)
     if out.exists() and (not out.is_dir() or any(out.iterdir())):
         raise ValueError(f'{out} exists and is not an empty folder: give a new --out folder')
+    return out
+
+
+def write_scorecard(card: dict, out: str | Path) -> Path:
+    """Write scorecard.json, report.md and the plots into ``out`` (new or empty), through a
+    temporary folder renamed at the end: nothing half-written is ever left."""
+    out = check_out_folder(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f'.{out.name}.', dir=out.parent))
     try:
