@@ -1,5 +1,6 @@
-"""Helpers the tests share: a serialized Imu and a bag of them, a known ARX record, and one
-node executable run as its own process beside a test-side rclpy node in its own domain."""
+"""Helpers the tests share: a serialized Imu and a bag of them, a known ARX record, one
+node executable run as its own process beside a test-side rclpy node in its own domain, and
+that node's listening and spinning."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import os
 from pathlib import Path
 import subprocess
 import sys
+import time
 
 import numpy as np
 from swift_msgs_py.bags import TYPESTORE, BagWriter
@@ -97,3 +99,28 @@ def call(ex, client, request):
     ex.spin_until_future_complete(future, timeout_sec=10.0)
     assert future.done(), f'no answer from {client.srv_name}'
     return future.result()
+
+
+def listen_statuses(node, name: str, topic: str = '/diagnostics') -> list:
+    """The DiagnosticStatus messages named ``name`` that ``node`` hears on ``topic``, in a
+    list that grows as they come."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from swift_msgs_py.qos import DIAGNOSTICS_QOS
+
+    heard: list = []
+    node.create_subscription(
+        DiagnosticArray,
+        topic,
+        lambda m: heard.extend(s for s in m.status if s.name == name),
+        DIAGNOSTICS_QOS,
+    )
+    return heard
+
+
+def spin_for(ex, seconds: float, each=None) -> None:
+    """Spin ``ex`` for ``seconds`` of wall time, calling ``each()`` before every spin."""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        if each is not None:
+            each()
+        ex.spin_once(timeout_sec=0.05)

@@ -11,7 +11,7 @@ import sys
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
-from support import node_process
+from support import node_process, spin_for
 from swift_msgs_py.levels import ERROR, OK, STALE
 from swift_msgs_py.names import (
     DIAG_ELEVATOR,
@@ -38,24 +38,18 @@ def test_the_tree_and_a_dead_node():
             DIAGNOSTICS_QOS,
         )
 
-        def spin(seconds: float, each=None) -> None:
-            end = time.monotonic() + seconds
-            while time.monotonic() < end:
-                if each is not None:
-                    each()
-                ex.spin_once(timeout_sec=0.1)
-
         def both() -> None:
             pub.publish(cv.status_array(0.0, DIAG_ELEVATOR, 'swift/elevator', ERROR, 'fault', {}))
             pub.publish(cv.status_array(0.0, DIAG_IMU_FILTER, 'swift/imu', OK, 'ok', {}))
 
         deadline = time.monotonic() + 30
         while not (trees and '/swift' in trees[-1]) and time.monotonic() < deadline:
-            spin(0.2, both)
+            spin_for(ex, 0.2, both)
         assert trees and trees[-1]['/swift'] == (ERROR, 'Error: actuators'), trees[-1:]
         assert trees[-1]['/swift/sensors/imu filter'] == (OK, 'ok')
         # the elevator detector dies: only the filter goes on
-        spin(
+        spin_for(
+            ex,
             2.0,
             lambda: pub.publish(cv.status_array(0.0, DIAG_IMU_FILTER, 'swift/imu', OK, 'ok', {})),
         )

@@ -8,41 +8,21 @@ from __future__ import annotations
 import os
 import time
 
-from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 from sensor_msgs.msg import Imu
-from support import node_process
+from support import listen_statuses, node_process, spin_for
 from swift_msgs_py.levels import ERROR, OK, STALE
 from swift_msgs_py.names import DIAG_IMU_FILTER, IMU_FILTERED_TOPIC, IMU_TOPIC
-from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_QOS
+from swift_msgs_py.qos import SENSOR_QOS
 
 from swift_msgs_py import conversions as cv
-
-
-def _listen(node, name: str) -> list:
-    heard = []
-    node.create_subscription(
-        DiagnosticArray,
-        '/diagnostics',
-        lambda m: heard.extend(s for s in m.status if s.name == name),
-        DIAGNOSTICS_QOS,
-    )
-    return heard
-
-
-def _spin(ex, seconds: float, each=None) -> None:
-    end = time.monotonic() + seconds
-    while time.monotonic() < end:
-        if each is not None:
-            each()
-        ex.spin_once(timeout_sec=0.05)
 
 
 def test_the_imu_filter_says_stale_when_its_input_stops():
     domain = 40 + (os.getpid() + 7) % 20
     with node_process('imu_filter', '-p', 'stale_after:=1.0', domain=domain) as (proc, node, ex):
         pub = node.create_publisher(Imu, IMU_TOPIC, SENSOR_QOS)
-        heard = _listen(node, DIAG_IMU_FILTER)
+        heard = listen_statuses(node, DIAG_IMU_FILTER)
 
         rng = np.random.default_rng(0)
 
@@ -62,10 +42,10 @@ def test_the_imu_filter_says_stale_when_its_input_stops():
         assert 'no input yet' in heard[-1].message
         while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
             ex.spin_once(timeout_sec=0.1)
-        _spin(ex, 2.5, sample)
+        spin_for(ex, 2.5, sample)
         assert cv.status_level(heard[-1]) == OK, [s.message for s in heard]
         heard.clear()
-        _spin(ex, 2.5)
+        spin_for(ex, 2.5)
         assert cv.status_level(heard[-1]) == STALE
         assert 'no input for more than 1 s' in heard[-1].message
     assert proc.returncode == 0, proc.output
@@ -75,7 +55,7 @@ def test_garbage_from_the_sensor_is_an_imu_error_and_never_reaches_the_monitors(
     domain = 40 + (os.getpid() + 11) % 20
     with node_process('imu_filter', domain=domain) as (proc, node, ex):
         pub = node.create_publisher(Imu, IMU_TOPIC, SENSOR_QOS)
-        heard = _listen(node, DIAG_IMU_FILTER)
+        heard = listen_statuses(node, DIAG_IMU_FILTER)
         passed = []
         node.create_subscription(Imu, IMU_FILTERED_TOPIC, passed.append, SENSOR_QOS)
 
@@ -92,7 +72,7 @@ def test_garbage_from_the_sensor_is_an_imu_error_and_never_reaches_the_monitors(
             ex.spin_once(timeout_sec=0.1)
         for accel, why in ((1e6, 'out of range'), (0.0, 'dead sensor')):
             heard.clear()
-            _spin(ex, 2.5, lambda a=accel: garbage(a))
+            spin_for(ex, 2.5, lambda a=accel: garbage(a))
             errors = [s for s in heard if cv.status_level(s) == ERROR]
             assert errors and why in errors[-1].message, [s.message for s in heard]
             assert 'IMU implausible' in errors[-1].message

@@ -10,7 +10,7 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 from sensor_msgs.msg import Imu
-from support import node_process
+from support import listen_statuses, node_process, spin_for
 from swift_msgs_py.levels import ERROR, OK
 from swift_msgs_py.names import (
     DETECTOR_STATUS_TOPIC,
@@ -30,32 +30,27 @@ def test_a_spoofed_detector_status_on_diagnostics_is_no_detection():
         diag = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
         feed = node.create_publisher(DiagnosticArray, DETECTOR_STATUS_TOPIC, DIAGNOSTICS_QOS)
         imu = node.create_publisher(Imu, IMU_FILTERED_TOPIC, SENSOR_QOS)
-        heard = []
-        node.create_subscription(
-            DiagnosticArray,
-            DIAGNOSTICS_TOPIC,
-            lambda m: heard.extend(
-                (cv.status_level(s), s.message) for s in m.status if s.name == DIAG_ISOLATION
-            ),
-            DIAGNOSTICS_QOS,
-        )
+        statuses = listen_statuses(node, DIAG_ISOLATION)
         rng = np.random.default_rng(0)
         fault = cv.status_array(0.0, DIAG_ELEVATOR, 'swift/elevator', ERROR, 'fault', {})
 
         def spin(seconds: float, pub) -> None:
-            end = time.monotonic() + seconds
-            while time.monotonic() < end:
+            def each() -> None:
                 pub.publish(fault)
                 row = [0.3, 0, -9.8, 0, 0, 0] + 0.05 * rng.standard_normal(6)
                 imu.publish(cv.imu_msg(time.monotonic(), row))
-                ex.spin_once(timeout_sec=0.05)
+
+            spin_for(ex, seconds, each)
+            heard[:] = [(cv.status_level(s), s.message) for s in statuses]
+
+        heard: list = []
 
         deadline = time.monotonic() + 30
-        while not heard and time.monotonic() < deadline:
+        while not statuses and time.monotonic() < deadline:
             ex.spin_once(timeout_sec=0.1)
         while feed.get_subscription_count() < 1 and time.monotonic() < deadline:
             ex.spin_once(timeout_sec=0.1)
-        assert heard, proc.output if proc.poll() is not None else 'no isolator status'
+        assert statuses, proc.output if proc.poll() is not None else 'no isolator status'
         spin(2.0, diag)  # the spoof
         assert all(level == OK for level, _ in heard), heard[-5:]
         assert heard[-1][1] == 'no fault to isolate'

@@ -7,32 +7,23 @@ from __future__ import annotations
 
 import os
 
-from diagnostic_msgs.msg import DiagnosticArray
 from lifecycle_msgs.msg import State, Transition
 from lifecycle_msgs.srv import ChangeState, GetState
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
-from support import call, node_process
+from support import call, listen_statuses, node_process, spin_for
 from swift_msgs_py.names import DIAG_ELEVATOR
-from swift_msgs_py.qos import DIAGNOSTICS_QOS
 
 
 def test_a_detector_is_driven_through_its_lifecycle():
     args = ['-r', '__node:=det', '-p', 'autostart:=false', '-p', 'status_period_s:=0.2']
     args += ['-p', 'model_dir:=/nowhere']
     with node_process('svm_detector', *args, domain=60 + os.getpid() % 20) as (proc, node, ex):
-        heard = []
-        node.create_subscription(
-            DiagnosticArray,
-            '/diagnostics',
-            lambda m: heard.extend(s for s in m.status if s.name == DIAG_ELEVATOR),
-            DIAGNOSTICS_QOS,
-        )
+        heard = listen_statuses(node, DIAG_ELEVATOR)
 
         def listen(seconds: float) -> int:
             heard.clear()
-            for _ in range(int(seconds / 0.1)):
-                ex.spin_once(timeout_sec=0.1)
+            spin_for(ex, seconds)
             return len(heard)
 
         change = node.create_client(ChangeState, '/det/change_state')
