@@ -50,6 +50,7 @@ PURE = [
     + _modules('swift_fdi/swift_fdi/paper')
     + _modules('swift_fdi/swift_fdi/alfa')
     + _modules('swift_fdi/swift_fdi/scorecard')
+    + _modules('swift_fdi/swift_fdi/estimation')
     + ['swift_fdi.offline.pipeline', 'swift_fdi.offline.batch', 'swift_fdi.cli']
     + ['swift_msgs_py.frames', 'swift_msgs_py.names', 'swift_msgs_py.faults']
     if not m.endswith('_node')
@@ -59,6 +60,7 @@ PURE = [
 def test_the_rules_cover_the_modules_they_name():
     assert {'swift_fdi.core.monitor', 'swift_fdi.nodes.svm_detector_node'} <= set(ONBOARD)
     assert {'swift_fdi.learn.svm', 'swift_sim.stepper', 'swift_fdi.alfa.score'} <= set(PURE)
+    assert 'swift_fdi.estimation.bank' in PURE
 
 
 def test_onboard_code_imports_no_numba_sklearn_joblib_or_the_simulator():

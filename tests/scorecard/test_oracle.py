@@ -9,7 +9,8 @@ import math
 import numpy as np
 import pytest
 from scipy import signal
-from swift_fdi.scorecard.oracle import Hypothesis, Oracle, cusum, oracle_model, threshold_for
+from swift_fdi.estimation.model_filter import Hypothesis, cusum, filter_model, threshold_for
+from swift_fdi.scorecard.oracle import Oracle
 from swift_fdi.scorecard.protocol import Condition, FaultCell, FlightSpec
 from swift_sim.airframe import SWIFT
 from swift_sim.flight import simulate
@@ -26,7 +27,7 @@ def _flight(
 
 
 def _oracle(turbulence='none'):
-    return Oracle(oracle_model(15.0, turbulence, SMALL_UAV_NOISE_STD, 50.0), SWIFT.limits())
+    return Oracle(filter_model(15.0, turbulence, SMALL_UAV_NOISE_STD, 50.0), SWIFT.limits())
 
 
 def test_near_trim_the_extended_filter_is_the_linear_kalman_filter():
@@ -34,7 +35,7 @@ def test_near_trim_the_extended_filter_is_the_linear_kalman_filter():
     filter (nonlinear prediction, gains along the flight) and the steady-state filter of the
     linearised model (scipy.signal.dlsim) must read the same innovations, up to a small
     fraction of the IMU noise."""
-    m = oracle_model(15.0, 'light', SMALL_UAV_NOISE_STD, 50.0)
+    m = filter_model(15.0, 'light', SMALL_UAV_NOISE_STD, 50.0)
     _, f = _flight('light', 'none')
     e_ekf, _, _ = Oracle(m, SWIFT.limits()).run(f.command, f.imu)
     K = m.F @ m.gain
@@ -63,7 +64,7 @@ def test_innovations_are_as_large_as_the_model_says(turbulence, airspeed_mps):
     with the gusts as coloured noise, fits the flight. (Moderate turbulence at 15 m/s takes
     the aircraft near its stall, where the filter can lose it: docs/scorecard.md.)"""
     _, f = _flight(turbulence, airspeed_mps=airspeed_mps)
-    orc = Oracle(oracle_model(airspeed_mps, turbulence, SMALL_UAV_NOISE_STD, 50.0), SWIFT.limits())
+    orc = Oracle(filter_model(airspeed_mps, turbulence, SMALL_UAV_NOISE_STD, 50.0), SWIFT.limits())
     e, _, s_inv = orc.run(f.command, f.imu)
     nis = np.einsum('ki,kij,kj->k', e[250:], s_inv[250:], e[250:]).mean()
     assert 4.5 < nis < 7.0

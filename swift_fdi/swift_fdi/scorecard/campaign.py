@@ -37,8 +37,9 @@ from swift_fdi.core.monitor import PERSISTENCE
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
 from swift_fdi.core.residual import cusum_scores
 from swift_fdi.core.stream_filter import MONITOR_WINDOW
+from swift_fdi.estimation.model_filter import Hypothesis, filter_model, threshold_for
 from swift_fdi.offline.pipeline import run_offline
-from swift_fdi.scorecard.oracle import Hypothesis, Oracle, lost_at, oracle_model, threshold_for
+from swift_fdi.scorecard.oracle import Oracle, lost_at
 from swift_fdi.scorecard.protocol import FlightSpec, Protocol
 
 #: The monitors scored, with the diagnostic status each publishes.
@@ -236,7 +237,7 @@ def score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
         sweep['control_response'] = _response_sweep(result.response_stats, params, t, t_f)
     # the oracle
     noise = tuple(scenario.imu.noise_std)
-    model = oracle_model(spec.condition.airspeed_mps, spec.condition.turbulence, noise, rate)
+    model = filter_model(spec.condition.airspeed_mps, spec.condition.turbulence, noise, rate)
     orc = Oracle(model, SWIFT.limits())
     run = orc.run(flight.command, flight.imu)
     lost = lost_at(run[0])

@@ -9,6 +9,7 @@ import numpy as np
 from scipy import stats
 from swift_sim.scenario import OUTPUT_RATE_HZ
 
+from swift_fdi.estimation.model_filter import threshold_for
 from swift_fdi.scorecard.campaign import (
     MONITORS,
     ORACLE,
@@ -16,7 +17,6 @@ from swift_fdi.scorecard.campaign import (
     RESPONSE_SCALES,
     SVM_THRESHOLDS,
 )
-from swift_fdi.scorecard.oracle import threshold_for
 from swift_fdi.scorecard.protocol import TARGETS, Condition, FaultCell, Protocol
 
 HOUR_S = 3600.0

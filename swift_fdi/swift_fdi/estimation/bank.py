@@ -1,0 +1,335 @@
+"""The effectiveness estimator: a bank of model filters under fault hypotheses.
+
+What an onboard computer knows: its surface demands, its IMU and its aircraft. The no-fault
+filter (:mod:`swift_fdi.estimation.model_filter`) runs beside one filter per hypothesis of a
+grid (each surface at several losses of effectiveness, stuck, biased), all correcting with
+the no-fault filter's gains. Each hypothesis keeps Page's CUSUM ``g_j`` of its log-likelihood
+ratio against no fault; while ``g_j`` is 0 its filter is re-started from the no-fault
+filter's state (the fault would start now; a stuck hypothesis takes the surface position of
+that moment), so ``g_j`` is the generalised likelihood ratio of "hypothesis j since some
+onset" (a multiple-model, GLR bank).
+
+- **Detection**: ``max_j g_j >= h`` with ``h`` from the false-alarm budget: Lorden's bound per
+  CUSUM and a union bound over the hypotheses (:func:`alarm_threshold`), not from data.
+- **Posteriors**: hypothesis ``j``'s posterior odds against no fault are ``exp(g_j - h)`` (a
+  prior that makes the alarm the point where a fault becomes as likely as none); the surface
+  posteriors and each surface's effectiveness (mean and standard deviation) follow.
+- **Isolation, kind, magnitude**: the leading hypothesis names the surface and kind; the LOE is
+  the posterior mean over that surface's LOE hypotheses.
+
+The grid is fixed here, before any campaign was scored (docs/estimator.md): LOE 10-90 % in
+steps of 20 %, stuck, and a bias of +-1.5 degrees, on the elevator and the aileron.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import math
+
+import numba
+import numpy as np
+from swift_sim.actuators import NO_FAULT, STUCK
+from swift_sim.airframe import SURFACES, SWIFT, Airframe
+from swift_sim.jit import JIT
+
+from swift_fdi.estimation.model_filter import (
+    FAULT_CODES,
+    RIGID_STATES,
+    SUBSTEPS,
+    FilterModel,
+    Hypothesis,
+    correct_predict,
+    covariance_step,
+    fault_targets,
+    innovation,
+    servo_taus,
+    threshold_for,
+)
+
+#: The surfaces the bank tests, and its grid of faults on each (fixed a priori).
+BANK_SURFACES: tuple[str, ...] = ('elevator', 'aileron')
+LOE_GRID: tuple[float, ...] = (0.1, 0.3, 0.5, 0.7, 0.9)
+BIAS_GRID_RAD: tuple[float, ...] = (math.radians(1.5), -math.radians(1.5))
+#: The false-alarm budget the alarm threshold is set from (per flight-hour).
+FA_BUDGET_PER_HOUR = 0.1
+
+
+def hypotheses(surfaces: tuple[str, ...] = BANK_SURFACES) -> tuple[Hypothesis, ...]:
+    """The bank's grid: per surface, each LOE of :data:`LOE_GRID`, stuck, each bias."""
+    unknown = [s for s in surfaces if s not in SURFACES[:3]]
+    if unknown or not surfaces:
+        raise ValueError(f'estimator surfaces {unknown or "none"}: not in {list(SURFACES[:3])}')
+    out = []
+    for s in surfaces:
+        out += [Hypothesis(s, 'loe', k) for k in LOE_GRID]
+        out.append(Hypothesis(s, 'stuck', math.nan))  # its position: where it stopped
+        out += [Hypothesis(s, 'bias', b) for b in BIAS_GRID_RAD]
+    return tuple(out)
+
+
+def alarm_threshold(n_hypotheses: int, fa_per_hour: float, sample_rate_hz: float) -> float:
+    """The bank's threshold (nats): each of its ``n_hypotheses`` CUSUMs gets an equal share
+    of the false-alarm budget (the union bound), each share through Lorden's bound."""
+    return threshold_for(fa_per_hour / n_hypotheses, sample_rate_hz)
+
+
+@numba.njit(**JIT)
+def _bank(
+    command, imu, k0, X, POS, G, values, kinds, surfaces, frozen, cus, Pm, A, H, F, K, Si,
+    Qd, Rn, rigid, Ag, Fg, Cg, lo, hi, a, dt_s, n_sub, g_out, rec_e0, rec_gains, rec_sinv,
+):  # fmt: skip
+    """Step the bank over ``n`` samples from sample ``k0``; row 0 of ``X``, ``POS``, ``G`` is
+    the no-fault filter, row ``j + 1`` hypothesis ``j``. Writes each sample's CUSUMs to
+    ``g_out`` (and, when their first dimension is ``n``, the no-fault filter's innovations,
+    gains and inverse innovation covariances to ``rec_*``). Returns the number of samples
+    stepped: fewer than ``n`` when the no-fault filter lost the aircraft."""
+    n = command.shape[0]
+    nh = kinds.shape[0]
+    tau = servo_taus(a)
+    wind = np.zeros(3)
+    seen0 = np.empty(4)
+    seen = np.empty(4)
+    yhat = np.empty(6)
+    e0 = np.empty(6)
+    e = np.empty((nh, 6))
+    ok = np.empty(nh, dtype=np.bool_)
+    targets = np.empty((nh + 1, 4))
+    work = np.empty((5, X.shape[1]))
+    h = dt_s / n_sub
+    record = rec_gains.shape[0] == n
+    for k in range(n):
+        fault_targets(command[k], NO_FAULT, -1, 0.0, lo, hi, targets[0])
+        ok0 = innovation(
+            X[0], POS[0], G[0], targets[0], frozen[0], tau, lo, hi, Cg, a, imu[k], wind, seen0,
+            yhat, e0,
+        )  # fmt: skip
+        if not ok0:
+            return k
+        if not covariance_step(
+            k0 + k, X[0], POS[0], seen0, G[0], rigid, Cg, Ag, tau, frozen[0], a, A, H, F, Pm, Qd,
+            Rn, dt_s, K, Si,
+        ):  # fmt: skip
+            return k
+        q0 = e0 @ Si @ e0
+        for j in range(nh):
+            fault_targets(command[k], kinds[j], surfaces[j], values[j], lo, hi, targets[j + 1])
+            ok[j] = innovation(
+                X[j + 1], POS[j + 1], G[j + 1], targets[j + 1], frozen[j + 1], tau, lo, hi, Cg,
+                a, imu[k], wind, seen, yhat, e[j],
+            )  # fmt: skip
+            llr = -0.5 * (e[j] @ Si @ e[j] - q0) if ok[j] else -np.inf
+            cus[j] = max(0.0, cus[j] + llr)
+            g_out[k, j] = cus[j]
+        if record:
+            rec_e0[k] = e0
+            rec_gains[k] = K
+            rec_sinv[k] = Si
+        correct_predict(
+            X[0], POS[0], G[0], K @ e0, rigid, targets[0], frozen[0], 0.0, tau, lo, hi, Cg, Fg,
+            a, h, n_sub, wind, work,
+        )  # fmt: skip
+        for j in range(nh):
+            if cus[j] > 0.0 and ok[j]:
+                correct_predict(
+                    X[j + 1], POS[j + 1], G[j + 1], K @ e[j], rigid, targets[j + 1],
+                    frozen[j + 1], values[j], tau, lo, hi, Cg, Fg, a, h, n_sub, wind, work,
+                )  # fmt: skip
+            else:  # no evidence for this fault yet: were it to start now, it starts here
+                X[j + 1] = X[0]
+                POS[j + 1] = POS[0]
+                G[j + 1] = G[0]
+                if kinds[j] == STUCK:
+                    values[j] = POS[0, surfaces[j]]
+    return n
+
+
+@dataclass
+class BankState:
+    """What the bank carries from one sample to the next (every filter's state, the
+    no-fault filter's covariance and Jacobians, the CUSUMs)."""
+
+    X: np.ndarray
+    POS: np.ndarray
+    G: np.ndarray
+    values: np.ndarray
+    cusum: np.ndarray
+    Pm: np.ndarray
+    A: np.ndarray
+    H: np.ndarray
+    F: np.ndarray
+    K: np.ndarray
+    Si: np.ndarray
+    samples: int = 0
+    lost: bool = False
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """The bank's reading after a sample (or, from :meth:`EffectivenessEstimator.assess` on
+    many samples, arrays of them): see the module docstring."""
+
+    alarm: np.ndarray  # bool: some hypothesis at or above the threshold
+    p_fault: np.ndarray  # P(any fault)
+    p_surface: dict[str, np.ndarray]  # P(fault on the surface)
+    effectiveness: dict[str, np.ndarray]  # posterior mean of 1 - LOE (stuck: 0)
+    effectiveness_std: dict[str, np.ndarray]
+    leader: np.ndarray  # index of the leading hypothesis
+    loe: np.ndarray  # posterior-mean LOE of the leader's surface (NaN if it is no LOE)
+
+
+@dataclass
+class EffectivenessEstimator:
+    """The bank over one flight condition's :class:`FilterModel` (``model``)."""
+
+    model: FilterModel
+    limits: tuple[np.ndarray, np.ndarray]
+    surfaces: tuple[str, ...] = BANK_SURFACES
+    fa_budget_per_hour: float = FA_BUDGET_PER_HOUR
+    airframe: Airframe = SWIFT
+    hyps: tuple[Hypothesis, ...] = field(init=False)
+    threshold: float = field(init=False)
+    state: BankState = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.hyps = hypotheses(tuple(self.surfaces))
+        self.lo, self.hi = (np.asarray(v, dtype=float) for v in self.limits)
+        self._kinds = np.array([FAULT_CODES[h.kind] for h in self.hyps], dtype=np.int64)
+        self._surf = np.array([SURFACES.index(h.surface) for h in self.hyps], dtype=np.int64)
+        self._frozen = np.zeros((len(self.hyps) + 1, 4), dtype=np.bool_)
+        for j, h in enumerate(self.hyps):
+            self._frozen[j + 1, self._surf[j]] = h.kind == 'stuck'
+        self.threshold = alarm_threshold(
+            len(self.hyps), self.fa_budget_per_hour, 1.0 / self.model.dt_s
+        )
+        self._eff = {
+            s: np.array(
+                [1.0]
+                + [
+                    1.0
+                    if h.surface != s or h.kind == 'bias'
+                    else (0.0 if h.kind == 'stuck' else 1.0 - h.value)
+                    for h in self.hyps
+                ]
+            )
+            for s in self.surfaces
+        }
+        self.reset()
+
+    def reset(self) -> None:
+        """Start over from trim, no evidence (a new flight)."""
+        m, nh = self.model, len(self.hyps)
+        nz = m.P0.shape[0]
+        ng = m.Fg.shape[0]
+        values = np.array([h.value for h in self.hyps])
+        stuck = self._kinds == STUCK
+        values[stuck] = m.u0[self._surf[stuck]]
+        self.state = BankState(
+            X=np.tile(m.x0, (nh + 1, 1)),
+            POS=np.tile(m.u0, (nh + 1, 1)),
+            G=np.zeros((nh + 1, ng)),
+            values=values,
+            cusum=np.zeros(nh),
+            Pm=m.P0.copy(),
+            A=np.zeros((nz, nz)),
+            H=np.zeros((6, nz)),
+            F=np.eye(nz),
+            K=np.zeros((nz, 6)),
+            Si=np.zeros((6, 6)),
+        )
+
+    def update(
+        self, command: np.ndarray, imu: np.ndarray, record: bool = False
+    ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
+        """Feed samples (``command`` (n, 4) surface demands, ``imu`` (n, 6), FRD, SI) and
+        return their CUSUMs (n, hypotheses); rows after the no-fault filter lost the
+        aircraft (``state.lost``) repeat the last CUSUMs (no evidence). ``record``: also the
+        no-fault filter's innovations, gains and inverse innovation covariances (what the
+        oracle's hypotheses need)."""
+        command = np.ascontiguousarray(np.atleast_2d(command), dtype=float)
+        imu = np.ascontiguousarray(np.atleast_2d(imu), dtype=float)
+        if command.shape[1:] != (4,) or imu.shape[1:] != (6,) or len(command) != len(imu):
+            raise ValueError(
+                f'estimator: want commands (n, 4) and IMU (n, 6), got {command.shape} and '
+                f'{imu.shape}'
+            )
+        st, m = self.state, self.model
+        n, nh, nz = len(command), len(self.hyps), m.P0.shape[0]
+        g = np.empty((n, nh))
+        rec = (np.full((n, 6), np.nan), np.zeros((n, nz, 6)), np.zeros((n, 6, 6)))
+        if not record:
+            rec = (np.zeros((0, 6)), np.zeros((0, nz, 6)), np.zeros((0, 6, 6)))
+        done = 0
+        if not st.lost:
+            done = _bank(
+                command, imu, st.samples, st.X, st.POS, st.G, st.values, self._kinds,
+                self._surf, self._frozen, st.cusum, st.Pm, st.A, st.H, st.F, st.K, st.Si,
+                m.Qd, m.Rn, np.array(RIGID_STATES), m.Ag, m.Fg, m.Cg, self.lo, self.hi,
+                self.airframe, m.dt_s, SUBSTEPS, g, *rec,
+            )  # fmt: skip
+            st.samples += done
+            st.lost = done < n
+        g[done:] = st.cusum
+        return g, (rec if record else None)
+
+    def assess(self, g: np.ndarray) -> Estimate:
+        """The bank's reading from CUSUMs ``g`` (hypotheses,) or (n, hypotheses)."""
+        g = np.atleast_2d(g)
+        log_odds = g - self.threshold
+        top = log_odds.max(axis=1, keepdims=True)
+        top0 = np.maximum(top, 0.0)
+        w = np.exp(log_odds - top0)  # the hypotheses' weights; no fault's is exp(-top0)
+        w0 = np.exp(-top0[:, 0])
+        total = w0 + w.sum(axis=1)
+        p_surface, eff, eff_std, loe_of = {}, {}, {}, {}
+        for s in self.surfaces:
+            on = np.array([h.surface == s for h in self.hyps])
+            p_surface[s] = w[:, on].sum(axis=1) / total
+            loe_idx = [j for j, h in enumerate(self.hyps) if h.surface == s and h.kind == 'loe']
+            stuck = [j for j, h in enumerate(self.hyps) if h.surface == s and h.kind == 'stuck']
+            levels = np.array([self.hyps[j].value for j in loe_idx])
+            k_hat, k_var = loe_vertex(levels, g[:, loe_idx])
+            loe_of[s] = k_hat
+            w_loe, w_stuck = w[:, loe_idx].sum(axis=1), w[:, stuck].sum(axis=1)
+            w_one = total - w_loe - w_stuck  # no fault on this surface: effectiveness 1
+            e_loe = 1.0 - k_hat
+            mean = (w_one + w_loe * e_loe) / total
+            second = (w_one + w_loe * (e_loe**2 + k_var)) / total
+            eff[s] = mean
+            eff_std[s] = np.sqrt(np.maximum(second - mean**2, 0.0))
+        leader = g.argmax(axis=1)
+        loe = np.full(len(g), np.nan)
+        for j, h in enumerate(self.hyps):
+            rows = leader == j
+            if h.kind == 'loe':
+                loe[rows] = loe_of[h.surface][rows]
+        return Estimate(
+            alarm=top[:, 0] >= 0.0,
+            p_fault=1.0 - w0 / total,
+            p_surface=p_surface,
+            effectiveness=eff,
+            effectiveness_std=eff_std,
+            leader=leader,
+            loe=loe,
+        )
+
+
+def loe_vertex(levels: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The LOE that maximises the log-likelihood ratio, and its variance, from its values
+    ``g`` (n, levels) on the grid ``levels`` (with 0 nats at LOE 0, no fault): the vertex of
+    the parabola through the best grid point and its neighbours, and the inverse of its
+    curvature (the Laplace approximation); where the curve is not concave, the grid point
+    and the variance of a uniform spread over the grid step."""
+    x = np.concatenate([[0.0], levels])
+    y = np.column_stack([np.zeros(len(g)), g])
+    best = y.argmax(axis=1)
+    i = np.clip(best, 1, len(x) - 2)
+    rows = np.arange(len(g))
+    x0, x1, x2 = x[i - 1], x[i], x[i + 1]
+    y0, y1, y2 = y[rows, i - 1], y[rows, i], y[rows, i + 1]
+    a = ((y2 - y1) / (x2 - x1) - (y1 - y0) / (x1 - x0)) / (x2 - x0)
+    b = (y1 - y0) / (x1 - x0) - a * (x0 + x1)
+    concave = a < 0.0
+    with np.errstate(divide='ignore', invalid='ignore'):
+        vertex = np.where(concave, -b / (2.0 * a), x[best])
+        var = np.where(concave, -1.0 / (2.0 * a), np.diff(x).max() ** 2 / 12.0)
+    return np.clip(vertex, x0, x2).clip(0.0, 1.0), var

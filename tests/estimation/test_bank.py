@@ -1,0 +1,121 @@
+"""The effectiveness estimator's bank: its no-fault filter is the oracle's, it runs the same
+sample by sample as over a whole flight, it finds, isolates and sizes faults it was not told
+of, and it stays quiet without one. Development seeds (600-699), never scored."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from swift_fdi.estimation.bank import (
+    EffectivenessEstimator,
+    alarm_threshold,
+    hypotheses,
+    loe_vertex,
+)
+from swift_fdi.estimation.model_filter import filter_model
+from swift_fdi.scorecard.oracle import Oracle
+from swift_fdi.scorecard.protocol import Condition, FaultCell, FlightSpec
+from swift_sim.airframe import SWIFT
+from swift_sim.flight import simulate
+from swift_sim.imu import SMALL_UAV_NOISE_STD
+
+T_F = 50.0
+
+
+def _flight(turbulence='light', cell=None, seed=640, airspeed_mps=15.0):
+    spec = FlightSpec(0, Condition(turbulence, 'pilot', airspeed_mps), cell, seed, T_F, 1.0, 90.0)
+    return simulate(spec.scenario())
+
+
+def _estimator(turbulence='light', airspeed_mps=15.0):
+    model = filter_model(airspeed_mps, turbulence, SMALL_UAV_NOISE_STD, 50.0)
+    return EffectivenessEstimator(model, SWIFT.limits())
+
+
+def _first_alarm(est, f):
+    g, _ = est.update(f.command, f.imu)
+    a = est.assess(g)
+    k = int(np.argmax(a.alarm)) if a.alarm.any() else None
+    return g, a, k
+
+
+def test_its_no_fault_filter_is_the_oracles():
+    f = _flight()
+    est = _estimator()
+    _, (e0, gains, s_inv) = est.update(f.command, f.imu, record=True)
+    o_e0, o_gains, o_s_inv = Oracle(est.model, SWIFT.limits()).run(f.command, f.imu)
+    np.testing.assert_array_equal(e0, o_e0)
+    np.testing.assert_array_equal(gains, o_gains)
+    np.testing.assert_array_equal(s_inv, o_s_inv)
+
+
+def test_sample_by_sample_is_the_whole_flight():
+    f = _flight(cell=FaultCell('aileron', 'loe', 0.5))
+    whole, _ = _estimator().update(f.command, f.imu)
+    est = _estimator()
+    rows = [est.update(f.command[k], f.imu[k])[0][0] for k in range(len(f.imu))]
+    np.testing.assert_allclose(np.array(rows), whole, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ('turbulence', 'cell', 'within_s'),
+    [
+        ('moderate', FaultCell('elevator', 'loe', 0.35), 2.0),
+        ('light', FaultCell('aileron', 'loe', 0.5), 15.0),
+    ],
+)
+def test_finds_isolates_and_sizes_an_loe(turbulence, cell, within_s):
+    f = _flight(turbulence, cell)
+    est = _estimator(turbulence)
+    g, a, k = _first_alarm(est, f)
+    assert k is not None and T_F <= f.t_s[k] <= T_F + within_s
+    lead = est.hyps[a.leader[k]]
+    assert (lead.surface, lead.kind) == (cell.surface, 'loe')
+    later = min(k + 250, len(g) - 1)  # 5 s after the detection
+    assert abs(a.loe[later] - cell.level) <= 0.1
+    eff = a.effectiveness[cell.surface][later]
+    assert abs(eff - (1 - cell.level)) <= 0.1 and a.effectiveness_std[cell.surface][later] < 0.1
+    other = 'aileron' if cell.surface == 'elevator' else 'elevator'
+    assert a.effectiveness[other][later] > 0.99 and a.p_surface[cell.surface][later] > 0.99
+
+
+def test_names_a_stuck_surface_stuck():
+    f = _flight(cell=FaultCell('elevator', 'stuck'))
+    est = _estimator()
+    _, a, k = _first_alarm(est, f)
+    assert k is not None and T_F <= f.t_s[k] <= T_F + 1.0
+    assert (est.hyps[a.leader[k]].surface, est.hyps[a.leader[k]].kind) == ('elevator', 'stuck')
+    assert math.isnan(a.loe[k])
+
+
+@pytest.mark.parametrize('turbulence', ['none', 'moderate'])
+def test_quiet_without_a_fault(turbulence):
+    f = _flight(turbulence, seed=650)
+    est = _estimator(turbulence)
+    g, a, _ = _first_alarm(est, f)
+    assert not a.alarm.any() and a.p_fault.max() < 0.5
+    assert min(a.effectiveness['elevator'].min(), a.effectiveness['aileron'].min()) > 0.95
+
+
+def test_threshold_is_the_budget_shared_by_the_hypotheses():
+    n = len(hypotheses())
+    assert alarm_threshold(n, 0.1, 50.0) == pytest.approx(math.log(n * 3600 * 50 / 0.1))
+    assert _estimator().threshold == pytest.approx(alarm_threshold(n, 0.1, 50.0))
+
+
+def test_vertex_of_a_parabola_is_exact():
+    levels = np.array([0.1, 0.3, 0.5, 0.7, 0.9])
+    for k, curv in ((0.37, 400.0), (0.62, 50.0)):
+        g = 30.0 - curv * (levels - k) ** 2
+        g0 = 30.0 - curv * k**2  # the grid's LOE 0 is 0 nats: shift the curve to pass there
+        k_hat, var = loe_vertex(levels, (g - g0)[None, :])
+        assert k_hat[0] == pytest.approx(k) and var[0] == pytest.approx(1 / (2 * curv))
+
+
+def test_refuses_an_unknown_surface_and_bad_shapes():
+    with pytest.raises(ValueError, match='flap'):
+        hypotheses(('elevator', 'flap'))
+    with pytest.raises(ValueError, match=r'\(n, 4\)'):
+        _estimator().update(np.zeros((3, 3)), np.zeros((3, 6)))
