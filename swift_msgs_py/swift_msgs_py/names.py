@@ -17,6 +17,9 @@ DETECTOR_STATUS_TOPIC = '/swift/fdi/detector_status'
 DIAGNOSTICS_AGG_TOPIC = '/diagnostics_agg'
 CLOCK_TOPIC = '/clock'
 INJECT_FAULT_SERVICE = '/swift/inject_fault'
+#: The effectiveness estimator's per-surface estimates and standard deviations
+#: (std_msgs/Float64MultiArray, layout in docs/design.md).
+EFFECTIVENESS_TOPIC = '/swift/fdi/effectiveness'
 
 #: JointState names of the actuators, in the order of swift_sim.airframe.SURFACES.
 ACTUATOR_NAMES = ('elevator', 'aileron', 'rudder', 'throttle')
@@ -29,6 +32,7 @@ DIAG_ISOLATION = 'swift_fdi: fault isolation'
 DIAG_SIMULATOR = 'swift_sim: simulator'
 DIAG_IMU_FILTER = 'swift_fdi: imu filter'
 DIAG_CONTROL_RESPONSE = 'swift_fdi: control response'
+DIAG_EFFECTIVENESS = 'swift_fdi: control effectiveness'
 #: Status name and hardware id of each detector, by monitored surface.
 DETECTOR_DIAG = {'elevator': DIAG_ELEVATOR, 'aileron': DIAG_AILERON}
 HARDWARE_IDS = {
@@ -38,6 +42,7 @@ HARDWARE_IDS = {
     'imu': 'swift/imu',
     'simulator': 'swift',
     'response': 'swift',
+    'estimator': 'swift',
 }
 
 #: Where each of the graph's statuses sits in the aggregated tree: its subsystem and item
@@ -47,6 +52,7 @@ DIAG_TREE = {
     DIAG_AILERON: ('actuators', 'aileron'),
     DIAG_ISOLATION: ('actuators', 'isolation'),
     DIAG_CONTROL_RESPONSE: ('actuators', 'control response'),
+    DIAG_EFFECTIVENESS: ('actuators', 'effectiveness'),
     DIAG_IMU_FILTER: ('sensors', 'imu filter'),
     DIAG_SIMULATOR: ('simulation', 'simulator'),
 }

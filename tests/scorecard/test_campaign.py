@@ -75,6 +75,7 @@ def test_quick_campaign_writes_the_documented_files(quick_card):
         'elevator_svm',
         'aileron_svm',
         'isolator',
+        'estimator',
     }
 
 
@@ -110,6 +111,19 @@ def test_quick_figures_follow_from_its_flights(quick_card):
         if at is not None:
             point = next(p for p in c['points'] if p['parameter'] == at)
             assert point['false_alarms'] == nominal_fa[c['monitor']], c['monitor']
+    # ... and the estimator's, at the budget its threshold is set from
+    est_curves = [c for c in card['curves'] if c['monitor'] == 'estimator']
+    assert est_curves
+    for c in est_curves:
+        point = next(p for p in c['points'] if p['parameter'] == QUICK.fa_budget_per_hour)
+        assert point['false_alarms'] == nominal_fa['estimator']
+    # the estimator names the kind and sizes the LOE of what it detects
+    for r in card['rows']:
+        if r['monitor'] == 'estimator' and r['flights'] and r['detection_rate']:
+            assert r['kind_accuracy'] is not None
+            assert (r['magnitude_error_p95'] is not None) == (r['kind'] == 'loe')
+        elif r['monitor'] != 'estimator':
+            assert r['kind_accuracy'] is None and r['magnitude_error_p95'] is None
 
 
 def test_the_upper_bound_and_the_targets():

@@ -22,6 +22,7 @@ from swift_msgs_py.levels import ERROR
 from swift_msgs_py.names import (
     DETECTOR_DIAG,
     DIAG_CONTROL_RESPONSE,
+    DIAG_EFFECTIVENESS,
     DIAG_ISOLATION,
     IMU_CHANNELS,
     KEY_ISOLATED_SURFACE,
@@ -37,6 +38,7 @@ from swift_fdi.core.monitor import PERSISTENCE
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
 from swift_fdi.core.residual import cusum_scores
 from swift_fdi.core.stream_filter import MONITOR_WINDOW
+from swift_fdi.estimation.bank import EffectivenessEstimator, alarm_threshold
 from swift_fdi.estimation.model_filter import Hypothesis, filter_model, threshold_for
 from swift_fdi.offline.pipeline import run_offline
 from swift_fdi.scorecard.oracle import Oracle, lost_at
@@ -48,7 +50,9 @@ MONITORS: dict[str, str] = {
     'aileron_svm': DETECTOR_DIAG['aileron'],
     'isolator': DIAG_ISOLATION,
     'control_response': DIAG_CONTROL_RESPONSE,
+    'estimator': DIAG_EFFECTIVENESS,
 }
+ESTIMATOR = 'estimator'
 ORACLE = 'oracle'
 #: Threshold sweeps of the delay/false-alarm curves: the detectors' posterior threshold, and
 #: the oracle's false-alarm budget (per hour) through Lorden's bound.
@@ -59,6 +63,8 @@ RESPONSE_SCALES: tuple[float, ...] = (0.5, 0.7, 1.0, 1.5, 2.0, 3.0, 5.0)
 #: Reliability bins of the posteriors, and every how many samples one is taken.
 CALIBRATION_BINS = 10
 CALIBRATION_STRIDE = 10
+#: The LOE estimate is scored this long after the detection (issue 16's target).
+MAGNITUDE_AFTER_S = 5.0
 
 
 @dataclass(frozen=True)
@@ -152,6 +158,40 @@ def _first_at_or_after(t: np.ndarray, hit: np.ndarray, t0: float) -> float | Non
     return float(t[idx[0]] - t0) if len(idx) else None
 
 
+def _rises_before(on: np.ndarray, t: np.ndarray, t_f: float) -> int:
+    """How many times ``on`` turned true before ``t_f`` (a status turning ERROR)."""
+    rise = on & ~np.r_[False, on[:-1]]
+    return int((rise & (t < t_f - 1e-9)).sum())
+
+
+def _estimator_score(est, reading, t: np.ndarray, t_f: float, rate: float) -> dict:
+    """The estimator's alarms (its ERROR: the bank over its threshold) before and after the
+    fault, and at the first one after: the surface and kind it names, and its LOE estimate
+    :data:`MAGNITUDE_AFTER_S` later (what the node's status says then)."""
+    alarm = reading.alarm
+    onset = np.flatnonzero(alarm & ~np.r_[False, alarm[:-1]])
+    after = onset[t[onset] >= t_f - 1e-9]
+    out = {
+        'alarms_before_fault': _rises_before(alarm, t, t_f),
+        'delay_s': None,
+        'named': None,
+        'kind': None,
+        'loe': None,
+    }
+    if len(after):
+        k = int(after[0])
+        lead = est.hyps[int(reading.leader[k])]
+        later = min(k + round(MAGNITUDE_AFTER_S * rate), len(t) - 1)
+        loe = reading.loe[later]
+        out.update(
+            delay_s=float(t[k] - t_f),
+            named=lead.surface,
+            kind=lead.kind,
+            loe=None if not np.isfinite(loe) else float(loe),
+        )
+    return out
+
+
 def _response_sweep(rs: dict, params, t: np.ndarray, t_f: float) -> list[tuple]:
     """(alarms before the fault, delay) at each of :data:`RESPONSE_SCALES` times the
     monitor's thresholds, from its own scores (the hysteresis over the whole record)."""
@@ -209,6 +249,8 @@ def score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
     t_f = spec.fault_time_s if spec.cell is not None else math.inf
     monitors = {}
     for mon, diag in MONITORS.items():
+        if mon == ESTIMATOR:
+            continue
         onsets = _onsets(result.events, diag)
         after = [(ts, v) for ts, v in onsets if ts >= t_f - 1e-9]
         monitors[mon] = {
@@ -235,11 +277,24 @@ def score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
         sweep[f'{s}_svm'] = rows
     if result.response_stats is not None and params is not None:
         sweep['control_response'] = _response_sweep(result.response_stats, params, t, t_f)
-    # the oracle
+    # the effectiveness estimator (its no-fault filter is the oracle's: run once for both)
     noise = tuple(scenario.imu.noise_std)
     model = filter_model(spec.condition.airspeed_mps, spec.condition.turbulence, noise, rate)
+    est = EffectivenessEstimator(model, SWIFT.limits())
+    g_bank, run = est.update(flight.command, flight.imu, record=True)
+    reading = est.assess(g_bank)
+    monitors[ESTIMATOR] = _estimator_score(est, reading, t, t_f, rate)
+    g_max = g_bank.max(axis=1)
+    budgets = [alarm_threshold(len(est.hyps), b, rate) for b in ORACLE_BUDGETS]
+    sweep[ESTIMATOR] = [
+        (
+            _rises_before(g_max >= h, t, t_f),
+            _first_at_or_after(t, g_max >= h, t_f),
+        )
+        for h in budgets
+    ]
+    # the oracle
     orc = Oracle(model, SWIFT.limits())
-    run = orc.run(flight.command, flight.imu)
     lost = lost_at(run[0])
     hs = [threshold_for(b, rate) for b in ORACLE_BUDGETS]
     oracle = {'lost_at_s': None if lost is None else float(t[lost])}
@@ -266,6 +321,10 @@ def score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
         for s in DETECTOR_DIAG
     }
     calib['isolator'] = _reliability(result.p_aileron, active[:, SURFACES.index('aileron')])
+    calib[ESTIMATOR] = np.sum(
+        [_reliability(reading.p_surface[s], active[:, SURFACES.index(s)]) for s in est.surfaces],
+        axis=0,
+    )
     out.update(
         monitors=monitors,
         sweep=sweep,

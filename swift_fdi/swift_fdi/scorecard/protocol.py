@@ -36,6 +36,8 @@ TARGETS = {
     'isolation_accuracy': 0.98,
     'fa_per_hour_upper95': FA_BUDGET_PER_HOUR,
     'min_loe': 0.20,
+    'kind_accuracy': 0.95,
+    'magnitude_error': 0.10,  # |LOE estimate - LOE|, 95 % of detected LOE flights, 5 s after
 }
 
 

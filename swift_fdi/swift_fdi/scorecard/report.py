@@ -10,7 +10,7 @@ import tempfile
 
 import numpy as np
 
-from swift_fdi.scorecard.campaign import MONITORS, ORACLE
+from swift_fdi.scorecard.campaign import MAGNITUDE_AFTER_S, MONITORS, ORACLE
 from swift_fdi.scorecard.protocol import TARGETS
 from swift_fdi.scorecard.scoring import cell_label, condition_label
 
@@ -34,6 +34,8 @@ def monitor_summary(card: dict) -> list[dict]:
         odet = [r['oracle_detection_rate'] for r in rows]
         ratio = [r['delay_vs_oracle'] for r in rows if r['delay_vs_oracle'] is not None]
         iso = [r['isolation_accuracy'] for r in rows if r['isolation_accuracy'] is not None]
+        kind = [r['kind_accuracy'] for r in rows if r['kind_accuracy'] is not None]
+        mag = [r['magnitude_error_p95'] for r in rows if r['magnitude_error_p95'] is not None]
         out.append(
             {
                 'monitor': mon,
@@ -43,6 +45,8 @@ def monitor_summary(card: dict) -> list[dict]:
                 'oracle_detection_rate_mean': float(np.mean(odet)) if odet else None,
                 'delay_vs_oracle_median': float(np.median(ratio)) if ratio else None,
                 'isolation_accuracy_mean': float(np.mean(iso)) if iso else None,
+                'kind_accuracy_mean': float(np.mean(kind)) if kind else None,
+                'magnitude_error_p95_worst': float(np.max(mag)) if mag else None,
                 'fa_per_hour': nominal.get(mon, {}).get('fa_per_hour'),
                 'fa_per_hour_upper95': nominal.get(mon, {}).get('fa_per_hour_upper95'),
             }
@@ -57,19 +61,21 @@ def summary_table(card: dict) -> list[str]:
     )
     lines = [
         '| monitor | targeted cells meeting all targets | detection (oracle) '
-        '| median delay / oracle | isolation | false alarms / h (95 % upper) |',
-        '|---|---|---|---|---|---|',
+        '| median delay / oracle | isolation | kind | worst LOE error p95 '
+        '| false alarms / h (95 % upper) |',
+        '|---|---|---|---|---|---|---|---|',
     ]
     for s in monitor_summary(card):
         lines.append(
             f'| {s["monitor"]} | {s["cells_meeting_targets"]} of {s["targeted_cells"]} | '
             f'{_f(s["detection_rate_mean"])} ({_f(s["oracle_detection_rate_mean"])}) | '
             f'{_f(s["delay_vs_oracle_median"], 1)} | {_f(s["isolation_accuracy_mean"])} | '
+            f'{_f(s["kind_accuracy_mean"])} | {_f(s["magnitude_error_p95_worst"])} | '
             f'{_f(s["fa_per_hour"], 1)} ({_f(s["fa_per_hour_upper95"], 1)}) |'
         )
     if o:
         lines.append(
-            f'| oracle (worst of its tests) | - | - | 1 | - | '
+            f'| oracle (worst of its tests) | - | - | 1 | - | - | - | '
             f'{_f(o["fa_per_hour"], 2)} ({_f(o["fa_per_hour_upper95"], 2)}) |'
         )
     return lines
@@ -100,6 +106,13 @@ def miss_sentence(row: dict) -> str:
         parts.append(
             f'it names the right surface in {row["isolation_accuracy"] * 100:.0f} % of its '
             'detections'
+        )
+    if 'kind' in row['misses']:
+        parts.append(f'it names the fault kind in {_f(row["kind_accuracy"])} of its detections')
+    if 'magnitude' in row['misses']:
+        parts.append(
+            f'its LOE estimate is off by up to {_f(row["magnitude_error_p95"])} (p95) '
+            f'{MAGNITUDE_AFTER_S:g} s after the detection'
         )
     return head + '; '.join(parts) + '.'
 
@@ -157,8 +170,8 @@ def report_lines(card: dict) -> list[str]:
         '## Every cell',
         '',
         '| monitor | condition | fault | flights | detected | median / p95 delay s '
-        '| oracle detected | oracle median / p95 s | isolation |',
-        '|---|---|---|---|---|---|---|---|---|',
+        '| oracle detected | oracle median / p95 s | isolation | kind | LOE error p95 |',
+        '|---|---|---|---|---|---|---|---|---|---|---|',
     ]
     for r in card['rows']:
         lines.append(
@@ -166,7 +179,8 @@ def report_lines(card: dict) -> list[str]:
             f'{_f(r["detection_rate"])} | {_f(r["delay_median_s"], 1)} / '
             f'{_f(r["delay_p95_s"], 1)} | '
             f'{_f(r["oracle_detection_rate"])} | {_f(r["oracle_delay_median_s"], 2)} / '
-            f'{_f(r["oracle_delay_p95_s"], 2)} | {_f(r["isolation_accuracy"])} |'
+            f'{_f(r["oracle_delay_p95_s"], 2)} | {_f(r["isolation_accuracy"])} | '
+            f'{_f(r["kind_accuracy"])} | {_f(r["magnitude_error_p95"])} |'
         )
     missing = [r for r in card['rows'] if r['misses']]
     lines += [

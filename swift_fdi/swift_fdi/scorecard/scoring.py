@@ -11,6 +11,7 @@ from swift_sim.scenario import OUTPUT_RATE_HZ
 
 from swift_fdi.estimation.model_filter import threshold_for
 from swift_fdi.scorecard.campaign import (
+    ESTIMATOR,
     MONITORS,
     ORACLE,
     ORACLE_BUDGETS,
@@ -75,6 +76,15 @@ def scorecard(protocol: Protocol, results: list[dict]) -> dict:
             right = [
                 n == cell.surface for d, n in zip(delays, named, strict=True) if d is not None
             ]
+            kinds = [r['monitors'][mon].get('kind') for _, r in flights]
+            kind_ok = [k == cell.kind for d, k in zip(delays, kinds, strict=True) if d is not None]
+            loe = [r['monitors'][mon].get('loe') for _, r in flights]
+            loe_err = [
+                math.inf if v is None else abs(v - cell.level)
+                for d, v in zip(delays, loe, strict=True)
+                if d is not None and cell.kind == 'loe'
+            ]
+            names_kind = any(k is not None for k in kinds) or mon == ESTIMATOR
             rows.append(
                 {
                     'monitor': mon,
@@ -94,8 +104,9 @@ def scorecard(protocol: Protocol, results: list[dict]) -> dict:
                     'oracle_delay_p95_s': _q(o_hit, 0.95),
                     'delay_vs_oracle': _ratio(_q(hit, 0.5), _q(o_hit, 0.5)),
                     'isolation_accuracy': float(np.mean(right)) if right else None,
-                    'kind_accuracy': None,  # no monitor names the fault kind yet
-                    'magnitude_error_p95': None,  # nor estimates the LOE
+                    # only the estimator names the kind and estimates the LOE (else None)
+                    'kind_accuracy': float(np.mean(kind_ok)) if names_kind and kind_ok else None,
+                    'magnitude_error_p95': _q(loe_err, 0.95) if names_kind else None,
                     'targeted': cell.targeted and key[1] == 'pilot',
                 }
             )
@@ -187,6 +198,12 @@ def misses(row: dict) -> list[str]:
     nothing_to_isolate = row['detection_rate'] == 0 and row['oracle_detection_rate'] == 0
     if not nothing_to_isolate and (iso is None or iso < TARGETS['isolation_accuracy']):
         out.append('isolation')
+    if row.get('monitor') == ESTIMATOR and row['detection_rate']:
+        if (row['kind_accuracy'] or 0.0) < TARGETS['kind_accuracy']:
+            out.append('kind')
+        m = row['magnitude_error_p95']
+        if row['kind'] == 'loe' and not (m is not None and m <= TARGETS['magnitude_error']):
+            out.append('magnitude')
     return out
 
 
@@ -266,6 +283,24 @@ def curves(protocol: Protocol, specs, results: list[dict]) -> list[dict]:
                     'monitor': 'control_response',
                     'surface': surface,
                     'parameter': 'threshold_scale',
+                    'points': points,
+                }
+            )
+        if all(ESTIMATOR in r.get('sweep', {}) for r in results if r['status'] == 'ok'):
+            points = []
+            for j, budget in enumerate(ORACLE_BUDGETS):
+                fa = sum(
+                    r['sweep'][ESTIMATOR][j][0]
+                    for s, r in zip(specs, results, strict=True)
+                    if r['status'] == 'ok' and s.cell is None
+                )
+                delays = [r['sweep'][ESTIMATOR][j][1] for _, r in faults]
+                points.append(_point(budget, fa, hours, delays))
+            out.append(
+                {
+                    'monitor': ESTIMATOR,
+                    'surface': surface,
+                    'parameter': 'budget_per_hour',
                     'points': points,
                 }
             )
