@@ -50,6 +50,9 @@ from swift_fdi.estimation.model_filter import (
 BANK_SURFACES: tuple[str, ...] = ('elevator', 'aileron')
 LOE_GRID: tuple[float, ...] = (0.1, 0.3, 0.5, 0.7, 0.9)
 BIAS_GRID_RAD: tuple[float, ...] = (math.radians(1.5), -math.radians(1.5))
+#: The prior spread of where a stuck surface stopped, about the no-fault filter's estimate
+#: of its position at the candidate onset (rad).
+STUCK_PRIOR_STD_RAD = math.radians(3.0)
 #: The false-alarm budget the alarm threshold is set from (per flight-hour).
 FA_BUDGET_PER_HOUR = 0.1
 
@@ -74,9 +77,21 @@ def alarm_threshold(n_hypotheses: int, fa_per_hour: float, sample_rate_hz: float
 
 
 @numba.njit(**JIT)
+def _shift(x, pos, g, rigid, u, dv) -> None:
+    """Move a filter's state by ``u * dv`` (``u`` over [rigid body, servos, gusts])."""
+    nr = rigid.shape[0]
+    for j in range(nr):
+        x[rigid[j]] += u[j] * dv
+    for i in range(4):
+        pos[i] += u[nr + i] * dv
+    for m in range(g.shape[0]):
+        g[m] += u[nr + 4 + m] * dv
+
+
+@numba.njit(**JIT)
 def _bank(
-    command, imu, k0, X, POS, G, values, kinds, surfaces, frozen, cus, Pm, A, H, F, K, Si,
-    Qd, Rn, rigid, Ag, Fg, Cg, lo, hi, a, dt_s, n_sub, g_out, rec_e0, rec_gains, rec_sinv,
+    command, imu, k0, X, POS, G, values, U, PV, kinds, surfaces, frozen, cus, Pm, A, H, F, K,
+    Si, Qd, Rn, rigid, Ag, Fg, Cg, lo, hi, a, dt_s, n_sub, g_out, rec_e0, rec_gains, rec_sinv,
 ):  # fmt: skip
     """Step the bank over ``n`` samples from sample ``k0``; row 0 of ``X``, ``POS``, ``G`` is
     the no-fault filter, row ``j + 1`` hypothesis ``j``. Writes each sample's CUSUMs to
@@ -95,6 +110,9 @@ def _bank(
     ok = np.empty(nh, dtype=np.bool_)
     targets = np.empty((nh + 1, 4))
     work = np.empty((5, X.shape[1]))
+    nr = rigid.shape[0]
+    M = np.zeros((nh, 6))
+    dv = np.zeros(nh)
     h = dt_s / n_sub
     record = rec_gains.shape[0] == n
     for k in range(n):
@@ -117,7 +135,22 @@ def _bank(
                 X[j + 1], POS[j + 1], G[j + 1], targets[j + 1], frozen[j + 1], tau, lo, hi, Cg,
                 a, imu[k], wind, seen, yhat, e[j],
             )  # fmt: skip
-            llr = -0.5 * (e[j] @ Si @ e[j] - q0) if ok[j] else -np.inf
+            if not ok[j]:
+                llr = -np.inf
+            elif kinds[j] == STUCK:
+                # where it stopped is unknown: estimated with the innovations (a two-stage
+                # filter, the position's error moves the innovation by -M dv), and the
+                # likelihood is the marginal one over the position's prior
+                M[j] = H @ U[j]
+                am = Si @ M[j]
+                c = M[j] @ am
+                ae = am @ e[j]
+                d = 1.0 + PV[j] * c
+                llr = -0.5 * (e[j] @ Si @ e[j] - PV[j] * ae * ae / d + np.log(d) - q0)
+                dv[j] = PV[j] * ae / d
+                PV[j] = PV[j] / d
+            else:
+                llr = -0.5 * (e[j] @ Si @ e[j] - q0)
             cus[j] = max(0.0, cus[j] + llr)
             g_out[k, j] = cus[j]
         if record:
@@ -129,17 +162,30 @@ def _bank(
             a, h, n_sub, wind, work,
         )  # fmt: skip
         for j in range(nh):
+            i = surfaces[j]
             if cus[j] > 0.0 and ok[j]:
+                if kinds[j] == STUCK:
+                    values[j] += dv[j]
+                    _shift(X[j + 1], POS[j + 1], G[j + 1], rigid, U[j], dv[j])
+                    e[j] -= M[j] * dv[j]
+                    U[j] -= K @ M[j]
                 correct_predict(
                     X[j + 1], POS[j + 1], G[j + 1], K @ e[j], rigid, targets[j + 1],
                     frozen[j + 1], values[j], tau, lo, hi, Cg, Fg, a, h, n_sub, wind, work,
                 )  # fmt: skip
+                if kinds[j] == STUCK:
+                    un = F @ U[j]
+                    U[j] = un
+                    U[j, nr + i] = 1.0  # the frozen position is the estimate itself
             else:  # no evidence for this fault yet: were it to start now, it starts here
                 X[j + 1] = X[0]
                 POS[j + 1] = POS[0]
                 G[j + 1] = G[0]
                 if kinds[j] == STUCK:
-                    values[j] = POS[0, surfaces[j]]
+                    values[j] = POS[0, i]
+                    U[j] = 0.0
+                    U[j, nr + i] = 1.0
+                    PV[j] = STUCK_PRIOR_STD_RAD**2
     return n
 
 
@@ -152,6 +198,8 @@ class BankState:
     POS: np.ndarray
     G: np.ndarray
     values: np.ndarray
+    U: np.ndarray  # a stuck hypothesis' state sensitivity to its position
+    PV: np.ndarray  # ... and its position's variance
     cusum: np.ndarray
     Pm: np.ndarray
     A: np.ndarray
@@ -223,11 +271,15 @@ class EffectivenessEstimator:
         values = np.array([h.value for h in self.hyps])
         stuck = self._kinds == STUCK
         values[stuck] = m.u0[self._surf[stuck]]
+        U = np.zeros((nh, nz))
+        U[np.flatnonzero(stuck), len(RIGID_STATES) + self._surf[stuck]] = 1.0
         self.state = BankState(
             X=np.tile(m.x0, (nh + 1, 1)),
             POS=np.tile(m.u0, (nh + 1, 1)),
             G=np.zeros((nh + 1, ng)),
             values=values,
+            U=U,
+            PV=np.full(nh, STUCK_PRIOR_STD_RAD**2),
             cusum=np.zeros(nh),
             Pm=m.P0.copy(),
             A=np.zeros((nz, nz)),
@@ -261,7 +313,7 @@ class EffectivenessEstimator:
         done = 0
         if not st.lost:
             done = _bank(
-                command, imu, st.samples, st.X, st.POS, st.G, st.values, self._kinds,
+                command, imu, st.samples, st.X, st.POS, st.G, st.values, st.U, st.PV, self._kinds,
                 self._surf, self._frozen, st.cusum, st.Pm, st.A, st.H, st.F, st.K, st.Si,
                 m.Qd, m.Rn, np.array(RIGID_STATES), m.Ag, m.Fg, m.Cg, self.lo, self.hi,
                 self.airframe, m.dt_s, SUBSTEPS, g, *rec,

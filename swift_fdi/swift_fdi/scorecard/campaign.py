@@ -166,7 +166,7 @@ def _rises_before(on: np.ndarray, t: np.ndarray, t_f: float) -> int:
 
 def _estimator_score(est, reading, t: np.ndarray, t_f: float, rate: float) -> dict:
     """The estimator's alarms (its ERROR: the bank over its threshold) before and after the
-    fault, and at the first one after: the surface and kind it names, and its LOE estimate
+    fault, and at the first one after: the surface it names, and the kind and LOE it names
     :data:`MAGNITUDE_AFTER_S` later (what the node's status says then)."""
     alarm = reading.alarm
     onset = np.flatnonzero(alarm & ~np.r_[False, alarm[:-1]])
@@ -180,13 +180,12 @@ def _estimator_score(est, reading, t: np.ndarray, t_f: float, rate: float) -> di
     }
     if len(after):
         k = int(after[0])
-        lead = est.hyps[int(reading.leader[k])]
         later = min(k + round(MAGNITUDE_AFTER_S * rate), len(t) - 1)
         loe = reading.loe[later]
         out.update(
             delay_s=float(t[k] - t_f),
-            named=lead.surface,
-            kind=lead.kind,
+            named=est.hyps[int(reading.leader[k])].surface,
+            kind=est.hyps[int(reading.leader[later])].kind,
             loe=None if not np.isfinite(loe) else float(loe),
         )
     return out

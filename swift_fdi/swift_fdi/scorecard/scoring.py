@@ -80,7 +80,7 @@ def scorecard(protocol: Protocol, results: list[dict]) -> dict:
             kind_ok = [k == cell.kind for d, k in zip(delays, kinds, strict=True) if d is not None]
             loe = [r['monitors'][mon].get('loe') for _, r in flights]
             loe_err = [
-                math.inf if v is None else abs(v - cell.level)
+                1.0 if v is None else abs(v - cell.level)  # no LOE named: as wrong as can be
                 for d, v in zip(delays, loe, strict=True)
                 if d is not None and cell.kind == 'loe'
             ]
