@@ -42,6 +42,7 @@ setup(
             'fault_isolator = swift_fdi.nodes.fault_isolator_node:main',
             'bag_recorder = swift_fdi.nodes.bag_recorder_node:main',
             'control_response = swift_fdi.nodes.control_response_node:main',
+            'effectiveness_estimator = swift_fdi.nodes.effectiveness_estimator_node:main',
             'diagnostic_aggregator = swift_fdi.nodes.diagnostic_aggregator_node:main',
         ],
     },

@@ -40,7 +40,16 @@ def _pulled_in(modules: list[str], watched: tuple[str, ...]) -> dict[str, list[s
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 
-ONBOARD = _modules('swift_fdi/swift_fdi/core') + _modules('swift_fdi/swift_fdi/nodes')
+#: The model-based monitor needs the aircraft's model (swift_sim, numba) onboard: it is the
+#: one node allowed them, and like the others it needs no scikit-learn or joblib.
+MODEL_BASED = ['swift_fdi.nodes.effectiveness_estimator_node'] + _modules(
+    'swift_fdi/swift_fdi/estimation'
+)
+ONBOARD = [
+    m
+    for m in _modules('swift_fdi/swift_fdi/core') + _modules('swift_fdi/swift_fdi/nodes')
+    if m not in MODEL_BASED
+]
 PURE = [
     m
     for m in _modules('swift_sim/swift_sim')
@@ -65,6 +74,10 @@ def test_the_rules_cover_the_modules_they_name():
 
 def test_onboard_code_imports_no_numba_sklearn_joblib_or_the_simulator():
     assert _pulled_in(ONBOARD, ('numba', 'sklearn', 'joblib', 'swift_sim')) == {}
+
+
+def test_the_model_based_monitor_imports_no_sklearn_or_joblib():
+    assert _pulled_in(MODEL_BASED, ('sklearn', 'joblib')) == {}
 
 
 def test_pure_cores_do_not_import_rclpy():

@@ -84,6 +84,29 @@
     # configure and activate at start (false: wait for a lifecycle manager) (start-up)
     autostart: true
 
+/**/effectiveness_estimator:
+  ros__parameters:
+    # trim airspeed the model is linearised about for its covariance (m/s) [>= 12, <= 25] (next configure)
+    airspeed_mps: 15.0
+    # turbulence level the model expects (Dryden, MIL-F-8785C) [one of none, light, moderate] (next configure)
+    turbulence: light
+    # white-noise standard deviation of each accelerometer axis (m/s^2) [> 0] (next configure)
+    accel_noise_std_mps2: 0.1
+    # white-noise standard deviation of each gyro axis (rad/s) [> 0] (next configure)
+    gyro_noise_std_radps: 0.01
+    # IMU rate the model steps at (Hz) [>= 10, <= 1000] (next configure)
+    sample_rate_hz: 50.0
+    # surfaces tested, comma-separated (elevator, aileron, rudder) (next configure)
+    surfaces: 'elevator,aileron'
+    # false alarms per flight-hour the threshold is set from (Lorden + union bound) [> 0] (next configure)
+    fa_budget_per_hour: 0.1
+    # seconds without a sample before the status says STALE [> 0] (run time)
+    stale_after: 1.0
+    # seconds between periodic statuses (a level change is published at once) [> 0] (run time)
+    status_period_s: 1.0
+    # configure and activate at start (false: wait for a lifecycle manager) (start-up)
+    autostart: true
+
 /**/diagnostic_aggregator:
   ros__parameters:
     # wall seconds without a status before it is published STALE (a dead node) [> 0] (run time)

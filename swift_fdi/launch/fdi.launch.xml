@@ -1,7 +1,8 @@
 <?xml version="1.0"?>
 <!-- The health monitor against any IMU source: the moving-mean filter, the elevator and
-     aileron SVM detectors, the fault isolator and the control-response monitor (which also
-     needs /swift/actuators/demand; without it, it says WARN). Subscribes to /swift/imu (sensor_msgs/Imu,
+     aileron SVM detectors, the fault isolator, the control-response monitor and the
+     effectiveness estimator (these two also need /swift/actuators/demand; without it, they
+     say WARN). Subscribes to /swift/imu (sensor_msgs/Imu,
      FLU base_link or FRD base_link_frd), publishes /swift/imu/filtered and /diagnostics.
      Every parameter, at its default, is in config/fdi.yaml (docs/design.md "Parameters"); copy
      it and pass params_file:=my.yaml, or change the changeable ones at run time. -->
@@ -10,6 +11,8 @@
   <arg name="model_dir" default="" description="folder with the models and manifest.json; empty = the models shipped with swift_fdi"/>
   <arg name="use_sim_time" default="true" description="follow /clock (the simulator, or a bag played with its clock)"/>
   <arg name="params_file" default="$(find-pkg-share swift_fdi)/config/fdi.yaml" description="ROS 2 parameter file for the monitor nodes"/>
+  <arg name="estimator" default="true" description="run the effectiveness_estimator (the model-based monitor: needs /swift/imu and /swift/actuators/demand)"/>
+  <arg name="turbulence" default="light" description="turbulence level the effectiveness estimator expects: none, light, moderate"/>
   <arg name="aggregate" default="true" description="run the diagnostic_aggregator (/diagnostics_agg, the tree rqt_robot_monitor reads)"/>
 
   <node pkg="swift_fdi" exec="imu_filter" name="imu_filter" namespace="$(var namespace)" output="screen">
@@ -31,6 +34,11 @@
   <node pkg="swift_fdi" exec="control_response" name="control_response" namespace="$(var namespace)" output="screen">
     <param from="$(var params_file)"/>
     <param name="model_dir" value="$(var model_dir)"/>
+    <param name="use_sim_time" value="$(var use_sim_time)"/>
+  </node>
+  <node pkg="swift_fdi" exec="effectiveness_estimator" name="effectiveness_estimator" namespace="$(var namespace)" output="screen" if="$(var estimator)">
+    <param from="$(var params_file)"/>
+    <param name="turbulence" value="$(var turbulence)"/>
     <param name="use_sim_time" value="$(var use_sim_time)"/>
   </node>
   <node pkg="swift_fdi" exec="fault_isolator" name="fault_isolator" namespace="$(var namespace)" output="screen">

@@ -42,5 +42,6 @@
     <arg name="namespace" value="$(var namespace)"/>
     <arg name="model_dir" value="$(var model_dir)"/>
     <arg name="aggregate" value="$(var aggregate)"/>
+    <arg name="turbulence" value="$(var turbulence)"/>
   </include>
 </launch>

@@ -23,9 +23,12 @@ def test_sil_launch_file_starts_the_graph_with_its_arguments():
         'elevator_detector',
         'aileron_detector',
         'control_response',
+        'effectiveness_estimator',
         'fault_isolator',
         'diagnostic_aggregator',
     ]
+    est = lf.nodes[names.index('effectiveness_estimator')]
+    assert est.params['turbulence'] == 'none'  # the flight's own: what the model expects
     sim = lf.nodes[0]
     assert sim.params['real_time_factor'] == '5'
     assert '__ns:=/uav1' in sim.cmd

@@ -20,6 +20,7 @@ import rclpy
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
+from std_msgs.msg import Float64MultiArray
 from swift_fdi.live.demo import first_error
 from swift_fdi.live.graph import GraphObserver, LaunchedGraph, fdi_launch_file, sil_launch_file
 from swift_msgs_py.levels import OK, STALE, WARN
@@ -27,13 +28,15 @@ from swift_msgs_py.names import (
     CLOCK_TOPIC,
     DIAG_AILERON,
     DIAG_CONTROL_RESPONSE,
+    DIAG_EFFECTIVENESS,
     DIAG_ELEVATOR,
     DIAG_IMU_FILTER,
     DIAG_ISOLATION,
     DIAG_SIMULATOR,
+    EFFECTIVENESS_TOPIC,
     IMU_TOPIC,
 )
-from swift_msgs_py.qos import CLOCK_QOS, SENSOR_QOS
+from swift_msgs_py.qos import CLOCK_QOS, SENSOR_QOS, SENSOR_SUBSCRIBER_QOS
 
 from swift_msgs_py import conversions as cv
 from swift_msgs_py import inject_fault as inj
@@ -45,6 +48,9 @@ MONITORS = (DIAG_ELEVATOR, DIAG_AILERON, DIAG_ISOLATION, DIAG_CONTROL_RESPONSE)
 _DOMAINS = itertools.count(20 + os.getpid() % 40 * 2)
 #: The SIL graph's speed in the tests (an upper bound; two cores sustain about 12).
 RTF = 10
+#: The estimator's alarm after a 30 % aileron LOE in light turbulence (s): measured offline on
+#: development flights at 0.2-1.1 s; the bound leaves room for a graph under load.
+ESTIMATOR_DELAY_BOUND_S = 5.0
 
 
 class Graph:
@@ -424,3 +430,42 @@ def test_the_launch_ends_when_the_flight_does():
     assert 'simulator exited: shutting down' in out, out[-3000:]
     for node in ('simulator', 'lqr_controller', 'imu_filter', 'elevator_detector'):
         assert re.search(rf'{node}\S* finished cleanly', out), (node, out[-3000:])
+
+
+# --- SIL: the effectiveness estimator ------------------------------------------------------
+def test_estimator_finds_isolates_and_sizes_an_aileron_loe_in_turbulence(tmp_path_factory):
+    """30 % aileron LOE at 60 s in light turbulence, through the service: the estimator's
+    ERROR names the aileron and an LOE, sizes it, and publishes the estimates; nothing
+    before the fault."""
+    g = _sil(tmp_path_factory, 'sil_estimator', seed=3, turbulence='light')
+    try:
+        g.wait_for((DIAG_EFFECTIVENESS,))
+        estimates = []
+        g.observer.create_subscription(
+            Float64MultiArray,
+            EFFECTIVENESS_TOPIC,
+            lambda m: estimates.append((g.observer.sim_time_s, list(m.data))),
+            SENSOR_SUBSCRIBER_QOS,
+        )
+        results = g.observer.inject('aileron', 0.3, 60.0)
+        assert all(ok for ok, _ in results), results
+        g.fly_until(80.0)
+        recs = g.records(DIAG_EFFECTIVENESS)
+        hit = g.first_error(DIAG_EFFECTIVENESS)
+        assert hit is not None, [(r.t_s, r.level, r.message) for r in recs][-20:]
+        assert 60.0 <= hit.t_s <= ESTIMATOR_DELAY_BOUND_S + 60.0, hit
+        assert hit.values['isolated_surface'] == 'aileron', hit
+        last = g.observer.latest(DIAG_EFFECTIVENESS)
+        assert last.values['fault_kind'] == 'loe', last
+        assert abs(float(last.values['loe_estimate']) - 0.3) <= 0.1, last
+        assert abs(float(last.values['effectiveness_aileron']) - 0.7) <= 0.1, last
+        assert float(last.values['effectiveness_elevator']) > 0.95, last
+        # the topic: [e_elevator, sd_elevator, e_aileron, sd_aileron]
+        assert estimates and all(len(d) == 4 for _, d in estimates)
+        before = [d for t, d in estimates if t < 59.0]
+        assert before and min(d[2] for d in before) > 0.95
+        assert abs(estimates[-1][1][2] - 0.7) <= 0.1
+        iso = g.observer.latest(DIAG_ISOLATION)
+        assert iso.values['isolated_surface'] in ('aileron', ''), iso
+    finally:
+        assert g.close() == 0

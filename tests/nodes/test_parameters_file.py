@@ -10,6 +10,7 @@ from swift_fdi.nodes import (
     bag_recorder_node,
     control_response_node,
     diagnostic_aggregator_node,
+    effectiveness_estimator_node,
     fault_isolator_node,
     imu_filter_node,
     svm_detector_node,
@@ -27,6 +28,7 @@ FILE_NODES = {
     'control_response': control_response_node.PARAMS,
     'fault_isolator': fault_isolator_node.PARAMS,
     'diagnostic_aggregator': diagnostic_aggregator_node.PARAMS,
+    'effectiveness_estimator': effectiveness_estimator_node.PARAMS,
 }
 ALL = {
     **{k: v for k, v in FILE_NODES.items() if k != 'aileron_detector'},

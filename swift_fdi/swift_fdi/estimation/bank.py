@@ -9,6 +9,11 @@ filter's state (the fault would start now; a stuck hypothesis takes the surface 
 that moment), so ``g_j`` is the generalised likelihood ratio of "hypothesis j since some
 onset" (a multiple-model, GLR bank).
 
+- **Likelihoods**: the innovations' density is a Student-t (:data:`INNOVATION_DOF`) with the
+  no-fault filter's covariance, so one burst of model error buys bounded evidence; a stuck
+  surface's position is estimated within its hypothesis (a two-stage filter) and its
+  likelihood is the marginal one over a prior of :data:`STUCK_PRIOR_STD_RAD`. No evidence is
+  gathered for :data:`WARMUP_S` after a (re)start.
 - **Detection**: ``max_j g_j >= h`` with ``h`` from the false-alarm budget: Lorden's bound per
   CUSUM and a union bound over the hypotheses (:func:`alarm_threshold`), not from data.
 - **Posteriors**: hypothesis ``j``'s posterior odds against no fault are ``exp(g_j - h)`` (a
@@ -53,6 +58,15 @@ BIAS_GRID_RAD: tuple[float, ...] = (math.radians(1.5), -math.radians(1.5))
 #: The prior spread of where a stuck surface stopped, about the no-fault filter's estimate
 #: of its position at the candidate onset (rad).
 STUCK_PRIOR_STD_RAD = math.radians(3.0)
+#: After a (re)start from trim the no-fault filter settles (its first innovations carry the
+#: gusts and the state it did not know): no evidence is gathered for this long (s).
+WARMUP_S = 2.0
+#: Degrees of freedom of the innovations' Student-t likelihood (inf: Gaussian). Chosen on
+#: development flights (seeds 600100-602100, never scored): with Gaussian innovations a
+#: 0.06 s burst of model error near the stall (moderate turbulence, 15 m/s, NIS 36-58) let
+#: the stuck hypothesis' free position buy 20-40 nats, 3 false alarms in 46 flights; with 5,
+#: none, and the delays of 30 % aileron LOE in light turbulence moved by at most 0.04 s.
+INNOVATION_DOF = 5.0
 #: The false-alarm budget the alarm threshold is set from (per flight-hour).
 FA_BUDGET_PER_HOUR = 0.1
 
@@ -77,6 +91,17 @@ def alarm_threshold(n_hypotheses: int, fa_per_hour: float, sample_rate_hz: float
 
 
 @numba.njit(**JIT)
+def _log_density_ratio(q1: float, q0: float, nu: float) -> float:
+    """log p1 - log p0 of two six-dimensional innovations with squared Mahalanobis lengths
+    ``q1``, ``q0`` under one covariance: Student-t with ``nu`` degrees of freedom (heavy
+    tails: one burst of model error buys a bounded amount of evidence), Gaussian when ``nu``
+    is infinite."""
+    if not np.isfinite(nu):
+        return -0.5 * (q1 - q0)
+    return -0.5 * (nu + 6.0) * (np.log1p(q1 / nu) - np.log1p(q0 / nu))
+
+
+@numba.njit(**JIT)
 def _shift(x, pos, g, rigid, u, dv) -> None:
     """Move a filter's state by ``u * dv`` (``u`` over [rigid body, servos, gusts])."""
     nr = rigid.shape[0]
@@ -91,7 +116,8 @@ def _shift(x, pos, g, rigid, u, dv) -> None:
 @numba.njit(**JIT)
 def _bank(
     command, imu, k0, X, POS, G, values, U, PV, kinds, surfaces, frozen, cus, Pm, A, H, F, K,
-    Si, Qd, Rn, rigid, Ag, Fg, Cg, lo, hi, a, dt_s, n_sub, g_out, rec_e0, rec_gains, rec_sinv,
+    Si, Qd, Rn, rigid, Ag, Fg, Cg, lo, hi, a, dt_s, n_sub, warmup, nu, g_out, rec_e0, rec_gains,
+    rec_sinv,
 ):  # fmt: skip
     """Step the bank over ``n`` samples from sample ``k0``; row 0 of ``X``, ``POS``, ``G`` is
     the no-fault filter, row ``j + 1`` hypothesis ``j``. Writes each sample's CUSUMs to
@@ -146,12 +172,13 @@ def _bank(
                 c = M[j] @ am
                 ae = am @ e[j]
                 d = 1.0 + PV[j] * c
-                llr = -0.5 * (e[j] @ Si @ e[j] - PV[j] * ae * ae / d + np.log(d) - q0)
+                q = e[j] @ Si @ e[j] - PV[j] * ae * ae / d
+                llr = _log_density_ratio(q, q0, nu) - 0.5 * np.log(d)
                 dv[j] = PV[j] * ae / d
                 PV[j] = PV[j] / d
             else:
-                llr = -0.5 * (e[j] @ Si @ e[j] - q0)
-            cus[j] = max(0.0, cus[j] + llr)
+                llr = _log_density_ratio(e[j] @ Si @ e[j], q0, nu)
+            cus[j] = max(0.0, cus[j] + llr) if k0 + k >= warmup else 0.0
             g_out[k, j] = cus[j]
         if record:
             rec_e0[k] = e0
@@ -165,7 +192,7 @@ def _bank(
             i = surfaces[j]
             if cus[j] > 0.0 and ok[j]:
                 if kinds[j] == STUCK:
-                    values[j] += dv[j]
+                    values[j] = min(max(values[j] + dv[j], lo[i]), hi[i])
                     _shift(X[j + 1], POS[j + 1], G[j + 1], rigid, U[j], dv[j])
                     e[j] -= M[j] * dv[j]
                     U[j] -= K @ M[j]
@@ -316,7 +343,8 @@ class EffectivenessEstimator:
                 command, imu, st.samples, st.X, st.POS, st.G, st.values, st.U, st.PV, self._kinds,
                 self._surf, self._frozen, st.cusum, st.Pm, st.A, st.H, st.F, st.K, st.Si,
                 m.Qd, m.Rn, np.array(RIGID_STATES), m.Ag, m.Fg, m.Cg, self.lo, self.hi,
-                self.airframe, m.dt_s, SUBSTEPS, g, *rec,
+                self.airframe, m.dt_s, SUBSTEPS, round(WARMUP_S / m.dt_s), INNOVATION_DOF, g,
+                *rec,
             )  # fmt: skip
             st.samples += done
             st.lost = done < n

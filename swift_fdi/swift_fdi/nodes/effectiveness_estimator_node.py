@@ -1,0 +1,259 @@
+"""The ``effectiveness_estimator`` node: each surface's effectiveness from its demands and the IMU.
+
+Pairs every raw IMU sample (``/swift/imu``) with the surface demand stamped alike
+(``/swift/actuators/demand``; a sample waits for its demand up to :data:`PAIR_WAIT_S`) and
+runs :class:`swift_fdi.estimation.monitor.EstimatorMonitor`: a bank of model filters under
+fault hypotheses (:mod:`swift_fdi.estimation.bank`). Publishes ``swift_fdi: control
+effectiveness`` on ``/diagnostics`` (at once on a level change, once a second otherwise) and
+every estimate on ``/swift/fdi/effectiveness`` (std_msgs/Float64MultiArray: per surface, in
+the order of the ``surfaces`` parameter, its effectiveness and standard deviation; layout in
+docs/design.md). Implausible IMU samples (:mod:`swift_fdi.core.plausibility`) are refused with
+a WARN, never taken for a fault; without demands it says WARN and estimates nothing.
+
+Unlike the other monitor nodes it needs the aircraft's model (swift_sim, numba): the flight
+condition it expects (trim airspeed, turbulence level, the IMU's noise, the rate) are
+parameters read at configure.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+from swift_msgs_py.names import (
+    ACTUATOR_DEMAND_TOPIC,
+    DIAG_EFFECTIVENESS,
+    EFFECTIVENESS_TOPIC,
+    HARDWARE_IDS,
+    IMU_TOPIC,
+)
+from swift_msgs_py.node import relative, spin_node
+from swift_msgs_py.params import Param
+from swift_msgs_py.qos import SENSOR_QOS, SENSOR_SUBSCRIBER_QOS
+from swift_sim.airframe import SWIFT
+from swift_sim.imu import SMALL_UAV_NOISE_STD
+from swift_sim.turbulence import DRYDEN
+
+from swift_fdi.core.plausibility import ImuPlausibility
+from swift_fdi.estimation.bank import BANK_SURFACES, FA_BUDGET_PER_HOUR, EffectivenessEstimator
+from swift_fdi.estimation.model_filter import filter_model
+from swift_fdi.estimation.monitor import EstimatorMonitor
+from swift_fdi.nodes.base import AUTOSTART, STALE_AFTER, STATUS_PERIOD, MonitorNode
+from swift_msgs_py import conversions as cv
+
+#: How long an IMU sample waits for the demand stamped alike before it is refused (s).
+PAIR_WAIT_S = 0.2
+#: Demands kept to pair samples with (1 s at 50 Hz).
+DEMAND_HISTORY = 50
+#: Two stamps this close are the same sample time (s).
+SAME_STAMP_S = 1e-6
+
+#: The node's parameters (docs/design.md "Parameters"; config/fdi.yaml holds each default).
+PARAMS = (
+    Param(
+        'airspeed_mps',
+        15.0,
+        'trim airspeed the model is linearised about for its covariance (m/s)',
+        minimum=12.0,
+        maximum=25.0,
+        at_configure=True,
+    ),
+    Param(
+        'turbulence',
+        'light',
+        'turbulence level the model expects (Dryden, MIL-F-8785C)',
+        choices=('none', *DRYDEN),
+        at_configure=True,
+    ),
+    Param(
+        'accel_noise_std_mps2',
+        float(SMALL_UAV_NOISE_STD[0]),
+        'white-noise standard deviation of each accelerometer axis (m/s^2)',
+        minimum=0.0,
+        exclusive_minimum=True,
+        at_configure=True,
+    ),
+    Param(
+        'gyro_noise_std_radps',
+        float(SMALL_UAV_NOISE_STD[3]),
+        'white-noise standard deviation of each gyro axis (rad/s)',
+        minimum=0.0,
+        exclusive_minimum=True,
+        at_configure=True,
+    ),
+    Param(
+        'sample_rate_hz',
+        50.0,
+        'IMU rate the model steps at (Hz)',
+        minimum=10.0,
+        maximum=1000.0,
+        at_configure=True,
+    ),
+    Param(
+        'surfaces',
+        ','.join(BANK_SURFACES),
+        'surfaces tested, comma-separated (elevator, aileron, rudder)',
+        at_configure=True,
+    ),
+    Param(
+        'fa_budget_per_hour',
+        FA_BUDGET_PER_HOUR,
+        'false alarms per flight-hour the threshold is set from (Lorden + union bound)',
+        minimum=0.0,
+        exclusive_minimum=True,
+        at_configure=True,
+    ),
+    STALE_AFTER,
+    STATUS_PERIOD,
+    AUTOSTART,
+)
+
+
+def surfaces_param(text: str) -> tuple[str, ...]:
+    """The ``surfaces`` parameter as a tuple; ValueError for an empty or unknown one."""
+    names = tuple(s.strip() for s in text.split(',') if s.strip())
+    allowed = ('elevator', 'aileron', 'rudder')
+    bad = [s for s in names if s not in allowed]
+    if bad or not names or len(set(names)) != len(names):
+        raise ValueError(
+            f'parameter surfaces {text!r}: want distinct names from {", ".join(allowed)}'
+        )
+    return names
+
+
+class EffectivenessEstimatorNode(MonitorNode):
+    """Estimates the surfaces' effectiveness; see the module docstring."""
+
+    def __init__(self) -> None:
+        super().__init__('effectiveness_estimator', PARAMS)
+
+    def appliers(self) -> dict:
+        return {
+            **super().appliers(),
+            'stale_after': lambda x: self.on_monitor(lambda m: m.configure(stale_after_s=x)),
+        }
+
+    def configure(self) -> None:
+        """Build the model and the bank for the configured flight condition, subscribe."""
+        surfaces = surfaces_param(self.param('surfaces'))
+        accel, gyro = self.param('accel_noise_std_mps2'), self.param('gyro_noise_std_radps')
+        model = filter_model(
+            self.param('airspeed_mps'),
+            self.param('turbulence'),
+            (accel, accel, accel, gyro, gyro, gyro),
+            self.param('sample_rate_hz'),
+        )
+        est = EffectivenessEstimator(
+            model, SWIFT.limits(), surfaces, self.param('fa_budget_per_hour')
+        )
+        self.monitor = EstimatorMonitor(est, self.param('stale_after'))
+        self.plausibility = ImuPlausibility()
+        self.demands: deque[tuple[float, np.ndarray]] = deque(maxlen=DEMAND_HISTORY)
+        self.pending: deque[tuple[float, np.ndarray]] = deque()
+        self.status_name, self.hardware_id = DIAG_EFFECTIVENESS, HARDWARE_IDS['estimator']
+        self.estimate_pub = self.create_publisher(
+            Float64MultiArray, relative(EFFECTIVENESS_TOPIC), SENSOR_QOS
+        )
+        self.subscribe(
+            JointState,
+            relative(ACTUATOR_DEMAND_TOPIC),
+            self.demand_callback,
+            SENSOR_SUBSCRIBER_QOS,
+        )
+        self.subscribe(Imu, relative(IMU_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS)
+        self.get_logger().info(
+            f'{self.monitor.model_id}; surfaces {", ".join(surfaces)}, '
+            f'{self.param("airspeed_mps"):g} m/s, {self.param("turbulence")} turbulence'
+        )
+
+    def _release(self) -> None:
+        super()._release()
+        if getattr(self, 'estimate_pub', None) is not None:
+            self.destroy_publisher(self.estimate_pub)
+            self.estimate_pub = None
+
+    def demand_callback(self, msg: JointState) -> None:
+        """A surface demand; a malformed one is ignored (and logged)."""
+        try:
+            t, demand = cv.joint_state_to_array(msg)
+        except ValueError as exc:
+            self.get_logger().warning(f'demand ignored: {exc}', throttle_duration_sec=1.0)
+            return
+        if self.demands and t < self.demands[-1][0]:
+            self.demands.clear()  # time went back: a new flight
+        self.demands.append((t, demand))
+        self.drain()
+
+    def imu_callback(self, msg: Imu) -> None:
+        """A raw IMU sample: checked, then queued for its demand."""
+        now = self.now_s()
+        self.monitor.received(now)
+        try:
+            t, row = cv.imu_to_array(msg)
+        except ValueError as exc:
+            if self.monitor.reject(now, f'IMU sample: {exc}'):
+                self.publish(now)
+            return
+        why = self.plausibility.check(t, row, now)
+        if why:
+            if self.monitor.reject(t, f'IMU implausible: {why}'):
+                self.publish(t)
+            return
+        self.pending.append((t, row))
+        self.drain()
+
+    def drain(self) -> None:
+        """Pair the waiting samples with their demands; refuse those that waited too long."""
+        while self.pending:
+            t, row = self.pending[0]
+            demand = self.demand_at(t)
+            if demand is None:
+                newest = self.demands[-1][0] if self.demands else -np.inf
+                if newest < t - SAME_STAMP_S and self.pending[-1][0] - t <= PAIR_WAIT_S:
+                    return  # its demand may still come
+            self.pending.popleft()
+            if demand is None:
+                changed = self.monitor.reject(t, f'no surface demand on {ACTUATOR_DEMAND_TOPIC}')
+            else:
+                changed = self.monitor.update(t, demand, row)
+                self.publish_estimate()
+            if changed:
+                self.publish(t)
+
+    def demand_at(self, t_s: float) -> np.ndarray | None:
+        """The demand stamped ``t_s`` (the one the sample was measured under), or None."""
+        for t, demand in reversed(self.demands):
+            if abs(t - t_s) <= SAME_STAMP_S:
+                return demand
+            if t < t_s:
+                return None
+        return None
+
+    def publish_estimate(self) -> None:
+        """Each surface's effectiveness and standard deviation (Float64MultiArray)."""
+        r = self.monitor.reading
+        if r is None or not self.active or self.estimate_pub is None:
+            return
+        names = self.monitor.est.surfaces
+        msg = Float64MultiArray()
+        msg.layout.dim = [
+            MultiArrayDimension(
+                label=f'surface ({",".join(names)})', size=len(names), stride=2 * len(names)
+            ),
+            MultiArrayDimension(label='effectiveness,std', size=2, stride=2),
+        ]
+        msg.data = [
+            float(v) for s in names for v in (r.effectiveness[s][0], r.effectiveness_std[s][0])
+        ]
+        self.estimate_pub.publish(msg)
+
+
+def main(args: list[str] | None = None) -> int:
+    """``ros2 run swift_fdi effectiveness_estimator --ros-args -p use_sim_time:=true``."""
+    return spin_node(EffectivenessEstimatorNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
