@@ -437,7 +437,10 @@ def test_estimator_finds_isolates_and_sizes_an_aileron_loe_in_turbulence(tmp_pat
     """30 % aileron LOE at 60 s in light turbulence, through the service: the estimator's
     ERROR names the aileron and an LOE, sizes it, and publishes the estimates; nothing
     before the fault."""
-    g = _sil(tmp_path_factory, 'sil_estimator', seed=3, turbulence='light')
+    # the flight starts when the imu_filter and the estimator listen to /swift/imu
+    g = _sil(
+        tmp_path_factory, 'sil_estimator', seed=3, turbulence='light', wait_for_imu_subscribers=2
+    )
     try:
         g.wait_for((DIAG_EFFECTIVENESS,))
         estimates = []

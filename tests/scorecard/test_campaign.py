@@ -97,6 +97,10 @@ def test_quick_figures_follow_from_its_flights(quick_card):
     # the oracle sees a 50 % elevator LOE with the pilot's excitation in every flight
     elev = [r for r in card['rows'] if r['surface'] == 'elevator' and r['level'] == 0.5]
     assert all(r['oracle_detection_rate'] == 1.0 for r in elev)
+    # ... and so does the estimator, naming the elevator and an LOE near 50 %
+    est = [r for r in elev if r['monitor'] == 'estimator']
+    assert est and all(r['detection_rate'] == 1.0 for r in est)
+    assert all(r['isolation_accuracy'] == 1.0 and r['magnitude_error_p95'] <= 0.1 for r in est)
     report = (out / 'report.md').read_text()
     for r in (r for r in card['rows'] if r['misses']):
         assert miss_sentence(r) in report

@@ -195,6 +195,8 @@ class IsolatorMonitor:
         self.message = 'no fault to isolate'
         self.surface = ''
         self.isolated_at_s: float | None = None
+        #: the effectiveness estimator's finding while it is in ERROR: (surface, kind, LOE)
+        self.estimate: tuple[str, str, float] | None = None
 
     @property
     def p_aileron(self) -> float:
@@ -206,8 +208,21 @@ class IsolatorMonitor:
         True when the level changed."""
         in_alarm = tuple(sorted(in_alarm))
         if in_alarm and not self.active:
-            self.samples, self._sum, self.surface, self.isolated_at_s = 0, 0.0, '', None
+            self.samples, self._sum = 0, 0.0
+            if self.estimate is None:  # (the estimator's finding, when there is one, stands)
+                self.surface, self.isolated_at_s = '', None
         self.active = in_alarm
+        return self._set_level()
+
+    def set_estimate(
+        self, t_s: float, surface: str = '', kind: str = '', loe: float = math.nan
+    ) -> bool:
+        """The effectiveness estimator's finding while it reports a fault (``surface`` ''
+        when it does not): its model-based isolation, kind and LOE outrank the SVM's
+        posterior, which the status still gives. True when the level changed."""
+        self.estimate = (surface, kind, float(loe)) if surface else None
+        if surface and surface != self.surface:
+            self.surface, self.isolated_at_s = surface, t_s
         return self._set_level()
 
     def update(self, t_s: float, x: np.ndarray) -> bool:
@@ -228,6 +243,8 @@ class IsolatorMonitor:
         self._sum += self.p_aileron_now
         self.samples += 1
         surface = 'aileron' if self.p_aileron >= 0.5 else 'elevator'
+        if self.estimate is not None:
+            surface = self.estimate[0]
         if surface != self.surface:
             self.surface = surface
             self.isolated_at_s = t_s
@@ -241,7 +258,8 @@ class IsolatorMonitor:
             level, msg = WARN, f'fault reported by {", ".join(self.active)}: isolating'
         else:
             level = ERROR
-            msg = f'{self.surface} fault (reported by {", ".join(self.active)})'
+            what = f'{self.estimate[1].replace("_", " ")} ' if self.estimate else ''
+            msg = f'{self.surface} {what}fault (reported by {", ".join(self.active)})'
         changed = level != self.level or msg != self.message
         self.level, self.message = level, msg
         return changed
@@ -256,6 +274,9 @@ class IsolatorMonitor:
                 KEY_P_ELEVATOR: fmt_number(1.0 - p),
                 KEY_P_AILERON: fmt_number(p),
                 KEY_ISOLATED_SURFACE: self.surface,
+                'isolated_by': ('estimator' if self.estimate else 'svm') if self.surface else '',
+                'fault_kind': self.estimate[1] if self.estimate else '',
+                'loe_estimate': fmt_number(self.estimate[2]) if self.estimate else '',
                 'isolated_at': fmt_number(self.isolated_at_s),
                 'reported_by': ','.join(self.active),
                 KEY_MODEL: self.model_id,

@@ -250,6 +250,7 @@ class Estimate:
     effectiveness_std: dict[str, np.ndarray]
     leader: np.ndarray  # index of the leading hypothesis
     loe: np.ndarray  # posterior-mean LOE of the leader's surface (NaN if it is no LOE)
+    margin_nats: np.ndarray  # max_j g_j - threshold: >= 0 is the alarm
 
 
 @dataclass
@@ -390,6 +391,7 @@ class EffectivenessEstimator:
             effectiveness_std=eff_std,
             leader=leader,
             loe=loe,
+            margin_nats=top[:, 0],
         )
 
 

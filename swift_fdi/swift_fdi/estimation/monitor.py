@@ -11,6 +11,7 @@ back starts the bank again from trim (a new flight, a looped bag): never an alar
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 import math
 
 import numpy as np
@@ -25,13 +26,15 @@ from swift_msgs_py.names import (
 
 from swift_fdi.core.hysteresis import Hysteresis
 from swift_fdi.core.status import StaleWatch, Status, StreamMonitor, fmt_number
-from swift_fdi.estimation.bank import EffectivenessEstimator, Estimate
+from swift_fdi.estimation.bank import WARMUP_S, EffectivenessEstimator, Estimate
 
 #: A step between samples this far from the model's (relative) is refused: the filters step
 #: the aircraft at a fixed rate.
 SPACING_TOLERANCE = 0.2
 #: A step longer than this (s), or time going back, starts the bank again.
 RESTART_GAP_S = 0.5
+#: Why a sample without its demand is refused.
+NO_DEMAND = 'no surface demand stamped alike'
 #: Kind names in the status.
 KIND_WORDS = {'loe': 'loss of effectiveness', 'stuck': 'stuck', 'bias': 'bias'}
 
@@ -57,6 +60,9 @@ class EstimatorMonitor(StreamMonitor):
         self._last_t: float | None = None
         self._rejected_why = ''
         self._restart_why = ''
+        self._lost = False
+        self._since_restart = 0
+        self._warmup = round(WARMUP_S / self.dt_s)
         self.level = STALE
         self.message = 'waiting for the first sample'
 
@@ -70,32 +76,84 @@ class EstimatorMonitor(StreamMonitor):
     def restart(self, t_s: float, why: str) -> None:
         """Start the bank again from trim (no evidence), the alarm cleared."""
         self.est.reset()
+        self._since_restart = 0
+        self._lost = False
         self._alarm.reset(False)
         self.reading = None
         self.restarts += 1
         self._restart_why = f'restarted at {t_s:.2f} s: {why}'
 
-    def update(self, t_s: float, demand: np.ndarray, imu: np.ndarray) -> bool:
-        """One pair: the four surface demands (rad, throttle 0-1) and the IMU sample (FRD, SI)
-        stamped ``t_s``; True when the level changed."""
-        self._watch.seen(t_s)
+    def _classify(self, t_s: float, demand: np.ndarray, imu: np.ndarray) -> tuple[str, str]:
+        """What a pair stamped ``t_s`` does, from its stamp and values alone: (why the bank
+        restarts first or '', why the pair is refused or '')."""
         last, self._last_t = self._last_t, t_s
+        restart = ''
         if last is not None:
             step = t_s - last
             if step <= 0.0 or step > RESTART_GAP_S:
-                self.restart(t_s, 'time went back' if step <= 0.0 else f'a {step:.2f} s gap')
+                restart = 'time went back' if step <= 0.0 else f'a {step:.2f} s gap'
             elif abs(step / self.dt_s - 1.0) > SPACING_TOLERANCE:
-                return self.reject(
-                    t_s, f'sample spacing {step:.4f} s, the model steps {self.dt_s:.4f} s'
-                )
-        demand, imu = np.asarray(demand, dtype=float), np.asarray(imu, dtype=float)
+                return '', f'sample spacing {step:.4f} s, the model steps {self.dt_s:.4f} s'
+        if np.isnan(demand).all():
+            return restart, NO_DEMAND
         if not (np.isfinite(demand).all() and np.isfinite(imu).all()):
-            return self.reject(t_s, 'a demand or IMU value is not finite')
+            return restart, 'a demand or IMU value is not finite'
+        return restart, ''
+
+    def update(self, t_s: float, demand: np.ndarray, imu: np.ndarray) -> bool:
+        """One pair: the four surface demands (rad, throttle 0-1) and the IMU sample (FRD, SI)
+        stamped ``t_s``; True when the level changed."""
+        demand, imu = np.asarray(demand, dtype=float), np.asarray(imu, dtype=float)
+        restart, why = self._classify(t_s, demand, imu)
+        if restart:
+            self.restart(t_s, restart)
+        if why:
+            return self.reject(t_s, why)
         g, _ = self.est.update(demand[None, :], imu[None, :])
-        self.reading = self.est.assess(g[-1])
+        return self._take(t_s, self.est.assess(g[-1]), self.est.state.lost)
+
+    def run(
+        self, t_s: np.ndarray, demand: np.ndarray, imu: np.ndarray
+    ) -> Iterator[tuple[bool, Estimate | None, int]]:
+        """:meth:`update` over a record (``demand`` (n, 4), ``imu`` (n, 6)), the bank
+        stepped in one call per stretch between restarts (the same decisions, faster).
+        Yields after each sample, the monitor then in that sample's state: (level changed,
+        the stretch's reading or None for a refused sample, the sample's row in it)."""
+        t_s = np.asarray(t_s, dtype=float)
+        plan = [self._classify(float(t), d, y) for t, d, y in zip(t_s, demand, imu, strict=True)]
+        self._last_t = None  # the replay below classifies nothing again
+        starts = [0] + [k for k, (r, _) in enumerate(plan) if r]
+        readings: dict[int, tuple[Estimate, int]] = {}
+        for a, b in zip(starts, starts[1:] + [len(plan)], strict=True):
+            use = [k for k in range(a, b) if not plan[k][1]]
+            if a > 0:
+                self.restart(float(t_s[a]), plan[a][0])
+            done = 0
+            if use:
+                before = self.est.state.samples
+                g, _ = self.est.update(demand[use], imu[use])
+                done = self.est.state.samples - before
+                r = self.est.assess(g)
+                readings = {k: (r, m) for m, k in enumerate(use)}
+            for k in range(a, b):
+                t = float(t_s[k])
+                if plan[k][1]:
+                    yield self.reject(t, plan[k][1]), None, -1
+                    continue
+                r, m = readings[k]
+                yield self._take(t, _row(r, m), m >= done), r, m
+        self._last_t = float(t_s[-1]) if len(t_s) else None
+
+    def _take(self, t_s: float, reading: Estimate, lost: bool) -> bool:
+        """The bank's reading after an accepted pair (``lost``: its no-fault filter had lost
+        the aircraft by then): the alarm and the level."""
+        self._watch.seen(t_s)
+        self.reading = reading
+        self._lost = lost
         self.samples += 1
+        self._since_restart += 1
         self._rejected_why = ''
-        if self._alarm.update(bool(self.reading.alarm[0])) and self.alarm:
+        if self._alarm.update(bool(reading.alarm[0])) and self.alarm:
             self.alarms += 1
             if self.fault_detected_at_s is None:
                 self.fault_detected_at_s = t_s
@@ -128,10 +186,12 @@ class EstimatorMonitor(StreamMonitor):
             if kind == 'loe':
                 msg += f' {loe * 100:.0f} %'
             level, msg = ERROR, f'{msg}: effectiveness {e:.2f} +- {sd:.2f}'
-        elif self.est.state.lost:
+        elif self._lost:
             level, msg = WARN, 'the model no longer describes the flight: no evidence'
-        elif self._restart_why and self.samples < 50:
-            level, msg = WARN, self._restart_why
+        elif self._since_restart < self._warmup:
+            level, msg = OK, f'settling ({self._since_restart}/{self._warmup} samples)'
+            if self._restart_why:
+                level, msg = WARN, f'{self._restart_why}; {msg}'
         else:
             level, msg = OK, 'nominal'
         return self._change_level(level, msg)
@@ -161,3 +221,17 @@ class EstimatorMonitor(StreamMonitor):
             }
         )
         return Status(self.level, self.message, values)
+
+
+def _row(r: Estimate, m: int) -> Estimate:
+    """Row ``m`` of a many-sample reading, as a one-sample reading."""
+    return Estimate(
+        alarm=r.alarm[m : m + 1],
+        p_fault=r.p_fault[m : m + 1],
+        p_surface={s: v[m : m + 1] for s, v in r.p_surface.items()},
+        effectiveness={s: v[m : m + 1] for s, v in r.effectiveness.items()},
+        effectiveness_std={s: v[m : m + 1] for s, v in r.effectiveness_std.items()},
+        leader=r.leader[m : m + 1],
+        loe=r.loe[m : m + 1],
+        margin_nats=r.margin_nats[m : m + 1],
+    )

@@ -24,6 +24,7 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from swift_msgs_py.names import (
     ACTUATOR_DEMAND_TOPIC,
+    DETECTOR_STATUS_TOPIC,
     DIAG_EFFECTIVENESS,
     EFFECTIVENESS_TOPIC,
     HARDWARE_IDS,
@@ -39,7 +40,7 @@ from swift_sim.turbulence import DRYDEN
 from swift_fdi.core.plausibility import ImuPlausibility
 from swift_fdi.estimation.bank import BANK_SURFACES, FA_BUDGET_PER_HOUR, EffectivenessEstimator
 from swift_fdi.estimation.model_filter import filter_model
-from swift_fdi.estimation.monitor import EstimatorMonitor
+from swift_fdi.estimation.monitor import NO_DEMAND, EstimatorMonitor
 from swift_fdi.nodes.base import AUTOSTART, STALE_AFTER, STATUS_PERIOD, MonitorNode
 from swift_msgs_py import conversions as cv
 
@@ -153,6 +154,7 @@ class EffectivenessEstimatorNode(MonitorNode):
         self.demands: deque[tuple[float, np.ndarray]] = deque(maxlen=DEMAND_HISTORY)
         self.pending: deque[tuple[float, np.ndarray]] = deque()
         self.status_name, self.hardware_id = DIAG_EFFECTIVENESS, HARDWARE_IDS['estimator']
+        self.also_publish_on = relative(DETECTOR_STATUS_TOPIC)  # the isolator's feed
         self.estimate_pub = self.create_publisher(
             Float64MultiArray, relative(EFFECTIVENESS_TOPIC), SENSOR_QOS
         )
@@ -215,7 +217,7 @@ class EffectivenessEstimatorNode(MonitorNode):
                     return  # its demand may still come
             self.pending.popleft()
             if demand is None:
-                changed = self.monitor.reject(t, f'no surface demand on {ACTUATOR_DEMAND_TOPIC}')
+                changed = self.monitor.reject(t, f'{NO_DEMAND} on {ACTUATOR_DEMAND_TOPIC}')
             else:
                 changed = self.monitor.update(t, demand, row)
                 self.publish_estimate()

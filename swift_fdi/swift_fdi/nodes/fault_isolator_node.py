@@ -16,9 +16,11 @@ from swift_msgs_py.levels import ERROR
 from swift_msgs_py.names import (
     DETECTOR_DIAG,
     DETECTOR_STATUS_TOPIC,
+    DIAG_EFFECTIVENESS,
     DIAG_ISOLATION,
     HARDWARE_IDS,
     IMU_FILTERED_TOPIC,
+    KEY_ISOLATED_SURFACE,
 )
 from swift_msgs_py.node import relative, spin_node
 from swift_msgs_py.params import Param
@@ -41,6 +43,10 @@ PARAMS = (
     STATUS_PERIOD,
     AUTOSTART,
 )
+
+
+#: How the effectiveness estimator appears among the reporters of a fault.
+ESTIMATOR_REPORTER = 'estimator'
 
 
 class FaultIsolator(MonitorNode):
@@ -66,9 +72,13 @@ class FaultIsolator(MonitorNode):
         self.get_logger().info(f'model {loaded.artifact_id}')
 
     def diagnostics_callback(self, msg: DiagnosticArray) -> None:
-        """Track which detectors are in ERROR."""
+        """Track which detectors are in ERROR, and what the effectiveness estimator found."""
         before = set(self.in_alarm)
+        changed = False
         for status in msg.status:
+            if status.name == DIAG_EFFECTIVENESS:
+                changed |= self.estimator_status(status)
+                continue
             surface = self.detector_names.get(status.name)
             if surface is None:
                 continue
@@ -76,8 +86,25 @@ class FaultIsolator(MonitorNode):
                 self.in_alarm.add(surface)
             else:
                 self.in_alarm.discard(surface)
-        if self.in_alarm != before and self.monitor.set_detectors(tuple(self.in_alarm)):
+        if self.in_alarm != before:
+            changed |= self.monitor.set_detectors(tuple(sorted(self.in_alarm)))
+        if changed:
             self.publish(self.now_s())
+
+    def estimator_status(self, status) -> bool:
+        """The estimator in ERROR reports a fault and names it; True on a level change."""
+        values = {kv.key: kv.value for kv in status.values}
+        if cv.status_level(status) == ERROR and values.get(KEY_ISOLATED_SURFACE):
+            self.in_alarm.add(ESTIMATOR_REPORTER)
+            try:
+                loe = float(values.get('loe_estimate') or 'nan')
+            except ValueError:
+                loe = float('nan')
+            return self.monitor.set_estimate(
+                self.now_s(), values[KEY_ISOLATED_SURFACE], values.get('fault_kind', ''), loe
+            )
+        self.in_alarm.discard(ESTIMATOR_REPORTER)
+        return self.monitor.set_estimate(self.now_s()) if self.monitor.estimate else False
 
     def imu_callback(self, msg: Imu) -> None:
         """Classify one filtered sample while a fault is reported."""

@@ -20,7 +20,13 @@ import math
 
 import numpy as np
 from swift_msgs_py.levels import ERROR
-from swift_msgs_py.names import DETECTOR_DIAG, DIAG_CONTROL_RESPONSE, DIAG_ISOLATION, HARDWARE_IDS
+from swift_msgs_py.names import (
+    DETECTOR_DIAG,
+    DIAG_CONTROL_RESPONSE,
+    DIAG_EFFECTIVENESS,
+    DIAG_ISOLATION,
+    HARDWARE_IDS,
+)
 
 from swift_fdi.core.control_response import DEMAND_MAX_AGE_S, PAIRS, SIL_CHANNELS
 from swift_fdi.core.monitor import (
@@ -41,6 +47,8 @@ from swift_fdi.core.residual import (
 )
 from swift_fdi.core.status import Status, status_due
 from swift_fdi.core.stream_filter import MONITOR_WINDOW, RESET_AFTER_S
+from swift_fdi.estimation.bank import EffectivenessEstimator
+from swift_fdi.estimation.monitor import EstimatorMonitor
 from swift_fdi.offline.batch import stream_filter_batch
 
 
@@ -72,6 +80,11 @@ class OfflineResult:
     #: its per-sample inputs: ``index`` (the samples it used), ``stats`` (channel -> the
     #: statistic of each), ``breaks`` (where it restarted); for threshold sweeps
     response_stats: dict | None = None
+    estimator: EstimatorMonitor | None = None  # the effectiveness estimator, given one
+    #: its per-sample trace (NaN / '' where it had no reading): ``surface``, ``kind``,
+    #: ``loe`` (of the leading hypothesis), ``margin_nats``, ``p_<surface>``,
+    #: ``effectiveness_<surface>``, ``effectiveness_std_<surface>``
+    estimator_trace: dict | None = None
 
     @property
     def dropped(self) -> int:
@@ -108,11 +121,14 @@ def run_offline(
     status_period_s: float = 1.0,
     demand: tuple[np.ndarray, np.ndarray] | None = None,
     response_params: ResponseParams | None = None,
+    estimator: EffectivenessEstimator | None = None,
 ) -> OfflineResult:
     """Replay samples ``imu_frd`` (n, 6; a NaN row is a sample the filter drops) stamped
     ``t_s`` (n,) through the monitor graph; ``detectors`` maps surface -> its posterior.
     With ``demand`` (stamps, (m, 4) surface demands) and ``response_params``, the
-    control-response monitor runs too, pairing each sample with the demand in force."""
+    control-response monitor runs too, pairing each sample with the demand in force; with
+    ``demand`` and ``estimator``, the effectiveness estimator runs on the raw samples, each
+    paired with the demand stamped alike, and the isolator hears it as the node does."""
     t_s = np.asarray(t_s, dtype=float)
     imu_frd = np.asarray(imu_frd, dtype=float)
     n = len(t_s)
@@ -162,6 +178,14 @@ def run_offline(
         level[s][idx] = levels
         mons[s] = mon
 
+    est_mon = est_trace = None
+    if estimator is not None:
+        if demand is None:
+            raise ValueError('the effectiveness estimator needs the surface demands')
+        est_mon, level['estimator'], est_trace = _estimator(
+            t_s, idx, imu_frd, demand, estimator, stale_after_s, status_period_s, events
+        )
+
     # the isolator, with the detectors' levels before each sample (see the module docstring)
     iso = IsolatorMonitor(isolator.posterior.p1, isolator.artifact_id)
     iso_pub = _Publisher(DIAG_ISOLATION, HARDWARE_IDS['isolator'], status_period_s, events)
@@ -172,12 +196,31 @@ def run_offline(
     if before.any():
         rows = before.any(axis=1)
         p_iso[rows] = isolator.posterior.p1_batch(filtered[idx[rows]])
+    est_on = np.zeros(len(idx), dtype=bool)
+    if est_trace is not None:
+        est_on = level['estimator'][idx] == ERROR
+        before = before | np.r_[False, est_on[:-1]][:, None]
+        rows = before.any(axis=1) & np.isnan(p_iso)
+        if rows.any():
+            p_iso[rows] = isolator.posterior.p1_batch(filtered[idx[rows]])
     iso_level, p_aileron = [], []
     for j, t in enumerate(times):
         if iso.update_posterior(t, p_iso[j]) or iso_pub.due(t):
             iso_pub(t, iso.status())
+        changed = False
+        if est_trace is not None:
+            i = idx[j]
+            if est_on[j]:
+                changed |= iso.set_estimate(
+                    t, est_trace['surface'][i], est_trace['kind'][i], est_trace['loe'][i]
+                )
+            elif iso.estimate is not None:
+                changed |= iso.set_estimate(t)
         in_alarm = tuple(s for s, on in zip(names, alarm[j], strict=True) if on)
-        if in_alarm != iso.active and iso.set_detectors(in_alarm):
+        in_alarm += ('estimator',) if est_on[j] else ()
+        if in_alarm != iso.active:
+            changed |= iso.set_detectors(in_alarm)
+        if changed:
             iso_pub(t, iso.status())
         iso_level.append(iso.level)
         p_aileron.append(iso.p_aileron if iso.active else math.nan)
@@ -204,7 +247,45 @@ def run_offline(
         events,
         response,
         response_stats,
+        est_mon,
+        est_trace,
     )
+
+
+def _estimator(t_s, idx, imu_frd, demand, estimator, stale_after_s, status_period_s, events):
+    """The effectiveness_estimator node over the plausible raw samples, each with the demand
+    stamped alike (a sample without one is refused, as the node refuses it)."""
+    t_d, d = np.asarray(demand[0], dtype=float), np.asarray(demand[1], dtype=float)
+    t = t_s[idx]
+    j = np.clip(np.searchsorted(t_d, t - 1e-6), 0, max(len(t_d) - 1, 0))
+    paired = (len(t_d) > 0) & (np.abs(t_d[j] - t) <= 1e-6) if len(t_d) else np.zeros(len(t), bool)
+    dem = np.full((len(t), 4), np.nan)
+    dem[paired] = d[j[paired]]
+    mon = EstimatorMonitor(estimator, stale_after_s)
+    pub = _Publisher(DIAG_EFFECTIVENESS, HARDWARE_IDS['estimator'], status_period_s, events)
+    n = len(t_s)
+    level = np.full(n, -1, dtype=int)
+    trace: dict = {'surface': np.full(n, '', dtype=object), 'kind': np.full(n, '', dtype=object)}
+    trace['loe'] = np.full(n, np.nan)
+    trace['margin_nats'] = np.full(n, np.nan)
+    for s in estimator.surfaces:
+        for key in ('p', 'effectiveness', 'effectiveness_std'):
+            trace[f'{key}_{s}'] = np.full(n, np.nan)
+    hyps = estimator.hyps
+    for i, tk, (changed, r, m) in zip(idx, t.tolist(), mon.run(t, dem, imu_frd[idx]), strict=True):
+        if changed or pub.due(tk):
+            pub(tk, mon.status())
+        level[i] = mon.level
+        if r is None:
+            continue
+        lead = hyps[int(r.leader[m])]
+        trace['surface'][i], trace['kind'][i], trace['loe'][i] = lead.surface, lead.kind, r.loe[m]
+        trace['margin_nats'][i] = r.margin_nats[m]
+        for s in estimator.surfaces:
+            trace[f'p_{s}'][i] = r.p_surface[s][m]
+            trace[f'effectiveness_{s}'][i] = r.effectiveness[s][m]
+            trace[f'effectiveness_std_{s}'][i] = r.effectiveness_std[s][m]
+    return mon, level, trace
 
 
 def _response(t_s, idx, filtered, demand, params, status_period_s, events):

@@ -125,7 +125,7 @@ def _onsets(events, name: str) -> list[tuple[float, dict]]:
 def _named_surface(monitor: str, values: dict) -> str:
     if monitor.endswith('_svm'):
         return monitor.removesuffix('_svm')
-    if monitor == 'isolator':
+    if monitor in ('isolator', ESTIMATOR):
         return values.get(KEY_ISOLATED_SURFACE, '')
     channel = values.get('worst_channel', '')
     return SURFACES[PAIRS[channel][0]] if channel in PAIRS else ''
@@ -162,33 +162,6 @@ def _rises_before(on: np.ndarray, t: np.ndarray, t_f: float) -> int:
     """How many times ``on`` turned true before ``t_f`` (a status turning ERROR)."""
     rise = on & ~np.r_[False, on[:-1]]
     return int((rise & (t < t_f - 1e-9)).sum())
-
-
-def _estimator_score(est, reading, t: np.ndarray, t_f: float, rate: float) -> dict:
-    """The estimator's alarms (its ERROR: the bank over its threshold) before and after the
-    fault, and at the first one after: the surface it names, and the kind and LOE it names
-    :data:`MAGNITUDE_AFTER_S` later (what the node's status says then)."""
-    alarm = reading.alarm
-    onset = np.flatnonzero(alarm & ~np.r_[False, alarm[:-1]])
-    after = onset[t[onset] >= t_f - 1e-9]
-    out = {
-        'alarms_before_fault': _rises_before(alarm, t, t_f),
-        'delay_s': None,
-        'named': None,
-        'kind': None,
-        'loe': None,
-    }
-    if len(after):
-        k = int(after[0])
-        later = min(k + round(MAGNITUDE_AFTER_S * rate), len(t) - 1)
-        loe = reading.loe[later]
-        out.update(
-            delay_s=float(t[k] - t_f),
-            named=est.hyps[int(reading.leader[k])].surface,
-            kind=est.hyps[int(reading.leader[later])].kind,
-            loe=None if not np.isfinite(loe) else float(loe),
-        )
-    return out
 
 
 def _response_sweep(rs: dict, params, t: np.ndarray, t_f: float) -> list[tuple]:
@@ -235,6 +208,9 @@ def score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
     detectors, isolator, params = _models(model_dir)
     rate = scenario.output_rate_hz
     window = int(isolator.manifest.get('filter', {}).get('window', MONITOR_WINDOW))
+    noise = tuple(scenario.imu.noise_std)
+    model = filter_model(spec.condition.airspeed_mps, spec.condition.turbulence, noise, rate)
+    est = EffectivenessEstimator(model, SWIFT.limits())
     result = run_offline(
         flight.t_s,
         flight.imu,
@@ -243,13 +219,12 @@ def score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
         window=window,
         demand=(flight.t_s, flight.command),
         response_params=params,
+        estimator=est,
     )
     t = flight.t_s
     t_f = spec.fault_time_s if spec.cell is not None else math.inf
     monitors = {}
     for mon, diag in MONITORS.items():
-        if mon == ESTIMATOR:
-            continue
         onsets = _onsets(result.events, diag)
         after = [(ts, v) for ts, v in onsets if ts >= t_f - 1e-9]
         monitors[mon] = {
@@ -276,24 +251,28 @@ def score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
         sweep[f'{s}_svm'] = rows
     if result.response_stats is not None and params is not None:
         sweep['control_response'] = _response_sweep(result.response_stats, params, t, t_f)
-    # the effectiveness estimator (its no-fault filter is the oracle's: run once for both)
-    noise = tuple(scenario.imu.noise_std)
-    model = filter_model(spec.condition.airspeed_mps, spec.condition.turbulence, noise, rate)
-    est = EffectivenessEstimator(model, SWIFT.limits())
-    g_bank, run = est.update(flight.command, flight.imu, record=True)
-    reading = est.assess(g_bank)
-    monitors[ESTIMATOR] = _estimator_score(est, reading, t, t_f, rate)
-    g_max = g_bank.max(axis=1)
+    # the effectiveness estimator: the kind and LOE it names 5 s after its alarm, and its
+    # threshold swept over the false-alarm budgets (its bank's margin over the threshold)
+    tr = result.estimator_trace
+    d = monitors[ESTIMATOR]['delay_s']
+    monitors[ESTIMATOR].update(kind=None, loe=None)
+    if d is not None:
+        k = min(
+            int(np.searchsorted(t, t_f + d - 1e-9)) + round(MAGNITUDE_AFTER_S * rate), len(t) - 1
+        )
+        loe = tr['loe'][k]
+        monitors[ESTIMATOR].update(
+            kind=tr['kind'][k] or None, loe=float(loe) if np.isfinite(loe) else None
+        )
+    g_max = np.nan_to_num(tr['margin_nats'], nan=-np.inf) + est.threshold
     budgets = [alarm_threshold(len(est.hyps), b, rate) for b in ORACLE_BUDGETS]
     sweep[ESTIMATOR] = [
-        (
-            _rises_before(g_max >= h, t, t_f),
-            _first_at_or_after(t, g_max >= h, t_f),
-        )
+        (_rises_before(g_max >= h, t, t_f), _first_at_or_after(t, g_max >= h, t_f))
         for h in budgets
     ]
     # the oracle
     orc = Oracle(model, SWIFT.limits())
+    run = orc.run(flight.command, flight.imu)
     lost = lost_at(run[0])
     hs = [threshold_for(b, rate) for b in ORACLE_BUDGETS]
     oracle = {'lost_at_s': None if lost is None else float(t[lost])}
@@ -321,7 +300,7 @@ def score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
     }
     calib['isolator'] = _reliability(result.p_aileron, active[:, SURFACES.index('aileron')])
     calib[ESTIMATOR] = np.sum(
-        [_reliability(reading.p_surface[s], active[:, SURFACES.index(s)]) for s in est.surfaces],
+        [_reliability(tr[f'p_{s}'], active[:, SURFACES.index(s)]) for s in est.surfaces],
         axis=0,
     )
     out.update(

@@ -1,0 +1,83 @@
+"""The estimator as a monitor: the record path (one bank call per stretch) decides as the
+sample-by-sample path the node runs; gaps restart it, a wrong spacing and a missing demand
+are refused with a WARN, never an alarm; the offline graph runs it and its isolator names
+what it found. Development seeds (600-699), never scored."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from swift_fdi.core.posterior import SHIPPED_MODEL_DIR
+from swift_fdi.estimation.bank import EffectivenessEstimator
+from swift_fdi.estimation.model_filter import filter_model
+from swift_fdi.estimation.monitor import NO_DEMAND, EstimatorMonitor
+from swift_fdi.offline.pipeline import run_offline
+from swift_fdi.scorecard.campaign import _models
+from swift_fdi.scorecard.protocol import Condition, FaultCell, FlightSpec
+from swift_msgs_py.levels import ERROR, OK, WARN
+from swift_msgs_py.names import DIAG_EFFECTIVENESS, DIAG_ISOLATION
+from swift_sim.airframe import SWIFT
+from swift_sim.flight import simulate
+from swift_sim.imu import SMALL_UAV_NOISE_STD
+
+
+def _flight(cell=None, seed=660, t_f=30.0, duration_s=50.0):
+    spec = FlightSpec(0, Condition('light', 'pilot', 15.0), cell, seed, t_f, 1.0, duration_s)
+    return simulate(spec.scenario())
+
+
+def _monitor():
+    model = filter_model(15.0, 'light', SMALL_UAV_NOISE_STD, 50.0)
+    return EstimatorMonitor(EffectivenessEstimator(model, SWIFT.limits()))
+
+
+def test_the_record_path_decides_as_the_sample_path():
+    f = _flight(FaultCell('elevator', 'loe', 0.5))
+    t, d, y = f.t_s.copy(), f.command.copy(), f.imu.copy()
+    t[1000:] += 2.0  # a gap: the bank starts again
+    t[600] = t[599] + 0.03  # a spacing the model does not step at
+    d[700] = np.nan  # a sample without its demand
+    live, rec = _monitor(), _monitor()
+    a = [
+        (live.update(tk, dk, yk), live.level, live.message)
+        for tk, dk, yk in zip(t, d, y, strict=True)
+    ]
+    b = [(c, rec.level, rec.message) for c, _, _ in rec.run(t, d, y)]
+    assert a == b
+    # 599 -> 600 and 600 -> 601 are both off the spacing, and 700 has no demand
+    assert live.restarts == rec.restarts == 1 and live.rejected == rec.rejected == 3
+    levels = [lv for _, lv, _ in a]
+    assert levels[600] == WARN and 'spacing' in a[600][2]
+    assert levels[700] == WARN and NO_DEMAND in a[700][2]
+    assert levels[1000] == WARN and 'gap' in a[1000][2]  # restarted: says so, no alarm
+    assert ERROR not in levels[:1500] and ERROR in levels[1500:]  # the fault at 30 s + 2 s
+
+
+def test_offline_graph_runs_it_and_the_isolator_names_its_finding():
+    f = _flight(FaultCell('aileron', 'loe', 0.5), seed=661)
+    det, iso, params = _models(str(SHIPPED_MODEL_DIR))
+    model = filter_model(15.0, 'light', SMALL_UAV_NOISE_STD, 50.0)
+    est = EffectivenessEstimator(model, SWIFT.limits())
+    r = run_offline(
+        f.t_s, f.imu, det, iso, demand=(f.t_s, f.command), response_params=params, estimator=est
+    )
+    ev = [e for e in r.events if e.name == DIAG_EFFECTIVENESS]
+    first = next(e for e in ev if e.status.level == ERROR)
+    assert 30.0 <= first.t_s <= 45.0 and first.status.values['isolated_surface'] == 'aileron'
+    assert all(e.status.level == OK for e in ev if e.t_s < 29.0)
+    named = [
+        e.status.values for e in r.events if e.name == DIAG_ISOLATION and e.status.level == ERROR
+    ]
+    assert named and named[-1]['isolated_by'] == 'estimator'
+    assert named[-1]['isolated_surface'] == 'aileron' and named[-1]['fault_kind'] == 'loe'
+    assert abs(float(named[-1]['loe_estimate']) - 0.5) <= 0.1
+    assert 'estimator' in named[-1]['reported_by']
+
+
+def test_it_needs_the_demands():
+    f = _flight()
+    det, iso, _ = _models(str(SHIPPED_MODEL_DIR))
+    model = filter_model(15.0, 'light', SMALL_UAV_NOISE_STD, 50.0)
+    est = EffectivenessEstimator(model, SWIFT.limits())
+    with pytest.raises(ValueError, match='demands'):
+        run_offline(f.t_s, f.imu, det, iso, estimator=est)
