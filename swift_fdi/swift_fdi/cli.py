@@ -125,6 +125,19 @@ def _build_parser() -> argparse.ArgumentParser:
         'base_link (FLU) or base_link_frd (FRD), e.g. imu_link',
     )
     replay.add_argument('--resample', action='store_true', help="interpolate to the models' rate")
+    replay.add_argument(
+        '--turbulence',
+        choices=('none', 'light', 'moderate'),
+        default='light',
+        help='what the effectiveness estimator expects (it runs when the bag has '
+        '/swift/actuators/demand; default light)',
+    )
+    replay.add_argument(
+        '--airspeed',
+        type=float,
+        default=15.0,
+        help='trim airspeed the estimator linearises its covariance about, m/s (default 15)',
+    )
 
     play = sub.add_parser(
         'play', help='publish a rosbag2 into a running graph with its timing and /clock'

@@ -252,7 +252,15 @@ def do_replay(args: argparse.Namespace) -> int:
     from swift_fdi.offline.replay import replay_bag, write_outputs
 
     t0 = time.perf_counter()
-    replay = replay_bag(args.bag, args.topic, args.models, args.frame, args.resample)
+    replay = replay_bag(
+        args.bag,
+        args.topic,
+        args.models,
+        args.frame,
+        args.resample,
+        turbulence=args.turbulence,
+        airspeed_mps=args.airspeed,
+    )
     wall = time.perf_counter() - t0
     for line in replay.summary_lines():
         print(line)

@@ -468,7 +468,10 @@ def test_estimator_finds_isolates_and_sizes_an_aileron_loe_in_turbulence(tmp_pat
         before = [d for t, d in estimates if t < 59.0]
         assert before and min(d[2] for d in before) > 0.95
         assert abs(estimates[-1][1][2] - 0.7) <= 0.1
+        # the isolator hears the estimator and names what it found
         iso = g.observer.latest(DIAG_ISOLATION)
-        assert iso.values['isolated_surface'] in ('aileron', ''), iso
+        assert iso.values['isolated_surface'] == 'aileron', iso
+        assert iso.values['isolated_by'] == 'estimator' and iso.values['fault_kind'] == 'loe'
+        print(f'estimator alarm {hit.t_s - 60.0:.2f} s after the fault')
     finally:
         assert g.close() == 0

@@ -118,11 +118,19 @@ def test_replay_reaches_the_live_nodes_decisions_on_the_recorded_flight():
     assert 120.0 < first_live < 121.0
     assert rp.result.detectors['elevator'].fault_detected_at_s == pytest.approx(122.86)
     assert rp.result.isolator.surface == 'elevator'
+    # the bag has the demands, so the effectiveness estimator ran: the elevator, an LOE near
+    # the injected 50 %, within a second of the fault at 120 s
+    est = rp.result.estimator
+    assert est is not None and 120.0 <= est.fault_detected_at_s <= 121.0
+    assert est.leader()[:2] == ('elevator', 'loe') and abs(est.leader()[2] - 0.5) <= 0.1
+    assert any('effectiveness' in line and 'fault detected' in line for line in rp.summary_lines())
 
 
 def test_replay_of_a_nominal_flight_raises_nothing():
     rp = replay_bag(SIL_NOMINAL)
     assert all(m.fault_detected_at_s is None for m in rp.result.detectors.values())
+    if rp.result.estimator is not None:
+        assert rp.result.estimator.fault_detected_at_s is None
 
 
 def test_replay_outputs(tmp_path):
@@ -130,6 +138,9 @@ def test_replay_outputs(tmp_path):
     paths = write_outputs(rp, tmp_path / 'out')
     header = paths['csv'].read_text().splitlines()[0].split(',')
     assert 'elevator_p_fault' in header and 'isolation_level' in header
+    assert {'estimator_level', 'effectiveness_elevator', 'effectiveness_std_aileron'} <= set(
+        header
+    )
     assert len(paths['csv'].read_text().splitlines()) == len(rp.t_s) + 1
     assert paths['plot'].stat().st_size > 10_000
     with AnyReader([paths['diagnostics_bag']], default_typestore=TYPESTORE) as r:

@@ -20,6 +20,7 @@ from swift_msgs_py.names import (
     ACTUATOR_DEMAND_TOPIC,
     DETECTOR_DIAG,
     DIAG_CONTROL_RESPONSE,
+    DIAG_EFFECTIVENESS,
     DIAGNOSTICS_TOPIC,
 )
 
@@ -84,6 +85,14 @@ class Replay:
                 )
                 + f'; now {LEVEL_NAMES[resp.level]}'
             )
+        est = r.estimator
+        if est is not None:
+            at = est.fault_detected_at_s
+            lines.append(
+                f'  {DIAG_EFFECTIVENESS}: '
+                + (f'fault detected at {at:.2f} s' if at is not None else 'no fault detected')
+                + f'; now {LEVEL_NAMES[est.level]} ({est.message})'
+            )
         iso = r.isolator
         if iso.surface:
             lines.append(
@@ -135,8 +144,12 @@ def replay_bag(
     model_dir: str | Path | None = None,
     frame: str | None = None,
     resample: bool = False,
+    turbulence: str = 'light',
+    airspeed_mps: float = 15.0,
 ) -> Replay:
-    """Read ``bag`` and run the monitors over its Imu stream (nothing written)."""
+    """Read ``bag`` and run the monitors over its Imu stream (nothing written); the
+    effectiveness estimator too when the bag has the demands (expecting ``turbulence`` about
+    ``airspeed_mps``), as the node would with those parameters."""
     model_dir = Path(model_dir) if model_dir else SHIPPED_MODEL_DIR
     detectors = {s: load_posterior(model_dir, s) for s in DETECTOR_DIAG}
     isolator = load_posterior(model_dir, 'isolator')
@@ -148,10 +161,34 @@ def replay_bag(
     demand, params = stream.demand, None
     if demand is not None and from_hz is None and (model_dir / PARAMS_FILE).exists():
         params = load_params(model_dir / PARAMS_FILE)
+    estimator = None
+    if demand is not None and from_hz is None:
+        estimator = _estimator(turbulence, airspeed_mps, float(manifest['sample_rate_hz']))
     result = run_offline(
-        t, X, detectors, isolator, window=window, demand=demand, response_params=params
+        t,
+        X,
+        detectors,
+        isolator,
+        window=window,
+        demand=demand,
+        response_params=params,
+        estimator=estimator,
     )
     return Replay(stream, t, X, result, from_hz)
+
+
+def _estimator(turbulence: str, airspeed_mps: float, rate_hz: float):
+    """The effectiveness estimator with the node's defaults for what it is not told."""
+    from swift_sim.airframe import SWIFT
+    from swift_sim.imu import SMALL_UAV_NOISE_STD
+
+    from swift_fdi.estimation.bank import EffectivenessEstimator
+    from swift_fdi.estimation.model_filter import filter_model
+
+    if not 12.0 <= airspeed_mps <= 25.0:
+        raise ValueError(f'--airspeed must be 12-25 m/s, got {airspeed_mps:g}')
+    model = filter_model(airspeed_mps, turbulence, SMALL_UAV_NOISE_STD, rate_hz)
+    return EffectivenessEstimator(model, SWIFT.limits())
 
 
 def write_outputs(replay: Replay, out: Path) -> dict[str, Path]:
@@ -174,6 +211,7 @@ def write_csv(replay: Replay, path: Path) -> Path:
     """One row per sample: time, the filtered features, each monitor's posterior and level."""
     r = replay.result
     names = list(r.detectors)
+    est_cols = _estimator_columns(r)
     with path.open('w', newline='') as f:
         w = csv.writer(f)
         w.writerow(
@@ -182,6 +220,7 @@ def write_csv(replay: Replay, path: Path) -> Path:
             + [f'{s}_level' for s in names]
             + ['isolation_p_aileron', 'isolation_level']
             + (['control_response_level'] if r.response is not None else [])
+            + est_cols
         )
         for i in range(len(r.t_s)):
             w.writerow(
@@ -194,8 +233,23 @@ def write_csv(replay: Replay, path: Path) -> Path:
                     if r.response is not None
                     else []
                 )
+                + [_cell(r, c, i) for c in est_cols]
             )
     return path
+
+
+def _estimator_columns(r: OfflineResult) -> list[str]:
+    """The estimator's CSV columns (none when it did not run)."""
+    if r.estimator is None:
+        return []
+    keys = [k for k in r.estimator_trace if k.startswith('effectiveness')]
+    return ['estimator_level', *keys]
+
+
+def _cell(r: OfflineResult, column: str, i: int) -> str:
+    if column == 'estimator_level':
+        return LEVEL_NAMES.get(int(r.level['estimator'][i]), '')
+    return f'{r.estimator_trace[column][i]:.6g}'
 
 
 def write_diagnostics_bag(result: OfflineResult, path: Path) -> Path:
