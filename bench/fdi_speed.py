@@ -12,6 +12,9 @@ Prints a few readable lines, then, as its last line, one JSON object:
   scikit-learn's ``predict_proba`` one sample at a time, measured in the same run;
 * ``speedup_vs_naive`` (target >= 10) and ``max_posterior_diff`` between the two paths
   (must be < 1e-9);
+* ``estimator_us_per_sample`` (p99 ``estimator_p99_us``): the effectiveness estimator's
+  monitor for one (demand, IMU) pair, as its node runs it; ``monitor_us_per_sample``: the
+  whole online stack, the SVM path plus the estimator (target <= 200);
 * ``reproduce_s``: wall time of ``swift-fdi reproduce`` (full, 30 BO evaluations per tuned
   case, the flight-level evaluation included; target <= 300 on 2 cores); skipped with
   ``--no-reproduce``.
@@ -118,6 +121,37 @@ def main() -> None:
         f'scikit-learn per sample {figures["naive_us_per_sample"]:.1f} us, '
         f'x{figures["speedup_vs_naive"]:.1f}, max posterior diff '
         f'{figures["max_posterior_diff"]:.2e}'
+    )
+
+    # the effectiveness estimator (the bank of model filters), one (demand, IMU) pair at a
+    # time as its node runs it, on a closed-loop flight in light turbulence
+    from swift_fdi.estimation.bank import EffectivenessEstimator
+    from swift_fdi.estimation.model_filter import filter_model
+    from swift_fdi.estimation.monitor import EstimatorMonitor
+    from swift_fdi.scorecard.protocol import Condition, FlightSpec
+    from swift_sim.airframe import SWIFT
+
+    spec = FlightSpec(0, Condition('light', 'pilot', 15.0), None, 603000, 60.0, 1.0, 120.0)
+    fl = simulate(spec.scenario())
+    model = filter_model(15.0, 'light', tuple(spec.scenario().imu.noise_std), 50.0)
+    mon = EstimatorMonitor(EffectivenessEstimator(model, SWIFT.limits()))
+    n = min(args.samples, len(fl.t_s))
+    mon.update(fl.t_s[0], fl.command[0], fl.imu[0])  # compile/load once, outside the timing
+    est_t = np.empty(n - 1)
+    for i in range(1, n):
+        t = time.perf_counter()
+        mon.update(fl.t_s[i], fl.command[i], fl.imu[i])
+        est_t[i - 1] = time.perf_counter() - t
+    figures['estimator_us_per_sample'] = float(np.median(est_t) * 1e6)
+    figures['estimator_p99_us'] = float(np.quantile(est_t, 0.99) * 1e6)
+    figures['monitor_us_per_sample'] = (
+        figures['stack_us_per_sample'] + figures['estimator_us_per_sample']
+    )
+    print(
+        f'effectiveness estimator ({len(mon.est.hyps)} hypotheses, {n - 1} samples): '
+        f'{figures["estimator_us_per_sample"]:.1f} us/sample (p99 '
+        f'{figures["estimator_p99_us"]:.1f}); whole online stack '
+        f'{figures["monitor_us_per_sample"]:.1f} us/sample (target <= 200)'
     )
 
     if not args.no_reproduce:

@@ -114,6 +114,36 @@ def test_vertex_of_a_parabola_is_exact():
         assert k_hat[0] == pytest.approx(k) and var[0] == pytest.approx(1 / (2 * curv))
 
 
+def test_the_compiled_assessment_is_the_numpy_one():
+    """The node's per-sample reading (a numba kernel) against loe_vertex and the posterior
+    algebra written with numpy, on CUSUMs of every shape the bank meets."""
+    est = _estimator()
+    rng = np.random.default_rng(0)
+    g = np.maximum(0.0, rng.normal(5.0, 15.0, (400, len(est.hyps))))
+    g[:50] = 0.0
+    g[50:100] *= 30.0  # far past the threshold
+    a = est.assess(g)
+    log_odds = g - est.threshold
+    top0 = np.maximum(log_odds.max(axis=1), 0.0)
+    w = np.exp(log_odds - top0[:, None])
+    total = np.exp(-top0) + w.sum(axis=1)
+    np.testing.assert_allclose(a.p_fault, 1 - np.exp(-top0) / total, atol=1e-12)
+    for s in est.surfaces:
+        idx = [j for j, h in enumerate(est.hyps) if (h.surface, h.kind) == (s, 'loe')]
+        k, var = loe_vertex(np.array([est.hyps[j].value for j in idx]), g[:, idx])
+        on = np.array([h.surface == s for h in est.hyps])
+        np.testing.assert_allclose(a.p_surface[s], w[:, on].sum(axis=1) / total, atol=1e-12)
+        lead_here = np.array(
+            [(est.hyps[j].surface, est.hyps[j].kind) == (s, 'loe') for j in a.leader]
+        )
+        np.testing.assert_allclose(a.loe[lead_here], k[lead_here], atol=1e-12)
+        stuck = [j for j, h in enumerate(est.hyps) if (h.surface, h.kind) == (s, 'stuck')]
+        w_loe, w_st = w[:, idx].sum(axis=1), w[:, stuck].sum(axis=1)
+        mean = (total - w_loe - w_st + w_loe * (1 - k)) / total
+        np.testing.assert_allclose(a.effectiveness[s], mean, atol=1e-12)
+    assert np.isnan(a.loe[~np.array([est.hyps[j].kind == 'loe' for j in a.leader])]).all()
+
+
 def test_refuses_an_unknown_surface_and_bad_shapes():
     with pytest.raises(ValueError, match='flap'):
         hypotheses(('elevator', 'flap'))

@@ -116,8 +116,8 @@ def _shift(x, pos, g, rigid, u, dv) -> None:
 @numba.njit(**JIT)
 def _bank(
     command, imu, k0, X, POS, G, values, U, PV, kinds, surfaces, frozen, cus, Pm, A, H, F, K,
-    Si, Qd, Rn, rigid, Ag, Fg, Cg, lo, hi, a, dt_s, n_sub, warmup, nu, g_out, rec_e0, rec_gains,
-    rec_sinv,
+    Si, Qd, Rn, rigid, Ag, Fg, Cg, lo, hi, a, dt_s, n_sub, warmup, nu, pv0, g_out, rec_e0,
+    rec_gains, rec_sinv,
 ):  # fmt: skip
     """Step the bank over ``n`` samples from sample ``k0``; row 0 of ``X``, ``POS``, ``G`` is
     the no-fault filter, row ``j + 1`` hypothesis ``j``. Writes each sample's CUSUMs to
@@ -212,8 +212,93 @@ def _bank(
                     values[j] = POS[0, i]
                     U[j] = 0.0
                     U[j, nr + i] = 1.0
-                    PV[j] = STUCK_PRIOR_STD_RAD**2
+                    PV[j] = pv0
     return n
+
+
+@numba.njit(**JIT)
+def _assess(g, threshold, on, loe_idx, levels, stuck_idx, lead_loe, lead_surface):
+    """:meth:`EffectivenessEstimator.assess` over the rows of ``g`` (n, hypotheses): per row
+    the margin over the threshold, P(fault), per surface P(fault on it), its effectiveness
+    and standard deviation, the leader and its LOE (see the module docstring)."""
+    n, nh = g.shape
+    ns = on.shape[0]
+    margin = np.empty(n)
+    p_fault = np.empty(n)
+    p_surf = np.empty((n, ns))
+    eff = np.empty((n, ns))
+    eff_sd = np.empty((n, ns))
+    leader = np.empty(n, dtype=np.int64)
+    loe = np.full(n, np.nan)
+    w = np.empty(nh)
+    x = np.empty(levels.shape[0] + 1)
+    y = np.empty(levels.shape[0] + 1)
+    x[0] = 0.0
+    x[1:] = levels
+    k_of = np.empty(ns)
+    for r in range(n):
+        top = -np.inf
+        lead = 0
+        for j in range(nh):
+            if g[r, j] - threshold > top:
+                top = g[r, j] - threshold
+                lead = j
+        top0 = max(top, 0.0)
+        total = np.exp(-top0)
+        w0 = total
+        for j in range(nh):
+            w[j] = np.exp(g[r, j] - threshold - top0)
+            total += w[j]
+        for s in range(ns):
+            ws = 0.0
+            for j in range(nh):
+                if on[s, j]:
+                    ws += w[j]
+            p_surf[r, s] = ws / total
+            y[0] = 0.0
+            w_loe = 0.0
+            for m in range(levels.shape[0]):
+                y[m + 1] = g[r, loe_idx[s, m]]
+                w_loe += w[loe_idx[s, m]]
+            k_hat, k_var = _vertex(x, y)
+            k_of[s] = k_hat
+            w_stuck = w[stuck_idx[s]]
+            w_one = total - w_loe - w_stuck
+            e_loe = 1.0 - k_hat
+            mean = (w_one + w_loe * e_loe) / total
+            second = (w_one + w_loe * (e_loe * e_loe + k_var)) / total
+            eff[r, s] = mean
+            eff_sd[r, s] = np.sqrt(max(second - mean * mean, 0.0))
+        margin[r] = top
+        p_fault[r] = 1.0 - w0 / total
+        leader[r] = lead
+        if lead_loe[lead]:
+            loe[r] = k_of[lead_surface[lead]]
+    return margin, p_fault, p_surf, eff, eff_sd, leader, loe
+
+
+@numba.njit(**JIT)
+def _vertex(x, y):
+    """:func:`loe_vertex` of one row: ``x`` the grid with 0 first, ``y`` its values."""
+    best = 0
+    for i in range(1, x.shape[0]):
+        if y[i] > y[best]:
+            best = i
+    i = min(max(best, 1), x.shape[0] - 2)
+    x0, x1, x2 = x[i - 1], x[i], x[i + 1]
+    y0, y1, y2 = y[i - 1], y[i], y[i + 1]
+    a = ((y2 - y1) / (x2 - x1) - (y1 - y0) / (x1 - x0)) / (x2 - x0)
+    b = (y1 - y0) / (x1 - x0) - a * (x0 + x1)
+    if a < 0.0:
+        v = min(max(-b / (2.0 * a), x0), x2)
+        var = -1.0 / (2.0 * a)
+    else:
+        v = x[best]
+        step = 0.0
+        for m in range(1, x.shape[0]):
+            step = max(step, x[m] - x[m - 1])
+        var = step * step / 12.0
+    return min(max(v, 0.0), 1.0), var
 
 
 @dataclass
@@ -262,6 +347,10 @@ class EffectivenessEstimator:
     surfaces: tuple[str, ...] = BANK_SURFACES
     fa_budget_per_hour: float = FA_BUDGET_PER_HOUR
     airframe: Airframe = SWIFT
+    #: the design choices (docs/estimator.md), here so that a study can vary them
+    innovation_dof: float = INNOVATION_DOF
+    warmup_s: float = WARMUP_S
+    stuck_prior_std_rad: float = STUCK_PRIOR_STD_RAD
     hyps: tuple[Hypothesis, ...] = field(init=False)
     threshold: float = field(init=False)
     state: BankState = field(init=False)
@@ -277,18 +366,30 @@ class EffectivenessEstimator:
         self.threshold = alarm_threshold(
             len(self.hyps), self.fa_budget_per_hour, 1.0 / self.model.dt_s
         )
-        self._eff = {
-            s: np.array(
-                [1.0]
-                + [
-                    1.0
-                    if h.surface != s or h.kind == 'bias'
-                    else (0.0 if h.kind == 'stuck' else 1.0 - h.value)
-                    for h in self.hyps
-                ]
-            )
+        nz = self.model.P0.shape[0]
+        self._rigid = np.array(RIGID_STATES)
+        self._no_record = (np.zeros((0, 6)), np.zeros((0, nz, 6)), np.zeros((0, 6, 6)))
+        # per surface: its hypotheses, its LOE ones (and the levels), its stuck one; per
+        # hypothesis: whether it is an LOE, and its surface
+        hs = self.hyps
+        loe_idx = [
+            [j for j, h in enumerate(hs) if (h.surface, h.kind) == (s, 'loe')]
             for s in self.surfaces
-        }
+        ]
+        self._groups = (
+            np.array([[h.surface == s for h in hs] for s in self.surfaces]),
+            np.array(loe_idx, dtype=np.int64),
+            np.array(LOE_GRID, dtype=float),
+            np.array(
+                [
+                    next(j for j, h in enumerate(hs) if (h.surface, h.kind) == (s, 'stuck'))
+                    for s in self.surfaces
+                ],
+                dtype=np.int64,
+            ),
+            np.array([h.kind == 'loe' for h in hs]),
+            np.array([self.surfaces.index(h.surface) for h in hs], dtype=np.int64),
+        )
         self.reset()
 
     def reset(self) -> None:
@@ -307,7 +408,7 @@ class EffectivenessEstimator:
             G=np.zeros((nh + 1, ng)),
             values=values,
             U=U,
-            PV=np.full(nh, STUCK_PRIOR_STD_RAD**2),
+            PV=np.full(nh, self.stuck_prior_std_rad**2),
             cusum=np.zeros(nh),
             Pm=m.P0.copy(),
             A=np.zeros((nz, nz)),
@@ -335,17 +436,18 @@ class EffectivenessEstimator:
         st, m = self.state, self.model
         n, nh, nz = len(command), len(self.hyps), m.P0.shape[0]
         g = np.empty((n, nh))
-        rec = (np.full((n, 6), np.nan), np.zeros((n, nz, 6)), np.zeros((n, 6, 6)))
-        if not record:
-            rec = (np.zeros((0, 6)), np.zeros((0, nz, 6)), np.zeros((0, 6, 6)))
+        if record:
+            rec = (np.full((n, 6), np.nan), np.zeros((n, nz, 6)), np.zeros((n, 6, 6)))
+        else:
+            rec = self._no_record
         done = 0
         if not st.lost:
             done = _bank(
                 command, imu, st.samples, st.X, st.POS, st.G, st.values, st.U, st.PV, self._kinds,
                 self._surf, self._frozen, st.cusum, st.Pm, st.A, st.H, st.F, st.K, st.Si,
-                m.Qd, m.Rn, np.array(RIGID_STATES), m.Ag, m.Fg, m.Cg, self.lo, self.hi,
-                self.airframe, m.dt_s, SUBSTEPS, round(WARMUP_S / m.dt_s), INNOVATION_DOF, g,
-                *rec,
+                m.Qd, m.Rn, self._rigid, m.Ag, m.Fg, m.Cg, self.lo, self.hi,
+                self.airframe, m.dt_s, SUBSTEPS, round(self.warmup_s / m.dt_s),
+                self.innovation_dof, self.stuck_prior_std_rad**2, g, *rec,
             )  # fmt: skip
             st.samples += done
             st.lost = done < n
@@ -354,44 +456,18 @@ class EffectivenessEstimator:
 
     def assess(self, g: np.ndarray) -> Estimate:
         """The bank's reading from CUSUMs ``g`` (hypotheses,) or (n, hypotheses)."""
-        g = np.atleast_2d(g)
-        log_odds = g - self.threshold
-        top = log_odds.max(axis=1, keepdims=True)
-        top0 = np.maximum(top, 0.0)
-        w = np.exp(log_odds - top0)  # the hypotheses' weights; no fault's is exp(-top0)
-        w0 = np.exp(-top0[:, 0])
-        total = w0 + w.sum(axis=1)
-        p_surface, eff, eff_std, loe_of = {}, {}, {}, {}
-        for s in self.surfaces:
-            on = np.array([h.surface == s for h in self.hyps])
-            p_surface[s] = w[:, on].sum(axis=1) / total
-            loe_idx = [j for j, h in enumerate(self.hyps) if h.surface == s and h.kind == 'loe']
-            stuck = [j for j, h in enumerate(self.hyps) if h.surface == s and h.kind == 'stuck']
-            levels = np.array([self.hyps[j].value for j in loe_idx])
-            k_hat, k_var = loe_vertex(levels, g[:, loe_idx])
-            loe_of[s] = k_hat
-            w_loe, w_stuck = w[:, loe_idx].sum(axis=1), w[:, stuck].sum(axis=1)
-            w_one = total - w_loe - w_stuck  # no fault on this surface: effectiveness 1
-            e_loe = 1.0 - k_hat
-            mean = (w_one + w_loe * e_loe) / total
-            second = (w_one + w_loe * (e_loe**2 + k_var)) / total
-            eff[s] = mean
-            eff_std[s] = np.sqrt(np.maximum(second - mean**2, 0.0))
-        leader = g.argmax(axis=1)
-        loe = np.full(len(g), np.nan)
-        for j, h in enumerate(self.hyps):
-            rows = leader == j
-            if h.kind == 'loe':
-                loe[rows] = loe_of[h.surface][rows]
+        g = np.ascontiguousarray(np.atleast_2d(g), dtype=float)
+        margin, p_fault, p_surf, eff, sd, leader, loe = _assess(g, self.threshold, *self._groups)
+        names = self.surfaces
         return Estimate(
-            alarm=top[:, 0] >= 0.0,
-            p_fault=1.0 - w0 / total,
-            p_surface=p_surface,
-            effectiveness=eff,
-            effectiveness_std=eff_std,
+            alarm=margin >= 0.0,
+            p_fault=p_fault,
+            p_surface={s: p_surf[:, i] for i, s in enumerate(names)},
+            effectiveness={s: eff[:, i] for i, s in enumerate(names)},
+            effectiveness_std={s: sd[:, i] for i, s in enumerate(names)},
             leader=leader,
             loe=loe,
-            margin_nats=top[:, 0],
+            margin_nats=margin,
         )
 
 

@@ -26,7 +26,7 @@ from swift_msgs_py.names import (
 
 from swift_fdi.core.hysteresis import Hysteresis
 from swift_fdi.core.status import StaleWatch, Status, StreamMonitor, fmt_number
-from swift_fdi.estimation.bank import WARMUP_S, EffectivenessEstimator, Estimate
+from swift_fdi.estimation.bank import EffectivenessEstimator, Estimate
 
 #: A step between samples this far from the model's (relative) is refused: the filters step
 #: the aircraft at a fixed rate.
@@ -62,7 +62,7 @@ class EstimatorMonitor(StreamMonitor):
         self._restart_why = ''
         self._lost = False
         self._since_restart = 0
-        self._warmup = round(WARMUP_S / self.dt_s)
+        self._warmup = round(estimator.warmup_s / self.dt_s)
         self.level = STALE
         self.message = 'waiting for the first sample'
 

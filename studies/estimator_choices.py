@@ -1,0 +1,139 @@
+"""The effectiveness estimator's design choices, measured on development flights.
+
+Seeds 600,000-603,000: below the scorecard's scoring range (>= 1,000,000) and apart from every
+training, calibration and evaluation seed, so that nothing scored chose them. Each variant
+changes one choice of :class:`swift_fdi.estimation.bank.EffectivenessEstimator` from the
+shipped one (Student-t innovations with 5 degrees of freedom, 2 s warm-up, stuck position
+estimated with a 3 degree prior):
+
+* ``gaussian``, ``dof10``: the innovations' likelihood;
+* ``no_warmup``: evidence from the first sample on;
+* ``stuck_frozen``: a stuck hypothesis' position frozen where the no-fault filter had the
+  surface at the candidate onset (prior 0).
+
+Measured per variant: false alarms on 46 nominal flights of 180 s (the scorecard's 12
+conditions, 4 seeds each, 2.3 h), the delay of a 30 % aileron LOE in light turbulence (10
+flights, fault at 60 s), and the kind named 5 s after the alarm of a stuck elevator in calm air
+(2 flights, fault at 100 s). Prints a table, then, as its last line, one JSON object.
+
+Run: ``.venv/bin/python studies/estimator_choices.py [--jobs 2]`` (about 3 minutes on 2 cores).
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import math
+
+from joblib import Parallel, delayed
+import numpy as np
+from swift_fdi.estimation.bank import EffectivenessEstimator
+from swift_fdi.estimation.model_filter import filter_model
+from swift_fdi.scorecard.protocol import Condition, FaultCell, FlightSpec
+from swift_sim.airframe import SWIFT
+from swift_sim.flight import simulate
+
+VARIANTS = {
+    'shipped': {},
+    'gaussian': {'innovation_dof': math.inf},
+    'dof10': {'innovation_dof': 10.0},
+    'no_warmup': {'warmup_s': 0.0},
+    'stuck_frozen': {'stuck_prior_std_rad': 0.0},
+}
+RATE_HZ = 50.0
+
+
+def _flights() -> list[tuple[str, FlightSpec]]:
+    conds = list(itertools.product(('none', 'light', 'moderate'), ('none', 'pilot'), (15.0, 17.0)))
+    out = [
+        ('nominal', FlightSpec(0, Condition(*c), None, 601000 + i, 60.0, 1.0, 180.0))
+        for i, c in enumerate(conds * 4)
+    ]
+    out += [
+        (
+            'aileron30',
+            FlightSpec(
+                0,
+                Condition('light', 'pilot', 15.0),
+                FaultCell('aileron', 'loe', 0.3),
+                seed,
+                60.0,
+                1.0,
+                90.0,
+            ),
+        )
+        for seed in range(600300, 600310)
+    ]
+    out += [
+        (
+            'stuck',
+            FlightSpec(
+                0,
+                Condition('none', 'pilot', 15.0),
+                FaultCell('elevator', 'stuck'),
+                seed,
+                100.0,
+                1.0,
+                180.0,
+            ),  # fmt: skip
+        )
+        for seed in (600200, 600201)
+    ]
+    return out
+
+
+def _one(group: str, spec: FlightSpec) -> dict:
+    """Every variant on one flight."""
+    sc = spec.scenario()
+    fl = simulate(sc)
+    out = {'group': group, 'ok': fl.ok, 'hours': float(fl.t_s[-1]) / 3600.0}
+    if not fl.ok:
+        return out
+    c = spec.condition
+    model = filter_model(c.airspeed_mps, c.turbulence, tuple(sc.imu.noise_std), RATE_HZ)
+    for name, change in VARIANTS.items():
+        est = EffectivenessEstimator(model, SWIFT.limits(), **change)
+        g, _ = est.update(fl.command, fl.imu)
+        a = est.assess(g)
+        rise = np.flatnonzero(a.alarm & ~np.r_[False, a.alarm[:-1]])
+        t_f = spec.fault_time_s if spec.cell else math.inf
+        after = rise[fl.t_s[rise] >= t_f]
+        later = min(int(after[0]) + round(5 * RATE_HZ), len(g) - 1) if len(after) else None
+        out[name] = {
+            'alarms_before': int((fl.t_s[rise] < t_f).sum()),
+            'delay_s': float(fl.t_s[after[0]] - t_f) if len(after) else None,
+            'kind_5s': est.hyps[int(a.leader[later])].kind if later is not None else None,
+        }
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--jobs', type=int, default=2)
+    args = parser.parse_args()
+    results = Parallel(n_jobs=args.jobs, verbose=5)(delayed(_one)(g, s) for g, s in _flights())
+    nominal = [r for r in results if r['group'] == 'nominal' and r['ok']]
+    hours = sum(r['hours'] for r in nominal)
+    figures: dict = {'nominal_flights': len(nominal), 'nominal_hours': round(hours, 2)}
+    print(f'{len(nominal)} nominal flights ({hours:.2f} h) in the envelope')
+    print('variant       | false alarms | 30 % aileron LOE delay s (median, max) | stuck kind')
+    for name in VARIANTS:
+        fa = sum(r[name]['alarms_before'] for r in nominal)
+        d = [r[name]['delay_s'] for r in results if r['group'] == 'aileron30' and r['ok']]
+        found = [x for x in d if x is not None]
+        kinds = [r[name]['kind_5s'] for r in results if r['group'] == 'stuck' and r['ok']]
+        figures[name] = {
+            'false_alarms': fa,
+            'aileron30_found': f'{len(found)}/{len(d)}',
+            'aileron30_delay_median_s': float(np.median(found)) if found else None,
+            'aileron30_delay_max_s': max(found) if found else None,
+            'stuck_kind_5s': kinds,
+        }
+        med = f'{np.median(found):.2f}, {max(found):.2f}' if found else '-'
+        print(f'{name:13s} | {fa:12d} | {len(found)}/{len(d)} found: {med:24s} | {kinds}')
+    print(json.dumps(figures))
+
+
+if __name__ == '__main__':
+    main()
