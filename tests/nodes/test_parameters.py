@@ -21,6 +21,9 @@ BIN = Path(sys.executable).parent
         ('svm_detector', ['-p', 'surface:=rudder'], 'surface'),
         ('svm_detector', ['-p', 'model_dir:=/nonexistent'], 'manifest'),
         ('control_response', ['-p', 'model_dir:=/nonexistent'], 'control_response.json'),
+        ('effectiveness_estimator', ['-p', 'surfaces:=elevator,flap'], 'surfaces'),
+        ('effectiveness_estimator', ['-p', 'turbulence:=storm'], 'turbulence'),
+        ('effectiveness_estimator', ['-p', 'airspeed_mps:=40.0'], 'airspeed_mps'),
     ],
 )
 def test_a_node_with_a_bad_parameter_exits_in_one_line(exe, args, field):

@@ -15,12 +15,14 @@ import math
 from pathlib import Path
 import time
 
+import numpy as np
 import rclpy
 from swift_msgs_py.bags import GRAPH_TOPICS, BagWriter
-from swift_msgs_py.levels import ERROR, LEVEL_NAMES
+from swift_msgs_py.levels import ERROR, LEVEL_NAMES, OK, STALE, WARN
 from swift_msgs_py.names import (
     DETECTOR_DIAG,
     DIAG_CONTROL_RESPONSE,
+    DIAG_EFFECTIVENESS,
     DIAG_ISOLATION,
     DIAG_SIMULATOR,
     IMU_TOPIC,
@@ -81,7 +83,7 @@ def run_demo(
             'real_time_factor': cfg.real_time_factor,
             'turbulence': cfg.turbulence,
             'seed': cfg.seed,
-            'wait_for_imu_subscribers': 2,  # the filter and the recorder
+            'wait_for_imu_subscribers': 3,  # the filter, the estimator and the recorder
             'open_loop': str(cfg.open_loop).lower(),
             'excitation': cfg.excitation,
             **({'model_dir': cfg.model_dir} if cfg.model_dir else {}),
@@ -91,7 +93,13 @@ def run_demo(
     observer = GraphObserver(record=writer, name='swift_demo', follow_clock=True)
     try:
         graph.start()
-        names = [*DETECTOR_DIAG.values(), DIAG_ISOLATION, DIAG_SIMULATOR, DIAG_CONTROL_RESPONSE]
+        names = [
+            *DETECTOR_DIAG.values(),
+            DIAG_ISOLATION,
+            DIAG_SIMULATOR,
+            DIAG_CONTROL_RESPONSE,
+            DIAG_EFFECTIVENESS,
+        ]
         log(f'starting the graph ({sil_launch_file()}), real-time factor {cfg.real_time_factor:g}')
         ready = observer.spin_until(
             lambda: all(observer.latest(n) for n in names) or not graph.alive(),
@@ -137,7 +145,11 @@ def _summary(
     t0 = cfg.fault_time_s
     lines = [f'fault: {cfg.surface} LOE {cfg.loss_of_effectiveness:g} at t = {t0:g} s (sim)']
     monitors = {}
-    for surface, name in {**DETECTOR_DIAG, 'control_response': DIAG_CONTROL_RESPONSE}.items():
+    for surface, name in {
+        **DETECTOR_DIAG,
+        'control_response': DIAG_CONTROL_RESPONSE,
+        'estimator': DIAG_EFFECTIVENESS,
+    }.items():
         recs = obs.statuses.get(name, [])
         early = first_error(recs)
         hit = first_error(recs, t0)
@@ -212,46 +224,71 @@ def plot_demo(bag: Path, obs: GraphObserver, cfg: DemoConfig, path: Path) -> Pat
     from swift_fdi.core.monitor import THRESHOLD
     from swift_fdi.offline.replay import replay_bag
 
-    offline = replay_bag(bag, IMU_TOPIC, cfg.model_dir or None).result
+    offline = replay_bag(bag, IMU_TOPIC, cfg.model_dir or None, turbulence=cfg.turbulence).result
     t, X = offline.t_s, offline.filtered
-    fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
+    fig, axes = plt.subplots(
+        4, 1, figsize=(10, 10), sharex=True, gridspec_kw={'height_ratios': [2, 2, 2, 1.4]}
+    )
     axes[0].plot(t, X[:, 4], lw=0.8, label='q (filtered)')
     axes[0].plot(t, X[:, 3], lw=0.8, label='p (filtered)')
     axes[0].set_ylabel('rad/s')
     axes[0].legend(loc='upper left')
     for surface in DETECTOR_DIAG:
-        axes[1].plot(t, offline.p_fault[surface], lw=0.8, label=f'P({surface} fault)')
-    # where each node published ERROR, labelled with its delay after the fault
-    raised = [(DIAG_CONTROL_RESPONSE, 'control response')]
-    raised += [(name, surface) for surface, name in DETECTOR_DIAG.items()]
-    for k, (name, label) in enumerate(raised):
-        hit = first_error(obs.statuses.get(name, []), cfg.fault_time_s)
-        if hit:
-            axes[1].axvline(hit.t_s, ls=':', color='k')
-            axes[1].annotate(
-                f'{label} ERROR, +{hit.t_s - cfg.fault_time_s:.2f} s',
-                (hit.t_s, 0.95 - 0.1 * k),
-                xytext=(4, 0),
-                textcoords='offset points',
-                fontsize=8,
-                bbox={'fc': 'white', 'alpha': 0.85, 'lw': 0},
-            )
-    axes[1].axhline(THRESHOLD, ls='--', color='grey', lw=0.8, label='threshold')
+        axes[1].plot(t, offline.p_fault[surface], lw=0.8, label=f'P({surface} fault), SVM')
+    axes[1].axhline(THRESHOLD, ls='--', color='grey', lw=0.8, label='SVM threshold')
     axes[1].set_ylabel('posterior')
     axes[1].legend(loc='upper left')
-    iso = [r for r in obs.statuses.get(DIAG_ISOLATION, []) if r.values.get(KEY_P_AILERON)]
-    if iso:
-        axes[2].step(
-            [r.t_s for r in iso],
-            [float(r.values[KEY_P_ELEVATOR]) for r in iso],
-            where='post',
-            label='p_elevator (isolator, episode mean)',
-        )
-    axes[2].set_ylim(-0.05, 1.05)
-    axes[2].set_ylabel('isolator')
-    axes[2].set_xlabel('sim time, s')
-    if iso:
-        axes[2].legend(loc='upper left')
+    # each surface's effectiveness as the estimator saw it (the same bag, offline), its 2-sigma
+    # band, and the truth the simulator was told
+    tr = offline.estimator_trace
+    if tr is not None:
+        for surface in DETECTOR_DIAG:
+            e, sd = tr[f'effectiveness_{surface}'], tr[f'effectiveness_std_{surface}']
+            (line,) = axes[2].plot(t, e, lw=1.0, label=f'{surface}, estimated')
+            axes[2].fill_between(t, e - 2 * sd, e + 2 * sd, color=line.get_color(), alpha=0.25)
+            truth = np.where(
+                (t >= cfg.fault_time_s) & (surface == cfg.surface),
+                1.0 - cfg.loss_of_effectiveness,
+                1.0,
+            )
+            axes[2].plot(
+                t, truth, ls='--', lw=0.9, color=line.get_color(), label=f'{surface}, injected'
+            )
+        axes[2].legend(loc='lower left', fontsize=8)
+    axes[2].set_ylim(-0.05, 1.1)
+    axes[2].set_ylabel('effectiveness (+-2 sd)')
+    # every monitor's level over time, as the live nodes published it
+    strips = [
+        (DIAG_EFFECTIVENESS, 'estimator'),
+        (DIAG_CONTROL_RESPONSE, 'control response'),
+        *((name, f'{surface} SVM') for surface, name in DETECTOR_DIAG.items()),
+        (DIAG_ISOLATION, 'isolator'),
+    ]
+    colours = {OK: '#4caf50', WARN: '#ffb300', ERROR: '#e53935', STALE: '#9e9e9e'}
+    end = float(t[-1]) if len(t) else cfg.until_s
+    for row, (name, _) in enumerate(strips):
+        recs = obs.statuses.get(name, [])
+        for r, nxt in zip(recs, [*recs[1:], None], strict=True):
+            stop = nxt.t_s if nxt is not None else end
+            if stop > r.t_s:
+                axes[3].broken_barh(
+                    [(r.t_s, stop - r.t_s)], (row - 0.4, 0.8), color=colours.get(r.level, 'k')
+                )
+        hit = first_error(recs, cfg.fault_time_s)
+        if hit:
+            axes[3].annotate(
+                f'+{hit.t_s - cfg.fault_time_s:.2f} s',
+                (hit.t_s, row),
+                xytext=(3, -3),
+                textcoords='offset points',
+                fontsize=7,
+            )
+    axes[3].set_yticks(range(len(strips)), [label for _, label in strips], fontsize=8)
+    axes[3].set_ylim(-0.6, len(strips) - 0.4)
+    axes[3].set_xlabel('sim time, s')
+    axes[3].set_title(
+        'levels as published: OK green, WARN amber, ERROR red, STALE grey', fontsize=8
+    )
     for ax in axes:
         ax.axvline(cfg.fault_time_s, color='r', lw=1.0)
         ax.grid(alpha=0.3)
