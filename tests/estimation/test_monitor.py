@@ -13,6 +13,7 @@ from swift_fdi.estimation.model_filter import filter_model
 from swift_fdi.estimation.monitor import NO_DEMAND, EstimatorMonitor
 from swift_fdi.offline.pipeline import run_offline
 from swift_fdi.scorecard.campaign import _models
+from swift_fdi.scorecard.oracle import Oracle
 from swift_fdi.scorecard.protocol import Condition, FaultCell, FlightSpec
 from swift_msgs_py.levels import ERROR, OK, WARN
 from swift_msgs_py.names import DIAG_EFFECTIVENESS, DIAG_ISOLATION
@@ -59,8 +60,20 @@ def test_offline_graph_runs_it_and_the_isolator_names_its_finding():
     model = filter_model(15.0, 'light', SMALL_UAV_NOISE_STD, 50.0)
     est = EffectivenessEstimator(model, SWIFT.limits())
     r = run_offline(
-        f.t_s, f.imu, det, iso, demand=(f.t_s, f.command), response_params=params, estimator=est
+        f.t_s,
+        f.imu,
+        det,
+        iso,
+        demand=(f.t_s, f.command),
+        response_params=params,
+        estimator=est,
+        record_no_fault_run=True,
     )
+    # one stretch over the whole flight: its no-fault filter run is the oracle's, kept
+    e0, gains, _ = r.estimator_trace['no_fault_run']
+    o_e0, o_gains, _ = Oracle(model, SWIFT.limits()).run(f.command, f.imu)
+    np.testing.assert_array_equal(e0, o_e0)
+    np.testing.assert_array_equal(gains, o_gains)
     ev = [e for e in r.events if e.name == DIAG_EFFECTIVENESS]
     first = next(e for e in ev if e.status.level == ERROR)
     assert 30.0 <= first.t_s <= 45.0 and first.status.values['isolated_surface'] == 'aileron'

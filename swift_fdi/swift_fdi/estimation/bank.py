@@ -20,7 +20,8 @@ onset" (a multiple-model, GLR bank).
   prior that makes the alarm the point where a fault becomes as likely as none); the surface
   posteriors and each surface's effectiveness (mean and standard deviation) follow.
 - **Isolation, kind, magnitude**: the leading hypothesis names the surface and kind; the LOE is
-  the posterior mean over that surface's LOE hypotheses.
+  the vertex of the log-likelihood's parabola through that surface's LOE grid
+  (:func:`loe_vertex`), its variance the inverse curvature.
 
 The grid is fixed here, before any campaign was scored (docs/estimator.md): LOE 10-90 % in
 steps of 20 %, stuck, and a bias of +-1.5 degrees, on the elevator and the aileron.
@@ -62,10 +63,10 @@ STUCK_PRIOR_STD_RAD = math.radians(3.0)
 #: gusts and the state it did not know): no evidence is gathered for this long (s).
 WARMUP_S = 2.0
 #: Degrees of freedom of the innovations' Student-t likelihood (inf: Gaussian). Chosen on
-#: development flights (seeds 600100-602100, never scored): with Gaussian innovations a
-#: 0.06 s burst of model error near the stall (moderate turbulence, 15 m/s, NIS 36-58) let
-#: the stuck hypothesis' free position buy 20-40 nats, 3 false alarms in 46 flights; with 5,
-#: none, and the delays of 30 % aileron LOE in light turbulence moved by at most 0.04 s.
+#: development flights (studies/estimator_choices.py, never scored seeds): with Gaussian
+#: innovations a 0.06 s burst of model error near the stall (moderate turbulence, 15 m/s,
+#: NIS 36-58) let the stuck hypothesis' free position buy 20-40 nats, 3 false alarms in 46
+#: flights; with 10, 1; with 5, none, the 30 % aileron LOE delays unchanged (median 0.43 s).
 INNOVATION_DOF = 5.0
 #: The false-alarm budget the alarm threshold is set from (per flight-hour).
 FA_BUDGET_PER_HOUR = 0.1

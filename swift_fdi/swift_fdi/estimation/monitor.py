@@ -113,12 +113,15 @@ class EstimatorMonitor(StreamMonitor):
         return self._take(t_s, self.est.assess(g[-1]), self.est.state.lost)
 
     def run(
-        self, t_s: np.ndarray, demand: np.ndarray, imu: np.ndarray
+        self, t_s: np.ndarray, demand: np.ndarray, imu: np.ndarray, record: bool = False
     ) -> Iterator[tuple[bool, Estimate | None, int]]:
         """:meth:`update` over a record (``demand`` (n, 4), ``imu`` (n, 6)), the bank
         stepped in one call per stretch between restarts (the same decisions, faster).
         Yields after each sample, the monitor then in that sample's state: (level changed,
-        the stretch's reading or None for a refused sample, the sample's row in it)."""
+        the stretch's reading or None for a refused sample, the sample's row in it).
+        ``record``: keep each stretch's no-fault filter run in ``recorded`` (innovations,
+        gains, inverse innovation covariances of its samples: what the oracle needs)."""
+        self.recorded: list[tuple[np.ndarray, ...]] = []
         t_s = np.asarray(t_s, dtype=float)
         plan = [self._classify(float(t), d, y) for t, d, y in zip(t_s, demand, imu, strict=True)]
         self._last_t = None  # the replay below classifies nothing again
@@ -131,7 +134,9 @@ class EstimatorMonitor(StreamMonitor):
             done = 0
             if use:
                 before = self.est.state.samples
-                g, _ = self.est.update(demand[use], imu[use])
+                g, rec = self.est.update(demand[use], imu[use], record=record)
+                if rec is not None:
+                    self.recorded.append(rec)
                 done = self.est.state.samples - before
                 r = self.est.assess(g)
                 readings = {k: (r, m) for m, k in enumerate(use)}

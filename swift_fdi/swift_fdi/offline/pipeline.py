@@ -122,13 +122,16 @@ def run_offline(
     demand: tuple[np.ndarray, np.ndarray] | None = None,
     response_params: ResponseParams | None = None,
     estimator: EffectivenessEstimator | None = None,
+    record_no_fault_run: bool = False,
 ) -> OfflineResult:
     """Replay samples ``imu_frd`` (n, 6; a NaN row is a sample the filter drops) stamped
     ``t_s`` (n,) through the monitor graph; ``detectors`` maps surface -> its posterior.
     With ``demand`` (stamps, (m, 4) surface demands) and ``response_params``, the
     control-response monitor runs too, pairing each sample with the demand in force; with
     ``demand`` and ``estimator``, the effectiveness estimator runs on the raw samples, each
-    paired with the demand stamped alike, and the isolator hears it as the node does."""
+    paired with the demand stamped alike, and the isolator hears it as the node does
+    (``record_no_fault_run``: its trace keeps the no-fault filter's run, ``no_fault_run``,
+    when that covered every sample in one stretch)."""
     t_s = np.asarray(t_s, dtype=float)
     imu_frd = np.asarray(imu_frd, dtype=float)
     n = len(t_s)
@@ -183,8 +186,9 @@ def run_offline(
         if demand is None:
             raise ValueError('the effectiveness estimator needs the surface demands')
         est_mon, level['estimator'], est_trace = _estimator(
-            t_s, idx, imu_frd, demand, estimator, stale_after_s, status_period_s, events
-        )
+            t_s, idx, imu_frd, demand, estimator, stale_after_s, status_period_s, events,
+            record_no_fault_run,
+        )  # fmt: skip
 
     # the isolator, with the detectors' levels before each sample (see the module docstring)
     iso = IsolatorMonitor(isolator.posterior.p1, isolator.artifact_id)
@@ -252,7 +256,9 @@ def run_offline(
     )
 
 
-def _estimator(t_s, idx, imu_frd, demand, estimator, stale_after_s, status_period_s, events):
+def _estimator(
+    t_s, idx, imu_frd, demand, estimator, stale_after_s, status_period_s, events, record=False
+):
     """The effectiveness_estimator node over the plausible raw samples, each with the demand
     stamped alike (a sample without one is refused, as the node refuses it)."""
     t_d, d = np.asarray(demand[0], dtype=float), np.asarray(demand[1], dtype=float)
@@ -272,7 +278,8 @@ def _estimator(t_s, idx, imu_frd, demand, estimator, stale_after_s, status_perio
         for key in ('p', 'effectiveness', 'effectiveness_std'):
             trace[f'{key}_{s}'] = np.full(n, np.nan)
     hyps = estimator.hyps
-    for i, tk, (changed, r, m) in zip(idx, t.tolist(), mon.run(t, dem, imu_frd[idx]), strict=True):
+    steps = mon.run(t, dem, imu_frd[idx], record=record)
+    for i, tk, (changed, r, m) in zip(idx, t.tolist(), steps, strict=True):
         if changed or pub.due(tk):
             pub(tk, mon.status())
         level[i] = mon.level
@@ -285,6 +292,8 @@ def _estimator(t_s, idx, imu_frd, demand, estimator, stale_after_s, status_perio
             trace[f'p_{s}'][i] = r.p_surface[s][m]
             trace[f'effectiveness_{s}'][i] = r.effectiveness[s][m]
             trace[f'effectiveness_std_{s}'][i] = r.effectiveness_std[s][m]
+    if record and len(mon.recorded) == 1 and len(mon.recorded[0][0]) == n:
+        trace['no_fault_run'] = mon.recorded[0]  # one stretch over every sample
     return mon, level, trace
 
 

@@ -220,6 +220,7 @@ def score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
         demand=(flight.t_s, flight.command),
         response_params=params,
         estimator=est,
+        record_no_fault_run=True,
     )
     t = flight.t_s
     t_f = spec.fault_time_s if spec.cell is not None else math.inf
@@ -270,9 +271,9 @@ def score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
         (_rises_before(g_max >= h, t, t_f), _first_at_or_after(t, g_max >= h, t_f))
         for h in budgets
     ]
-    # the oracle
+    # the oracle (its no-fault filter is the estimator's: run once for both when it could be)
     orc = Oracle(model, SWIFT.limits())
-    run = orc.run(flight.command, flight.imu)
+    run = tr.get('no_fault_run') or orc.run(flight.command, flight.imu)
     lost = lost_at(run[0])
     hs = [threshold_for(b, rate) for b in ORACLE_BUDGETS]
     oracle = {'lost_at_s': None if lost is None else float(t[lost])}
