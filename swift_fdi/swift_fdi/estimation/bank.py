@@ -68,6 +68,8 @@ WARMUP_S = 2.0
 #: NIS 36-58) let the stuck hypothesis' free position buy 20-40 nats, 3 false alarms in 46
 #: flights; with 10, 1; with 5, none, the 30 % aileron LOE delays unchanged (median 0.43 s).
 INNOVATION_DOF = 5.0
+#: The variance of an LOE spread evenly over [0, 1]: no estimate is less certain than that.
+MAX_LOE_VAR = 1.0 / 12.0
 #: The false-alarm budget the alarm threshold is set from (per flight-hour).
 FA_BUDGET_PER_HOUR = 0.1
 
@@ -292,7 +294,7 @@ def _vertex(x, y):
     b = (y1 - y0) / (x1 - x0) - a * (x0 + x1)
     if a < 0.0:
         v = min(max(-b / (2.0 * a), x0), x2)
-        var = -1.0 / (2.0 * a)
+        var = min(-1.0 / (2.0 * a), MAX_LOE_VAR)
     else:
         v = x[best]
         step = 0.0
@@ -476,8 +478,9 @@ def loe_vertex(levels: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, np.ndarra
     """The LOE that maximises the log-likelihood ratio, and its variance, from its values
     ``g`` (n, levels) on the grid ``levels`` (with 0 nats at LOE 0, no fault): the vertex of
     the parabola through the best grid point and its neighbours, and the inverse of its
-    curvature (the Laplace approximation); where the curve is not concave, the grid point
-    and the variance of a uniform spread over the grid step."""
+    curvature (the Laplace approximation, at most :data:`MAX_LOE_VAR`: a curve almost flat says
+    little, not that the LOE is anywhere); where the curve is not concave, the grid point and
+    the variance of a uniform spread over the grid step."""
     x = np.concatenate([[0.0], levels])
     y = np.column_stack([np.zeros(len(g)), g])
     best = y.argmax(axis=1)
@@ -490,5 +493,7 @@ def loe_vertex(levels: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, np.ndarra
     concave = a < 0.0
     with np.errstate(divide='ignore', invalid='ignore'):
         vertex = np.where(concave, -b / (2.0 * a), x[best])
-        var = np.where(concave, -1.0 / (2.0 * a), np.diff(x).max() ** 2 / 12.0)
+        var = np.where(
+            concave, np.minimum(-1.0 / (2.0 * a), MAX_LOE_VAR), np.diff(x).max() ** 2 / 12.0
+        )
     return np.clip(vertex, x0, x2).clip(0.0, 1.0), var
