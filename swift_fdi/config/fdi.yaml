@@ -79,6 +79,8 @@
     model_dir: ''
     # the isolator model's name in the manifest (next configure)
     model: isolator
+    # wall seconds without a status from a reporter in ERROR before its alarm lapses (a dead detector: the isolator then says STALE; reporters publish once a second) [> 0] (run time)
+    reporter_timeout: 1.5
     # seconds between periodic statuses (a level change is published at once) [> 0] (run time)
     status_period_s: 1.0
     # configure and activate at start (false: wait for a lifecycle manager) (start-up)

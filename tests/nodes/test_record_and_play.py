@@ -130,14 +130,17 @@ def test_played_bag_drives_the_live_monitors_to_the_offline_decisions(tmp_path):
     bag = BAGS / 'sil_elevator_loe50_closed_loop'
     ctx = Context()
     observer = GraphObserver(context=ctx.context, name='test_play_observer')
-    graph = LaunchedGraph(fdi_launch_file(), {}, log_path=tmp_path / 'graph.log', env=ctx.env)
+    # the SVM path only (the estimator would want the demands, which are not played): one
+    # process fewer starting up beside the detectors, whose discovery this test times
+    args = {'estimator': 'false'}
+    graph = LaunchedGraph(fdi_launch_file(), args, log_path=tmp_path / 'graph.log', env=ctx.env)
     graph.start()
     player = None
     try:
         ok = observer.spin_until(
             lambda: (
                 observer.count_subscribers(IMU_TOPIC) >= 1
-                and observer.count_subscribers(IMU_FILTERED_TOPIC) >= 3
+                and observer.count_subscribers(IMU_FILTERED_TOPIC) >= 4
                 and observer.count_publishers(IMU_FILTERED_TOPIC) >= 1
             ),
             60,

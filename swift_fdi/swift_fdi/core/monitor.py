@@ -197,6 +197,9 @@ class IsolatorMonitor:
         self.isolated_at_s: float | None = None
         #: the effectiveness estimator's finding while it is in ERROR: (surface, kind, LOE)
         self.estimate: tuple[str, str, float] | None = None
+        #: reporters whose alarm lapsed because they stopped reporting (set_silent)
+        self.silent: tuple[str, ...] = ()
+        self.silent_after_s = 0.0
 
     @property
     def p_aileron(self) -> float:
@@ -250,8 +253,22 @@ class IsolatorMonitor:
             self.isolated_at_s = t_s
         return self._set_level()
 
+    def set_silent(self, silent: tuple[str, ...], after_s: float) -> bool:
+        """The reporters that were in alarm and then stopped reporting for ``after_s``
+        (dead nodes): their alarm no longer stands, and with no other reporter the isolator
+        says STALE, not OK or ERROR. True when the level changed."""
+        self.silent, self.silent_after_s = tuple(sorted(silent)), after_s
+        return self._set_level()
+
     def _set_level(self) -> bool:
-        if not self.active:
+        silent = self.silent
+        if silent and not self.active:
+            level = STALE
+            msg = (
+                f'no status from {", ".join(silent)} for more than '
+                f'{self.silent_after_s:g} s (it was reporting a fault)'
+            )
+        elif not self.active:
             level = OK
             msg = 'no fault to isolate' if not self.surface else f'last fault: {self.surface}'
         elif not self.surface:

@@ -10,6 +10,8 @@ isolated surface. The decision logic is :class:`swift_fdi.core.monitor.IsolatorM
 
 from __future__ import annotations
 
+import time
+
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import Imu
 from swift_msgs_py.levels import ERROR
@@ -40,6 +42,15 @@ from swift_msgs_py import conversions as cv
 PARAMS = (
     MODEL_DIR,
     Param('model', 'isolator', "the isolator model's name in the manifest", at_configure=True),
+    Param(
+        'reporter_timeout',
+        1.5,
+        'wall seconds without a status from a reporter in ERROR before its alarm lapses '
+        '(a dead detector: the isolator then says STALE; reporters publish once a second)',
+        read_only=False,
+        minimum=0.0,
+        exclusive_minimum=True,
+    ),
     STATUS_PERIOD,
     AUTOSTART,
 )
@@ -61,6 +72,8 @@ class FaultIsolator(MonitorNode):
         self.monitor = IsolatorMonitor(loaded.posterior.p1, loaded.artifact_id)
         self.detector_names = {name: surface for surface, name in DETECTOR_DIAG.items()}
         self.in_alarm: set[str] = set()
+        self.heard: dict[str, float] = {}  # reporter -> steady-clock time of its last status
+        self.silent: set[str] = set()
         self.status_name, self.hardware_id = DIAG_ISOLATION, HARDWARE_IDS['isolator']
         self.subscribe(
             DiagnosticArray,
@@ -71,11 +84,46 @@ class FaultIsolator(MonitorNode):
         self.subscribe(Imu, relative(IMU_FILTERED_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS)
         self.get_logger().info(f'model {loaded.artifact_id}')
 
+    def appliers(self) -> dict:
+        return {**super().appliers(), 'reporter_timeout': lambda x: None}  # read each check
+
+    def timer_callback(self) -> None:
+        """Besides the periodic status: a reporter in ERROR that stopped reporting (its node
+        died) no longer holds the alarm; the isolator says so (STALE), on the steady clock,
+        since a dead simulator also stops sim time."""
+        if self.monitor is not None:
+            timeout = self.param('reporter_timeout')
+            now = time.monotonic()
+            gone = {r for r in self.in_alarm if now - self.heard.get(r, now) > timeout}
+            if gone:
+                self.in_alarm -= gone
+                self.silent |= gone
+                changed = self.monitor.set_silent(tuple(self.silent), timeout)
+                if ESTIMATOR_REPORTER in gone and self.monitor.estimate is not None:
+                    changed |= self.monitor.set_estimate(self.now_s())
+                changed |= self.monitor.set_detectors(tuple(sorted(self.in_alarm)))
+                if changed:
+                    self.publish(self.now_s())
+        super().timer_callback()
+
     def diagnostics_callback(self, msg: DiagnosticArray) -> None:
         """Track which detectors are in ERROR, and what the effectiveness estimator found."""
         before = set(self.in_alarm)
         changed = False
+        now = time.monotonic()
         for status in msg.status:
+            reporter = (
+                ESTIMATOR_REPORTER
+                if status.name == DIAG_EFFECTIVENESS
+                else self.detector_names.get(status.name)
+            )
+            if reporter is not None:
+                self.heard[reporter] = now
+                if reporter in self.silent:  # it is back
+                    self.silent.discard(reporter)
+                    changed |= self.monitor.set_silent(
+                        tuple(self.silent), self.param('reporter_timeout')
+                    )
             if status.name == DIAG_EFFECTIVENESS:
                 changed |= self.estimator_status(status)
                 continue
