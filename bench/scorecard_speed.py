@@ -7,7 +7,8 @@ Prints a few readable lines, then, as its last line, one JSON object:
 * ``flights``, ``flight_s_per_s``: its flights, and flight-seconds flown, monitored and
   tested by the oracle per wall second;
 * ``monitor_flight_s_per_s``: the monitor pass alone (``run_offline``, the nodes' classes, all
-  four monitors) on 20 of the campaign's flights, flight-seconds per second of one core;
+  five monitors, the effectiveness estimator with each flight's condition) on 20 of the
+  campaign's flights, flight-seconds per second of one core;
 * ``joblib_s``, ``dask_s``, ``dask_vs_joblib``: the quick campaign with joblib (2 workers)
   and on a Dask LocalCluster of 2 worker processes, in the same run; the ratio is
   joblib_s / dask_s (target >= 0.8; below 1 means Dask is slower);
@@ -35,16 +36,39 @@ def _timed(protocol, **kw) -> tuple[float, list[dict]]:
 def _monitor_pass(n: int = 20) -> float:
     """Flight-seconds per second of the monitor pass alone, on ``n`` campaign flights."""
     from swift_fdi.core.posterior import SHIPPED_MODEL_DIR
+    from swift_fdi.estimation.bank import EffectivenessEstimator
+    from swift_fdi.estimation.model_filter import filter_model
     from swift_fdi.offline.pipeline import run_offline
+    from swift_sim.airframe import SWIFT
     from swift_sim.flight import simulate
 
     detectors, isolator, params = _models(check_models(SHIPPED_MODEL_DIR, 50.0))
     specs = [s for s in STANDARD.flights()[:: len(STANDARD.flights()) // n]][:n]
-    flights = [f for f in (simulate(s.scenario()) for s in specs) if f.ok]
+    flown = [(s, simulate(s.scenario())) for s in specs]
+    flown = [(s, f) for s, f in flown if f.ok]
+    flights = [f for _, f in flown]
+    estimators = [
+        EffectivenessEstimator(
+            filter_model(
+                s.condition.airspeed_mps,
+                s.condition.turbulence,
+                tuple(f.scenario.imu.noise_std),
+                50.0,
+            ),
+            SWIFT.limits(),
+        )
+        for s, f in flown
+    ]
     start = time.perf_counter()
-    for f in flights:
+    for f, est in zip(flights, estimators, strict=True):
         run_offline(
-            f.t_s, f.imu, detectors, isolator, demand=(f.t_s, f.command), response_params=params
+            f.t_s,
+            f.imu,
+            detectors,
+            isolator,
+            demand=(f.t_s, f.command),
+            response_params=params,
+            estimator=est,
         )
     took = time.perf_counter() - start
     return sum(f.t_s[-1] + 0.02 for f in flights) / took
