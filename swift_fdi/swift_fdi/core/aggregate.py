@@ -16,6 +16,8 @@ from dataclasses import dataclass, field
 from swift_msgs_py.levels import ERROR, OK, STALE, WARN
 from swift_msgs_py.names import DIAG_TREE
 
+from swift_fdi.core.status import check_stale_after
+
 LEVEL_WORDS = {OK: 'OK', WARN: 'Warning', ERROR: 'Error', STALE: 'Stale'}
 
 
@@ -51,9 +53,7 @@ class Aggregator:
     """The tree of the statuses heard; :meth:`heard` each one, :meth:`tree` on a timer."""
 
     def __init__(self, stale_after_s: float = 5.0) -> None:
-        if not stale_after_s > 0.0:
-            raise ValueError(f'stale_after must be > 0 s, got {stale_after_s}')
-        self.stale_after_s = float(stale_after_s)
+        self.stale_after_s = check_stale_after(stale_after_s)
         self.entries: dict[tuple[str, str], Entry] = {}
 
     def heard(

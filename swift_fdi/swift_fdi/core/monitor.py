@@ -32,7 +32,13 @@ from swift_msgs_py.names import (
 )
 
 from swift_fdi.core.hysteresis import Hysteresis, check_persistence
-from swift_fdi.core.status import StaleWatch, Status, StreamMonitor, fmt_number
+from swift_fdi.core.status import (
+    StaleWatch,
+    Status,
+    StreamMonitor,
+    check_stale_after,
+    fmt_number,
+)
 
 #: Alarm threshold on P(fault) and confirmation length (samples; 0.5 s at 50 Hz). Chosen on
 #: validation flights (seeds 300-333, calm air, 50% LOE) that neither training nor the honest
@@ -95,14 +101,14 @@ class DetectorMonitor(StreamMonitor):
             raise ValueError(f'threshold must be in (0, 1), got {threshold}')
         if persistence is not None:
             persistence = check_persistence(persistence)
-        if stale_after_s is not None and not stale_after_s > 0.0:
-            raise ValueError(f'stale_after must be > 0 s, got {stale_after_s}')
+        if stale_after_s is not None:
+            stale_after_s = check_stale_after(stale_after_s)
         if threshold is not None:
             self.threshold = float(threshold)
         if persistence is not None:
             self._alarm.persistence = persistence
         if stale_after_s is not None:
-            self._watch.stale_after_s = float(stale_after_s)
+            self._watch.stale_after_s = stale_after_s
 
     def update(self, t_s: float, x: np.ndarray) -> bool:
         """Classify one sample at sim time ``t_s``; True when the level changed.

@@ -349,13 +349,6 @@ class ResponseMonitor(StreamMonitor):
         self.restarts += 1
         self._restart_why = f'restarted at {t_s:.2f} s: {why}'
 
-    def configure(self, stale_after_s: float | None = None) -> None:
-        """Change the stale rule in flight; ValueError (and no change) for a bad value."""
-        if stale_after_s is not None:
-            if not stale_after_s > 0.0:
-                raise ValueError(f'stale_after must be > 0 s, got {stale_after_s}')
-            self._watch.stale_after_s = float(stale_after_s)
-
     def update(self, t_s: float, pairs: Mapping[str, tuple[float, float]]) -> bool:
         """One grid sample: (command, response) per channel; True when the level changed.
         A channel missing or not finite this sample is skipped and says so in WARN; one

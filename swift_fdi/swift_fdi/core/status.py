@@ -34,6 +34,13 @@ def fmt_number(x: float | int | None, spec: str = '.6g', missing: str = '') -> s
     return f'{x:{spec}}'
 
 
+def check_stale_after(stale_after_s: float) -> float:
+    """A stale timeout as a float; ValueError naming it unless it is > 0 s."""
+    if not stale_after_s > 0.0:
+        raise ValueError(f'stale_after must be > 0 s, got {stale_after_s}')
+    return float(stale_after_s)
+
+
 class StaleWatch:
     """The stale rule of a monitor's input: STALE when no sample came for ``stale_after_s``.
     The monitor tells it of every sample (:meth:`seen`) and asks it on a timer
@@ -43,9 +50,7 @@ class StaleWatch:
     not switch it off."""
 
     def __init__(self, stale_after_s: float) -> None:
-        if not stale_after_s > 0.0:
-            raise ValueError(f'stale_after must be > 0 s, got {stale_after_s}')
-        self.stale_after_s = float(stale_after_s)
+        self.stale_after_s = check_stale_after(stale_after_s)
         self.last_t_s: float | None = None
         self.received_s: float | None = None
         self.stale = False
@@ -95,6 +100,11 @@ class StreamMonitor:
     @property
     def stale_after_s(self) -> float:
         return self._watch.stale_after_s
+
+    def configure(self, stale_after_s: float | None = None) -> None:
+        """Change the stale rule in flight; ValueError (and no change) for a bad value."""
+        if stale_after_s is not None:
+            self._watch.stale_after_s = check_stale_after(stale_after_s)
 
     def received(self, now_s: float) -> None:
         """The node received the last sample at ``now_s`` (its clock): see :class:`StaleWatch`."""

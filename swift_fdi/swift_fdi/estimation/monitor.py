@@ -66,13 +66,6 @@ class EstimatorMonitor(StreamMonitor):
         self.level = STALE
         self.message = 'waiting for the first sample'
 
-    def configure(self, stale_after_s: float | None = None) -> None:
-        """Change the stale rule in flight; ValueError (and no change) for a bad value."""
-        if stale_after_s is not None:
-            if not stale_after_s > 0.0:
-                raise ValueError(f'stale_after must be > 0 s, got {stale_after_s}')
-            self._watch.stale_after_s = float(stale_after_s)
-
     def restart(self, t_s: float, why: str) -> None:
         """Start the bank again from trim (no evidence), the alarm cleared."""
         self.est.reset()
