@@ -255,53 +255,28 @@ def curves(protocol: Protocol, specs, results: list[dict]) -> list[dict]:
         ]
         if not faults or not hours:
             continue
-        mon = f'{surface}_svm'
-        points = []
-        for j, thr in enumerate(SVM_THRESHOLDS):
-            fa = sum(
-                r['sweep'][mon][j][0]
-                for s, r in zip(specs, results, strict=True)
-                if r['status'] == 'ok' and s.cell is None
+        nominal = [
+            r
+            for s, r in zip(specs, results, strict=True)
+            if r['status'] == 'ok' and s.cell is None
+        ]
+        fault_results = [r for _, r in faults]
+        swept = [(f'{surface}_svm', 'threshold', SVM_THRESHOLDS)]
+        swept += [
+            (mon, parameter, values)
+            for mon, parameter, values in (
+                ('control_response', 'threshold_scale', RESPONSE_SCALES),
+                (ESTIMATOR, 'budget_per_hour', ORACLE_BUDGETS),
             )
-            delays = [r['sweep'][mon][j][1] for _, r in faults]
-            points.append(_point(thr, fa, hours, delays))
-        out.append(
-            {'monitor': mon, 'surface': surface, 'parameter': 'threshold', 'points': points}
-        )
-        if all('control_response' in r.get('sweep', {}) for r in results if r['status'] == 'ok'):
-            points = []
-            for j, scale in enumerate(RESPONSE_SCALES):
-                fa = sum(
-                    r['sweep']['control_response'][j][0]
-                    for s, r in zip(specs, results, strict=True)
-                    if r['status'] == 'ok' and s.cell is None
-                )
-                delays = [r['sweep']['control_response'][j][1] for _, r in faults]
-                points.append(_point(scale, fa, hours, delays))
+            if all(mon in r.get('sweep', {}) for r in results if r['status'] == 'ok')
+        ]
+        for mon, parameter, values in swept:
             out.append(
                 {
-                    'monitor': 'control_response',
+                    'monitor': mon,
                     'surface': surface,
-                    'parameter': 'threshold_scale',
-                    'points': points,
-                }
-            )
-        if all(ESTIMATOR in r.get('sweep', {}) for r in results if r['status'] == 'ok'):
-            points = []
-            for j, budget in enumerate(ORACLE_BUDGETS):
-                fa = sum(
-                    r['sweep'][ESTIMATOR][j][0]
-                    for s, r in zip(specs, results, strict=True)
-                    if r['status'] == 'ok' and s.cell is None
-                )
-                delays = [r['sweep'][ESTIMATOR][j][1] for _, r in faults]
-                points.append(_point(budget, fa, hours, delays))
-            out.append(
-                {
-                    'monitor': ESTIMATOR,
-                    'surface': surface,
-                    'parameter': 'budget_per_hour',
-                    'points': points,
+                    'parameter': parameter,
+                    'points': _sweep_points(mon, values, nominal, fault_results, hours),
                 }
             )
         points = []
@@ -324,6 +299,21 @@ def curves(protocol: Protocol, specs, results: list[dict]) -> list[dict]:
             }
         )
     return out
+
+
+def _sweep_points(mon: str, values, nominal: list, faults: list, hours: float) -> list[dict]:
+    """One point per swept value of monitor ``mon``: its false alarms summed over the
+    ``nominal`` flights' sweeps, its delays over the ``faults``' (each sweep entry is
+    (alarms before the fault, delay))."""
+    return [
+        _point(
+            value,
+            sum(r['sweep'][mon][j][0] for r in nominal),
+            hours,
+            [r['sweep'][mon][j][1] for r in faults],
+        )
+        for j, value in enumerate(values)
+    ]
 
 
 def _point(param: float, fa: int, hours: float, delays: list) -> dict:
