@@ -126,15 +126,13 @@ def main() -> None:
     # the effectiveness estimator (the bank of model filters), one (demand, IMU) pair at a
     # time as its node runs it, on a closed-loop flight in light turbulence
     from swift_fdi.estimation.bank import EffectivenessEstimator
-    from swift_fdi.estimation.model_filter import filter_model
     from swift_fdi.estimation.monitor import EstimatorMonitor
     from swift_fdi.scorecard.protocol import Condition, FlightSpec
-    from swift_sim.airframe import SWIFT
 
     spec = FlightSpec(0, Condition('light', 'pilot', 15.0), None, 603000, 60.0, 1.0, 120.0)
     fl = simulate(spec.scenario())
-    model = filter_model(15.0, 'light', tuple(spec.scenario().imu.noise_std), 50.0)
-    mon = EstimatorMonitor(EffectivenessEstimator(model, SWIFT.limits()))
+    noise = spec.scenario().imu.noise_std
+    mon = EstimatorMonitor(EffectivenessEstimator.for_flight(15.0, 'light', noise, 50.0))
     n = min(args.samples, len(fl.t_s))
     mon.update(fl.t_s[0], fl.command[0], fl.imu[0])  # compile/load once, outside the timing
     est_t = np.empty(n - 1)

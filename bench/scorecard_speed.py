@@ -37,9 +37,7 @@ def _monitor_pass(n: int = 20) -> float:
     """Flight-seconds per second of the monitor pass alone, on ``n`` campaign flights."""
     from swift_fdi.core.posterior import SHIPPED_MODEL_DIR
     from swift_fdi.estimation.bank import EffectivenessEstimator
-    from swift_fdi.estimation.model_filter import filter_model
     from swift_fdi.offline.pipeline import run_offline
-    from swift_sim.airframe import SWIFT
     from swift_sim.flight import simulate
 
     detectors, isolator, params = _models(check_models(SHIPPED_MODEL_DIR, 50.0))
@@ -48,14 +46,8 @@ def _monitor_pass(n: int = 20) -> float:
     flown = [(s, f) for s, f in flown if f.ok]
     flights = [f for _, f in flown]
     estimators = [
-        EffectivenessEstimator(
-            filter_model(
-                s.condition.airspeed_mps,
-                s.condition.turbulence,
-                tuple(f.scenario.imu.noise_std),
-                50.0,
-            ),
-            SWIFT.limits(),
+        EffectivenessEstimator.for_flight(
+            s.condition.airspeed_mps, s.condition.turbulence, f.scenario.imu.noise_std, 50.0
         )
         for s, f in flown
     ]

@@ -29,9 +29,7 @@ import math
 from joblib import Parallel, delayed
 import numpy as np
 from swift_fdi.estimation.bank import EffectivenessEstimator
-from swift_fdi.estimation.model_filter import filter_model
 from swift_fdi.scorecard.protocol import Condition, FaultCell, FlightSpec
-from swift_sim.airframe import SWIFT
 from swift_sim.flight import simulate
 
 VARIANTS = {
@@ -91,9 +89,10 @@ def _one(group: str, spec: FlightSpec) -> dict:
     if not fl.ok:
         return out
     c = spec.condition
-    model = filter_model(c.airspeed_mps, c.turbulence, tuple(sc.imu.noise_std), RATE_HZ)
     for name, change in VARIANTS.items():
-        est = EffectivenessEstimator(model, SWIFT.limits(), **change)
+        est = EffectivenessEstimator.for_flight(
+            c.airspeed_mps, c.turbulence, sc.imu.noise_std, RATE_HZ, **change
+        )
         g, _ = est.update(fl.command, fl.imu)
         a = est.assess(g)
         rise = np.flatnonzero(a.alarm & ~np.r_[False, a.alarm[:-1]])

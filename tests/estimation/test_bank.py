@@ -14,7 +14,6 @@ from swift_fdi.estimation.bank import (
     hypotheses,
     loe_vertex,
 )
-from swift_fdi.estimation.model_filter import filter_model
 from swift_fdi.scorecard.oracle import Oracle
 from swift_fdi.scorecard.protocol import Condition, FaultCell, FlightSpec
 from swift_sim.airframe import SWIFT
@@ -30,8 +29,7 @@ def _flight(turbulence='light', cell=None, seed=640, airspeed_mps=15.0):
 
 
 def _estimator(turbulence='light', airspeed_mps=15.0):
-    model = filter_model(airspeed_mps, turbulence, SMALL_UAV_NOISE_STD, 50.0)
-    return EffectivenessEstimator(model, SWIFT.limits())
+    return EffectivenessEstimator.for_flight(airspeed_mps, turbulence, SMALL_UAV_NOISE_STD, 50.0)
 
 
 def _first_alarm(est, f):

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR
 from swift_fdi.estimation.bank import EffectivenessEstimator
-from swift_fdi.estimation.model_filter import filter_model
 from swift_fdi.estimation.monitor import NO_DEMAND, EstimatorMonitor
 from swift_fdi.offline.pipeline import run_offline
 from swift_fdi.scorecard.campaign import _models
@@ -27,9 +26,12 @@ def _flight(cell=None, seed=660, t_f=30.0, duration_s=50.0):
     return simulate(spec.scenario())
 
 
+def _estimator():
+    return EffectivenessEstimator.for_flight(15.0, 'light', SMALL_UAV_NOISE_STD, 50.0)
+
+
 def _monitor():
-    model = filter_model(15.0, 'light', SMALL_UAV_NOISE_STD, 50.0)
-    return EstimatorMonitor(EffectivenessEstimator(model, SWIFT.limits()))
+    return EstimatorMonitor(_estimator())
 
 
 def test_the_record_path_decides_as_the_sample_path():
@@ -57,8 +59,7 @@ def test_the_record_path_decides_as_the_sample_path():
 def test_offline_graph_runs_it_and_the_isolator_names_its_finding():
     f = _flight(FaultCell('aileron', 'loe', 0.5), seed=661)
     det, iso, params = _models(str(SHIPPED_MODEL_DIR))
-    model = filter_model(15.0, 'light', SMALL_UAV_NOISE_STD, 50.0)
-    est = EffectivenessEstimator(model, SWIFT.limits())
+    est = _estimator()
     r = run_offline(
         f.t_s,
         f.imu,
@@ -71,7 +72,7 @@ def test_offline_graph_runs_it_and_the_isolator_names_its_finding():
     )
     # one stretch over the whole flight: its no-fault filter run is the oracle's, kept
     e0, gains, _ = r.estimator_trace['no_fault_run']
-    o_e0, o_gains, _ = Oracle(model, SWIFT.limits()).run(f.command, f.imu)
+    o_e0, o_gains, _ = Oracle(est.model, SWIFT.limits()).run(f.command, f.imu)
     np.testing.assert_array_equal(e0, o_e0)
     np.testing.assert_array_equal(gains, o_gains)
     ev = [e for e in r.events if e.name == DIAG_EFFECTIVENESS]
@@ -90,7 +91,6 @@ def test_offline_graph_runs_it_and_the_isolator_names_its_finding():
 def test_it_needs_the_demands():
     f = _flight()
     det, iso, _ = _models(str(SHIPPED_MODEL_DIR))
-    model = filter_model(15.0, 'light', SMALL_UAV_NOISE_STD, 50.0)
-    est = EffectivenessEstimator(model, SWIFT.limits())
+    est = _estimator()
     with pytest.raises(ValueError, match='demands'):
         run_offline(f.t_s, f.imu, det, iso, estimator=est)

@@ -47,6 +47,7 @@ from swift_fdi.estimation.model_filter import (
     correct_predict,
     covariance_step,
     fault_targets,
+    filter_model,
     innovation,
     servo_taus,
     threshold_for,
@@ -394,6 +395,20 @@ class EffectivenessEstimator:
             np.array([self.surfaces.index(h.surface) for h in hs], dtype=np.int64),
         )
         self.reset()
+
+    @classmethod
+    def for_flight(
+        cls,
+        airspeed_mps: float,
+        turbulence: str,
+        noise_std,
+        sample_rate_hz: float,
+        **choices,
+    ) -> EffectivenessEstimator:
+        """The bank for flights of the SWIFT at this trim airspeed, turbulence level, IMU
+        noise (six standard deviations, SI) and rate; ``choices`` as the fields."""
+        model = filter_model(airspeed_mps, turbulence, tuple(noise_std), sample_rate_hz)
+        return cls(model, SWIFT.limits(), **choices)
 
     def reset(self) -> None:
         """Start over from trim, no evidence (a new flight)."""

@@ -33,13 +33,11 @@ from swift_msgs_py.names import (
 from swift_msgs_py.node import relative, spin_node
 from swift_msgs_py.params import Param
 from swift_msgs_py.qos import SENSOR_QOS, SENSOR_SUBSCRIBER_QOS
-from swift_sim.airframe import SWIFT
 from swift_sim.imu import SMALL_UAV_NOISE_STD
 from swift_sim.turbulence import DRYDEN
 
 from swift_fdi.core.plausibility import ImuPlausibility
 from swift_fdi.estimation.bank import BANK_SURFACES, FA_BUDGET_PER_HOUR, EffectivenessEstimator
-from swift_fdi.estimation.model_filter import filter_model
 from swift_fdi.estimation.monitor import NO_DEMAND, EstimatorMonitor
 from swift_fdi.nodes.base import AUTOSTART, STALE_AFTER, STATUS_PERIOD, MonitorNode
 from swift_msgs_py import conversions as cv
@@ -140,14 +138,13 @@ class EffectivenessEstimatorNode(MonitorNode):
         """Build the model and the bank for the configured flight condition, subscribe."""
         surfaces = surfaces_param(self.param('surfaces'))
         accel, gyro = self.param('accel_noise_std_mps2'), self.param('gyro_noise_std_radps')
-        model = filter_model(
+        est = EffectivenessEstimator.for_flight(
             self.param('airspeed_mps'),
             self.param('turbulence'),
             (accel, accel, accel, gyro, gyro, gyro),
             self.param('sample_rate_hz'),
-        )
-        est = EffectivenessEstimator(
-            model, SWIFT.limits(), surfaces, self.param('fa_budget_per_hour')
+            surfaces=surfaces,
+            fa_budget_per_hour=self.param('fa_budget_per_hour'),
         )
         self.monitor = EstimatorMonitor(est, self.param('stale_after'))
         self.plausibility = ImuPlausibility()

@@ -179,16 +179,15 @@ def replay_bag(
 
 def _estimator(turbulence: str, airspeed_mps: float, rate_hz: float):
     """The effectiveness estimator with the node's defaults for what it is not told."""
-    from swift_sim.airframe import SWIFT
     from swift_sim.imu import SMALL_UAV_NOISE_STD
 
     from swift_fdi.estimation.bank import EffectivenessEstimator
-    from swift_fdi.estimation.model_filter import filter_model
 
     if not 12.0 <= airspeed_mps <= 25.0:
         raise ValueError(f'--airspeed must be 12-25 m/s, got {airspeed_mps:g}')
-    model = filter_model(airspeed_mps, turbulence, SMALL_UAV_NOISE_STD, rate_hz)
-    return EffectivenessEstimator(model, SWIFT.limits())
+    return EffectivenessEstimator.for_flight(
+        airspeed_mps, turbulence, SMALL_UAV_NOISE_STD, rate_hz
+    )
 
 
 def write_outputs(replay: Replay, out: Path) -> dict[str, Path]:

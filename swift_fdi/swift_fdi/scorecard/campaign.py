@@ -39,7 +39,7 @@ from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
 from swift_fdi.core.residual import cusum_scores
 from swift_fdi.core.stream_filter import MONITOR_WINDOW
 from swift_fdi.estimation.bank import EffectivenessEstimator, alarm_threshold
-from swift_fdi.estimation.model_filter import Hypothesis, filter_model, threshold_for
+from swift_fdi.estimation.model_filter import Hypothesis, threshold_for
 from swift_fdi.offline.pipeline import run_offline
 from swift_fdi.scorecard.oracle import Oracle, lost_at
 from swift_fdi.scorecard.protocol import FlightSpec, Protocol
@@ -208,9 +208,11 @@ def score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
     detectors, isolator, params = _models(model_dir)
     rate = scenario.output_rate_hz
     window = int(isolator.manifest.get('filter', {}).get('window', MONITOR_WINDOW))
-    noise = tuple(scenario.imu.noise_std)
-    model = filter_model(spec.condition.airspeed_mps, spec.condition.turbulence, noise, rate)
-    est = EffectivenessEstimator(model, SWIFT.limits())
+    cond = spec.condition
+    est = EffectivenessEstimator.for_flight(
+        cond.airspeed_mps, cond.turbulence, scenario.imu.noise_std, rate
+    )
+    model = est.model  # the oracle's too
     result = run_offline(
         flight.t_s,
         flight.imu,
