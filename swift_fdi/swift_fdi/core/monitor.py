@@ -267,11 +267,10 @@ class IsolatorMonitor:
         return self._set_level()
 
     def _set_level(self) -> bool:
-        silent = self.silent
-        if silent and not self.active:
+        if self.silent and not self.active:
             level = STALE
             msg = (
-                f'no status from {", ".join(silent)} for more than '
+                f'no status from {", ".join(self.silent)} for more than '
                 f'{self.silent_after_s:g} s (it was reporting a fault)'
             )
         elif not self.active:

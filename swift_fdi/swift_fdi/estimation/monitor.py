@@ -33,6 +33,8 @@ from swift_fdi.estimation.bank import EffectivenessEstimator, Estimate
 SPACING_TOLERANCE = 0.2
 #: A step longer than this (s), or time going back, starts the bank again.
 RESTART_GAP_S = 0.5
+#: Two stamps this close are the same sample time (s): a sample and its demand pair.
+SAME_STAMP_S = 1e-6
 #: Why a sample without its demand is refused.
 NO_DEMAND = 'no surface demand stamped alike'
 #: Kind names in the status.

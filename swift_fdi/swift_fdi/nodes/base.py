@@ -15,10 +15,12 @@ one line, as before; without it a lifecycle manager drives it.
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Callable, Sequence
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
+import numpy as np
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from swift_msgs_py.names import DIAGNOSTICS_TOPIC
 from swift_msgs_py.params import Param, Value, declare_params, on_set_params
@@ -59,6 +61,27 @@ AUTOSTART = Param(
     True,
     'configure and activate at start (false: wait for a lifecycle manager)',
 )
+
+
+class DemandHistory:
+    """The surface demands a node has received (``/swift/actuators/demand``), the latest
+    ``maxlen``: a malformed one is ignored and logged, time going back (a new flight) starts
+    the history again."""
+
+    def __init__(self, maxlen: int) -> None:
+        self.items: deque[tuple[float, np.ndarray]] = deque(maxlen=maxlen)
+
+    def take(self, msg, logger) -> bool:
+        """Keep the demand of a JointState; False (and a throttled warning) if malformed."""
+        try:
+            t, demand = cv.joint_state_to_array(msg)
+        except ValueError as exc:
+            logger.warning(f'demand ignored: {exc}', throttle_duration_sec=1.0)
+            return False
+        if self.items and t < self.items[-1][0]:
+            self.items.clear()  # time went back: a new flight
+        self.items.append((t, demand))
+        return True
 
 
 class MonitorNode(LifecycleNode):

@@ -10,7 +10,6 @@ rate (:mod:`swift_fdi.core.control_response`), publishing ``swift_fdi: control r
 
 from __future__ import annotations
 
-from collections import deque
 from pathlib import Path
 
 import numpy as np
@@ -33,7 +32,13 @@ from swift_fdi.core.control_response import (
     load_params,
 )
 from swift_fdi.core.residual import ResponseMonitor
-from swift_fdi.nodes.base import AUTOSTART, STALE_AFTER, STATUS_PERIOD, MonitorNode
+from swift_fdi.nodes.base import (
+    AUTOSTART,
+    STALE_AFTER,
+    STATUS_PERIOD,
+    DemandHistory,
+    MonitorNode,
+)
 from swift_msgs_py import conversions as cv
 
 #: Demands kept to pair samples with (1 s at 50 Hz).
@@ -72,7 +77,7 @@ class ControlResponse(MonitorNode):
         )
         # recent demands: the filtered sample comes through one more node than its demand,
         # so the demand for the next sample may already be here
-        self.demands: deque[tuple[float, np.ndarray]] = deque(maxlen=DEMAND_HISTORY)
+        self.demands = DemandHistory(DEMAND_HISTORY)
         self.status_name, self.hardware_id = DIAG_CONTROL_RESPONSE, HARDWARE_IDS['response']
         self.subscribe(
             JointState,
@@ -88,18 +93,11 @@ class ControlResponse(MonitorNode):
 
     def demand_callback(self, msg: JointState) -> None:
         """The latest surface demand; a malformed one is ignored (and logged)."""
-        try:
-            t, demand = cv.joint_state_to_array(msg)
-        except ValueError as exc:
-            self.get_logger().warning(f'demand ignored: {exc}', throttle_duration_sec=1.0)
-            return
-        if self.demands and t < self.demands[-1][0]:
-            self.demands.clear()  # time went back: a new flight
-        self.demands.append((t, demand))
+        self.demands.take(msg, self.get_logger())
 
     def demand_at(self, t_s: float) -> np.ndarray | None:
         """The latest demand stamped at or before ``t_s``, if recent enough."""
-        for t, demand in reversed(self.demands):
+        for t, demand in reversed(self.demands.items):
             if t <= t_s + 1e-6:
                 return demand if t_s - t <= DEMAND_MAX_AGE_S else None
         return None

@@ -38,16 +38,20 @@ from swift_sim.turbulence import DRYDEN
 
 from swift_fdi.core.plausibility import ImuPlausibility
 from swift_fdi.estimation.bank import BANK_SURFACES, FA_BUDGET_PER_HOUR, EffectivenessEstimator
-from swift_fdi.estimation.monitor import NO_DEMAND, EstimatorMonitor
-from swift_fdi.nodes.base import AUTOSTART, STALE_AFTER, STATUS_PERIOD, MonitorNode
+from swift_fdi.estimation.monitor import NO_DEMAND, SAME_STAMP_S, EstimatorMonitor
+from swift_fdi.nodes.base import (
+    AUTOSTART,
+    STALE_AFTER,
+    STATUS_PERIOD,
+    DemandHistory,
+    MonitorNode,
+)
 from swift_msgs_py import conversions as cv
 
 #: How long an IMU sample waits for the demand stamped alike before it is refused (s).
 PAIR_WAIT_S = 0.2
 #: Demands kept to pair samples with (1 s at 50 Hz).
 DEMAND_HISTORY = 50
-#: Two stamps this close are the same sample time (s).
-SAME_STAMP_S = 1e-6
 
 #: The node's parameters (docs/design.md "Parameters"; config/fdi.yaml holds each default).
 PARAMS = (
@@ -148,7 +152,7 @@ class EffectivenessEstimatorNode(MonitorNode):
         )
         self.monitor = EstimatorMonitor(est, self.param('stale_after'))
         self.plausibility = ImuPlausibility()
-        self.demands: deque[tuple[float, np.ndarray]] = deque(maxlen=DEMAND_HISTORY)
+        self.demands = DemandHistory(DEMAND_HISTORY)
         self.pending: deque[tuple[float, np.ndarray]] = deque()
         self.status_name, self.hardware_id = DIAG_EFFECTIVENESS, HARDWARE_IDS['estimator']
         self.also_publish_on = relative(DETECTOR_STATUS_TOPIC)  # the isolator's feed
@@ -175,15 +179,8 @@ class EffectivenessEstimatorNode(MonitorNode):
 
     def demand_callback(self, msg: JointState) -> None:
         """A surface demand; a malformed one is ignored (and logged)."""
-        try:
-            t, demand = cv.joint_state_to_array(msg)
-        except ValueError as exc:
-            self.get_logger().warning(f'demand ignored: {exc}', throttle_duration_sec=1.0)
-            return
-        if self.demands and t < self.demands[-1][0]:
-            self.demands.clear()  # time went back: a new flight
-        self.demands.append((t, demand))
-        self.drain()
+        if self.demands.take(msg, self.get_logger()):
+            self.drain()
 
     def imu_callback(self, msg: Imu) -> None:
         """A raw IMU sample: checked, then queued for its demand."""
@@ -209,7 +206,7 @@ class EffectivenessEstimatorNode(MonitorNode):
             t, row = self.pending[0]
             demand = self.demand_at(t)
             if demand is None:
-                newest = self.demands[-1][0] if self.demands else -np.inf
+                newest = self.demands.items[-1][0] if self.demands.items else -np.inf
                 if newest < t - SAME_STAMP_S and self.pending[-1][0] - t <= PAIR_WAIT_S:
                     return  # its demand may still come
             self.pending.popleft()
@@ -223,7 +220,7 @@ class EffectivenessEstimatorNode(MonitorNode):
 
     def demand_at(self, t_s: float) -> np.ndarray | None:
         """The demand stamped ``t_s`` (the one the sample was measured under), or None."""
-        for t, demand in reversed(self.demands):
+        for t, demand in reversed(self.demands.items):
             if abs(t - t_s) <= SAME_STAMP_S:
                 return demand
             if t < t_s:

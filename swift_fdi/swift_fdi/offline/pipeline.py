@@ -48,7 +48,7 @@ from swift_fdi.core.residual import (
 from swift_fdi.core.status import Status, status_due
 from swift_fdi.core.stream_filter import MONITOR_WINDOW, RESET_AFTER_S
 from swift_fdi.estimation.bank import EffectivenessEstimator
-from swift_fdi.estimation.monitor import EstimatorMonitor
+from swift_fdi.estimation.monitor import SAME_STAMP_S, EstimatorMonitor
 from swift_fdi.offline.batch import stream_filter_batch
 
 
@@ -263,10 +263,11 @@ def _estimator(
     stamped alike (a sample without one is refused, as the node refuses it)."""
     t_d, d = np.asarray(demand[0], dtype=float), np.asarray(demand[1], dtype=float)
     t = t_s[idx]
-    j = np.clip(np.searchsorted(t_d, t - 1e-6), 0, max(len(t_d) - 1, 0))
-    paired = (len(t_d) > 0) & (np.abs(t_d[j] - t) <= 1e-6) if len(t_d) else np.zeros(len(t), bool)
-    dem = np.full((len(t), 4), np.nan)
-    dem[paired] = d[j[paired]]
+    dem = np.full((len(t), 4), np.nan)  # no demand stamped alike: the monitor refuses it
+    if len(t_d):
+        j = np.clip(np.searchsorted(t_d, t - SAME_STAMP_S), 0, len(t_d) - 1)
+        paired = np.abs(t_d[j] - t) <= SAME_STAMP_S
+        dem[paired] = d[j[paired]]
     mon = EstimatorMonitor(estimator, stale_after_s)
     pub = _Publisher(DIAG_EFFECTIVENESS, HARDWARE_IDS['estimator'], status_period_s, events)
     n = len(t_s)
