@@ -11,8 +11,8 @@ that race showed up as a pybind11 "Unable to convert call argument" error on SIG
 in CI) and as a detector still alive 5 s after SIGINT (once in CI, once in 93 local runs of
 the graph tests). Here a signal only sets a flag; the loop sees it within one spin and tears
 down on the main thread, in order (executor, node, context). A teardown that still hangs
-prints every thread's stack and exits with status 1 after :data:`SHUTDOWN_TIMEOUT_S`, so a
-hang is a readable failure.
+prints every thread's stack and exits with status 1 after :data:`SHUTDOWN_TIMEOUT_S` (inside
+the launcher's 5 s), so a hang is a readable failure.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ from rclpy.signals import SignalHandlerOptions
 
 #: How long the teardown after a stop may take before the node dumps every thread's stack
 #: to stderr and exits with status 1 (s); swift-launch waits 5 s before it sends SIGTERM.
-SHUTDOWN_TIMEOUT_S = 3.0
+SHUTDOWN_TIMEOUT_S = 4.5
 #: The longest the spin loop waits for work before it looks at the stop flag again (s).
 SPIN_PERIOD_S = 0.1
 
@@ -62,6 +62,11 @@ def spin_node(make_node: Callable[[], Node], args: list[str] | None = None) -> i
     finally:
         faulthandler.dump_traceback_later(SHUTDOWN_TIMEOUT_S, exit=True)
         if executor is not None:
+            # the node leaves the executor before it is destroyed, so no entity of it is
+            # still registered with the executor's event thread while its handles go away
+            # (a destroy_node that hung past 3 s once in CI, at the end of a graph test)
+            if node is not None:
+                executor.remove_node(node)
             executor.shutdown()
         if node is not None:
             node.destroy_node()
