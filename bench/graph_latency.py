@@ -45,7 +45,7 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from swift_fdi.live.graph import GraphObserver, LaunchedGraph, fdi_launch_file, sil_launch_file
 from swift_msgs_py.discovery import discovery_defaults
-from swift_msgs_py.names import DIAG_ELEVATOR, DIAG_SIMULATOR, IMU_TOPIC
+from swift_msgs_py.names import DIAG_ELEVATOR, DIAG_SIMULATOR, IMU_TOPIC, status_task
 from swift_msgs_py.qos import DIAGNOSTICS_QOS
 
 HERE = Path(__file__).resolve().parent
@@ -83,7 +83,8 @@ class Probe:
     def callback(self, msg: DiagnosticArray) -> None:
         now = time.time_ns()
         stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        if stamp >= 1_000_000_000 and any(s.name == self.status_name for s in msg.status):
+        mine = any(status_task(s.name) == self.status_name for s in msg.status)
+        if stamp >= 1_000_000_000 and mine:
             # the stamp went through float seconds in the node (about 0.2 us of rounding)
             self.latency_ms.setdefault(stamp // 10_000, (now - stamp) * 1e-6)
 

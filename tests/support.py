@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 from swift_msgs_py.bags import TYPESTORE, BagWriter
-from swift_msgs_py.names import IMU_TOPIC
+from swift_msgs_py.names import IMU_TOPIC, status_task
 
 T = TYPESTORE.types
 
@@ -111,7 +111,7 @@ def listen_statuses(node, name: str, topic: str = '/diagnostics') -> list:
     node.create_subscription(
         DiagnosticArray,
         topic,
-        lambda m: heard.extend(s for s in m.status if s.name == name),
+        lambda m: heard.extend(s for s in m.status if status_task(s.name) == name),
         DIAGNOSTICS_QOS,
     )
     return heard

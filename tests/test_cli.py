@@ -87,3 +87,10 @@ def test_figures_simulates_the_paper_flights(tmp_path):
         assert (tmp_path / name).stat().st_size > 10_000
         assert name in r.stdout
     assert Flight.load(tmp_path / 'closed_loop_loe50.npz').ok
+
+
+def test_inject_refuses_a_namespace_ros_cannot_name():
+    r = _run('inject', '--surface', 'elevator', '--loe', '0.5', '--namespace', 'uav 1')
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--namespace 'uav 1'" in lines[0], r.stderr

@@ -7,7 +7,7 @@
      Every parameter, at its default, is in config/fdi.yaml (docs/design.md "Parameters"); copy
      it and pass params_file:=my.yaml, or change the changeable ones at run time. -->
 <launch>
-  <arg name="namespace" default="" description="namespace of the monitor nodes and their topics"/>
+  <arg name="namespace" default="" description="namespace of the monitor nodes and their topics, /clock included (the vehicle's sim time); their statuses carry it, hardware_id names it as the vehicle"/>
   <arg name="model_dir" default="" description="folder with the models and manifest.json; empty = the models shipped with swift_fdi"/>
   <arg name="use_sim_time" default="true" description="follow /clock (the simulator, or a bag played with its clock)"/>
   <arg name="params_file" default="$(find-pkg-share swift_fdi)/config/fdi.yaml" description="ROS 2 parameter file for the monitor nodes"/>
@@ -16,37 +16,44 @@
   <arg name="aggregate" default="true" description="run the diagnostic_aggregator (/diagnostics_agg, the tree rqt_robot_monitor reads)"/>
 
   <node pkg="swift_fdi" exec="imu_filter" name="imu_filter" namespace="$(var namespace)" output="screen">
+    <remap from="/clock" to="clock"/>
     <param from="$(var params_file)"/>
     <param name="use_sim_time" value="$(var use_sim_time)"/>
   </node>
   <node pkg="swift_fdi" exec="svm_detector" name="elevator_detector" namespace="$(var namespace)" output="screen">
+    <remap from="/clock" to="clock"/>
     <param from="$(var params_file)"/>
     <param name="surface" value="elevator"/>
     <param name="model_dir" value="$(var model_dir)"/>
     <param name="use_sim_time" value="$(var use_sim_time)"/>
   </node>
   <node pkg="swift_fdi" exec="svm_detector" name="aileron_detector" namespace="$(var namespace)" output="screen">
+    <remap from="/clock" to="clock"/>
     <param from="$(var params_file)"/>
     <param name="surface" value="aileron"/>
     <param name="model_dir" value="$(var model_dir)"/>
     <param name="use_sim_time" value="$(var use_sim_time)"/>
   </node>
   <node pkg="swift_fdi" exec="control_response" name="control_response" namespace="$(var namespace)" output="screen">
+    <remap from="/clock" to="clock"/>
     <param from="$(var params_file)"/>
     <param name="model_dir" value="$(var model_dir)"/>
     <param name="use_sim_time" value="$(var use_sim_time)"/>
   </node>
   <node pkg="swift_fdi" exec="effectiveness_estimator" name="effectiveness_estimator" namespace="$(var namespace)" output="screen" if="$(var estimator)">
+    <remap from="/clock" to="clock"/>
     <param from="$(var params_file)"/>
     <param name="turbulence" value="$(var turbulence)"/>
     <param name="use_sim_time" value="$(var use_sim_time)"/>
   </node>
   <node pkg="swift_fdi" exec="fault_isolator" name="fault_isolator" namespace="$(var namespace)" output="screen">
+    <remap from="/clock" to="clock"/>
     <param from="$(var params_file)"/>
     <param name="model_dir" value="$(var model_dir)"/>
     <param name="use_sim_time" value="$(var use_sim_time)"/>
   </node>
   <node pkg="swift_fdi" exec="diagnostic_aggregator" name="diagnostic_aggregator" namespace="$(var namespace)" output="screen" if="$(var aggregate)">
+    <remap from="/clock" to="clock"/>
     <param from="$(var params_file)"/>
     <param name="use_sim_time" value="$(var use_sim_time)"/>
   </node>

@@ -89,6 +89,9 @@ def _build_parser() -> argparse.ArgumentParser:
     inject.add_argument('--kind', default=None, help='loe (default), stuck, bias, hard_over')
     inject.add_argument('--value', type=float, default=None, help='for stuck/bias/hard_over')
     inject.add_argument('--timeout', type=float, default=10.0, help='wait for the service, s')
+    inject.add_argument(
+        '--namespace', default='/', help="the aircraft's namespace (its launch's namespace:=)"
+    )
 
     figures = sub.add_parser('figures', help="simulate the paper's flights and plot them")
     figures.add_argument('--out', default='figures_out', help='output folder')

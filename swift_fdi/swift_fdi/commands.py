@@ -225,12 +225,20 @@ def do_demo(args: argparse.Namespace) -> int:
 
 def do_inject(args: argparse.Namespace) -> int:
     import rclpy
+    from rclpy.exceptions import InvalidNamespaceException
+    from rclpy.validate_namespace import validate_namespace
     from swift_msgs_py.inject_fault import refusal_reason
 
     from swift_fdi.live.graph import GraphObserver
 
+    ns = args.namespace if args.namespace.startswith('/') else f'/{args.namespace}'
+    try:
+        validate_namespace(ns)
+    except InvalidNamespaceException as exc:
+        why = str(exc).splitlines()[0].rstrip(':')
+        raise ValueError(f'--namespace {args.namespace!r}: {why}') from None
     rclpy.init()
-    node = GraphObserver(name='swift_fdi_inject')
+    node = GraphObserver(name='swift_fdi_inject', namespace=ns)
     try:
         results = node.inject(
             args.surface, args.loe, args.at, args.kind, args.value, timeout_s=args.timeout

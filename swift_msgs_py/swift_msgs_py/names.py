@@ -26,27 +26,78 @@ ACTUATOR_NAMES = ('elevator', 'aileron', 'rudder', 'throttle')
 #: Surfaces the inject_fault service accepts.
 FAULTABLE_SURFACES = ('elevator', 'aileron', 'rudder')
 
-DIAG_ELEVATOR = 'swift_fdi: elevator actuator'
-DIAG_AILERON = 'swift_fdi: aileron actuator'
-DIAG_ISOLATION = 'swift_fdi: fault isolation'
-DIAG_SIMULATOR = 'swift_sim: simulator'
-DIAG_IMU_FILTER = 'swift_fdi: imu filter'
-DIAG_CONTROL_RESPONSE = 'swift_fdi: control response'
-DIAG_EFFECTIVENESS = 'swift_fdi: control effectiveness'
-#: Status name and hardware id of each detector, by monitored surface.
+#: The task of each of the graph's statuses: what it is about. On /diagnostics a status is
+#: named as diagnostic_updater names it, ``<node>: <task>``, the node with its namespace
+#: (:func:`status_name`), and consumers match on the task (:func:`status_task`).
+DIAG_ELEVATOR = 'elevator actuator'
+DIAG_AILERON = 'aileron actuator'
+DIAG_ISOLATION = 'fault isolation'
+DIAG_SIMULATOR = 'simulation'
+DIAG_IMU_FILTER = 'imu filter'
+DIAG_CONTROL_RESPONSE = 'control response'
+DIAG_EFFECTIVENESS = 'control effectiveness'
+#: The task of each detector's status, by monitored surface.
 DETECTOR_DIAG = {'elevator': DIAG_ELEVATOR, 'aileron': DIAG_AILERON}
-HARDWARE_IDS = {
-    'elevator': 'swift/elevator',
-    'aileron': 'swift/aileron',
-    'isolator': 'swift',
-    'imu': 'swift/imu',
-    'simulator': 'swift',
-    'response': 'swift',
-    'estimator': 'swift',
+#: The node publishing each task in the shipped launch files (its name without namespace);
+#: the offline graph (replay, scorecard) names its statuses after these.
+DEFAULT_NODE = {
+    DIAG_ELEVATOR: 'elevator_detector',
+    DIAG_AILERON: 'aileron_detector',
+    DIAG_ISOLATION: 'fault_isolator',
+    DIAG_SIMULATOR: 'simulator',
+    DIAG_IMU_FILTER: 'imu_filter',
+    DIAG_CONTROL_RESPONSE: 'control_response',
+    DIAG_EFFECTIVENESS: 'effectiveness_estimator',
 }
+#: The part of the vehicle each status is about (its hardware_id is ``<vehicle>/<part>``, or
+#: ``<vehicle>`` for the whole aircraft).
+HARDWARE_PARTS = {
+    'elevator': 'elevator',
+    'aileron': 'aileron',
+    'isolator': '',
+    'imu': 'imu',
+    'simulator': '',
+    'response': '',
+    'estimator': '',
+}
+#: The vehicle of a graph in the root namespace.
+DEFAULT_VEHICLE = 'swift'
 
-#: Where each of the graph's statuses sits in the aggregated tree: its subsystem and item
-#: (``/<vehicle>/<subsystem>/<item>``); a status not listed goes under ``other``.
+
+def status_name(node: str, task: str) -> str:
+    """A status's name on /diagnostics: ``<node>: <task>``, the node's fully qualified name
+    without its leading slash (``uav1/elevator_detector: elevator actuator``), so two
+    namespaced aircraft on one /diagnostics never share a name."""
+    return f'{node.lstrip("/")}: {task}'
+
+
+def status_task(name: str) -> str:
+    """The task of a status name (what follows the last ``': '``; the name if none)."""
+    return name.rpartition(': ')[2]
+
+
+def status_node(name: str) -> str:
+    """The fully qualified node of a status name (``/uav1/elevator_detector``; ``''`` if the
+    name has no node)."""
+    node, sep, _ = name.rpartition(': ')
+    return f'/{node}' if sep else ''
+
+
+def vehicle_of_namespace(namespace: str) -> str:
+    """The vehicle a graph's namespace names: its last part (``/fleet/uav1`` -> ``uav1``), or
+    :data:`DEFAULT_VEHICLE` in the root namespace."""
+    return namespace.strip('/').rpartition('/')[2] or DEFAULT_VEHICLE
+
+
+def hardware_id(namespace: str, part: str) -> str:
+    """The hardware_id of a status about ``part`` (a :data:`HARDWARE_PARTS` value) of the
+    vehicle of ``namespace``: ``uav1/elevator``, ``swift``."""
+    vehicle = vehicle_of_namespace(namespace)
+    return f'{vehicle}/{part}' if part else vehicle
+
+
+#: Where each task sits in the aggregated tree: its subsystem and item
+#: (``/<vehicle>/<subsystem>/<item>``); a status whose task is not listed goes under ``other``.
 DIAG_TREE = {
     DIAG_ELEVATOR: ('actuators', 'elevator'),
     DIAG_AILERON: ('actuators', 'aileron'),

@@ -30,6 +30,8 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
+from swift_msgs_py.names import HARDWARE_PARTS, hardware_id, status_name
+
 #: How long the teardown after a stop may take before the node dumps every thread's stack
 #: to stderr and exits with status 1 (s); swift-launch waits 5 s before it sends SIGTERM.
 SHUTDOWN_TIMEOUT_S = 4.5
@@ -75,6 +77,14 @@ def spin_node(make_node: Callable[[], Node], args: list[str] | None = None) -> i
         for s, handler in previous.items():
             signal.signal(s, handler)
     return 0
+
+
+def status_identity(node: Node, task: str, part: str) -> tuple[str, str]:
+    """The name and hardware_id of ``node``'s status about ``task`` and the vehicle part
+    ``part`` (a key of :data:`~swift_msgs_py.names.HARDWARE_PARTS`): the node with its
+    namespace, and the vehicle its namespace names (docs/design.md, "Diagnostics")."""
+    name = status_name(node.get_fully_qualified_name(), task)
+    return name, hardware_id(node.get_namespace(), HARDWARE_PARTS[part])
 
 
 def relative(name: str) -> str:

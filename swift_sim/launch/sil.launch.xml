@@ -3,7 +3,7 @@
      health monitor (fdi.launch.xml). Inject a fault through /swift/inject_fault, e.g. with
      the swift-fdi inject command (README). -->
 <launch>
-  <arg name="namespace" default="" description="namespace of every node and topic (/clock and /diagnostics stay global)"/>
+  <arg name="namespace" default="" description="namespace of every node and topic, /clock included (each aircraft keeps its own sim time; /diagnostics stays global)"/>
   <arg name="real_time_factor" default="1.0" description="sim seconds per wall second (1 = real time)"/>
   <arg name="imu_rate_hz" default="50.0" description="IMU rate; the shipped models are trained at 50 Hz"/>
   <arg name="physics_rate_hz" default="200.0" description="integration rate of the 6-DOF model"/>
@@ -21,6 +21,7 @@
   <arg name="keep_running" default="false" description="false: the launch ends when the flight does (duration_s); true: the nodes run on"/>
 
   <node pkg="swift_sim" exec="simulator" name="simulator" namespace="$(var namespace)" output="screen" on_exit="shutdown">
+    <remap from="/clock" to="clock"/>
     <param name="real_time_factor" value="$(var real_time_factor)"/>
     <param name="imu_rate_hz" value="$(var imu_rate_hz)"/>
     <param name="physics_rate_hz" value="$(var physics_rate_hz)"/>
@@ -34,6 +35,7 @@
     <param name="keep_running" value="$(var keep_running)"/>
   </node>
   <node pkg="swift_control" exec="lqr_controller" name="lqr_controller" namespace="$(var namespace)" output="screen" unless="$(var open_loop)">
+    <remap from="/clock" to="clock"/>
     <param name="design" value="$(var design)"/>
     <param name="control_rate_hz" value="$(var control_rate_hz)"/>
     <param name="use_sim_time" value="true"/>

@@ -41,12 +41,11 @@ from swift_msgs_py.names import (
     CLOCK_TOPIC,
     DIAG_SIMULATOR,
     DIAGNOSTICS_TOPIC,
-    HARDWARE_IDS,
     IMU_TOPIC,
     INJECT_FAULT_SERVICE,
     ODOM_TOPIC,
 )
-from swift_msgs_py.node import relative, spin_node
+from swift_msgs_py.node import relative, spin_node, status_identity
 from swift_msgs_py.params import Param, declare_params, on_set_params
 from swift_msgs_py.qos import CLOCK_QOS, COMMAND_QOS, DIAGNOSTICS_QOS, SENSOR_QOS
 
@@ -371,8 +370,8 @@ class Simulator(Node):
             'injections': str(self.injections),
             'bad_commands': str(self.bad_commands),
         }
-        hw = HARDWARE_IDS['simulator']
-        self.diag_pub.publish(cv.status_array(fl.t_s, DIAG_SIMULATOR, hw, level, msg, values))
+        name, hw = status_identity(self, DIAG_SIMULATOR, 'simulator')
+        self.diag_pub.publish(cv.status_array(fl.t_s, name, hw, level, msg, values))
 
 
 def main(args: list[str] | None = None) -> int:

@@ -75,12 +75,12 @@ def test_offline_graph_runs_it_and_the_isolator_names_its_finding():
     o_e0, o_gains, _ = Oracle(est.model, SWIFT.limits()).run(f.command, f.imu)
     np.testing.assert_array_equal(e0, o_e0)
     np.testing.assert_array_equal(gains, o_gains)
-    ev = [e for e in r.events if e.name == DIAG_EFFECTIVENESS]
+    ev = [e for e in r.events if e.task == DIAG_EFFECTIVENESS]
     first = next(e for e in ev if e.status.level == ERROR)
     assert 30.0 <= first.t_s <= 45.0 and first.status.values['isolated_surface'] == 'aileron'
     assert all(e.status.level == OK for e in ev if e.t_s < 29.0)
     named = [
-        e.status.values for e in r.events if e.name == DIAG_ISOLATION and e.status.level == ERROR
+        e.status.values for e in r.events if e.task == DIAG_ISOLATION and e.status.level == ERROR
     ]
     assert named and named[-1]['isolated_by'] == 'estimator'
     assert named[-1]['isolated_surface'] == 'aileron' and named[-1]['fault_kind'] == 'loe'

@@ -17,7 +17,13 @@ from swift_fdi.offline.bag_reader import BagError, read_imu
 from swift_fdi.offline.replay import replay_bag, write_outputs
 from swift_msgs_py.bags import TYPESTORE, BagWriter
 from swift_msgs_py.levels import ERROR, STALE
-from swift_msgs_py.names import DETECTOR_DIAG, DIAG_CONTROL_RESPONSE, DIAGNOSTICS_TOPIC, IMU_TOPIC
+from swift_msgs_py.names import (
+    DETECTOR_DIAG,
+    DIAG_CONTROL_RESPONSE,
+    DIAGNOSTICS_TOPIC,
+    IMU_TOPIC,
+    status_task,
+)
 
 from swift_msgs_py import conversions as cv
 
@@ -51,7 +57,7 @@ def live_transitions(bag: Path) -> dict[str, list[tuple[float, int]]]:
             msg = r.deserialize(raw, c.msgtype)
             t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
             for st in msg.status:
-                seen = out.setdefault(st.name, [])
+                seen = out.setdefault(status_task(st.name), [])
                 if not seen or seen[-1][1] != st.level:
                     seen.append((round(t, 6), int(st.level)))
     return out
@@ -148,7 +154,7 @@ def test_replay_outputs(tmp_path):
             s.level
             for c, _, raw in r.messages()
             for s in r.deserialize(raw, c.msgtype).status
-            if s.name == DETECTOR_DIAG['elevator']
+            if status_task(s.name) == DETECTOR_DIAG['elevator']
         ]
     assert ERROR in levels and levels[0] != ERROR
     with pytest.raises(ValueError, match='not empty'):

@@ -3,10 +3,11 @@ subsystem as diagnostic_aggregator's analyzers group them, and STALE once it sto
 
 A status is filed under ``/<vehicle>/<subsystem>/<item>``: the vehicle is its hardware_id's
 first part (``swift/elevator`` -> ``swift``), the subsystem and item come from
-:data:`swift_msgs_py.names.DIAG_TREE` (``other`` and the status's own name otherwise). Each
-group's level is its worst child's (OK < WARN < ERROR < STALE, DiagnosticStatus's order), so a
-dead node shows at the top of the tree. Times are the receiver's steady clock: a dead
-simulator stops sim time, and a status that stops must still turn STALE.
+:data:`swift_msgs_py.names.DIAG_TREE` by the status's task (``other`` and the status's own
+name otherwise). Each group's level is its worst child's (OK < WARN < ERROR < STALE,
+DiagnosticStatus's order), so a dead node shows at the top of the tree. Times are the
+receiver's steady clock: a dead simulator stops sim time, and a status that stops must still
+turn STALE.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from swift_msgs_py.levels import ERROR, OK, STALE, WARN
-from swift_msgs_py.names import DIAG_TREE
+from swift_msgs_py.names import DIAG_TREE, status_task
 
 from swift_fdi.core.status import check_stale_after
 
@@ -73,7 +74,7 @@ class Aggregator:
         """Every vehicle, subsystem and item, parents before children, each with its level."""
         items: dict[str, dict[str, list[Node]]] = {}
         for (vehicle, name), e in sorted(self.entries.items()):
-            subsystem, item = DIAG_TREE.get(name, ('other', name))
+            subsystem, item = DIAG_TREE.get(status_task(name), ('other', name))
             age = now_s - e.received_s
             if age > self.stale_after_s:
                 last = LEVEL_WORDS.get(e.level, str(e.level))

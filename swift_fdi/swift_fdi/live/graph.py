@@ -27,7 +27,15 @@ from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from swift_msgs_py.bags import BagWriter, message_class
 from swift_msgs_py.launch_xml import package_share
-from swift_msgs_py.names import CLOCK_TOPIC, DIAGNOSTICS_TOPIC, IMU_TOPIC, INJECT_FAULT_SERVICE
+from swift_msgs_py.names import (
+    CLOCK_TOPIC,
+    DIAGNOSTICS_TOPIC,
+    IMU_TOPIC,
+    INJECT_FAULT_SERVICE,
+    status_node,
+    status_task,
+)
+from swift_msgs_py.node import relative
 from swift_msgs_py.qos import CLOCK_QOS, DIAGNOSTICS_QOS
 
 from swift_fdi.nodes.bag_recorder_node import subscribe_raw
@@ -121,8 +129,17 @@ class StatusRecord:
     values: dict[str, str]
 
 
+def _namespace_of(name: str) -> str:
+    """The namespace of the node a status name carries (``/`` for a name without one)."""
+    return status_node(name).rpartition('/')[0] or '/'
+
+
 class GraphObserver(Node):
-    """Follows sim time and the diagnostics; calls inject_fault; optionally records a bag."""
+    """Follows sim time and the diagnostics of the graph in ``namespace``; calls its
+    inject_fault; optionally records a bag.
+
+    ``statuses`` holds, by task (``elevator actuator``), the statuses of the nodes in
+    ``namespace`` only: /diagnostics is shared by every aircraft on the domain."""
 
     def __init__(
         self,
@@ -130,17 +147,19 @@ class GraphObserver(Node):
         name: str = 'swift_observer',
         follow_clock: bool = False,
         context: rclpy.context.Context | None = None,
+        namespace: str = '/',
     ) -> None:
-        super().__init__(name, context=context)
+        super().__init__(name, namespace=namespace, context=context)
         self.sim_time_s = 0.0  # the latest sim time seen (/clock, or diagnostics stamps)
         self.statuses: dict[str, list[StatusRecord]] = {}
         self.recorder = record
         if follow_clock:  # /clock comes with every sample: only when it must be exact
-            self.create_subscription(Clock, CLOCK_TOPIC, self.clock_callback, CLOCK_QOS)
+            # a namespaced SIL remaps /clock into its namespace (sil.launch.xml)
+            self.create_subscription(Clock, relative(CLOCK_TOPIC), self.clock_callback, CLOCK_QOS)
         self.create_subscription(
             DiagnosticArray, DIAGNOSTICS_TOPIC, self.diagnostics_callback, DIAGNOSTICS_QOS
         )
-        self.inject_client = self.create_client(SetParameters, INJECT_FAULT_SERVICE)
+        self.inject_client = self.create_client(SetParameters, relative(INJECT_FAULT_SERVICE))
         self._record_subs = []
         self._imu_pending = False
         if record is not None:
@@ -176,12 +195,15 @@ class GraphObserver(Node):
         self.sim_time_s = max(self.sim_time_s, cv.from_stamp(msg.clock))
 
     def diagnostics_callback(self, msg: DiagnosticArray) -> None:
-        """Every status, by name."""
+        """Every status of this graph's nodes, by task."""
+        mine = [s for s in msg.status if _namespace_of(s.name) == self.get_namespace()]
+        if not mine:
+            return
         t = cv.from_stamp(msg.header.stamp)
         self.sim_time_s = max(self.sim_time_s, t)
-        for s in msg.status:
+        for s in mine:
             rec = StatusRecord(t, cv.status_level(s), s.message, cv.status_values(s))
-            self.statuses.setdefault(s.name, []).append(rec)
+            self.statuses.setdefault(status_task(s.name), []).append(rec)
 
     def spin_for(self, wall_s: float) -> None:
         """Process callbacks for ``wall_s`` seconds."""
@@ -215,7 +237,7 @@ class GraphObserver(Node):
         ``parameters`` sends those rcl_interfaces Parameters as they are (for bad requests).
         TimeoutError when the service does not answer."""
         if not self.inject_client.wait_for_service(timeout_sec=timeout_s):
-            raise TimeoutError(f'{INJECT_FAULT_SERVICE} is not available')
+            raise TimeoutError(f'{self.inject_client.srv_name} is not available')
         req = SetParameters.Request()
         if parameters is not None:
             req.parameters = parameters
@@ -235,7 +257,8 @@ class GraphObserver(Node):
                 return [(r.successful, r.reason) for r in future.result().results]
             self.inject_client.remove_pending_request(future)
             if time.monotonic() >= deadline:
-                raise TimeoutError(f'{INJECT_FAULT_SERVICE} did not answer in {timeout_s:g} s')
+                name = self.inject_client.srv_name
+                raise TimeoutError(f'{name} did not answer in {timeout_s:g} s')
 
 
 def decode(msgtype: str, data: bytes):

@@ -17,10 +17,9 @@ from sensor_msgs.msg import Imu, JointState
 from swift_msgs_py.names import (
     ACTUATOR_DEMAND_TOPIC,
     DIAG_CONTROL_RESPONSE,
-    HARDWARE_IDS,
     IMU_FILTERED_TOPIC,
 )
-from swift_msgs_py.node import relative, spin_node
+from swift_msgs_py.node import relative, spin_node, status_identity
 from swift_msgs_py.params import Param
 from swift_msgs_py.qos import SENSOR_SUBSCRIBER_QOS
 
@@ -78,7 +77,9 @@ class ControlResponse(MonitorNode):
         # recent demands: the filtered sample comes through one more node than its demand,
         # so the demand for the next sample may already be here
         self.demands = DemandHistory(DEMAND_HISTORY)
-        self.status_name, self.hardware_id = DIAG_CONTROL_RESPONSE, HARDWARE_IDS['response']
+        self.status_name, self.hardware_id = status_identity(
+            self, DIAG_CONTROL_RESPONSE, 'response'
+        )
         self.subscribe(
             JointState,
             relative(ACTUATOR_DEMAND_TOPIC),

@@ -27,10 +27,9 @@ from swift_msgs_py.names import (
     DETECTOR_STATUS_TOPIC,
     DIAG_EFFECTIVENESS,
     EFFECTIVENESS_TOPIC,
-    HARDWARE_IDS,
     IMU_TOPIC,
 )
-from swift_msgs_py.node import relative, spin_node
+from swift_msgs_py.node import relative, spin_node, status_identity
 from swift_msgs_py.params import Param
 from swift_msgs_py.qos import SENSOR_QOS, SENSOR_SUBSCRIBER_QOS
 from swift_sim.imu import SMALL_UAV_NOISE_STD
@@ -154,7 +153,7 @@ class EffectivenessEstimatorNode(MonitorNode):
         self.plausibility = ImuPlausibility()
         self.demands = DemandHistory(DEMAND_HISTORY)
         self.pending: deque[tuple[float, np.ndarray]] = deque()
-        self.status_name, self.hardware_id = DIAG_EFFECTIVENESS, HARDWARE_IDS['estimator']
+        self.status_name, self.hardware_id = status_identity(self, DIAG_EFFECTIVENESS, 'estimator')
         self.also_publish_on = relative(DETECTOR_STATUS_TOPIC)  # the isolator's feed
         self.estimate_pub = self.create_publisher(
             Float64MultiArray, relative(EFFECTIVENESS_TOPIC), SENSOR_QOS

@@ -20,11 +20,11 @@ from swift_msgs_py.names import (
     DETECTOR_STATUS_TOPIC,
     DIAG_EFFECTIVENESS,
     DIAG_ISOLATION,
-    HARDWARE_IDS,
     IMU_FILTERED_TOPIC,
     KEY_ISOLATED_SURFACE,
+    status_task,
 )
-from swift_msgs_py.node import relative, spin_node
+from swift_msgs_py.node import relative, spin_node, status_identity
 from swift_msgs_py.params import Param
 from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_SUBSCRIBER_QOS
 
@@ -74,7 +74,7 @@ class FaultIsolator(MonitorNode):
         self.in_alarm: set[str] = set()
         self.heard: dict[str, float] = {}  # reporter -> steady-clock time of its last status
         self.silent: set[str] = set()
-        self.status_name, self.hardware_id = DIAG_ISOLATION, HARDWARE_IDS['isolator']
+        self.status_name, self.hardware_id = status_identity(self, DIAG_ISOLATION, 'isolator')
         self.subscribe(
             DiagnosticArray,
             relative(DETECTOR_STATUS_TOPIC),
@@ -112,10 +112,9 @@ class FaultIsolator(MonitorNode):
         changed = False
         now = time.monotonic()
         for status in msg.status:
+            task = status_task(status.name)  # the feed is this graph's own topic
             reporter = (
-                ESTIMATOR_REPORTER
-                if status.name == DIAG_EFFECTIVENESS
-                else self.detector_names.get(status.name)
+                ESTIMATOR_REPORTER if task == DIAG_EFFECTIVENESS else self.detector_names.get(task)
             )
             if reporter is not None:
                 self.heard[reporter] = now
@@ -124,10 +123,10 @@ class FaultIsolator(MonitorNode):
                     changed |= self.monitor.set_silent(
                         tuple(self.silent), self.param('reporter_timeout')
                     )
-            if status.name == DIAG_EFFECTIVENESS:
+            if task == DIAG_EFFECTIVENESS:
                 changed |= self.estimator_status(status)
                 continue
-            surface = self.detector_names.get(status.name)
+            surface = self.detector_names.get(task)
             if surface is None:
                 continue
             if cv.status_level(status) == ERROR:

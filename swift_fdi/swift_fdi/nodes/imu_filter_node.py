@@ -22,11 +22,10 @@ from swift_msgs_py.levels import ERROR, OK, STALE, WARN
 from swift_msgs_py.names import (
     DIAG_IMU_FILTER,
     DIAGNOSTICS_TOPIC,
-    HARDWARE_IDS,
     IMU_FILTERED_TOPIC,
     IMU_TOPIC,
 )
-from swift_msgs_py.node import relative, spin_node
+from swift_msgs_py.node import relative, spin_node, status_identity
 from swift_msgs_py.params import Param, declare_params, on_set_params
 from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_QOS, SENSOR_SUBSCRIBER_QOS
 
@@ -132,8 +131,7 @@ class ImuFilter(Node):
         self.diag_pub.publish(
             cv.status_array(
                 t,
-                DIAG_IMU_FILTER,
-                HARDWARE_IDS['imu'],
+                *status_identity(self, DIAG_IMU_FILTER, 'imu'),
                 level,
                 message,
                 {

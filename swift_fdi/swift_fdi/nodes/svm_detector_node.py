@@ -13,10 +13,9 @@ from sensor_msgs.msg import Imu
 from swift_msgs_py.names import (
     DETECTOR_DIAG,
     DETECTOR_STATUS_TOPIC,
-    HARDWARE_IDS,
     IMU_FILTERED_TOPIC,
 )
-from swift_msgs_py.node import relative, spin_node
+from swift_msgs_py.node import relative, spin_node, status_identity
 from swift_msgs_py.params import Param
 from swift_msgs_py.qos import SENSOR_SUBSCRIBER_QOS
 
@@ -39,11 +38,14 @@ PARAMS = (
     Param(
         'monitor_name',
         '',
-        'the status name; empty = swift_fdi: <surface> actuator',
+        "the status's task (its name after '<node>: '); empty = <surface> actuator",
         at_configure=True,
     ),
     Param(
-        'hardware_id', '', "the status's hardware_id; empty = swift/<surface>", at_configure=True
+        'hardware_id',
+        '',
+        "the status's hardware_id; empty = <vehicle>/<surface>",
+        at_configure=True,
     ),
     Param(
         'threshold',
@@ -93,8 +95,9 @@ class SvmDetector(MonitorNode):
     def configure(self) -> None:
         """Load the model (digest checked), build the monitor, subscribe."""
         surface = self.param('surface')
-        self.status_name = self.param('monitor_name') or DETECTOR_DIAG[surface]
-        self.hardware_id = self.param('hardware_id') or HARDWARE_IDS[surface]
+        task = self.param('monitor_name') or DETECTOR_DIAG[surface]
+        self.status_name, hw = status_identity(self, task, surface)
+        self.hardware_id = self.param('hardware_id') or hw
         self.also_publish_on = relative(DETECTOR_STATUS_TOPIC)  # the isolator's feed
         self.status_every_sample = self.param('status_every_sample')
         loaded = load_posterior(self.model_dir(), self.param('model') or surface)

@@ -21,11 +21,15 @@ import math
 import numpy as np
 from swift_msgs_py.levels import ERROR
 from swift_msgs_py.names import (
+    DEFAULT_NODE,
     DETECTOR_DIAG,
     DIAG_CONTROL_RESPONSE,
     DIAG_EFFECTIVENESS,
     DIAG_ISOLATION,
-    HARDWARE_IDS,
+    HARDWARE_PARTS,
+    hardware_id,
+    status_name,
+    status_task,
 )
 
 from swift_fdi.core.control_response import DEMAND_MAX_AGE_S, PAIRS, SIL_CHANNELS
@@ -54,12 +58,18 @@ from swift_fdi.offline.batch import stream_filter_batch
 
 @dataclass
 class StatusEvent:
-    """One status as a node would publish it: sim time, name, hardware id and the status."""
+    """One status as a node of the shipped launch would publish it in the root namespace:
+    sim time, name (``elevator_detector: elevator actuator``), hardware id and the status."""
 
     t_s: float
     name: str
     hardware_id: str
     status: Status
+
+    @property
+    def task(self) -> str:
+        """What the status is about (``elevator actuator``), its name without the node."""
+        return status_task(self.name)
 
 
 @dataclass
@@ -93,10 +103,13 @@ class OfflineResult:
 
 
 class _Publisher:
-    """A node's publication rule: on a change, and every ``period_s`` in any case."""
+    """A node's publication rule: on a change, and every ``period_s`` in any case. Its
+    statuses are named as the launch's node of ``task`` names them, vehicle part ``part``."""
 
-    def __init__(self, name: str, hardware_id: str, period_s: float, events: list) -> None:
-        self.name, self.hardware_id, self.period_s = name, hardware_id, period_s
+    def __init__(self, task: str, part: str, period_s: float, events: list) -> None:
+        self.name = status_name(DEFAULT_NODE[task], task)
+        self.hardware_id = hardware_id('/', HARDWARE_PARTS[part])
+        self.period_s = period_s
         self.last_s = -math.inf
         self.events = events
 
@@ -166,7 +179,7 @@ def run_offline(
             persistence,
             stale_after_s,
         )
-        pub = _Publisher(DETECTOR_DIAG[s], HARDWARE_IDS[s], status_period_s, events)
+        pub = _Publisher(DETECTOR_DIAG[s], s, status_period_s, events)
         p_fault[s] = np.full(n, np.nan)
         p_fault[s][idx] = loaded.posterior.p1_batch(filtered[idx])
         levels, last_t = [], None
@@ -192,7 +205,7 @@ def run_offline(
 
     # the isolator, with the detectors' levels before each sample (see the module docstring)
     iso = IsolatorMonitor(isolator.posterior.p1, isolator.artifact_id)
-    iso_pub = _Publisher(DIAG_ISOLATION, HARDWARE_IDS['isolator'], status_period_s, events)
+    iso_pub = _Publisher(DIAG_ISOLATION, 'isolator', status_period_s, events)
     names = sorted(mons)
     alarm = np.column_stack([level[s][idx] == ERROR for s in names])
     before = np.vstack([np.zeros((1, len(names)), dtype=bool), alarm[:-1]])
@@ -269,7 +282,7 @@ def _estimator(
         paired = np.abs(t_d[j] - t) <= SAME_STAMP_S
         dem[paired] = d[j[paired]]
     mon = EstimatorMonitor(estimator, stale_after_s)
-    pub = _Publisher(DIAG_EFFECTIVENESS, HARDWARE_IDS['estimator'], status_period_s, events)
+    pub = _Publisher(DIAG_EFFECTIVENESS, 'estimator', status_period_s, events)
     n = len(t_s)
     level = np.full(n, -1, dtype=int)
     trace: dict = {'surface': np.full(n, '', dtype=object), 'kind': np.full(n, '', dtype=object)}
@@ -327,7 +340,7 @@ def _response(t_s, idx, filtered, demand, params, status_period_s, events):
                 pieces.append(statistic(ze, zg, params.statistic))
         stats[ch.name] = np.concatenate(pieces) if pieces else np.zeros(0)
     mon = ResponseMonitor(SIL_CHANNELS, params)
-    pub = _Publisher(DIAG_CONTROL_RESPONSE, HARDWARE_IDS['response'], status_period_s, events)
+    pub = _Publisher(DIAG_CONTROL_RESPONSE, 'response', status_period_s, events)
     level = np.full(len(t_s), -1, dtype=int)
     columns = {n: v.tolist() for n, v in stats.items()}
     m = 0

@@ -110,11 +110,11 @@ def _models(model_dir: str) -> tuple:
     return _CACHE[model_dir]
 
 
-def _onsets(events, name: str) -> list[tuple[float, dict]]:
-    """(time, values) of every status of ``name`` that turned ERROR."""
+def _onsets(events, task: str) -> list[tuple[float, dict]]:
+    """(time, values) of every status about ``task`` that turned ERROR."""
     out, level = [], None
     for e in events:
-        if e.name != name:
+        if e.task != task:
             continue
         if e.status.level == ERROR and level != ERROR:
             out.append((e.t_s, e.status.values))

@@ -1,0 +1,118 @@
+"""Two aircraft on one DDS domain: two SIL graphs in the namespaces uav1 and uav2 share
+/diagnostics and /diagnostics_agg, and a fault injected into one is found in that one only.
+Each status names its node with the namespace, and its hardware_id names the vehicle
+(docs/design.md, "Diagnostics")."""
+
+from __future__ import annotations
+
+import os
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray
+import pytest
+import rclpy
+from swift_fdi.live.demo import first_error
+from swift_fdi.live.graph import GraphObserver, LaunchedGraph, sil_launch_file
+from swift_msgs_py.levels import ERROR, OK
+from swift_msgs_py.names import (
+    DIAG_EFFECTIVENESS,
+    DIAG_ELEVATOR,
+    DIAG_ISOLATION,
+    DIAG_SIMULATOR,
+    DIAGNOSTICS_AGG_TOPIC,
+    DIAGNOSTICS_TOPIC,
+)
+from swift_msgs_py.qos import DIAGNOSTICS_QOS
+
+from swift_msgs_py import conversions as cv
+
+pytestmark = pytest.mark.slow
+#: Two graphs share the two cores: each flies at this many sim seconds per wall second at most.
+RTF = 3.0
+FAULT_AT_S = 40.0
+#: The estimator's alarm after a 50 % elevator LOE in calm air, with room for a loaded machine.
+DELAY_BOUND_S = 5.0
+
+
+def test_two_namespaced_aircraft_never_collide(tmp_path):
+    domain = 90 + os.getpid() % 10
+    env = {'ROS_DOMAIN_ID': str(domain)}
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    obs = {
+        ns: GraphObserver(name='test_observer', follow_clock=True, context=ctx, namespace=ns)
+        for ns in ('/uav1', '/uav2')
+    }
+    heard: dict[str, str] = {}  # status name -> hardware_id, as on /diagnostics
+    tree: dict[str, int] = {}  # the last /diagnostics_agg, path -> level
+    listener = obs['/uav1']
+    listener.create_subscription(
+        DiagnosticArray,
+        DIAGNOSTICS_TOPIC,
+        lambda m: heard.update({s.name: s.hardware_id for s in m.status}),
+        DIAGNOSTICS_QOS,
+    )
+    listener.create_subscription(
+        DiagnosticArray,
+        DIAGNOSTICS_AGG_TOPIC,
+        lambda m: tree.update({s.name: cv.status_level(s) for s in m.status}),
+        DIAGNOSTICS_QOS,
+    )
+    graphs = {}
+    try:
+        for ns in obs:
+            args = {
+                'namespace': ns.lstrip('/'),
+                'real_time_factor': RTF,
+                'seed': 11 if ns == '/uav1' else 12,
+                'wait_for_imu_subscribers': 2,  # the imu_filter and the estimator
+                # one aggregator per /diagnostics bus: it files every vehicle's statuses
+                'aggregate': 'true' if ns == '/uav1' else 'false',
+            }
+            log = tmp_path / f'{ns.strip("/")}.log'
+            graphs[ns] = LaunchedGraph(sil_launch_file(), args, log_path=log, env=env).start()
+
+        def spin_until(cond, timeout_s: float) -> bool:
+            deadline = time.monotonic() + timeout_s
+            while time.monotonic() < deadline:
+                if cond() or not all(g.alive() for g in graphs.values()):
+                    return cond()
+                for o in obs.values():  # each observer spins on its own executor
+                    o.spin_for(0.02)
+            return cond()
+
+        up = spin_until(lambda: all(o.latest(DIAG_EFFECTIVENESS) for o in obs.values()), 90)
+        assert up, {ns: g.log()[-2000:] for ns, g in graphs.items()}
+        # through /uav1/swift/inject_fault only
+        results = obs['/uav1'].inject('elevator', 0.5, FAULT_AT_S)
+        assert results and all(ok for ok, _ in results), results
+        end = FAULT_AT_S + 10.0
+        flown = spin_until(lambda: all(o.sim_time_s >= end for o in obs.values()), 120)
+        assert flown, ({ns: o.sim_time_s for ns, o in obs.items()}, graphs['/uav1'].log()[-2000:])
+
+        one, two = obs['/uav1'], obs['/uav2']
+        assert one.latest(DIAG_SIMULATOR).values['active_faults'] == 'elevator'
+        assert two.latest(DIAG_SIMULATOR).values['active_faults'] == ''
+        hit = first_error(one.statuses[DIAG_EFFECTIVENESS])
+        assert hit is not None and FAULT_AT_S <= hit.t_s <= FAULT_AT_S + DELAY_BOUND_S, hit
+        assert hit.values['isolated_surface'] == 'elevator', hit
+        assert one.latest(DIAG_ISOLATION).values['isolated_surface'] == 'elevator'
+        # the other aircraft: nothing, on any of its monitors
+        for task, records in two.statuses.items():
+            assert all(r.level != ERROR for r in records), (task, first_error(records))
+        assert two.latest(DIAG_ISOLATION).values['isolated_surface'] == ''
+
+        # the names: node with namespace, hardware_id with the vehicle
+        for vehicle in ('uav1', 'uav2'):
+            name = f'{vehicle}/elevator_detector: {DIAG_ELEVATOR}'
+            assert heard.get(name) == f'{vehicle}/elevator', sorted(heard)
+            assert heard.get(f'{vehicle}/simulator: {DIAG_SIMULATOR}') == vehicle
+        # one aggregated tree with both vehicles, each at its own level
+        assert tree.get('/uav1/actuators/effectiveness') == ERROR, tree
+        assert tree.get('/uav1') == ERROR and tree.get('/uav2/actuators/effectiveness') == OK, tree
+    finally:
+        codes = {ns: g.stop() for ns, g in graphs.items()}
+        for o in obs.values():
+            o.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+    assert all(c == 0 for c in codes.values()), codes
