@@ -7,13 +7,16 @@
   <maintainer email="maintainers@swift-health-monitor.org">SWIFT health monitor maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>swift_msgs_py</exec_depend>
   <exec_depend>swift_sim</exec_depend>
-  <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-control</exec_depend>
 
+  <exec_depend>nav_msgs</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>nav_msgs</exec_depend>
+
+  <exec_depend>python3-control</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -2,6 +2,7 @@
 
 import os
 from pathlib import Path
+import re
 import shutil
 import subprocess
 import sys
@@ -23,7 +24,8 @@ def test_colcon_build_and_run_an_installed_executable(tmp_path):
     assert colcon.exists()
     ws = tmp_path / 'ws'
     (ws / 'src').mkdir(parents=True)
-    for p in PACKAGES:
+    # the repository as a user clones it into src/: the four packages and their tests/
+    for p in (*PACKAGES, 'tests'):
         shutil.copytree(
             ROOT / p, ws / 'src' / p, ignore=shutil.ignore_patterns('*.egg-info', '__pycache__')
         )
@@ -100,3 +102,48 @@ def test_colcon_build_and_run_an_installed_executable(tmp_path):
         node.send_signal(2)
         out_text = node.communicate(timeout=20)[0]
     assert node.returncode == 0, out_text
+
+    # colcon test finds each package's tests (setup.cfg points pytest at tests/<part>) and runs
+    # them: swift_control's here, the others' count is what pytest collects in their folders
+    test = subprocess.run(
+        [
+            str(colcon),
+            'test',
+            '--packages-select',
+            'swift_control',
+            '--event-handlers',
+            'console_direct-',
+        ],
+        cwd=ws,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert test.returncode == 0, test.stdout[-3000:] + test.stderr[-3000:]
+    result = subprocess.run(
+        [str(colcon), 'test-result', '--all', '--test-result-base', str(ws / 'build')],
+        cwd=ws,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    summary = re.search(r'Summary: (\d+) tests, (\d+) errors, (\d+) failures', result.stdout)
+    assert summary is not None, result.stdout
+    assert int(summary[1]) >= 6 and summary[2] == summary[3] == '0', result.stdout
+    for p in ('swift_msgs_py', 'swift_sim', 'swift_fdi'):
+        collect = subprocess.run(
+            [sys.executable, '-m', 'pytest', '--collect-only', '-q', '-p', 'no:cacheprovider'],
+            cwd=ws / 'src' / p,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+        count = re.search(r'(\d+) tests? collected', collect.stdout)
+        assert collect.returncode == 0 and count and int(count[1]) >= 20, (
+            p,
+            collect.stdout[-2000:],
+        )
