@@ -1,6 +1,8 @@
 """Graph latency: from an Imu message's publication to the monitor's status for that sample.
 
-The monitor graph (``fdi.launch.xml``, wall clock) runs as separate processes; Imu samples go
+The monitor graph (``fdi.launch.xml``, wall clock) runs twice in the same run: as a process per
+monitor (``composed:=false``) and as one process (``composed:=true``, ``monitor_container``;
+figures with the suffix ``_composed``). Imu samples go
 to ``/swift/imu`` at 100 Hz and at 1 kHz and the elevator detector's status for each sample
 comes back on ``/diagnostics`` (the detector runs with ``status_every_sample``, so each sample
 has its status, stamped with the sample's stamp): Imu -> imu_filter -> /swift/imu/filtered ->
@@ -18,9 +20,10 @@ Prints readable lines, then, as its last line, one JSON object:
 * ``dropped_1khz``: samples of the 1 kHz phase (``--seconds``, 60 by default) without a status
   (target 0);
 * ``cpu_percent_per_monitor`` (each monitor process during the 1 kHz phase: filter, two
-  detectors, isolator, control response), ``rss_mb_per_monitor`` (the largest; target <= 200);
-* ``sil_rtf``: the real-time factor the whole SIL graph sustains (``sil.launch.xml``,
-  ``real_time_factor:=100`` as an upper bound, 50 Hz IMU, lockstep control loop).
+  detectors, isolator, control response, estimator; or the container), ``cpu_percent_total``,
+  ``rss_mb_per_monitor`` (the largest) and ``rss_mb_total`` (target <= 150 composed);
+* ``sil_rtf``, ``sil_rtf_composed``: the real-time factor the whole SIL graph sustains
+  (``sil.launch.xml``, ``real_time_factor:=100`` as an upper bound, 50 Hz IMU, lockstep loop).
 
 Run: ``.venv/bin/python bench/graph_latency.py [--seconds 60]``. Uses ROS_DOMAIN_ID 90-92.
 """
@@ -49,13 +52,18 @@ from swift_msgs_py.names import DIAG_ELEVATOR, DIAG_SIMULATOR, IMU_TOPIC, status
 from swift_msgs_py.qos import DIAGNOSTICS_QOS
 
 HERE = Path(__file__).resolve().parent
-MONITOR_LABELS = (
-    'imu_filter',
-    'elevator_detector',
-    'aileron_detector',
-    'fault_isolator',
-    'control_response',
-)
+#: The monitor processes of each form of the graph (composed:=false / true).
+MONITOR_LABELS = {
+    False: (
+        'imu_filter',
+        'elevator_detector',
+        'aileron_detector',
+        'fault_isolator',
+        'control_response',
+        'effectiveness_estimator',
+    ),
+    True: ('monitor_container',),
+}
 
 
 class Probe:
@@ -134,16 +142,17 @@ def _context(domain: int):
     return ctx
 
 
-def measure_graph(seconds_1khz: float, log_dir: Path) -> dict:
-    """The monitor graph at 100 Hz and 1 kHz."""
+def measure_graph(seconds_1khz: float, log_dir: Path, composed: bool) -> dict:
+    """The monitor graph at 100 Hz and 1 kHz, a process per monitor or composed."""
     domain = 90
     ctx = _context(domain)
     params = log_dir / 'latency.yaml'
     params.write_text('/elevator_detector:\n  ros__parameters:\n    status_every_sample: true\n')
+    labels = MONITOR_LABELS[composed]
     graph = LaunchedGraph(
         fdi_launch_file(),
-        {'use_sim_time': 'false', 'params_file': params},
-        log_path=log_dir / 'fdi.log',
+        {'use_sim_time': 'false', 'params_file': params, 'composed': str(composed).lower()},
+        log_path=log_dir / f'fdi_composed_{composed}.log',
         env={'ROS_DOMAIN_ID': str(domain)},
     ).start()
     probe = Probe(ctx, DIAG_ELEVATOR)
@@ -154,15 +163,18 @@ def measure_graph(seconds_1khz: float, log_dir: Path) -> dict:
         out['p50_ms'], out['p99_ms'] = _pct(lat, 50), _pct(lat, 99)
         out['dropped_100hz'] = dropped
         pids = _pids(graph.log())
-        cpu0 = {k: _cpu_s(pids[k]) for k in MONITOR_LABELS}
+        cpu0 = {k: _cpu_s(pids[k]) for k in labels}
         w0 = time.perf_counter()
         lat, dropped = probe.run(1000.0, seconds_1khz, env)
         wall = time.perf_counter() - w0
-        cpu = {k: 100.0 * (_cpu_s(pids[k]) - cpu0[k]) / wall for k in MONITOR_LABELS}
+        cpu = {k: 100.0 * (_cpu_s(pids[k]) - cpu0[k]) / wall for k in labels}
         out['p50_ms_1khz'], out['p99_ms_1khz'] = _pct(lat, 50), _pct(lat, 99)
         out['dropped_1khz'] = dropped
         out['cpu_percent_per_monitor'] = {k: round(v, 1) for k, v in cpu.items()}
-        out['rss_mb_per_monitor'] = round(max(_rss_mb(pids[k]) for k in MONITOR_LABELS), 1)
+        out['cpu_percent_total'] = round(sum(cpu.values()), 1)
+        rss = [_rss_mb(pids[k]) for k in labels]
+        out['rss_mb_per_monitor'] = round(max(rss), 1)
+        out['rss_mb_total'] = round(sum(rss), 1)
     finally:
         probe.close()
         rclpy.try_shutdown(context=ctx)
@@ -202,15 +214,15 @@ def measure_floor(seconds: float) -> dict:
     }
 
 
-def measure_sil(seconds: float, log_dir: Path) -> float:
+def measure_sil(seconds: float, log_dir: Path, composed: bool) -> float:
     """The real-time factor the SIL graph sustains."""
     domain = 92
     ctx = _context(domain)
     obs = GraphObserver(context=ctx, name='rtf_probe')
     graph = LaunchedGraph(
         sil_launch_file(),
-        {'real_time_factor': 100},
-        log_path=log_dir / 'sil.log',
+        {'real_time_factor': 100, 'composed': str(composed).lower()},
+        log_path=log_dir / f'sil_composed_{composed}.log',
         env={'ROS_DOMAIN_ID': str(domain)},
     ).start()
     try:
@@ -235,27 +247,39 @@ def main() -> None:
     args = parser.parse_args()
     discovery_defaults(os.environ)
     log_dir = Path(tempfile.mkdtemp(prefix='graph_latency_'))
-    figures = measure_graph(args.seconds, log_dir)
-    print(
-        f'monitor graph: p50 {figures["p50_ms"]:.3f} ms, p99 {figures["p99_ms"]:.3f} ms at '
-        f'100 Hz; p50 {figures["p50_ms_1khz"]:.3f} ms, p99 {figures["p99_ms_1khz"]:.3f} ms at '
-        f'1 kHz, {figures["dropped_1khz"]} dropped'
-    )
-    print(
-        f'CPU per monitor at 1 kHz (%): {figures["cpu_percent_per_monitor"]}; '
-        f'largest RSS {figures["rss_mb_per_monitor"]} MB'
-    )
+    figures: dict = {}
+    for composed in (False, True):
+        got = measure_graph(args.seconds, log_dir, composed)
+        what = 'composed (one process)' if composed else 'a process per monitor'
+        print(
+            f'monitor graph, {what}: p50 {got["p50_ms"]:.3f} ms, p99 {got["p99_ms"]:.3f} ms at '
+            f'100 Hz; p50 {got["p50_ms_1khz"]:.3f} ms, p99 {got["p99_ms_1khz"]:.3f} ms at '
+            f'1 kHz, {got["dropped_1khz"]} dropped'
+        )
+        print(
+            f'  CPU at 1 kHz (%): {got["cpu_percent_per_monitor"]}, total '
+            f'{got["cpu_percent_total"]}; RSS total {got["rss_mb_total"]} MB'
+        )
+        figures.update({(f'{k}_composed' if composed else k): v for k, v in got.items()})
     floor = measure_floor(min(args.seconds, 20.0))
     figures.update(floor)
-    figures['ratio_p99_vs_floor'] = figures['p99_ms_1khz'] / floor['floor_p99_ms']
-    figures['ratio_p99_vs_floor_100hz'] = figures['p99_ms'] / floor['floor_p99_ms_100hz']
+    for suffix in ('', '_composed'):
+        figures[f'ratio_p99_vs_floor{suffix}'] = (
+            figures[f'p99_ms_1khz{suffix}'] / floor['floor_p99_ms']
+        )
+        figures[f'ratio_p99_vs_floor_100hz{suffix}'] = (
+            figures[f'p99_ms{suffix}'] / floor['floor_p99_ms_100hz']
+        )
     print(
         f'floor (two bare relays): p50 {floor["floor_p50_ms"]:.3f} ms, p99 '
         f'{floor["floor_p99_ms"]:.3f} ms at 1 kHz; ratio p99 {figures["ratio_p99_vs_floor"]:.2f}'
-        f' (target <= 2)'
+        f' separate, {figures["ratio_p99_vs_floor_composed"]:.2f} composed (target <= 2)'
     )
-    figures['sil_rtf'] = measure_sil(20.0, log_dir)
-    print(f'SIL graph sustains {figures["sil_rtf"]:.1f}x real time (logs in {log_dir})')
+    for composed in (False, True):
+        rtf = measure_sil(20.0, log_dir, composed)
+        figures['sil_rtf_composed' if composed else 'sil_rtf'] = rtf
+        print(f'SIL graph (composed:={str(composed).lower()}) sustains {rtf:.1f}x real time')
+    print(f'logs in {log_dir}')
     print(
         json.dumps({k: (round(v, 4) if isinstance(v, float) else v) for k, v in figures.items()})
     )

@@ -59,6 +59,7 @@ setup(
             'control_response = swift_fdi.nodes.control_response_node:main',
             'effectiveness_estimator = swift_fdi.nodes.effectiveness_estimator_node:main',
             'diagnostic_aggregator = swift_fdi.nodes.diagnostic_aggregator_node:main',
+            'monitor_container = swift_fdi.nodes.monitor_container_node:main',
         ],
     },
 )

@@ -41,10 +41,12 @@ def _pulled_in(modules: list[str], watched: tuple[str, ...]) -> dict[str, list[s
 
 
 #: The model-based monitor needs the aircraft's model (swift_sim, numba) onboard: it is the
-#: one node allowed them, and like the others it needs no scikit-learn or joblib.
-MODEL_BASED = ['swift_fdi.nodes.effectiveness_estimator_node'] + _modules(
-    'swift_fdi/swift_fdi/estimation'
-)
+#: one node allowed them (and the container that can host it), and like the others it needs
+#: no scikit-learn or joblib.
+MODEL_BASED = [
+    'swift_fdi.nodes.effectiveness_estimator_node',
+    'swift_fdi.nodes.monitor_container_node',
+] + _modules('swift_fdi/swift_fdi/estimation')
 ONBOARD = [
     m
     for m in _modules('swift_fdi/swift_fdi/core') + _modules('swift_fdi/swift_fdi/nodes')

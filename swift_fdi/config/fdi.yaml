@@ -20,9 +20,9 @@
     model_dir: ''
     # the model's name in the manifest; empty = the surface (next configure)
     model: ''
-    # the status name; empty = swift_fdi: <surface> actuator (next configure)
+    # the status's task (its name after '<node>: '); empty = <surface> actuator (next configure)
     monitor_name: ''
-    # the status's hardware_id; empty = swift/<surface> (next configure)
+    # the status's hardware_id; empty = <vehicle>/<surface> (next configure)
     hardware_id: ''
     # P(fault) above which a sample counts towards an alarm [> 0, <= 1] (run time)
     threshold: 0.7
@@ -45,9 +45,9 @@
     model_dir: ''
     # the model's name in the manifest; empty = the surface (next configure)
     model: ''
-    # the status name; empty = swift_fdi: <surface> actuator (next configure)
+    # the status's task (its name after '<node>: '); empty = <surface> actuator (next configure)
     monitor_name: ''
-    # the status's hardware_id; empty = swift/<surface> (next configure)
+    # the status's hardware_id; empty = <vehicle>/<surface> (next configure)
     hardware_id: ''
     # P(fault) above which a sample counts towards an alarm [> 0, <= 1] (run time)
     threshold: 0.7

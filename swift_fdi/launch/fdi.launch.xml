@@ -13,45 +13,67 @@
   <arg name="params_file" default="$(find-pkg-share swift_fdi)/config/fdi.yaml" description="ROS 2 parameter file for the monitor nodes"/>
   <arg name="estimator" default="true" description="run the effectiveness_estimator (the model-based monitor: needs /swift/imu and /swift/actuators/demand)"/>
   <arg name="turbulence" default="light" description="turbulence level the effectiveness estimator expects: none, light, moderate"/>
+  <arg name="composed" default="false" description="true: the monitors as nodes of one process (monitor_container, same names, topics and statuses); false: a process each"/>
   <arg name="aggregate" default="true" description="run the diagnostic_aggregator (/diagnostics_agg, the tree rqt_robot_monitor reads)"/>
 
-  <node pkg="swift_fdi" exec="imu_filter" name="imu_filter" namespace="$(var namespace)" output="screen">
-    <remap from="/clock" to="clock"/>
-    <param from="$(var params_file)"/>
-    <param name="use_sim_time" value="$(var use_sim_time)"/>
-  </node>
-  <node pkg="swift_fdi" exec="svm_detector" name="elevator_detector" namespace="$(var namespace)" output="screen">
-    <remap from="/clock" to="clock"/>
-    <param from="$(var params_file)"/>
-    <param name="surface" value="elevator"/>
-    <param name="model_dir" value="$(var model_dir)"/>
-    <param name="use_sim_time" value="$(var use_sim_time)"/>
-  </node>
-  <node pkg="swift_fdi" exec="svm_detector" name="aileron_detector" namespace="$(var namespace)" output="screen">
-    <remap from="/clock" to="clock"/>
-    <param from="$(var params_file)"/>
-    <param name="surface" value="aileron"/>
-    <param name="model_dir" value="$(var model_dir)"/>
-    <param name="use_sim_time" value="$(var use_sim_time)"/>
-  </node>
-  <node pkg="swift_fdi" exec="control_response" name="control_response" namespace="$(var namespace)" output="screen">
-    <remap from="/clock" to="clock"/>
-    <param from="$(var params_file)"/>
-    <param name="model_dir" value="$(var model_dir)"/>
-    <param name="use_sim_time" value="$(var use_sim_time)"/>
-  </node>
-  <node pkg="swift_fdi" exec="effectiveness_estimator" name="effectiveness_estimator" namespace="$(var namespace)" output="screen" if="$(var estimator)">
-    <remap from="/clock" to="clock"/>
-    <param from="$(var params_file)"/>
-    <param name="turbulence" value="$(var turbulence)"/>
-    <param name="use_sim_time" value="$(var use_sim_time)"/>
-  </node>
-  <node pkg="swift_fdi" exec="fault_isolator" name="fault_isolator" namespace="$(var namespace)" output="screen">
-    <remap from="/clock" to="clock"/>
-    <param from="$(var params_file)"/>
-    <param name="model_dir" value="$(var model_dir)"/>
-    <param name="use_sim_time" value="$(var use_sim_time)"/>
-  </node>
+  <!-- composed:=false: each monitor its own process -->
+  <group unless="$(var composed)">
+    <node pkg="swift_fdi" exec="imu_filter" name="imu_filter" namespace="$(var namespace)" output="screen">
+      <remap from="/clock" to="clock"/>
+      <param from="$(var params_file)"/>
+      <param name="use_sim_time" value="$(var use_sim_time)"/>
+    </node>
+    <node pkg="swift_fdi" exec="svm_detector" name="elevator_detector" namespace="$(var namespace)" output="screen">
+      <remap from="/clock" to="clock"/>
+      <param from="$(var params_file)"/>
+      <param name="surface" value="elevator"/>
+      <param name="model_dir" value="$(var model_dir)"/>
+      <param name="use_sim_time" value="$(var use_sim_time)"/>
+    </node>
+    <node pkg="swift_fdi" exec="svm_detector" name="aileron_detector" namespace="$(var namespace)" output="screen">
+      <remap from="/clock" to="clock"/>
+      <param from="$(var params_file)"/>
+      <param name="surface" value="aileron"/>
+      <param name="model_dir" value="$(var model_dir)"/>
+      <param name="use_sim_time" value="$(var use_sim_time)"/>
+    </node>
+    <node pkg="swift_fdi" exec="control_response" name="control_response" namespace="$(var namespace)" output="screen">
+      <remap from="/clock" to="clock"/>
+      <param from="$(var params_file)"/>
+      <param name="model_dir" value="$(var model_dir)"/>
+      <param name="use_sim_time" value="$(var use_sim_time)"/>
+    </node>
+    <node pkg="swift_fdi" exec="effectiveness_estimator" name="effectiveness_estimator" namespace="$(var namespace)" output="screen" if="$(var estimator)">
+      <remap from="/clock" to="clock"/>
+      <param from="$(var params_file)"/>
+      <param name="turbulence" value="$(var turbulence)"/>
+      <param name="use_sim_time" value="$(var use_sim_time)"/>
+    </node>
+    <node pkg="swift_fdi" exec="fault_isolator" name="fault_isolator" namespace="$(var namespace)" output="screen">
+      <remap from="/clock" to="clock"/>
+      <param from="$(var params_file)"/>
+      <param name="model_dir" value="$(var model_dir)"/>
+      <param name="use_sim_time" value="$(var use_sim_time)"/>
+    </node>
+  </group>
+  <!-- composed:=true: the same nodes in one process (monitor_container), samples handed on in-process -->
+  <group if="$(var composed)">
+    <node pkg="swift_fdi" exec="monitor_container" name="monitor_container" namespace="$(var namespace)" output="screen" if="$(var estimator)">
+      <remap from="/clock" to="clock"/>
+      <param from="$(var params_file)"/>
+      <param name="model_dir" value="$(var model_dir)"/>
+      <param name="turbulence" value="$(var turbulence)"/>
+      <param name="use_sim_time" value="$(var use_sim_time)"/>
+    </node>
+    <node pkg="swift_fdi" exec="monitor_container" name="monitor_container" namespace="$(var namespace)" output="screen" unless="$(var estimator)">
+      <remap from="/clock" to="clock"/>
+      <param from="$(var params_file)"/>
+      <param name="model_dir" value="$(var model_dir)"/>
+      <param name="turbulence" value="$(var turbulence)"/>
+      <param name="use_sim_time" value="$(var use_sim_time)"/>
+      <param name="monitors" value="[imu_filter, elevator_detector, aileron_detector, control_response, fault_isolator]"/>
+    </node>
+  </group>
   <node pkg="swift_fdi" exec="diagnostic_aggregator" name="diagnostic_aggregator" namespace="$(var namespace)" output="screen" if="$(var aggregate)">
     <remap from="/clock" to="clock"/>
     <param from="$(var params_file)"/>

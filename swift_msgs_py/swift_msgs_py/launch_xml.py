@@ -161,7 +161,7 @@ class LaunchFile:
             if attr in el.attrib:
                 v = self._sub(el.get(attr), path, ctx).strip().lower()
                 if v not in _TRUE + _FALSE:
-                    raise LaunchError(f'{path}: {attr}={v!r} is not a boolean')
+                    raise LaunchError(f'{path}: {attr}="{el.get(attr)}" is {v!r}, not a boolean')
                 if (v in _TRUE) != want:
                     return False
         return True

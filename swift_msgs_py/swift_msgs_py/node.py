@@ -40,19 +40,24 @@ SPIN_PERIOD_S = 0.1
 
 
 def spin_node(make_node: Callable[[], Node], args: list[str] | None = None) -> int:
-    """Run the node ``make_node()`` builds until a signal or shutdown; the exit status."""
+    """Run the node ``make_node()`` builds until a signal or shutdown; the exit status. A
+    node with ``children`` (a composed process) spins them on the same executor and is torn
+    down after them."""
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
     signals = (signal.SIGINT, signal.SIGTERM)
     previous = {s: signal.signal(s, lambda *_: stop.set()) for s in signals}
     node = executor = None
+    nodes: list[Node] = []
     try:
         node = make_node()
+        nodes = [*getattr(node, 'children', ()), node]
         # the events executor (C++) costs a fraction of the Python one per callback: at 1 kHz
         # sensor rates that is the difference between a core and a tenth of one
         # (its spin() fired no timers in rclpy 9.1.2 here; spin_once in a loop does)
         executor = EventsExecutor()
-        executor.add_node(node)
+        for n in nodes:
+            executor.add_node(n)
         # a node whose work is over (the simulator after its flight) sets ``done``
         while not stop.is_set() and rclpy.ok() and not getattr(node, 'done', False):
             executor.spin_once(timeout_sec=SPIN_PERIOD_S)
@@ -67,11 +72,11 @@ def spin_node(make_node: Callable[[], Node], args: list[str] | None = None) -> i
             # the node leaves the executor before it is destroyed, so no entity of it is
             # still registered with the executor's event thread while its handles go away
             # (a destroy_node that hung past 3 s once in CI, at the end of a graph test)
-            if node is not None:
-                executor.remove_node(node)
+            for n in nodes:
+                executor.remove_node(n)
             executor.shutdown()
-        if node is not None:
-            node.destroy_node()
+        for n in nodes or ([node] if node is not None else []):
+            n.destroy_node()
         rclpy.try_shutdown()
         faulthandler.cancel_dump_traceback_later()
         for s, handler in previous.items():

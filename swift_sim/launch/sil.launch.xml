@@ -16,6 +16,7 @@
   <arg name="model_dir" default="" description="models for the monitors; empty = shipped models"/>
   <arg name="open_loop" default="false" description="no controller: the surfaces hold trim plus the excitation (use excitation:=elevator; the spiral mode is unstable)"/>
   <arg name="fdi" default="true" description="start the health monitor too"/>
+  <arg name="composed" default="false" description="the monitors as one process (monitor_container) instead of a process each"/>
   <arg name="aggregate" default="true" description="with the monitor, its diagnostic_aggregator (/diagnostics_agg)"/>
   <arg name="wait_for_imu_subscribers" default="0" description="the flight starts when this many nodes subscribe to /swift/imu (e.g. a recorder)"/>
   <arg name="keep_running" default="false" description="false: the launch ends when the flight does (duration_s); true: the nodes run on"/>
@@ -44,6 +45,7 @@
     <arg name="namespace" value="$(var namespace)"/>
     <arg name="model_dir" value="$(var model_dir)"/>
     <arg name="aggregate" value="$(var aggregate)"/>
+    <arg name="composed" value="$(var composed)"/>
     <arg name="turbulence" value="$(var turbulence)"/>
   </include>
 </launch>

@@ -13,6 +13,7 @@ from swift_fdi.nodes import (
     effectiveness_estimator_node,
     fault_isolator_node,
     imu_filter_node,
+    monitor_container_node,
     svm_detector_node,
 )
 import yaml
@@ -35,6 +36,7 @@ ALL = {
     'bag_recorder': bag_recorder_node.PARAMS,
     'simulator': simulator_node.PARAMS,
     'lqr_controller': lqr_controller_node.PARAMS,
+    'monitor_container': monitor_container_node.PARAMS,
 }
 
 

@@ -29,6 +29,7 @@ from swift_msgs_py.qos import DIAGNOSTICS_QOS
 from swift_fdi.core.monitor import STALE_AFTER_S
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR
 from swift_fdi.core.status import Status, status_due
+from swift_fdi.nodes.in_process import Handle, InProcessBus
 from swift_msgs_py import conversions as cv
 
 #: How often (node time, s) the timer checks for a stale input and a periodic status due.
@@ -94,8 +95,14 @@ class MonitorNode(LifecycleNode):
     status_name: str = ''
     hardware_id: str = ''
 
-    def __init__(self, name: str, params: Sequence[Param]) -> None:
-        super().__init__(name)
+    def __init__(
+        self, name: str, params: Sequence[Param], bus: InProcessBus | None = None, **node_kwargs
+    ) -> None:
+        """``bus``: the composed process's local topics (None: every topic over DDS);
+        ``node_kwargs`` go to rclpy's Node (the container passes each node its own
+        arguments)."""
+        super().__init__(name, **node_kwargs)
+        self.bus = bus
         self.params_table = tuple(params)
         self.active = False
         declare_params(self, self.params_table)
@@ -140,13 +147,17 @@ class MonitorNode(LifecycleNode):
             apply(self.monitor)
 
     def subscribe(self, msg_type, topic: str, callback: Callable, qos) -> None:
-        """A subscription that hands messages on only while the node is active."""
+        """A subscription that hands messages on only while the node is active (in a composed
+        process, through its bus)."""
 
         def gated(msg) -> None:
             if self.active:
                 callback(msg)
 
-        self._subscriptions_made.append(self.create_subscription(msg_type, topic, gated, qos))
+        if self.bus is not None:
+            self._subscriptions_made.append(self.bus.subscribe(self, msg_type, topic, gated, qos))
+        else:
+            self._subscriptions_made.append(self.create_subscription(msg_type, topic, gated, qos))
 
     def now_s(self) -> float:
         """The node's time (sim time under ``use_sim_time``), s."""
@@ -165,7 +176,11 @@ class MonitorNode(LifecycleNode):
         self._status_pub = self.create_publisher(
             DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS
         )
-        if self.also_publish_on:
+        if self.also_publish_on and self.bus is not None:  # the isolator may be local
+            self._also_pub = self.bus.publisher(
+                self, DiagnosticArray, self.also_publish_on, DIAGNOSTICS_QOS
+            )
+        elif self.also_publish_on:
             self._also_pub = self.create_publisher(
                 DiagnosticArray, self.also_publish_on, DIAGNOSTICS_QOS
             )
@@ -195,11 +210,14 @@ class MonitorNode(LifecycleNode):
 
     def _release(self) -> None:
         for sub in self._subscriptions_made:
-            self.destroy_subscription(sub)
+            if isinstance(sub, Handle):
+                self.bus.unsubscribe(sub)
+            else:
+                self.destroy_subscription(sub)
         self._subscriptions_made.clear()
         for pub in (self._status_pub, self._also_pub):
             if pub is not None:
-                self.destroy_publisher(pub)
+                self.destroy_publisher(getattr(pub, 'publisher', pub))
         self._status_pub = self._also_pub = None
         self.monitor = None
 

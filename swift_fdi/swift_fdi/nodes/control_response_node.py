@@ -38,6 +38,7 @@ from swift_fdi.nodes.base import (
     DemandHistory,
     MonitorNode,
 )
+from swift_fdi.nodes.in_process import InProcessBus
 from swift_msgs_py import conversions as cv
 
 #: Demands kept to pair samples with (1 s at 50 Hz).
@@ -58,8 +59,8 @@ PARAMS = (
 class ControlResponse(MonitorNode):
     """Monitors the response to the surface demands; see the module docstring."""
 
-    def __init__(self) -> None:
-        super().__init__('control_response', PARAMS)
+    def __init__(self, bus: InProcessBus | None = None, **node_kwargs) -> None:
+        super().__init__('control_response', PARAMS, bus, **node_kwargs)
 
     def appliers(self) -> dict:
         return {

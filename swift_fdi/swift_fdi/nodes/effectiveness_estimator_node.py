@@ -45,6 +45,7 @@ from swift_fdi.nodes.base import (
     DemandHistory,
     MonitorNode,
 )
+from swift_fdi.nodes.in_process import InProcessBus
 from swift_msgs_py import conversions as cv
 
 #: How long an IMU sample waits for the demand stamped alike before it is refused (s).
@@ -128,8 +129,8 @@ def surfaces_param(text: str) -> tuple[str, ...]:
 class EffectivenessEstimatorNode(MonitorNode):
     """Estimates the surfaces' effectiveness; see the module docstring."""
 
-    def __init__(self) -> None:
-        super().__init__('effectiveness_estimator', PARAMS)
+    def __init__(self, bus: InProcessBus | None = None, **node_kwargs) -> None:
+        super().__init__('effectiveness_estimator', PARAMS, bus, **node_kwargs)
 
     def appliers(self) -> dict:
         return {

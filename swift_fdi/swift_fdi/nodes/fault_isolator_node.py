@@ -36,6 +36,7 @@ from swift_fdi.nodes.base import (
     STATUS_PERIOD,
     MonitorNode,
 )
+from swift_fdi.nodes.in_process import InProcessBus
 from swift_msgs_py import conversions as cv
 
 #: The node's parameters (docs/design.md "Parameters"; config/fdi.yaml holds each default).
@@ -63,8 +64,8 @@ ESTIMATOR_REPORTER = 'estimator'
 class FaultIsolator(MonitorNode):
     """Isolates the failed surface; see the module docstring."""
 
-    def __init__(self) -> None:
-        super().__init__('fault_isolator', PARAMS)
+    def __init__(self, bus: InProcessBus | None = None, **node_kwargs) -> None:
+        super().__init__('fault_isolator', PARAMS, bus, **node_kwargs)
 
     def configure(self) -> None:
         """Load the isolator model (digest checked), build the monitor, subscribe."""

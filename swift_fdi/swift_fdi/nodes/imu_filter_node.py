@@ -30,6 +30,7 @@ from swift_msgs_py.params import Param, declare_params, on_set_params
 from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_QOS, SENSOR_SUBSCRIBER_QOS
 
 from swift_fdi.core.stream_filter import MONITOR_WINDOW, RESET_AFTER_S, StreamFilter
+from swift_fdi.nodes.in_process import InProcessBus
 from swift_msgs_py import conversions as cv
 
 #: The node's parameters (docs/design.md "Parameters"; config/fdi.yaml holds each default).
@@ -63,8 +64,9 @@ PARAMS = (
 class ImuFilter(Node):
     """Moving mean of the last ``window`` IMU samples, republished per sample."""
 
-    def __init__(self) -> None:
-        super().__init__('imu_filter')
+    def __init__(self, bus: InProcessBus | None = None, **node_kwargs) -> None:
+        """``bus``: the composed process's local topics (None: every topic over DDS)."""
+        super().__init__('imu_filter', **node_kwargs)
         v = declare_params(self, PARAMS)
         window = v['window']
         self.filter = StreamFilter(window, v['reset_after_s'])
@@ -74,11 +76,15 @@ class ImuFilter(Node):
         self.dropped = 0
         self.last_problem = ''  # why the last sample of this status period was refused
         self.used_in_period = 0  # samples passed on in this status period
-        self.pub = self.create_publisher(Imu, relative(IMU_FILTERED_TOPIC), SENSOR_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
-        self.create_subscription(
-            Imu, relative(IMU_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS
-        )
+        if bus is None:
+            self.pub = self.create_publisher(Imu, relative(IMU_FILTERED_TOPIC), SENSOR_QOS)
+            self.create_subscription(
+                Imu, relative(IMU_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS
+            )
+        else:  # composed: the monitors of this process hear the filtered sample by a call
+            self.pub = bus.publisher(self, Imu, relative(IMU_FILTERED_TOPIC), SENSOR_QOS)
+            bus.subscribe(self, Imu, relative(IMU_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS)
         # the status runs on the steady clock, so it still says STALE when sim time stops
         self.create_timer(1.0, self.status_callback, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'causal moving mean over {window} samples')

@@ -22,6 +22,7 @@ from swift_msgs_py.qos import SENSOR_SUBSCRIBER_QOS
 from swift_fdi.core.monitor import PERSISTENCE, THRESHOLD, DetectorMonitor
 from swift_fdi.core.posterior import load_posterior
 from swift_fdi.nodes.base import AUTOSTART, MODEL_DIR, STALE_AFTER, STATUS_PERIOD, MonitorNode
+from swift_fdi.nodes.in_process import InProcessBus
 from swift_msgs_py import conversions as cv
 
 #: The node's parameters (docs/design.md "Parameters"; config/fdi.yaml holds each default).
@@ -80,8 +81,8 @@ PARAMS = (
 class SvmDetector(MonitorNode):
     """Classifies every filtered sample; publishes the detector's status."""
 
-    def __init__(self) -> None:
-        super().__init__('svm_detector', PARAMS)
+    def __init__(self, bus: InProcessBus | None = None, **node_kwargs) -> None:
+        super().__init__('svm_detector', PARAMS, bus, **node_kwargs)
 
     def appliers(self) -> dict:
         return {

@@ -1,0 +1,135 @@
+"""The composed monitor process (monitor_container): the same nodes, names, topics and
+statuses as a process each, with the filtered samples and detector statuses handed on inside
+the process; and its bad input refused in one line."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+import subprocess
+import sys
+
+from diagnostic_msgs.msg import DiagnosticArray
+import pytest
+import rclpy
+from sensor_msgs.msg import Imu
+from swift_fdi.live.demo import first_error
+from swift_fdi.live.graph import GraphObserver, LaunchedGraph, sil_launch_file
+from swift_fdi.nodes.monitor_container_node import MONITORS, check_monitors, own_ros_args
+from swift_msgs_py.levels import ERROR
+from swift_msgs_py.names import (
+    DIAG_AILERON,
+    DIAG_CONTROL_RESPONSE,
+    DIAG_EFFECTIVENESS,
+    DIAG_ELEVATOR,
+    DIAG_IMU_FILTER,
+    DIAG_ISOLATION,
+    DIAG_SIMULATOR,
+    DIAGNOSTICS_TOPIC,
+    IMU_FILTERED_TOPIC,
+)
+from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_SUBSCRIBER_QOS
+
+BIN = Path(sys.executable).parent
+FAULT_AT_S = 40.0
+
+
+def test_own_ros_args_keep_everything_but_the_node_name():
+    argv = ['x', '--ros-args', '-r', '__node:=mc', '-r', '/clock:=clock', '-p', 'a:=1', '--',
+            'other', '--ros-args', '--params-file', 'f.yaml', '-r', '__ns:=/uav1']  # fmt: skip
+    got = own_ros_args(argv)
+    assert got == ['-r', '/clock:=clock', '-p', 'a:=1', '--params-file', 'f.yaml', '-r',
+                   '__ns:=/uav1']  # fmt: skip
+
+
+def test_monitors_are_checked_and_built_in_order():
+    assert check_monitors(['fault_isolator', 'imu_filter']) == ['imu_filter', 'fault_isolator']
+    with pytest.raises(ValueError, match='rudder'):
+        check_monitors(['imu_filter', 'rudder_detector'])
+    with pytest.raises(ValueError, match='once'):
+        check_monitors(['imu_filter', 'imu_filter'])
+    with pytest.raises(ValueError, match='at least one'):
+        check_monitors([])
+
+
+@pytest.mark.parametrize(
+    ('cmd', 'words'),
+    [
+        (['monitor_container', '--ros-args', '-p', 'monitors:=[imu_filter, flap_detector]'],
+         'flap_detector'),
+        (['swift-launch', 'swift_fdi', 'fdi.launch.xml', 'composed:=maybe'], 'composed'),
+    ],
+)  # fmt: skip
+def test_bad_composition_is_refused_in_one_line(cmd, words):
+    env = {**os.environ, 'ROS_DOMAIN_ID': str(150 + os.getpid() % 50)}
+    r = subprocess.run(
+        [str(BIN / cmd[0]), *cmd[1:]], env=env, capture_output=True, text=True, timeout=60
+    )
+    assert r.returncode == 2, r.stdout + r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and words in lines[0], r.stderr
+
+
+@pytest.mark.slow
+def test_composed_graph_finds_an_elevator_loe_and_publishes_what_the_nodes_do(tmp_path):
+    domain = 100 + os.getpid() % 40
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    obs = GraphObserver(context=ctx, name='test_observer', follow_clock=True)
+    names: set[str] = set()
+    filtered: list[float] = []
+    obs.create_subscription(
+        DiagnosticArray,
+        DIAGNOSTICS_TOPIC,
+        lambda m: names.update(s.name for s in m.status),
+        DIAGNOSTICS_QOS,
+    )
+    obs.create_subscription(
+        Imu, IMU_FILTERED_TOPIC, lambda m: filtered.append(obs.sim_time_s), SENSOR_SUBSCRIBER_QOS
+    )
+    args = {
+        'composed': 'true',
+        'real_time_factor': 5.0,
+        'seed': 4,
+        'wait_for_imu_subscribers': 1,  # the container's one subscription
+    }
+    log = tmp_path / 'graph.log'
+    g = LaunchedGraph(sil_launch_file(), args, log_path=log, env={'ROS_DOMAIN_ID': str(domain)})
+    g.start()
+    try:
+        up = obs.spin_until(lambda: obs.latest(DIAG_EFFECTIVENESS) or not g.alive(), 90)
+        assert up and g.alive(), g.log()[-3000:]
+        results = obs.inject('elevator', 0.5, FAULT_AT_S)
+        assert all(ok for ok, _ in results), results
+        end = FAULT_AT_S + 8.0
+        assert obs.spin_until(lambda: obs.sim_time_s >= end, 120), g.log()[-3000:]
+        obs.spin_for(1.0)
+    finally:
+        code = g.stop()
+        obs.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+    text = log.read_text()
+    assert code == 0, text[-3000:]
+    # one monitor process, not six
+    assert 'started monitor_container' in text and 'started imu_filter' not in text, text[:2000]
+    assert 'monitor_container finished cleanly' in text, text[-2000:]
+    # every status, under the name the separate node gives it
+    for task, node in (
+        (DIAG_ELEVATOR, 'elevator_detector'),
+        (DIAG_AILERON, 'aileron_detector'),
+        (DIAG_ISOLATION, 'fault_isolator'),
+        (DIAG_CONTROL_RESPONSE, 'control_response'),
+        (DIAG_EFFECTIVENESS, 'effectiveness_estimator'),
+        (DIAG_IMU_FILTER, 'imu_filter'),
+    ):
+        assert f'{node}: {task}' in names, sorted(names)
+    # the filtered stream still goes out over DDS (50 Hz)
+    assert len(filtered) > 0.8 * 50 * (end - 5.0), len(filtered)
+    hit = first_error(obs.statuses[DIAG_EFFECTIVENESS])
+    assert hit is not None and FAULT_AT_S <= hit.t_s <= FAULT_AT_S + 5.0, hit
+    assert hit.values['isolated_surface'] == 'elevator'
+    # the isolator heard the estimator inside the process
+    assert obs.latest(DIAG_ISOLATION).values['isolated_surface'] == 'elevator'
+    assert first_error(obs.statuses[DIAG_AILERON]) is None
+    assert all(r.level != ERROR for r in obs.statuses[DIAG_SIMULATOR])
+    assert set(MONITORS) <= {n.split(': ')[0] for n in names}
