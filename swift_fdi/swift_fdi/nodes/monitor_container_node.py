@@ -48,7 +48,7 @@ MONITORS: dict[str, tuple[str, str, list[Parameter]]] = {
     'effectiveness_estimator': ('effectiveness_estimator_node', 'EffectivenessEstimatorNode', []),
     'fault_isolator': ('fault_isolator_node', 'FaultIsolator', []),
 }
-#: Who publishes each topic that can stay inside the process.
+#: Who publishes each topic that can stay inside the process (all of them, in the graph).
 LOCAL_TOPIC_PRODUCERS = {
     IMU_FILTERED_TOPIC: ('imu_filter',),
     DETECTOR_STATUS_TOPIC: ('elevator_detector', 'aileron_detector', 'effectiveness_estimator'),
@@ -100,10 +100,12 @@ class MonitorContainer(Node):
     def __init__(self, argv: list[str] | None = None) -> None:
         super().__init__('monitor_container')
         names = check_monitors(list(declare_params(self, PARAMS)['monitors']))
+        # a topic stays inside only when every node that publishes it is here: one publisher
+        # outside (the estimator in its own process) must still be heard over DDS
         local = {
             self.resolve_topic_name(relative(topic))
             for topic, producers in LOCAL_TOPIC_PRODUCERS.items()
-            if any(p in names for p in producers)
+            if all(p in names for p in producers)
         }
         self.bus = InProcessBus(self, local)
         args = own_ros_args(sys.argv if argv is None else argv)
