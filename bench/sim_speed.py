@@ -7,7 +7,9 @@ Prints a few readable lines, then, as its last line, one JSON object:
 * ``jsbsim_rtf``: JSBSim (C++, pip ``jsbsim``) stepping its bundled c172x for 180 s at the
   same 200 Hz from Python (``FGFDMExec.run`` per step), best of 3;
 * ``batch_flight_s_per_s``: aggregate flight-seconds per wall-second for a batch of
-  ``--flights`` (200) such flights through ``simulate_batch`` on all cores, each saved to disk;
+  ``--flights`` (200) such flights through ``simulate_batch`` on all cores, each saved to disk,
+  on threads (the default; the kernels release the interpreter); the same batch on worker
+  processes first (``batch_vs_jsbsim_processes``, ``threads_vs_processes``);
 * ``single_vs_jsbsim``, ``batch_vs_jsbsim``: the ratios; ``batch_peak_rss_mb``: the sum of the
   peak resident memory of this process and its worker processes.
 
@@ -113,13 +115,13 @@ def time_jsbsim(repeats: int = 3) -> float:
     return DURATION_S / best
 
 
-def time_batch(n_flights: int) -> tuple[float, float, int]:
+def time_batch(n_flights: int, prefer: str) -> tuple[float, float, int]:
     from swift_sim.batch import simulate_batch
 
     scenarios = [swift_scenario(seed) for seed in range(n_flights)]
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        index = simulate_batch(scenarios, out_dir=tmp, n_jobs=-1, progress=True)
+        index = simulate_batch(scenarios, out_dir=tmp, n_jobs=-1, progress=True, prefer=prefer)
         wall = time.perf_counter() - t0
         ok = sum(e['status'] == 'ok' for e in index)
     pids = [os.getpid(), *_descendants(os.getpid())]
@@ -141,8 +143,16 @@ def main() -> None:
     print(f'SWIFT single flight: RTF {single_rtf:.0f} (first call incl. compile {first_s:.1f} s)')
     jsb_rtf = time_jsbsim()
     print(f'JSBSim c172x:        RTF {jsb_rtf:.0f}')
-    batch_rate, rss, ok = time_batch(args.flights)
-    print(f'batch of {args.flights}: {batch_rate:.0f} flight-s/s, {ok} ok, peak RSS {rss:.0f} MB')
+    proc_rate, proc_rss, proc_ok = time_batch(args.flights, 'processes')
+    print(
+        f'batch of {args.flights} on worker processes: {proc_rate:.0f} flight-s/s, {proc_ok} ok, '
+        f'peak RSS {proc_rss:.0f} MB'
+    )
+    batch_rate, rss, ok = time_batch(args.flights, 'threads')
+    print(
+        f'batch of {args.flights} on threads (the default): {batch_rate:.0f} flight-s/s, {ok} ok, '
+        f'peak RSS {rss:.0f} MB'
+    )
     result = {
         'single_rtf': round(single_rtf, 1),
         'jsbsim_rtf': round(jsb_rtf, 1),
@@ -152,6 +162,9 @@ def main() -> None:
         'batch_peak_rss_mb': round(rss, 1),
         'batch_flights': args.flights,
         'batch_flights_ok': ok,
+        'batch_vs_jsbsim_processes': round(proc_rate / jsb_rtf, 2),
+        'batch_flights_ok_processes': proc_ok,
+        'threads_vs_processes': round(batch_rate / proc_rate, 2),
         'cpu_count': os.cpu_count(),
     }
     print(json.dumps(result))

@@ -5,6 +5,10 @@ A batch folder holds one ``.npz`` per flight (the format of :meth:`Flight.save`)
 status, end time and scenario. Flights run through ``joblib.Parallel``, so a
 ``joblib.parallel_config(backend=...)`` context (e.g. dask or ray) spreads a batch over more
 machines without changing this code.
+
+Without such a context the flights run on threads (``prefer='threads'``): the flight kernel
+releases the interpreter (``nogil``), so threads fly in parallel without starting worker
+processes or pickling each flight back (``prefer='processes'`` keeps the old way).
 """
 
 from __future__ import annotations
@@ -44,12 +48,16 @@ def simulate_batch(
     n_jobs: int = -1,
     progress: bool = True,
     airframe: Airframe = SWIFT,
+    prefer: str = 'threads',
 ) -> list[Flight] | list[dict]:
     """Fly every scenario. With ``out_dir``, write the batch folder and return its index
-    entries (memory stays flat however many flights); without, return the flights."""
+    entries (memory stays flat however many flights); without, return the flights.
+    ``prefer``: ``threads`` or ``processes``, joblib's hint when no backend is configured."""
     scenarios = list(scenarios)
     if not scenarios:
         raise ValueError('simulate_batch: no scenarios given')
+    if prefer not in ('threads', 'processes'):
+        raise ValueError(f'simulate_batch: prefer must be threads or processes, not {prefer!r}')
     target = None
     if out_dir is not None:
         target = Path(out_dir)
@@ -58,7 +66,7 @@ def simulate_batch(
         joblib.delayed(_fly)(sc, airframe, None if target is None else str(target), i)
         for i, sc in enumerate(scenarios)
     )
-    parallel = joblib.Parallel(n_jobs=n_jobs, return_as='generator', batch_size=4)
+    parallel = joblib.Parallel(n_jobs=n_jobs, return_as='generator', batch_size=4, prefer=prefer)
     results = list(
         tqdm(
             parallel(jobs),

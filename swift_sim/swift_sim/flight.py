@@ -72,6 +72,8 @@ def _state_status(x: np.ndarray, wind: np.ndarray) -> int:
     return OK
 
 
+# the entry point from Python: it releases the interpreter (JIT's nogil), so the flights of a
+# batch fly on threads side by side (swift_sim.batch)
 @numba.njit(**JIT)
 def run_kernel(
     x0: np.ndarray,

@@ -28,6 +28,7 @@ from swift_sim.turbulence import dryden_gusts
 _EXCITATION_CHUNK = 4096
 
 
+# entered from Python once a sample, without the interpreter lock (JIT's nogil)
 @numba.njit(**JIT)
 def _advance(
     x: np.ndarray,

@@ -113,7 +113,8 @@ def test_a_crash_ends_the_flight_with_status_and_time_and_no_nan():
         f.raise_for_status()
 
 
-def test_batch_runs_in_parallel_and_reloads_identically(tmp_path, lqr):
+@pytest.mark.parametrize('prefer', ['threads', 'processes'])
+def test_batch_runs_in_parallel_and_reloads_identically(tmp_path, lqr, prefer):
     scenarios = [
         Scenario(
             duration_s=20.0,
@@ -125,10 +126,12 @@ def test_batch_runs_in_parallel_and_reloads_identically(tmp_path, lqr):
         )
         for s in range(4)
     ]
-    index = simulate_batch(scenarios, out_dir=tmp_path, n_jobs=2, progress=False)
+    index = simulate_batch(scenarios, out_dir=tmp_path, n_jobs=2, progress=False, prefer=prefer)
     assert [e['status'] for e in index] == ['ok'] * 4
     flights = load_batch(tmp_path)
     for sc, f in zip(scenarios, flights, strict=True):
         assert np.array_equal(f.imu, simulate(sc).imu)
     with pytest.raises(ValueError, match='not a flight batch'):
         load_batch(tmp_path / 'nowhere')
+    with pytest.raises(ValueError, match='threads or processes'):
+        simulate_batch(scenarios, n_jobs=2, progress=False, prefer='gpu')
