@@ -22,8 +22,11 @@ Prints readable lines, then, as its last line, one JSON object:
 * ``cpu_percent_per_monitor`` (each monitor process during the 1 kHz phase: filter, two
   detectors, isolator, control response, estimator; or the container), ``cpu_percent_total``,
   ``rss_mb_per_monitor`` (the largest) and ``rss_mb_total`` (target <= 150 composed);
-* ``sil_rtf``, ``sil_rtf_composed``: the real-time factor the whole SIL graph sustains
-  (``sil.launch.xml``, ``real_time_factor:=100`` as an upper bound, 50 Hz IMU, lockstep loop).
+* ``sil_rtf``, ``sil_rtf_composed``, ``sil_rtf_composed_in_process``: the real-time factor
+  the whole SIL graph sustains (``sil.launch.xml``, ``real_time_factor:=100`` as an upper
+  bound, 50 Hz IMU, lockstep loop): a process per node; the monitors composed; and the
+  monitors composed with the controller in the simulator's process
+  (``controller_in_simulator:=true``, ``sil_container``).
 
 Run: ``.venv/bin/python bench/graph_latency.py [--seconds 60]``. Uses ROS_DOMAIN_ID 90-92.
 """
@@ -214,15 +217,23 @@ def measure_floor(seconds: float) -> dict:
     }
 
 
-def measure_sil(seconds: float, log_dir: Path, composed: bool) -> float:
+#: The SIL graphs measured: (figure, launch arguments).
+SIL_FORMS = (
+    ('sil_rtf', {}),
+    ('sil_rtf_composed', {'composed': 'true'}),
+    ('sil_rtf_composed_in_process', {'composed': 'true', 'controller_in_simulator': 'true'}),
+)
+
+
+def measure_sil(seconds: float, log_dir: Path, label: str, args: dict) -> float:
     """The real-time factor the SIL graph sustains."""
     domain = 92
     ctx = _context(domain)
     obs = GraphObserver(context=ctx, name='rtf_probe')
     graph = LaunchedGraph(
         sil_launch_file(),
-        {'real_time_factor': 100, 'composed': str(composed).lower()},
-        log_path=log_dir / f'sil_composed_{composed}.log',
+        {'real_time_factor': 100, **args},
+        log_path=log_dir / f'{label}.log',
         env={'ROS_DOMAIN_ID': str(domain)},
     ).start()
     try:
@@ -275,10 +286,10 @@ def main() -> None:
         f'{floor["floor_p99_ms"]:.3f} ms at 1 kHz; ratio p99 {figures["ratio_p99_vs_floor"]:.2f}'
         f' separate, {figures["ratio_p99_vs_floor_composed"]:.2f} composed (target <= 2)'
     )
-    for composed in (False, True):
-        rtf = measure_sil(20.0, log_dir, composed)
-        figures['sil_rtf_composed' if composed else 'sil_rtf'] = rtf
-        print(f'SIL graph (composed:={str(composed).lower()}) sustains {rtf:.1f}x real time')
+    for label, sil_args in SIL_FORMS:
+        rtf = measure_sil(20.0, log_dir, label, sil_args)
+        figures[label] = rtf
+        print(f'SIL graph {sil_args or "(defaults)"} sustains {rtf:.1f}x real time')
     print(f'logs in {log_dir}')
     print(
         json.dumps({k: (round(v, 4) if isinstance(v, float) else v) for k, v in figures.items()})

@@ -25,6 +25,9 @@ setup(
     license='Apache-2.0',
     python_requires='>=3.10',
     entry_points={
-        'console_scripts': ['lqr_controller = swift_control.lqr_controller_node:main'],
+        'console_scripts': [
+            'lqr_controller = swift_control.lqr_controller_node:main',
+            'sil_container = swift_control.sil_container_node:main',
+        ],
     },
 )

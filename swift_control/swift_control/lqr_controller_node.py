@@ -15,6 +15,7 @@ from nav_msgs.msg import Odometry
 import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
+from swift_msgs_py.in_process import InProcessBus
 from swift_msgs_py.names import ACTUATOR_COMMAND_TOPIC, ODOM_TOPIC
 from swift_msgs_py.node import relative, spin_node
 from swift_msgs_py.params import Param, declare_params, on_set_params
@@ -56,8 +57,9 @@ PARAMS = (
 class LqrController(Node):
     """State feedback u = sat(u_ref - K (x - x_ref)) from odometry to actuator commands."""
 
-    def __init__(self) -> None:
-        super().__init__('lqr_controller')
+    def __init__(self, bus: InProcessBus | None = None, **node_kwargs) -> None:
+        """``bus``: the SIL container's local topics; None: every topic over DDS."""
+        super().__init__('lqr_controller', **node_kwargs)
         v = declare_params(self, PARAMS)
         on_set_params(self, PARAMS)
         design, airspeed, altitude = v['design'], v['airspeed_mps'], v['altitude_m']
@@ -68,10 +70,19 @@ class LqrController(Node):
         self.next_tick_s = -math.inf
         self.last_t_s = -math.inf
         self.rejected = 0
-        self.pub = self.create_publisher(JointState, relative(ACTUATOR_COMMAND_TOPIC), COMMAND_QOS)
-        self.create_subscription(
-            Odometry, relative(ODOM_TOPIC), self.odom_callback, SENSOR_SUBSCRIBER_QOS
-        )
+        if bus is None:
+            self.pub = self.create_publisher(
+                JointState, relative(ACTUATOR_COMMAND_TOPIC), COMMAND_QOS
+            )
+            self.create_subscription(
+                Odometry, relative(ODOM_TOPIC), self.odom_callback, SENSOR_SUBSCRIBER_QOS
+            )
+        else:
+            topic = relative(ACTUATOR_COMMAND_TOPIC)
+            self.pub = bus.publisher(self, JointState, topic, COMMAND_QOS)
+            bus.subscribe(
+                self, Odometry, relative(ODOM_TOPIC), self.odom_callback, SENSOR_SUBSCRIBER_QOS
+            )
         self.get_logger().info(
             f'{design} design at {airspeed:g} m/s, {rate_hz:g} Hz, loops {LOOPS[design]}'
         )

@@ -16,31 +16,53 @@
   <arg name="model_dir" default="" description="models for the monitors; empty = shipped models"/>
   <arg name="open_loop" default="false" description="no controller: the surfaces hold trim plus the excitation (use excitation:=elevator; the spiral mode is unstable)"/>
   <arg name="fdi" default="true" description="start the health monitor too"/>
+  <arg name="controller_in_simulator" default="false" description="true: the simulator and the LQR controller in one process (sil_container; for pure simulation runs, the lockstep loop without DDS); false: a process each"/>
   <arg name="composed" default="false" description="the monitors as one process (monitor_container) instead of a process each"/>
   <arg name="aggregate" default="true" description="with the monitor, its diagnostic_aggregator (/diagnostics_agg)"/>
   <arg name="wait_for_imu_subscribers" default="0" description="the flight starts when this many nodes subscribe to /swift/imu (e.g. a recorder)"/>
   <arg name="keep_running" default="false" description="false: the launch ends when the flight does (duration_s); true: the nodes run on"/>
 
-  <node pkg="swift_sim" exec="simulator" name="simulator" namespace="$(var namespace)" output="screen" on_exit="shutdown">
-    <remap from="/clock" to="clock"/>
-    <param name="real_time_factor" value="$(var real_time_factor)"/>
-    <param name="imu_rate_hz" value="$(var imu_rate_hz)"/>
-    <param name="physics_rate_hz" value="$(var physics_rate_hz)"/>
-    <param name="control_rate_hz" value="$(var control_rate_hz)"/>
-    <param name="turbulence" value="$(var turbulence)"/>
-    <param name="excitation" value="$(var excitation)"/>
-    <param name="seed" value="$(var seed)"/>
-    <param name="duration_s" value="$(var duration_s)"/>
-    <param name="wait_for_imu_subscribers" value="$(var wait_for_imu_subscribers)"/>
-    <param name="open_loop" value="$(var open_loop)"/>
-    <param name="keep_running" value="$(var keep_running)"/>
-  </node>
-  <node pkg="swift_control" exec="lqr_controller" name="lqr_controller" namespace="$(var namespace)" output="screen" unless="$(var open_loop)">
-    <remap from="/clock" to="clock"/>
-    <param name="design" value="$(var design)"/>
-    <param name="control_rate_hz" value="$(var control_rate_hz)"/>
-    <param name="use_sim_time" value="true"/>
-  </node>
+  <!-- the simulator and the controller, a process each (the default) -->
+  <group unless="$(var controller_in_simulator)">
+    <node pkg="swift_sim" exec="simulator" name="simulator" namespace="$(var namespace)" output="screen" on_exit="shutdown">
+      <remap from="/clock" to="clock"/>
+      <param name="real_time_factor" value="$(var real_time_factor)"/>
+      <param name="imu_rate_hz" value="$(var imu_rate_hz)"/>
+      <param name="physics_rate_hz" value="$(var physics_rate_hz)"/>
+      <param name="control_rate_hz" value="$(var control_rate_hz)"/>
+      <param name="turbulence" value="$(var turbulence)"/>
+      <param name="excitation" value="$(var excitation)"/>
+      <param name="seed" value="$(var seed)"/>
+      <param name="duration_s" value="$(var duration_s)"/>
+      <param name="wait_for_imu_subscribers" value="$(var wait_for_imu_subscribers)"/>
+      <param name="open_loop" value="$(var open_loop)"/>
+      <param name="keep_running" value="$(var keep_running)"/>
+    </node>
+    <node pkg="swift_control" exec="lqr_controller" name="lqr_controller" namespace="$(var namespace)" output="screen" unless="$(var open_loop)">
+      <remap from="/clock" to="clock"/>
+      <param name="design" value="$(var design)"/>
+      <param name="control_rate_hz" value="$(var control_rate_hz)"/>
+      <param name="use_sim_time" value="true"/>
+    </node>
+  </group>
+  <!-- controller_in_simulator:=true: both in one process (sil_container), for pure simulation runs -->
+  <group if="$(var controller_in_simulator)">
+    <node pkg="swift_control" exec="sil_container" name="sil_container" namespace="$(var namespace)" output="screen" on_exit="shutdown">
+      <remap from="/clock" to="clock"/>
+      <param name="real_time_factor" value="$(var real_time_factor)"/>
+      <param name="imu_rate_hz" value="$(var imu_rate_hz)"/>
+      <param name="physics_rate_hz" value="$(var physics_rate_hz)"/>
+      <param name="control_rate_hz" value="$(var control_rate_hz)"/>
+      <param name="turbulence" value="$(var turbulence)"/>
+      <param name="excitation" value="$(var excitation)"/>
+      <param name="seed" value="$(var seed)"/>
+      <param name="duration_s" value="$(var duration_s)"/>
+      <param name="wait_for_imu_subscribers" value="$(var wait_for_imu_subscribers)"/>
+      <param name="open_loop" value="$(var open_loop)"/>
+      <param name="keep_running" value="$(var keep_running)"/>
+      <param name="design" value="$(var design)"/>
+    </node>
+  </group>
   <include file="$(find-pkg-share swift_fdi)/launch/fdi.launch.xml" if="$(var fdi)">
     <arg name="namespace" value="$(var namespace)"/>
     <arg name="model_dir" value="$(var model_dir)"/>

@@ -22,6 +22,7 @@ says so until commands come back.
 
 from __future__ import annotations
 
+from functools import partial
 import math
 import time
 
@@ -33,6 +34,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from swift_msgs_py.frames import BODY_FRAME_FLU
+from swift_msgs_py.in_process import InProcessBus
 from swift_msgs_py.levels import ERROR, OK, WARN
 from swift_msgs_py.names import (
     ACTUATOR_COMMAND_TOPIC,
@@ -118,8 +120,10 @@ PARAMS = (
 class Simulator(Node):
     """Flies the SWIFT and publishes its sensors; see the module docstring."""
 
-    def __init__(self) -> None:
-        super().__init__('simulator')
+    def __init__(self, bus: InProcessBus | None = None, **node_kwargs) -> None:
+        """``bus``: the SIL container's local topics (the odometry to the controller, its
+        commands back); None: every topic over DDS."""
+        super().__init__('simulator', **node_kwargs)
         v = declare_params(self, PARAMS)
         on_set_params(self, PARAMS)
         self.rtf = v['real_time_factor']
@@ -157,7 +161,10 @@ class Simulator(Node):
 
         self.clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
         self.imu_pub = self.create_publisher(Imu, relative(IMU_TOPIC), SENSOR_QOS)
-        self.odom_pub = self.create_publisher(Odometry, relative(ODOM_TOPIC), SENSOR_QOS)
+        if bus is None:
+            self.odom_pub = self.create_publisher(Odometry, relative(ODOM_TOPIC), SENSOR_QOS)
+        else:
+            self.odom_pub = bus.publisher(self, Odometry, relative(ODOM_TOPIC), SENSOR_QOS)
         self.state_pub = self.create_publisher(
             JointState, relative(ACTUATOR_STATE_TOPIC), SENSOR_QOS
         )
@@ -165,9 +172,8 @@ class Simulator(Node):
             JointState, relative(ACTUATOR_DEMAND_TOPIC), SENSOR_QOS
         )
         self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
-        self.create_subscription(
-            JointState, relative(ACTUATOR_COMMAND_TOPIC), self.command_callback, COMMAND_QOS
-        )
+        subscribe = self.create_subscription if bus is None else partial(bus.subscribe, self)
+        subscribe(JointState, relative(ACTUATOR_COMMAND_TOPIC), self.command_callback, COMMAND_QOS)
         self.create_service(SetParameters, relative(INJECT_FAULT_SERVICE), self.inject_callback)
 
         self.command: np.ndarray | None = None

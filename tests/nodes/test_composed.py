@@ -15,7 +15,8 @@ import rclpy
 from sensor_msgs.msg import Imu
 from swift_fdi.live.demo import first_error
 from swift_fdi.live.graph import GraphObserver, LaunchedGraph, sil_launch_file
-from swift_fdi.nodes.monitor_container_node import MONITORS, check_monitors, own_ros_args
+from swift_fdi.nodes.monitor_container_node import MONITORS, check_monitors
+from swift_msgs_py.in_process import own_ros_args
 from swift_msgs_py.levels import ERROR
 from swift_msgs_py.names import (
     DIAG_AILERON,
@@ -133,3 +134,62 @@ def test_composed_graph_finds_an_elevator_loe_and_publishes_what_the_nodes_do(tm
     assert first_error(obs.statuses[DIAG_AILERON]) is None
     assert all(r.level != ERROR for r in obs.statuses[DIAG_SIMULATOR])
     assert set(MONITORS) <= {n.split(': ')[0] for n in names}
+
+
+def _fly_and_record(tmp_path, domain: int, args: dict, until_s: float) -> dict:
+    """The /swift/imu samples (stamp -> 6 values) and /swift/actuators/command count of one
+    SIL flight with ``args``."""
+    from sensor_msgs.msg import JointState
+    from swift_msgs_py.names import ACTUATOR_COMMAND_TOPIC, IMU_TOPIC
+    from swift_msgs_py.qos import COMMAND_QOS
+
+    from swift_msgs_py import conversions as cv
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    obs = GraphObserver(context=ctx, name='test_observer', follow_clock=True)
+    imu: dict[float, tuple] = {}
+    commands: list[float] = []
+
+    def on_imu(m) -> None:
+        t, row = cv.imu_to_array(m)
+        imu[round(t, 6)] = tuple(row)
+
+    obs.create_subscription(Imu, IMU_TOPIC, on_imu, SENSOR_SUBSCRIBER_QOS)
+    obs.create_subscription(
+        JointState, ACTUATOR_COMMAND_TOPIC, lambda m: commands.append(1.0), COMMAND_QOS
+    )
+    base = {'real_time_factor': 5.0, 'seed': 5, 'fdi': 'false', 'wait_for_imu_subscribers': 1}
+    log = tmp_path / f'{domain}.log'
+    g = LaunchedGraph(sil_launch_file(), {**base, **args}, log_path=log, env={
+        'ROS_DOMAIN_ID': str(domain)})  # fmt: skip
+    g.start()
+    try:
+        flown = obs.spin_until(lambda: obs.sim_time_s >= until_s or not g.alive(), 120)
+        assert flown and g.alive(), g.log()[-3000:]
+    finally:
+        code = g.stop()
+        obs.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+    assert code == 0, log.read_text()[-3000:]
+    return {'imu': imu, 'commands': len(commands), 'log': log.read_text()}
+
+
+@pytest.mark.slow
+def test_the_controller_in_the_simulators_process_flies_the_same_flight(tmp_path):
+    """controller_in_simulator:=true: one process for both, and the lockstep loop gives the
+    very samples the two processes give (the same seed), with the commands still on DDS."""
+    domain = 140 + os.getpid() % 10
+    apart = _fly_and_record(tmp_path, domain, {}, 40.0)
+    together = _fly_and_record(tmp_path, domain, {'controller_in_simulator': 'true'}, 40.0)
+    assert (
+        'started sil_container' in together['log']
+        and 'started lqr_controller' not in (together['log'])
+    )
+    common = sorted(set(apart['imu']) & set(together['imu']))
+    # 50 Hz for 40 s; the first seconds may go by before a best-effort subscriber has matched
+    # (DDS discovery took up to 2.4 s wall here), so at least 15 s in common
+    assert len(common) >= 50 * 15, len(common)
+    assert max(common) >= 39.0
+    assert all(apart['imu'][t] == together['imu'][t] for t in common)
+    assert together['commands'] >= 50 * 15, together['commands']

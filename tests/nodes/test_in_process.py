@@ -10,7 +10,7 @@ import time
 import rclpy
 from rclpy.node import Node
 from std_msgs.msg import String
-from swift_fdi.nodes.in_process import InProcessBus
+from swift_msgs_py.in_process import InProcessBus
 from swift_msgs_py.qos import SENSOR_QOS, SENSOR_SUBSCRIBER_QOS
 
 

@@ -22,6 +22,7 @@ from typing import Any
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
+from swift_msgs_py.in_process import Handle, InProcessBus
 from swift_msgs_py.names import DIAGNOSTICS_TOPIC
 from swift_msgs_py.params import Param, Value, declare_params, on_set_params
 from swift_msgs_py.qos import DIAGNOSTICS_QOS
@@ -29,7 +30,6 @@ from swift_msgs_py.qos import DIAGNOSTICS_QOS
 from swift_fdi.core.monitor import STALE_AFTER_S
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR
 from swift_fdi.core.status import Status, status_due
-from swift_fdi.nodes.in_process import Handle, InProcessBus
 from swift_msgs_py import conversions as cv
 
 #: How often (node time, s) the timer checks for a stale input and a periodic status due.

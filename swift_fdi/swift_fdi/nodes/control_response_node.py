@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 from sensor_msgs.msg import Imu, JointState
+from swift_msgs_py.in_process import InProcessBus
 from swift_msgs_py.names import (
     ACTUATOR_DEMAND_TOPIC,
     DIAG_CONTROL_RESPONSE,
@@ -38,7 +39,6 @@ from swift_fdi.nodes.base import (
     DemandHistory,
     MonitorNode,
 )
-from swift_fdi.nodes.in_process import InProcessBus
 from swift_msgs_py import conversions as cv
 
 #: Demands kept to pair samples with (1 s at 50 Hz).

@@ -22,6 +22,7 @@ from collections import deque
 import numpy as np
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+from swift_msgs_py.in_process import InProcessBus
 from swift_msgs_py.names import (
     ACTUATOR_DEMAND_TOPIC,
     DETECTOR_STATUS_TOPIC,
@@ -45,7 +46,6 @@ from swift_fdi.nodes.base import (
     DemandHistory,
     MonitorNode,
 )
-from swift_fdi.nodes.in_process import InProcessBus
 from swift_msgs_py import conversions as cv
 
 #: How long an IMU sample waits for the demand stamped alike before it is refused (s).

@@ -14,6 +14,7 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import Imu
+from swift_msgs_py.in_process import InProcessBus
 from swift_msgs_py.levels import ERROR
 from swift_msgs_py.names import (
     DETECTOR_DIAG,
@@ -36,7 +37,6 @@ from swift_fdi.nodes.base import (
     STATUS_PERIOD,
     MonitorNode,
 )
-from swift_fdi.nodes.in_process import InProcessBus
 from swift_msgs_py import conversions as cv
 
 #: The node's parameters (docs/design.md "Parameters"; config/fdi.yaml holds each default).

@@ -18,6 +18,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import Imu
+from swift_msgs_py.in_process import InProcessBus
 from swift_msgs_py.levels import ERROR, OK, STALE, WARN
 from swift_msgs_py.names import (
     DIAG_IMU_FILTER,
@@ -30,7 +31,6 @@ from swift_msgs_py.params import Param, declare_params, on_set_params
 from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_QOS, SENSOR_SUBSCRIBER_QOS
 
 from swift_fdi.core.stream_filter import MONITOR_WINDOW, RESET_AFTER_S, StreamFilter
-from swift_fdi.nodes.in_process import InProcessBus
 from swift_msgs_py import conversions as cv
 
 #: The node's parameters (docs/design.md "Parameters"; config/fdi.yaml holds each default).

@@ -4,7 +4,7 @@ composition pattern, in rclpy).
 The IMU filter, both SVM detectors, the control-response monitor, the effectiveness estimator
 and the isolator run as the same node classes as their own executables, with the same names,
 parameters, lifecycle, topics, QoS and statuses; what changes is the hand-off inside the
-process (:mod:`swift_fdi.nodes.in_process`): each filtered sample and each detector status
+process (:mod:`swift_msgs_py.in_process`): each filtered sample and each detector status
 reaches the other monitors by a function call instead of a DDS round trip per subscriber,
 and the raw IMU and the demands are received once for the process. Everything is still
 published over DDS for whoever listens outside (a recorder, a second isolator, the tests).
@@ -22,11 +22,10 @@ import sys
 
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from swift_msgs_py.in_process import InProcessBus, own_ros_args
 from swift_msgs_py.names import DETECTOR_STATUS_TOPIC, IMU_FILTERED_TOPIC
 from swift_msgs_py.node import relative, spin_node
 from swift_msgs_py.params import Param, declare_params
-
-from swift_fdi.nodes.in_process import InProcessBus
 
 #: The monitors a container can hold, in the order it builds them (producers of a local topic
 #: before its subscribers): the node class (module, name; imported only when the container
@@ -71,26 +70,6 @@ def check_monitors(names: list[str]) -> list[str]:
     if len(set(names)) != len(names) or not names:
         raise ValueError(f'monitors: {names} must name each monitor once, at least one')
     return [n for n in MONITORS if n in names]
-
-
-def own_ros_args(argv: list[str]) -> list[str]:
-    """The ROS arguments of the command line (every ``--ros-args ... [--]`` block) without
-    a node-name remap, which would give every node of the process the same name."""
-    out: list[str] = []
-    inside = False
-    it = iter(argv)
-    for arg in it:
-        if arg == '--ros-args':
-            inside = True
-        elif arg == '--':
-            inside = False
-        elif inside and arg in ('-r', '--remap'):
-            rule = next(it, '')
-            if not rule.startswith(('__node:=', '__name:=')):
-                out += [arg, rule]
-        elif inside:
-            out.append(arg)
-    return out
 
 
 class MonitorContainer(Node):

@@ -10,6 +10,7 @@ every ``status_period_s`` in any case. The decision logic is
 from __future__ import annotations
 
 from sensor_msgs.msg import Imu
+from swift_msgs_py.in_process import InProcessBus
 from swift_msgs_py.names import (
     DETECTOR_DIAG,
     DETECTOR_STATUS_TOPIC,
@@ -22,7 +23,6 @@ from swift_msgs_py.qos import SENSOR_SUBSCRIBER_QOS
 from swift_fdi.core.monitor import PERSISTENCE, THRESHOLD, DetectorMonitor
 from swift_fdi.core.posterior import load_posterior
 from swift_fdi.nodes.base import AUTOSTART, MODEL_DIR, STALE_AFTER, STATUS_PERIOD, MonitorNode
-from swift_fdi.nodes.in_process import InProcessBus
 from swift_msgs_py import conversions as cv
 
 #: The node's parameters (docs/design.md "Parameters"; config/fdi.yaml holds each default).

@@ -1,5 +1,6 @@
 """Topics handed between the nodes of one process by a function call (the composed monitor
-process, :mod:`swift_fdi.nodes.monitor_container`).
+process, ``swift_fdi monitor_container``, and the simulator with its controller,
+``swift_control sil_container``).
 
 rclpy has no intra-process transport: two nodes of one process still exchange every message
 through DDS, serialised, delivered and deserialised once per subscriber. At 1 kHz that per-
@@ -9,17 +10,30 @@ listens outside, and then calls each local subscriber with the same message obje
 that comes from outside gets one DDS subscription for the whole process, owned by the
 container's own node, fanned out to every local subscriber. Subscribers must not change the
 message they are handed (none of the monitor nodes does).
+
+A loop of local topics (the simulator's state to the controller, its command back to the
+simulator, which then steps and publishes the next state) would nest one call inside the
+other for every sample: with ``deferred`` the bus queues what is published while it is
+delivering and delivers it after the call returns, for at most :data:`DRAIN_SLICE_S` of wall
+time at once; the rest waits for the executor's next turn (a timer), so the process's
+services and timers still run. (rclpy's events executor has no guard conditions.)
 """
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
+import time
 from typing import Any
 
 from rclpy.node import Node
 
 Callback = Callable[[Any], None]
+#: With ``deferred``: the longest the bus delivers queued messages at once (wall s).
+DRAIN_SLICE_S = 0.02
+#: With ``deferred``: the period of the timer that resumes a delivery cut at the slice (s).
+RESUME_PERIOD_S = 1e-4
 
 
 @dataclass(frozen=True)
@@ -33,14 +47,17 @@ class Handle:
 class LocalPublisher:
     """A DDS publisher that also hands each message to the process's local subscribers."""
 
-    def __init__(self, publisher, listeners: list[Callback]) -> None:
+    def __init__(
+        self, publisher, listeners: list[Callback], deliver: Callable | None = None
+    ) -> None:
         self.publisher = publisher
         self.listeners = listeners
+        self.deliver = deliver or _fan_out
 
     def publish(self, msg) -> None:
         self.publisher.publish(msg)
-        for callback in tuple(self.listeners):
-            callback(msg)
+        if self.listeners:
+            self.deliver(self.listeners, msg)
 
 
 class InProcessBus:
@@ -50,11 +67,17 @@ class InProcessBus:
     container knows them before it builds its nodes, so no subscriber ever takes a local topic
     from DDS as well)."""
 
-    def __init__(self, owner: Node, local_topics: set[str]) -> None:
+    def __init__(self, owner: Node, local_topics: set[str], deferred: bool = False) -> None:
         self.owner = owner
         self.local_topics = set(local_topics)
         self.listeners: dict[str, list[Callback]] = {}
         self._dds: dict[str, Any] = {}  # outside topic -> the process's one subscription
+        self._queue: deque[tuple[list[Callback], Any]] = deque()
+        self._draining = False
+        self._resume = None
+        if deferred:
+            self._resume = owner.create_timer(RESUME_PERIOD_S, self._drain)
+            self._resume.cancel()
 
     def publisher(self, node: Node, msg_type, topic: str, qos) -> LocalPublisher:
         """``node``'s publisher of ``topic``; local subscribers hear it by a call."""
@@ -62,7 +85,8 @@ class InProcessBus:
         pub = node.create_publisher(msg_type, topic, qos)
         if name not in self.local_topics:
             return LocalPublisher(pub, [])
-        return LocalPublisher(pub, self.listeners.setdefault(name, []))
+        deliver = self._enqueue if self._resume is not None else None
+        return LocalPublisher(pub, self.listeners.setdefault(name, []), deliver)
 
     def subscribe(self, node: Node, msg_type, topic: str, callback: Callback, qos) -> Handle:
         """``callback`` hears ``topic``: from a local publisher by a call, or from the one
@@ -82,6 +106,46 @@ class InProcessBus:
         listeners = self.listeners.get(handle.topic, [])
         if handle.callback in listeners:
             listeners.remove(handle.callback)
+
+    def _enqueue(self, listeners: list[Callback], msg) -> None:
+        self._queue.append((listeners, msg))
+        if not self._draining:
+            self._drain()
+
+    def _drain(self) -> None:
+        """Deliver what is queued (and what that publishes) for up to one slice."""
+        self._draining = True
+        deadline = time.monotonic() + DRAIN_SLICE_S
+        try:
+            while self._queue and time.monotonic() < deadline:
+                listeners, msg = self._queue.popleft()
+                _fan_out(listeners, msg)
+        finally:
+            self._draining = False
+        if self._queue:
+            self._resume.reset()
+        else:
+            self._resume.cancel()
+
+
+def own_ros_args(argv: list[str]) -> list[str]:
+    """The ROS arguments of the command line (every ``--ros-args ... [--]`` block) without
+    a node-name remap, which would give every node of the process the same name."""
+    out: list[str] = []
+    inside = False
+    it = iter(argv)
+    for arg in it:
+        if arg == '--ros-args':
+            inside = True
+        elif arg == '--':
+            inside = False
+        elif inside and arg in ('-r', '--remap'):
+            rule = next(it, '')
+            if not rule.startswith(('__node:=', '__name:=')):
+                out += [arg, rule]
+        elif inside:
+            out.append(arg)
+    return out
 
 
 def _fan_out(listeners: list[Callback], msg) -> None:

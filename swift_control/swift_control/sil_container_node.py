@@ -1,0 +1,73 @@
+"""``sil_container``: the simulator and the LQR controller as one process (the SIL's
+``controller_in_simulator:=true``, for pure simulation runs).
+
+In the separate graph every sample of the lockstep loop crosses two processes: the simulator
+publishes the state, waits, the controller answers with the command computed from it. Here the
+two are nodes of one process and the state and the command go from one to the other by a call
+(:mod:`swift_msgs_py.in_process`, deferred, so the loop does not nest), while every topic is
+still published over DDS (the monitors, a recorder, the tests hear the same graph). The
+separate controller process stays the default: it is what integration tests exercise.
+
+Both nodes get the process's ROS arguments with their own names; the controller runs on sim
+time (``use_sim_time`` true), the simulator is the clock.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from swift_msgs_py.in_process import InProcessBus, own_ros_args
+from swift_msgs_py.names import ACTUATOR_COMMAND_TOPIC, ODOM_TOPIC
+from swift_msgs_py.node import relative, spin_node
+from swift_sim.simulator_node import Simulator
+
+from swift_control.lqr_controller_node import LqrController
+
+
+class SilContainer(Node):
+    """The container's own node; :attr:`children` are the simulator and the controller, and
+    the process ends when the simulator's flight does (its ``done``)."""
+
+    def __init__(self, argv: list[str] | None = None) -> None:
+        super().__init__('sil_container')
+        local = {
+            self.resolve_topic_name(relative(t)) for t in (ODOM_TOPIC, ACTUATOR_COMMAND_TOPIC)
+        }
+        self.bus = InProcessBus(self, local, deferred=True)
+        args = own_ros_args(sys.argv if argv is None else argv)
+
+        def cli(name: str) -> list[str]:
+            return ['--ros-args', *args, '-r', f'__node:={name}']
+
+        # the controller first: its subscription to the state is in place when the
+        # simulator's first state goes out
+        self.controller = LqrController(
+            bus=self.bus,
+            cli_args=cli('lqr_controller'),
+            use_global_arguments=False,
+            parameter_overrides=[Parameter('use_sim_time', value=True)],
+        )
+        self.simulator = Simulator(
+            bus=self.bus,
+            cli_args=cli('simulator'),
+            use_global_arguments=False,
+            parameter_overrides=[Parameter('use_sim_time', value=False)],
+        )
+        self.children: list[Node] = [self.controller, self.simulator]
+        self.get_logger().info('simulator and lqr_controller in one process')
+
+    @property
+    def done(self) -> bool:
+        """The flight is over and the simulator does not keep running."""
+        return self.simulator.done
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of ``sil_container``."""
+    return spin_node(lambda: SilContainer(args), args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
