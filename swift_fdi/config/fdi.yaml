@@ -30,6 +30,8 @@
     persistence: 25
     # seconds without a sample before the status says STALE [> 0] (run time)
     stale_after: 1.0
+    # seconds without an actuator command, once commands were heard, before the detector says WARN no actuator commands and withholds its verdict (its model is of the closed loop: a dead controller is not an actuator fault); 0 = never [>= 0] (run time)
+    commands_timeout: 0.5
     # seconds between periodic statuses (a level change is published at once) [> 0] (run time)
     status_period_s: 1.0
     # configure and activate at start (false: wait for a lifecycle manager) (start-up)
@@ -55,6 +57,8 @@
     persistence: 25
     # seconds without a sample before the status says STALE [> 0] (run time)
     stale_after: 1.0
+    # seconds without an actuator command, once commands were heard, before the detector says WARN no actuator commands and withholds its verdict (its model is of the closed loop: a dead controller is not an actuator fault); 0 = never [>= 0] (run time)
+    commands_timeout: 0.5
     # seconds between periodic statuses (a level change is published at once) [> 0] (run time)
     status_period_s: 1.0
     # configure and activate at start (false: wait for a lifecycle manager) (start-up)

@@ -78,3 +78,28 @@ def test_isolator_decides_on_the_episode_mean():
     assert float(iso.status().values['p_elevator']) == pytest.approx(1 - 0.325)
     iso.set_detectors(())
     assert iso.level == OK and 'elevator' in iso.message
+
+
+def test_commands_that_stop_suspend_the_verdict_and_it_is_earned_again():
+    m = _detector(threshold=0.7, persistence=5, commands_timeout_s=0.5)
+    # no command heard yet (an IMU-only graph): the rule is off, the alarm works
+    assert _feed(m, 0.0, [0.9] * 5)[-1] == ERROR
+    m = _detector(threshold=0.7, persistence=5, commands_timeout_s=0.5)
+    for i in range(10):
+        m.commands_heard(i * 0.02)
+    assert _feed(m, 0.0, [0.1] * 10)[-1] == OK
+    # the controller dies at 0.18 s: 0.5 s later the detector says so, with no verdict
+    m.received(0.6)
+    assert not m.check_stale(0.6)
+    m.received(0.7)
+    assert m.check_stale(0.7) and m.level == WARN
+    assert 'no actuator commands' in m.message
+    # what the aircraft does open loop looks like a fault to the closed-loop model: no alarm
+    assert set(_feed(m, 0.7, [0.99] * 50)) == {WARN} and m.alarms == 0
+    # commands back: the persistence starts over
+    assert m.commands_heard(1.69) and m.level == OK
+    levels = _feed(m, 1.70, [0.99] * 5)
+    assert levels[:4] == [OK] * 4 and levels[4] == ERROR
+    m.configure(commands_timeout_s=0.0)  # off
+    with pytest.raises(ValueError, match='commands_timeout'):
+        m.configure(commands_timeout_s=-1.0)

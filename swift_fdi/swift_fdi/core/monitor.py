@@ -52,11 +52,31 @@ STALE_AFTER_S = 1.0
 GAP_PERIODS = 5.0
 
 
+#: Actuator commands silent this long (s, the node's clock), once heard, suspend a detector's
+#: verdict (a dead controller); 0 turns the rule off.
+COMMANDS_TIMEOUT_S = 0.5
+
+
+def _commands_watch(timeout_s: float) -> StaleWatch | None:
+    """The watch on the actuator commands (None when the rule is off); ValueError for a
+    negative or non-finite timeout."""
+    if not (math.isfinite(timeout_s) and timeout_s >= 0.0):
+        raise ValueError(f'commands_timeout must be >= 0 s, got {timeout_s}')
+    return StaleWatch(timeout_s) if timeout_s > 0.0 else None
+
+
 class DetectorMonitor(StreamMonitor):
     """One actuator's fault detector.
 
     ``p_fault`` maps one feature row (ax, ay, az m/s^2, p, q, r rad/s, body FRD) to
     P(fault); ``sample_rate_hz`` is the rate the model was trained for (gap detection).
+
+    The models learnt a closed loop: the aircraft under its controller. Once actuator commands
+    have been heard (:meth:`commands_heard`), commands that stop for ``commands_timeout_s``
+    (a dead controller: the surfaces then hold whatever the servos last had) make it WARN
+    ``no actuator commands`` and withhold its verdict, since what it sees is no longer the
+    aircraft it knows; the persistence starts over when they return. ``commands_timeout_s``
+    0, or commands never heard (an IMU-only graph): the rule is off.
     """
 
     def __init__(
@@ -67,6 +87,7 @@ class DetectorMonitor(StreamMonitor):
         threshold: float = THRESHOLD,
         persistence: int = PERSISTENCE,
         stale_after_s: float = STALE_AFTER_S,
+        commands_timeout_s: float = COMMANDS_TIMEOUT_S,
     ) -> None:
         if not 0.0 < threshold < 1.0:
             raise ValueError(f'threshold must be in (0, 1), got {threshold}')
@@ -78,6 +99,7 @@ class DetectorMonitor(StreamMonitor):
         self.threshold = float(threshold)
         self._alarm = Hysteresis(persistence)
         self._watch = StaleWatch(stale_after_s)
+        self._commands = _commands_watch(commands_timeout_s)
         self.gap_s = GAP_PERIODS / sample_rate_hz
         self.samples = 0
         self.rejected = 0
@@ -94,9 +116,11 @@ class DetectorMonitor(StreamMonitor):
         threshold: float | None = None,
         persistence: int | None = None,
         stale_after_s: float | None = None,
+        commands_timeout_s: float | None = None,
     ) -> None:
         """Change the alarm rule in flight (a node's parameters); ValueError naming what is
         wrong, and then nothing changes. The alarm state and the samples counted stay."""
+        commands = None if commands_timeout_s is None else _commands_watch(commands_timeout_s)
         if threshold is not None and not 0.0 < threshold < 1.0:
             raise ValueError(f'threshold must be in (0, 1), got {threshold}')
         if persistence is not None:
@@ -109,6 +133,26 @@ class DetectorMonitor(StreamMonitor):
             self._alarm.persistence = persistence
         if stale_after_s is not None:
             self._watch.stale_after_s = stale_after_s
+        if commands_timeout_s is not None:
+            self._commands = commands
+
+    def commands_heard(self, now_s: float) -> bool:
+        """An actuator command was received at ``now_s`` (the node's clock); True when the
+        level changed (commands that were lost are back)."""
+        if self._commands is None:
+            return False
+        was_lost = self._commands.stale
+        self._commands.received(now_s)
+        self._commands.seen()
+        return self._set_level() if was_lost else False
+
+    def check_stale(self, now_s: float) -> bool:
+        """The stale rule of the input, and of the commands once heard; True on a change."""
+        changed = super().check_stale(now_s)
+        if self._commands is not None and self._commands.check(now_s):
+            self._alarm.reset(False)  # no verdict without the loop; counted anew after it
+            changed |= self._set_level()
+        return changed
 
     def update(self, t_s: float, x: np.ndarray) -> bool:
         """Classify one sample at sim time ``t_s``; True when the level changed.
@@ -134,7 +178,8 @@ class DetectorMonitor(StreamMonitor):
         self._watch.seen(t_s)
         self.samples += 1
         self.p_fault = float(p_fault)
-        if self._alarm.update(self.p_fault > self.threshold) and self.alarm:
+        lost = self._commands is not None and self._commands.stale
+        if not lost and self._alarm.update(self.p_fault > self.threshold) and self.alarm:
             self.alarms += 1
             if self.fault_detected_at_s is None:
                 self.fault_detected_at_s = t_s
@@ -151,6 +196,10 @@ class DetectorMonitor(StreamMonitor):
     def _set_level(self) -> bool:
         if self._watch.stale:
             level, msg = STALE, self._watch.message()
+        elif self._commands is not None and self._commands.stale:
+            timeout = self._commands.stale_after_s
+            level = WARN
+            msg = f'no actuator commands for more than {timeout:g} s: no verdict without the loop'
         elif self._degraded:
             level, msg = WARN, self._degraded
         elif self.alarm:

@@ -9,18 +9,19 @@ every ``status_period_s`` in any case. The decision logic is
 
 from __future__ import annotations
 
-from sensor_msgs.msg import Imu
+from sensor_msgs.msg import Imu, JointState
 from swift_msgs_py.in_process import InProcessBus
 from swift_msgs_py.names import (
+    ACTUATOR_COMMAND_TOPIC,
     DETECTOR_DIAG,
     DETECTOR_STATUS_TOPIC,
     IMU_FILTERED_TOPIC,
 )
 from swift_msgs_py.node import relative, spin_node, status_identity
 from swift_msgs_py.params import Param
-from swift_msgs_py.qos import SENSOR_SUBSCRIBER_QOS
+from swift_msgs_py.qos import COMMAND_QOS, SENSOR_SUBSCRIBER_QOS
 
-from swift_fdi.core.monitor import PERSISTENCE, THRESHOLD, DetectorMonitor
+from swift_fdi.core.monitor import COMMANDS_TIMEOUT_S, PERSISTENCE, THRESHOLD, DetectorMonitor
 from swift_fdi.core.posterior import load_posterior
 from swift_fdi.nodes.base import AUTOSTART, MODEL_DIR, STALE_AFTER, STATUS_PERIOD, MonitorNode
 from swift_msgs_py import conversions as cv
@@ -66,6 +67,15 @@ PARAMS = (
         maximum=100000,
     ),
     STALE_AFTER,
+    Param(
+        'commands_timeout',
+        COMMANDS_TIMEOUT_S,
+        'seconds without an actuator command, once commands were heard, before the detector '
+        'says WARN no actuator commands and withholds its verdict (its model is of the closed '
+        'loop: a dead controller is not an actuator fault); 0 = never',
+        read_only=False,
+        minimum=0.0,
+    ),
     STATUS_PERIOD,
     AUTOSTART,
     Param(
@@ -90,6 +100,9 @@ class SvmDetector(MonitorNode):
             'threshold': lambda x: self.on_monitor(lambda m: m.configure(threshold=x)),
             'persistence': lambda x: self.on_monitor(lambda m: m.configure(persistence=x)),
             'stale_after': lambda x: self.on_monitor(lambda m: m.configure(stale_after_s=x)),
+            'commands_timeout': lambda x: self.on_monitor(
+                lambda m: m.configure(commands_timeout_s=x)
+            ),
             'status_every_sample': lambda x: setattr(self, 'status_every_sample', x),
         }
 
@@ -111,8 +124,13 @@ class SvmDetector(MonitorNode):
             threshold,
             persistence,
             stale_after,
+            self.param('commands_timeout'),
         )
         self.subscribe(Imu, relative(IMU_FILTERED_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS)
+        # the controller's output: whether the loop the models learnt is still closed
+        self.subscribe(
+            JointState, relative(ACTUATOR_COMMAND_TOPIC), self.command_callback, COMMAND_QOS
+        )
         f = loaded.manifest.get('filter', {})
         self.get_logger().info(
             f'{self.status_name}: model {loaded.artifact_id} (trained on a {f.get("kind")} mean '
@@ -120,6 +138,11 @@ class SvmDetector(MonitorNode):
             f'threshold {threshold:g}, persistence {persistence}, stale after '
             f'{stale_after:g} s'
         )
+
+    def command_callback(self, msg: JointState) -> None:
+        """An actuator command came: the loop is closed (its content is not read here)."""
+        if self.monitor.commands_heard(self.now_s()):
+            self.publish(self.now_s())
 
     def imu_callback(self, msg: Imu) -> None:
         """Classify one filtered sample; publish at once if the level changed."""
