@@ -15,7 +15,7 @@ from nav_msgs.msg import Odometry
 import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
-from swift_msgs_py.in_process import InProcessBus
+from swift_msgs_py.in_process import InProcessBus, publisher, subscription
 from swift_msgs_py.names import ACTUATOR_COMMAND_TOPIC, ODOM_TOPIC
 from swift_msgs_py.node import relative, spin_node
 from swift_msgs_py.params import Param, declare_params, on_set_params
@@ -70,19 +70,11 @@ class LqrController(Node):
         self.next_tick_s = -math.inf
         self.last_t_s = -math.inf
         self.rejected = 0
-        if bus is None:
-            self.pub = self.create_publisher(
-                JointState, relative(ACTUATOR_COMMAND_TOPIC), COMMAND_QOS
-            )
-            self.create_subscription(
-                Odometry, relative(ODOM_TOPIC), self.odom_callback, SENSOR_SUBSCRIBER_QOS
-            )
-        else:
-            topic = relative(ACTUATOR_COMMAND_TOPIC)
-            self.pub = bus.publisher(self, JointState, topic, COMMAND_QOS)
-            bus.subscribe(
-                self, Odometry, relative(ODOM_TOPIC), self.odom_callback, SENSOR_SUBSCRIBER_QOS
-            )
+        topic = relative(ACTUATOR_COMMAND_TOPIC)
+        self.pub = publisher(self, bus, JointState, topic, COMMAND_QOS)
+        subscription(
+            self, bus, Odometry, relative(ODOM_TOPIC), self.odom_callback, SENSOR_SUBSCRIBER_QOS
+        )
         self.get_logger().info(
             f'{design} design at {airspeed:g} m/s, {rate_hz:g} Hz, loops {LOOPS[design]}'
         )

@@ -18,7 +18,7 @@ import sys
 
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from swift_msgs_py.in_process import InProcessBus, own_ros_args
+from swift_msgs_py.in_process import InProcessBus, component_options
 from swift_msgs_py.names import ACTUATOR_COMMAND_TOPIC, ODOM_TOPIC
 from swift_msgs_py.node import relative, spin_node
 from swift_sim.simulator_node import Simulator
@@ -36,24 +36,15 @@ class SilContainer(Node):
             self.resolve_topic_name(relative(t)) for t in (ODOM_TOPIC, ACTUATOR_COMMAND_TOPIC)
         }
         self.bus = InProcessBus(self, local, deferred=True)
-        args = own_ros_args(sys.argv if argv is None else argv)
-
-        def cli(name: str) -> list[str]:
-            return ['--ros-args', *args, '-r', f'__node:={name}']
-
         # the controller first: its subscription to the state is in place when the
         # simulator's first state goes out
+        on_sim_time = [Parameter('use_sim_time', value=True)]
         self.controller = LqrController(
-            bus=self.bus,
-            cli_args=cli('lqr_controller'),
-            use_global_arguments=False,
-            parameter_overrides=[Parameter('use_sim_time', value=True)],
+            bus=self.bus, **component_options('lqr_controller', on_sim_time, argv)
         )
+        off_sim_time = [Parameter('use_sim_time', value=False)]  # it is the clock
         self.simulator = Simulator(
-            bus=self.bus,
-            cli_args=cli('simulator'),
-            use_global_arguments=False,
-            parameter_overrides=[Parameter('use_sim_time', value=False)],
+            bus=self.bus, **component_options('simulator', off_sim_time, argv)
         )
         self.children: list[Node] = [self.controller, self.simulator]
         self.get_logger().info('simulator and lqr_controller in one process')

@@ -24,6 +24,7 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
+import sys
 import time
 from typing import Any
 
@@ -126,6 +127,36 @@ class InProcessBus:
             self._resume.reset()
         else:
             self._resume.cancel()
+
+
+def publisher(node: Node, bus: InProcessBus | None, msg_type, topic: str, qos):
+    """``node``'s publisher of ``topic``: through ``bus`` in a composed process, a plain DDS
+    publisher without one (the same ``publish``)."""
+    if bus is None:
+        return node.create_publisher(msg_type, topic, qos)
+    return bus.publisher(node, msg_type, topic, qos)
+
+
+def subscription(node: Node, bus: InProcessBus | None, msg_type, topic: str, callback, qos):
+    """``node`` hears ``topic``: through ``bus`` in a composed process (a :class:`Handle`),
+    a plain DDS subscription without one."""
+    if bus is None:
+        return node.create_subscription(msg_type, topic, callback, qos)
+    return bus.subscribe(node, msg_type, topic, callback, qos)
+
+
+def component_options(
+    name: str, overrides: list | None = None, argv: list[str] | None = None
+) -> dict:
+    """The rclpy ``Node`` keyword arguments of a node a container builds: the process's ROS
+    arguments (``argv``, default ``sys.argv``) with its own name, and the parameters only the
+    container sets."""
+    args = own_ros_args(sys.argv if argv is None else argv)
+    return {
+        'cli_args': ['--ros-args', *args, '-r', f'__node:={name}'],
+        'use_global_arguments': False,
+        'parameter_overrides': list(overrides or []),
+    }
 
 
 def own_ros_args(argv: list[str]) -> list[str]:

@@ -22,7 +22,6 @@ says so until commands come back.
 
 from __future__ import annotations
 
-from functools import partial
 import math
 import time
 
@@ -34,7 +33,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from swift_msgs_py.frames import BODY_FRAME_FLU
-from swift_msgs_py.in_process import InProcessBus
+from swift_msgs_py.in_process import InProcessBus, publisher, subscription
 from swift_msgs_py.levels import ERROR, OK, WARN
 from swift_msgs_py.names import (
     ACTUATOR_COMMAND_TOPIC,
@@ -161,10 +160,7 @@ class Simulator(Node):
 
         self.clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
         self.imu_pub = self.create_publisher(Imu, relative(IMU_TOPIC), SENSOR_QOS)
-        if bus is None:
-            self.odom_pub = self.create_publisher(Odometry, relative(ODOM_TOPIC), SENSOR_QOS)
-        else:
-            self.odom_pub = bus.publisher(self, Odometry, relative(ODOM_TOPIC), SENSOR_QOS)
+        self.odom_pub = publisher(self, bus, Odometry, relative(ODOM_TOPIC), SENSOR_QOS)
         self.state_pub = self.create_publisher(
             JointState, relative(ACTUATOR_STATE_TOPIC), SENSOR_QOS
         )
@@ -172,8 +168,8 @@ class Simulator(Node):
             JointState, relative(ACTUATOR_DEMAND_TOPIC), SENSOR_QOS
         )
         self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
-        subscribe = self.create_subscription if bus is None else partial(bus.subscribe, self)
-        subscribe(JointState, relative(ACTUATOR_COMMAND_TOPIC), self.command_callback, COMMAND_QOS)
+        topic = relative(ACTUATOR_COMMAND_TOPIC)
+        subscription(self, bus, JointState, topic, self.command_callback, COMMAND_QOS)
         self.create_service(SetParameters, relative(INJECT_FAULT_SERVICE), self.inject_callback)
 
         self.command: np.ndarray | None = None

@@ -22,7 +22,7 @@ from typing import Any
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
-from swift_msgs_py.in_process import Handle, InProcessBus
+from swift_msgs_py.in_process import Handle, InProcessBus, publisher, subscription
 from swift_msgs_py.names import DIAGNOSTICS_TOPIC
 from swift_msgs_py.params import Param, Value, declare_params, on_set_params
 from swift_msgs_py.qos import DIAGNOSTICS_QOS
@@ -154,10 +154,7 @@ class MonitorNode(LifecycleNode):
             if self.active:
                 callback(msg)
 
-        if self.bus is not None:
-            self._subscriptions_made.append(self.bus.subscribe(self, msg_type, topic, gated, qos))
-        else:
-            self._subscriptions_made.append(self.create_subscription(msg_type, topic, gated, qos))
+        self._subscriptions_made.append(subscription(self, self.bus, msg_type, topic, gated, qos))
 
     def now_s(self) -> float:
         """The node's time (sim time under ``use_sim_time``), s."""
@@ -176,13 +173,9 @@ class MonitorNode(LifecycleNode):
         self._status_pub = self.create_publisher(
             DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS
         )
-        if self.also_publish_on and self.bus is not None:  # the isolator may be local
-            self._also_pub = self.bus.publisher(
-                self, DiagnosticArray, self.also_publish_on, DIAGNOSTICS_QOS
-            )
-        elif self.also_publish_on:
-            self._also_pub = self.create_publisher(
-                DiagnosticArray, self.also_publish_on, DIAGNOSTICS_QOS
+        if self.also_publish_on:  # in a composed process the isolator may be local
+            self._also_pub = publisher(
+                self, self.bus, DiagnosticArray, self.also_publish_on, DIAGNOSTICS_QOS
             )
         return TransitionCallbackReturn.SUCCESS
 

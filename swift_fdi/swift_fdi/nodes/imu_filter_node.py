@@ -18,7 +18,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import Imu
-from swift_msgs_py.in_process import InProcessBus
+from swift_msgs_py.in_process import InProcessBus, publisher, subscription
 from swift_msgs_py.levels import ERROR, OK, STALE, WARN
 from swift_msgs_py.names import (
     DIAG_IMU_FILTER,
@@ -77,14 +77,9 @@ class ImuFilter(Node):
         self.last_problem = ''  # why the last sample of this status period was refused
         self.used_in_period = 0  # samples passed on in this status period
         self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
-        if bus is None:
-            self.pub = self.create_publisher(Imu, relative(IMU_FILTERED_TOPIC), SENSOR_QOS)
-            self.create_subscription(
-                Imu, relative(IMU_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS
-            )
-        else:  # composed: the monitors of this process hear the filtered sample by a call
-            self.pub = bus.publisher(self, Imu, relative(IMU_FILTERED_TOPIC), SENSOR_QOS)
-            bus.subscribe(self, Imu, relative(IMU_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS)
+        # composed: the monitors of this process hear the filtered sample by a call
+        self.pub = publisher(self, bus, Imu, relative(IMU_FILTERED_TOPIC), SENSOR_QOS)
+        subscription(self, bus, Imu, relative(IMU_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS)
         # the status runs on the steady clock, so it still says STALE when sim time stops
         self.create_timer(1.0, self.status_callback, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'causal moving mean over {window} samples')

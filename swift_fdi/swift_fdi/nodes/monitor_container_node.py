@@ -22,7 +22,7 @@ import sys
 
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from swift_msgs_py.in_process import InProcessBus, own_ros_args
+from swift_msgs_py.in_process import InProcessBus, component_options
 from swift_msgs_py.names import DETECTOR_STATUS_TOPIC, IMU_FILTERED_TOPIC
 from swift_msgs_py.node import relative, spin_node
 from swift_msgs_py.params import Param, declare_params
@@ -87,21 +87,13 @@ class MonitorContainer(Node):
             if all(p in names for p in producers)
         }
         self.bus = InProcessBus(self, local)
-        args = own_ros_args(sys.argv if argv is None else argv)
         self.children: list[Node] = []
         for name in names:
             module, cls_name, overrides = MONITORS[name]
             cls: Callable[..., Node] = getattr(
                 importlib.import_module(f'swift_fdi.nodes.{module}'), cls_name
             )
-            self.children.append(
-                cls(
-                    bus=self.bus,
-                    cli_args=['--ros-args', *args, '-r', f'__node:={name}'],
-                    use_global_arguments=False,
-                    parameter_overrides=overrides,
-                )
-            )
+            self.children.append(cls(bus=self.bus, **component_options(name, overrides, argv)))
         self.get_logger().info(f'{len(names)} monitors in one process: {", ".join(names)}')
 
 
