@@ -30,14 +30,13 @@ def test_colcon_build_and_run_an_installed_executable(tmp_path):
             ROOT / p, ws / 'src' / p, ignore=shutil.ignore_patterns('*.egg-info', '__pycache__')
         )
     env = {**os.environ, 'PATH': f'{BIN}:{os.environ["PATH"]}', 'VIRTUAL_ENV': str(BIN.parent)}
-    build = subprocess.run(
-        [str(colcon), 'build', '--event-handlers', 'console_direct-'],
-        cwd=ws,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
+
+    def call(cmd: list[str], cwd: Path, timeout_s: float) -> subprocess.CompletedProcess:
+        return subprocess.run(
+            cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout_s
+        )
+
+    build = call([str(colcon), 'build', '--event-handlers', 'console_direct-'], ws, 600)
     assert build.returncode == 0, build.stdout[-3000:] + build.stderr[-3000:]
     for p in PACKAGES:
         assert (ws / 'install' / p / 'share' / p / 'package.xml').exists()
@@ -50,23 +49,14 @@ def test_colcon_build_and_run_an_installed_executable(tmp_path):
         f'source {ws}/install/setup.bash && {exe} simulate --out {out} --duration 5 --no-maneuvers'
     )
     # run outside the source tree so the installed copy, not the editable one, is imported
-    run = subprocess.run(
-        ['bash', '-c', script],
-        cwd=tmp_path,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    run = call(['bash', '-c', script], tmp_path, 300)
     assert run.returncode == 0, run.stdout + run.stderr
     assert Flight.load(out).ok
 
     # swift-launch from the install finds the launch files in share/ (the ament index)
     launcher = ws / 'install' / 'swift_msgs_py' / 'lib' / 'swift_msgs_py' / 'swift-launch'
     script = f'source {ws}/install/setup.bash && {launcher} swift_sim sil.launch.xml --show-args'
-    run = subprocess.run(
-        ['bash', '-c', script], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120
-    )
+    run = call(['bash', '-c', script], tmp_path, 120)
     assert run.returncode == 0 and 'real_time_factor' in run.stdout, run.stderr
 
     # an installed node runs and speaks over DDS, with the models installed beside it
@@ -105,42 +95,20 @@ def test_colcon_build_and_run_an_installed_executable(tmp_path):
 
     # colcon test finds each package's tests (setup.cfg points pytest at tests/<part>) and runs
     # them: swift_control's here, the others' count is what pytest collects in their folders
-    test = subprocess.run(
-        [
-            str(colcon),
-            'test',
-            '--packages-select',
-            'swift_control',
-            '--event-handlers',
-            'console_direct-',
-        ],
-        cwd=ws,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
+    select = ['--packages-select', 'swift_control', '--event-handlers', 'console_direct-']
+    test = call([str(colcon), 'test', *select], ws, 600)
     assert test.returncode == 0, test.stdout[-3000:] + test.stderr[-3000:]
-    result = subprocess.run(
-        [str(colcon), 'test-result', '--all', '--test-result-base', str(ws / 'build')],
-        cwd=ws,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
+    results = ['--all', '--test-result-base', str(ws / 'build')]
+    result = call([str(colcon), 'test-result', *results], ws, 60)
     assert result.returncode == 0, result.stdout + result.stderr
     summary = re.search(r'Summary: (\d+) tests, (\d+) errors, (\d+) failures', result.stdout)
     assert summary is not None, result.stdout
     assert int(summary[1]) >= 6 and summary[2] == summary[3] == '0', result.stdout
     for p in ('swift_msgs_py', 'swift_sim', 'swift_fdi'):
-        collect = subprocess.run(
+        collect = call(
             [sys.executable, '-m', 'pytest', '--collect-only', '-q', '-p', 'no:cacheprovider'],
-            cwd=ws / 'src' / p,
-            env=env,
-            capture_output=True,
-            text=True,
-            timeout=120,
+            ws / 'src' / p,
+            120,
         )
         count = re.search(r'(\d+) tests? collected', collect.stdout)
         assert collect.returncode == 0 and count and int(count[1]) >= 20, (
