@@ -93,10 +93,28 @@ def node_process(exe: str, *ros_args: str, domain: int) -> Iterator[tuple]:
         proc.output, _ = proc.communicate(timeout=10)
 
 
-def call(ex, client, request):
-    """A service call answered within 10 s, or an AssertionError naming the service."""
-    future = client.call_async(request)
-    ex.spin_until_future_complete(future, timeout_sec=10.0)
+#: A query unanswered this long (wall s) is sent again (see :func:`call`).
+RESEND_AFTER_S = 2.0
+
+
+def call(ex, client, request, idempotent: bool = False):
+    """A service call answered within 10 s, or an AssertionError naming the service.
+
+    wait_for_service says the server exists, not that it has matched this client's reply
+    reader: on a loaded machine the first answer can be lost to that DDS discovery race
+    (seen once for a lifecycle get_state in a full run). An ``idempotent`` request (a query)
+    is then sent again every RESEND_AFTER_S, as GraphObserver.inject does; a state change is
+    sent once."""
+    deadline = time.monotonic() + 10.0
+    while True:
+        future = client.call_async(request)
+        wait_s = deadline - time.monotonic()
+        if idempotent:
+            wait_s = min(wait_s, RESEND_AFTER_S)
+        ex.spin_until_future_complete(future, timeout_sec=max(wait_s, 0.0))
+        if future.done() or time.monotonic() >= deadline:
+            break
+        client.remove_pending_request(future)
     assert future.done(), f'no answer from {client.srv_name}'
     return future.result()
 

@@ -31,7 +31,7 @@ def test_a_detector_is_driven_through_its_lifecycle():
         setp = node.create_client(SetParameters, '/det/set_parameters')
 
         def state() -> int:
-            return call(ex, get, GetState.Request()).current_state.id
+            return call(ex, get, GetState.Request(), idempotent=True).current_state.id
 
         def transition(tid: int) -> bool:
             return call(ex, change, ChangeState.Request(transition=Transition(id=tid))).success
