@@ -75,7 +75,7 @@ def spin_node(make_node: Callable[[], Node], args: list[str] | None = None) -> i
             for n in nodes:
                 executor.remove_node(n)
             executor.shutdown()
-        for n in nodes or ([node] if node is not None else []):
+        for n in nodes:  # empty only when make_node raised: nothing was built
             n.destroy_node()
         rclpy.try_shutdown()
         faulthandler.cancel_dump_traceback_later()
