@@ -86,7 +86,10 @@ def test_recorder_killed_mid_flight_leaves_its_closed_pieces(tmp_path, sig):
         while imu_pub.get_subscription_count() < 1 or clock_pub.get_subscription_count() < 1:
             assert time.monotonic() < deadline and rec.poll() is None, 'recorder did not subscribe'
             time.sleep(0.05)
-        time.sleep(0.5)
+        # the publisher sees the recorder before the recorder's readers have matched this
+        # writer (best effort: what comes before is lost); discovery took up to 2.4 s here,
+        # and once in CI the first 0.6 s of samples after a 0.5 s wait were lost
+        time.sleep(2.5)
         sent = []
         for i in range(600):  # 12 s of sim time in about 3 s
             t = i * 0.02
