@@ -32,6 +32,8 @@
     stale_after: 1.0
     # seconds without an actuator command, once commands were heard, before the detector says WARN no actuator commands and withholds its verdict (its model is of the closed loop: a dead controller is not an actuator fault); 0 = never [>= 0] (run time)
     commands_timeout: 0.5
+    # hold a confirmed fault in ERROR until ~/reset (false: it clears when the evidence does) (next configure)
+    latch: true
     # seconds between periodic statuses (a level change is published at once) [> 0] (run time)
     status_period_s: 1.0
     # configure and activate at start (false: wait for a lifecycle manager) (start-up)
@@ -59,6 +61,8 @@
     stale_after: 1.0
     # seconds without an actuator command, once commands were heard, before the detector says WARN no actuator commands and withholds its verdict (its model is of the closed loop: a dead controller is not an actuator fault); 0 = never [>= 0] (run time)
     commands_timeout: 0.5
+    # hold a confirmed fault in ERROR until ~/reset (false: it clears when the evidence does) (next configure)
+    latch: true
     # seconds between periodic statuses (a level change is published at once) [> 0] (run time)
     status_period_s: 1.0
     # configure and activate at start (false: wait for a lifecycle manager) (start-up)
@@ -72,6 +76,8 @@
     model_dir: ''
     # seconds without a sample before the status says STALE [> 0] (run time)
     stale_after: 1.0
+    # hold a confirmed fault in ERROR until ~/reset (false: it clears when the evidence does) (next configure)
+    latch: true
     # seconds between periodic statuses (a level change is published at once) [> 0] (run time)
     status_period_s: 1.0
     # configure and activate at start (false: wait for a lifecycle manager) (start-up)
@@ -85,6 +91,8 @@
     model: isolator
     # wall seconds without a status from a reporter in ERROR before its alarm lapses (a dead detector: the isolator then says STALE; reporters publish once a second) [> 0] (run time)
     reporter_timeout: 1.5
+    # hold a confirmed fault in ERROR until ~/reset (false: it clears when the evidence does) (next configure)
+    latch: true
     # seconds between periodic statuses (a level change is published at once) [> 0] (run time)
     status_period_s: 1.0
     # configure and activate at start (false: wait for a lifecycle manager) (start-up)
@@ -108,6 +116,8 @@
     fa_budget_per_hour: 0.1
     # seconds without a sample before the status says STALE [> 0] (run time)
     stale_after: 1.0
+    # hold a confirmed fault in ERROR until ~/reset (false: it clears when the evidence does) (next configure)
+    latch: true
     # seconds between periodic statuses (a level change is published at once) [> 0] (run time)
     status_period_s: 1.0
     # configure and activate at start (false: wait for a lifecycle manager) (start-up)

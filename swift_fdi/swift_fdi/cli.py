@@ -9,6 +9,7 @@
 * ``calibrate-response``: the control_response node's thresholds (``make models``)
 * ``demo``: the SIL graph over DDS, a fault injected through the service, a summary
 * ``inject``: inject (or clear) a fault in a running graph through the service
+* ``reset``: release the monitors' latched alarms in a running graph
 * ``record``: the graph's topics to a split rosbag2 (the bag_recorder node)
 * ``replay``: a recorded bag through the monitors, offline
 * ``play``: a bag back into a running graph
@@ -112,6 +113,16 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     _common(tune)
 
+    reset = sub.add_parser(
+        'reset', help="release the monitors' latched alarms in a running graph (~/reset)"
+    )
+    reset.add_argument(
+        '--namespace', default='/', help="the graph's namespace (default /: the root)"
+    )
+    reset.add_argument(
+        '--timeout', type=float, default=10.0, help='wall seconds to find and call the services'
+    )
+
     replay = sub.add_parser(
         'replay', help="a recorded bag's Imu stream through the monitors, offline (no DDS)"
     )
@@ -140,6 +151,13 @@ def _build_parser() -> argparse.ArgumentParser:
         type=float,
         default=15.0,
         help='trim airspeed the estimator linearises its covariance about, m/s (default 15)',
+    )
+    replay.add_argument(
+        '--no-latch',
+        dest='latch',
+        action='store_false',
+        help="monitors whose alarms clear with the evidence (the nodes' latch:=false; "
+        'default: a confirmed fault holds, as the nodes do)',
     )
 
     play = sub.add_parser(
@@ -264,6 +282,7 @@ COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     'simulate': commands.do_simulate,
     'demo': commands.do_demo,
     'inject': commands.do_inject,
+    'reset': commands.do_reset,
     'figures': commands.do_figures,
     'train': commands.do_train,
     'tune': commands.do_tune,

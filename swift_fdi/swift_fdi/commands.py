@@ -223,20 +223,28 @@ def do_demo(args: argparse.Namespace) -> int:
     return 0 if summary['monitors'][cfg.surface]['first_error_s'] is not None else 1
 
 
-def do_inject(args: argparse.Namespace) -> int:
-    import rclpy
+def _namespace(text: str) -> str:
+    """``--namespace`` as an absolute ROS namespace; ValueError in one line if ROS cannot
+    name it."""
     from rclpy.exceptions import InvalidNamespaceException
     from rclpy.validate_namespace import validate_namespace
-    from swift_msgs_py.inject_fault import refusal_reason
 
-    from swift_fdi.live.graph import GraphObserver
-
-    ns = args.namespace if args.namespace.startswith('/') else f'/{args.namespace}'
+    ns = text if text.startswith('/') else f'/{text}'
     try:
         validate_namespace(ns)
     except InvalidNamespaceException as exc:
         why = str(exc).splitlines()[0].rstrip(':')
-        raise ValueError(f'--namespace {args.namespace!r}: {why}') from None
+        raise ValueError(f'--namespace {text!r}: {why}') from None
+    return ns
+
+
+def do_inject(args: argparse.Namespace) -> int:
+    import rclpy
+    from swift_msgs_py.inject_fault import refusal_reason
+
+    from swift_fdi.live.graph import GraphObserver
+
+    ns = _namespace(args.namespace)
     rclpy.init()
     node = GraphObserver(name='swift_fdi_inject', namespace=ns)
     try:
@@ -256,6 +264,28 @@ def do_inject(args: argparse.Namespace) -> int:
     return 0
 
 
+def do_reset(args: argparse.Namespace) -> int:
+    import rclpy
+
+    from swift_fdi.live.graph import GraphObserver
+
+    ns = _namespace(args.namespace)
+    rclpy.init()
+    node = GraphObserver(name='swift_fdi_reset', namespace=ns)
+    try:
+        results = node.reset_monitors(timeout_s=args.timeout)
+    except TimeoutError as exc:
+        raise RuntimeError(str(exc)) from None
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    if not results:
+        raise RuntimeError(f'no monitor in namespace {ns} offers ~/reset ({args.timeout:g} s)')
+    for name, ok, message in results:
+        print(f'{name.lstrip("/")}: {message if ok else "refused: " + message}')
+    return 0 if all(ok for _, ok, _ in results) else 1
+
+
 def do_replay(args: argparse.Namespace) -> int:
     from swift_fdi.offline.replay import replay_bag, write_outputs
 
@@ -268,6 +298,7 @@ def do_replay(args: argparse.Namespace) -> int:
         args.resample,
         turbulence=args.turbulence,
         airspeed_mps=args.airspeed,
+        latch=args.latch,
     )
     wall = time.perf_counter() - t0
     for line in replay.summary_lines():

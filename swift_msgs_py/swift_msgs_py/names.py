@@ -112,6 +112,10 @@ DIAG_TREE = {
 KEY_P_FAULT = 'p_fault'
 KEY_P_NOMINAL = 'p_nominal'
 KEY_FAULT_DETECTED_AT = 'fault_detected_at'
+#: Every monitor node's service (std_srvs/Trigger) releasing its latched alarm.
+RESET_SERVICE = '~/reset'
+#: When the alarm a monitor's latch holds was confirmed (empty: nothing held).
+KEY_LATCHED_SINCE = 'latched_since'
 KEY_MODEL = 'model'
 KEY_SAMPLES = 'samples'
 KEY_P_ELEVATOR = 'p_elevator'

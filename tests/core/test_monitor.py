@@ -23,7 +23,7 @@ def _feed(m: DetectorMonitor, t0: float, values: list[float]) -> list[int]:
 
 
 def test_one_outlier_raises_nothing_and_persistence_confirms():
-    m = _detector(threshold=0.7, persistence=5)
+    m = _detector(threshold=0.7, persistence=5, latch=False)
     assert _feed(m, 0.0, [0.1] * 10 + [0.99] + [0.1] * 10)[-1] == OK
     assert m.fault_detected_at_s is None
     levels = _feed(m, 1.0, [0.9] * 6)
@@ -33,6 +33,28 @@ def test_one_outlier_raises_nothing_and_persistence_confirms():
     levels = _feed(m, 2.0, [0.1] * 5)
     assert levels[-1] == OK and m.fault_detected_at_s == pytest.approx(1.08)
     assert m.alarms == 1
+
+
+def test_a_confirmed_fault_latches_until_reset_and_is_confirmed_again_after():
+    m = _detector(threshold=0.7, persistence=5)
+    assert _feed(m, 0.0, [0.1] * 10 + [0.99] + [0.1] * 10)[-1] == OK  # an outlier: nothing
+    assert m.latched_since_s is None and m.status().values['latched_since'] == ''
+    assert _feed(m, 1.0, [0.9] * 5)[-1] == ERROR
+    # the evidence fades (the controller compensates): the fault stays reported
+    levels = _feed(m, 1.1, [0.1] * 100 + [0.9] * 5 + [0.1] * 95)  # back for a moment
+    assert set(levels) == {ERROR} and m.alarm
+    assert 'latched since 1.08 s' in m.message and m.status().values['latched_since'] == '1.08'
+    # no input: STALE over it; the latched ERROR is back with the samples
+    assert m.check_stale(7.0) and m.level == STALE
+    _feed(m, 7.1, [0.1])  # (a gap: WARN for one sample)
+    assert _feed(m, 7.12, [0.1])[-1] == ERROR
+    # the reset releases it; a fault still there is confirmed again after `persistence`
+    changed, what = m.reset_alarm()
+    assert changed and m.level == OK and '1.08' in what and m.latched_since_s is None
+    assert m.reset_alarm() == (False, 'nothing was latched')
+    levels = _feed(m, 7.14, [0.9] * 5)
+    assert levels[3] == OK and levels[4] == ERROR and m.latched_since_s == pytest.approx(7.22)
+    assert m.alarms == 2 and m.fault_detected_at_s == pytest.approx(1.08)  # two, not three
 
 
 def test_nan_is_rejected_counted_and_warned_then_recovers():
@@ -68,7 +90,7 @@ def test_detector_refuses_bad_settings():
 
 
 def test_isolator_decides_on_the_episode_mean():
-    iso = IsolatorMonitor(lambda x: x[0], 'iso@0')
+    iso = IsolatorMonitor(lambda x: x[0], 'iso@0', latch=False)
     assert iso.update(0.0, np.full(6, 0.9)) is False  # no fault reported: nothing to do
     iso.set_detectors(('elevator',))
     assert iso.level == WARN
@@ -78,6 +100,26 @@ def test_isolator_decides_on_the_episode_mean():
     assert float(iso.status().values['p_elevator']) == pytest.approx(1 - 0.325)
     iso.set_detectors(())
     assert iso.level == OK and 'elevator' in iso.message
+
+
+def test_the_isolator_latches_its_surface_and_the_episode_goes_on():
+    """A detector that clears and raises again does not start a new episode (the mean keeps
+    its samples), so the surface does not flip on a few samples; reset releases it."""
+    iso = IsolatorMonitor(lambda x: x[0], 'iso@0')
+    iso.set_detectors(('elevator',))
+    for v in (0.1, 0.2, 0.1, 0.2):
+        iso.update(1.0, np.array([v, 0, 0, 0, 0, 0]))
+    assert iso.level == ERROR and iso.surface == 'elevator'
+    iso.set_detectors(())
+    assert iso.level == ERROR and 'latched since 1.00 s' in iso.message
+    assert iso.status().values['latched_since'] == '1'
+    iso.set_detectors(('aileron',))  # raised again: two aileron-looking samples
+    for v in (0.9, 0.9):
+        iso.update(2.0, np.array([v, 0, 0, 0, 0, 0]))
+    assert iso.surface == 'elevator'  # mean 0.4 over the one episode (unlatched: aileron)
+    iso.set_detectors(())
+    changed, _ = iso.reset_alarm()
+    assert changed and iso.level == OK and iso.surface == '' and iso.latched_since_s is None
 
 
 def test_commands_that_stop_suspend_the_verdict_and_it_is_earned_again():

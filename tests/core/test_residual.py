@@ -95,7 +95,7 @@ def test_monitor_equals_the_vectorised_rule_and_one_outlier_raises_nothing():
 def test_monitor_input_problems():
     ch = ResponseChannel('y', na=1, nb=1)
     params = ResponseParams({'y': 5.0}, warmup=10, horizon=2, scale_window=20)
-    mon = ResponseMonitor([ch], params, stale_after_s=1.0)
+    mon = ResponseMonitor([ch], params, stale_after_s=1.0, latch=False)
     u, y = arx_record(100)
     for k in range(50):
         mon.update(k * 0.02, {'y': (u[k], y[k])})

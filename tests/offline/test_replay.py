@@ -101,8 +101,9 @@ def _bad_bags(tmp: Path) -> dict[str, tuple[Path, list[str], str]]:
 
 def test_replay_reaches_the_live_nodes_decisions_on_the_recorded_flight():
     """The bag holds the SIL graph's /swift/imu and the /diagnostics its live nodes sent: the
-    offline replay changes level at the same sample times as the live detectors."""
-    rp = replay_bag(SIL_ELEVATOR, IMU_TOPIC)
+    offline replay changes level at the same sample times as the live detectors. (The bag's
+    nodes did not latch their alarms: the replay runs with the latch off too.)"""
+    rp = replay_bag(SIL_ELEVATOR, IMU_TOPIC, latch=False)
     live = live_transitions(SIL_ELEVATOR)
     for surface in rp.result.detectors:
         changes = live[DETECTOR_DIAG[surface]]
@@ -130,6 +131,23 @@ def test_replay_reaches_the_live_nodes_decisions_on_the_recorded_flight():
     assert est is not None and 120.0 <= est.fault_detected_at_s <= 121.0
     assert est.leader()[:2] == ('elevator', 'loe') and abs(est.leader()[2] - 0.5) <= 0.1
     assert any('effectiveness' in line and 'fault detected' in line for line in rp.summary_lines())
+
+
+def test_with_the_latch_a_fault_is_one_alarm_to_the_end_of_the_flight():
+    """The recorded elevator LOE flickered in the live (unlatched) detector; with the
+    nodes' default latch, every monitor that confirms it stays ERROR from then on."""
+    rp = replay_bag(SIL_ELEVATOR)
+    live = live_transitions(SIL_ELEVATOR)
+    assert sum(level == ERROR for _, level in live[DETECTOR_DIAG['elevator']]) > 1
+    r = rp.result
+    monitors = [*r.detectors.items(), ('control_response', r.response), ('estimator', r.estimator)]
+    for name, mon in monitors:
+        if mon.fault_detected_at_s is None:
+            continue
+        lv = r.level[name]
+        after = lv[(rp.t_s >= mon.fault_detected_at_s) & (lv >= 0)]
+        assert (after == ERROR).all() and mon.alarms == 1, name
+    assert r.detectors['elevator'].fault_detected_at_s == pytest.approx(122.86)
 
 
 def test_replay_of_a_nominal_flight_raises_nothing():

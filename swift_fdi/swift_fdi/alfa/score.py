@@ -76,7 +76,7 @@ def run_flight(signals: FlightSignals, params: MonitorParams) -> dict[str, Fligh
     response monitor on the grid, the servo-output monitor on each output message; the
     result of each, by :data:`MONITORS`."""
     p = params.response
-    mon = ResponseMonitor(CHANNELS, p)
+    mon = ResponseMonitor(CHANNELS, p, latch=False)  # each confirmation is an alarm
     n = len(signals.t_s)
     scores = {c.name: np.zeros(n) for c in CHANNELS}
     resp_alarm = np.zeros(n, bool)

@@ -5,6 +5,10 @@ PX4's failure detector keeps one ``systemlib::Hysteresis`` per check; here the m
 count samples instead of time (their input is a fixed-rate stream, and a bag replays at any
 speed). :func:`first_set` and :func:`held_peak` are the same rule over a whole record, for
 the evaluations and the calibrations.
+
+A :class:`Latch` holds what the hysteresis confirmed: an actuator fault, once confirmed, stays
+reported until someone resets it (the nodes' ``~/reset`` service), not until the evidence
+fades (a fault the controller compensates keeps fading in and out of the samples).
 """
 
 from __future__ import annotations
@@ -43,6 +47,35 @@ class Hysteresis:
     def reset(self, state: bool = False) -> None:
         """Set ``state`` at once and forget the count (no input: no claim either way)."""
         self.state, self._run = bool(state), 0
+
+
+#: Whether the monitors latch a confirmed alarm by default (the nodes' ``latch`` parameter;
+#: the evaluations turn it off to count every confirmation, as an operator resetting after
+#: each alarm would see them).
+LATCH = True
+
+
+class Latch:
+    """A confirmed alarm held until :meth:`reset`: ``since_s`` is when it was first confirmed
+    (None: nothing held). Disabled, it holds nothing and the alarm follows the hysteresis."""
+
+    def __init__(self, enabled: bool = LATCH) -> None:
+        self.enabled = bool(enabled)
+        self.since_s: float | None = None
+
+    @property
+    def held(self) -> bool:
+        return self.since_s is not None
+
+    def confirm(self, t_s: float) -> None:
+        """The hysteresis confirmed an alarm at ``t_s``: hold it (the first time counts)."""
+        if self.enabled and self.since_s is None:
+            self.since_s = float(t_s)
+
+    def reset(self) -> float | None:
+        """Release it; returns when it had been confirmed (None: nothing was held)."""
+        since, self.since_s = self.since_s, None
+        return since
 
 
 def first_set(condition: np.ndarray, persistence: int) -> int | None:

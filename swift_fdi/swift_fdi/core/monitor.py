@@ -23,6 +23,7 @@ from swift_msgs_py.levels import ERROR, OK, STALE, WARN
 from swift_msgs_py.names import (
     KEY_FAULT_DETECTED_AT,
     KEY_ISOLATED_SURFACE,
+    KEY_LATCHED_SINCE,
     KEY_MODEL,
     KEY_P_AILERON,
     KEY_P_ELEVATOR,
@@ -31,7 +32,7 @@ from swift_msgs_py.names import (
     KEY_SAMPLES,
 )
 
-from swift_fdi.core.hysteresis import Hysteresis, check_persistence
+from swift_fdi.core.hysteresis import LATCH, Hysteresis, Latch, check_persistence
 from swift_fdi.core.status import (
     StaleWatch,
     Status,
@@ -77,6 +78,9 @@ class DetectorMonitor(StreamMonitor):
     ``no actuator commands`` and withhold its verdict, since what it sees is no longer the
     aircraft it knows; the persistence starts over when they return. ``commands_timeout_s``
     0, or commands never heard (an IMU-only graph): the rule is off.
+
+    With ``latch`` a confirmed alarm stays ERROR until :meth:`reset_alarm`, whatever the
+    posterior does after; without, it clears after ``persistence`` samples below.
     """
 
     def __init__(
@@ -88,6 +92,7 @@ class DetectorMonitor(StreamMonitor):
         persistence: int = PERSISTENCE,
         stale_after_s: float = STALE_AFTER_S,
         commands_timeout_s: float = COMMANDS_TIMEOUT_S,
+        latch: bool = LATCH,
     ) -> None:
         if not 0.0 < threshold < 1.0:
             raise ValueError(f'threshold must be in (0, 1), got {threshold}')
@@ -98,6 +103,7 @@ class DetectorMonitor(StreamMonitor):
         self.model_id = model_id
         self.threshold = float(threshold)
         self._alarm = Hysteresis(persistence)
+        self._latch = Latch(latch)
         self._watch = StaleWatch(stale_after_s)
         self._commands = _commands_watch(commands_timeout_s)
         self.gap_s = GAP_PERIODS / sample_rate_hz
@@ -179,8 +185,8 @@ class DetectorMonitor(StreamMonitor):
         self.samples += 1
         self.p_fault = float(p_fault)
         lost = self._commands is not None and self._commands.stale
-        if not lost and self._alarm.update(self.p_fault > self.threshold) and self.alarm:
-            self.alarms += 1
+        if not lost and self._alarm.update(self.p_fault > self.threshold) and self._alarm.state:
+            self.alarms += self._confirm(t_s)
             if self.fault_detected_at_s is None:
                 self.fault_detected_at_s = t_s
         return self._set_level()
@@ -203,7 +209,7 @@ class DetectorMonitor(StreamMonitor):
         elif self._degraded:
             level, msg = WARN, self._degraded
         elif self.alarm:
-            level, msg = ERROR, f'fault detected (p_fault {self.p_fault:.3f})'
+            level, msg = ERROR, f'fault detected (p_fault {self.p_fault:.3f}{self.latch_note()})'
         else:
             level, msg = OK, 'nominal'
         return self._change_level(level, msg)
@@ -218,6 +224,7 @@ class DetectorMonitor(StreamMonitor):
                 KEY_P_FAULT: fmt_number(p),
                 KEY_P_NOMINAL: fmt_number(1.0 - p),
                 KEY_FAULT_DETECTED_AT: fmt_number(self.fault_detected_at_s),
+                KEY_LATCHED_SINCE: fmt_number(self.latched_since_s),
                 KEY_MODEL: self.model_id,
                 KEY_SAMPLES: str(self.samples),
                 'threshold': fmt_number(self.threshold),
@@ -234,10 +241,14 @@ class IsolatorMonitor:
 
     ``p_aileron`` maps one feature row to P(aileron). :meth:`set_detectors` tells it which
     detectors are in alarm; while any is, every sample is classified and the decision is the
-    mean posterior since the episode began.
+    mean posterior since the episode began. With ``latch`` an isolated fault stays ERROR
+    after every detector has cleared, and the episode goes on when one raises again (its
+    mean keeps the earlier samples), until :meth:`reset_alarm`.
     """
 
-    def __init__(self, p_aileron: Callable[[np.ndarray], float], model_id: str) -> None:
+    def __init__(
+        self, p_aileron: Callable[[np.ndarray], float], model_id: str, latch: bool = LATCH
+    ) -> None:
         self._p_aileron = p_aileron
         p_aileron(np.zeros(6))  # the same check at start-up, not at the first fault
         self.model_id = model_id
@@ -255,6 +266,12 @@ class IsolatorMonitor:
         #: reporters whose alarm lapsed because they stopped reporting (set_silent)
         self.silent: tuple[str, ...] = ()
         self.silent_after_s = 0.0
+        self._latch = Latch(latch)
+
+    @property
+    def latched_since_s(self) -> float | None:
+        """When the isolated fault the latch holds was first isolated (None: nothing held)."""
+        return self._latch.since_s
 
     @property
     def p_aileron(self) -> float:
@@ -265,7 +282,7 @@ class IsolatorMonitor:
         """The detectors (names) now in alarm; a new episode starts when the first raises.
         True when the level changed."""
         in_alarm = tuple(sorted(in_alarm))
-        if in_alarm and not self.active:
+        if in_alarm and not self.active and not self._latch.held:
             self.samples, self._sum = 0, 0.0
             if self.estimate is None:  # (the estimator's finding, when there is one, stands)
                 self.surface, self.isolated_at_s = '', None
@@ -315,12 +332,29 @@ class IsolatorMonitor:
         self.silent, self.silent_after_s = tuple(sorted(silent)), after_s
         return self._set_level()
 
+    def reset_alarm(self) -> tuple[bool, str]:
+        """Release the latched isolation: with no detector in alarm the isolator says OK,
+        with one a new episode starts from the next sample. (whether the level changed, what
+        was done)."""
+        since = self._latch.reset()
+        self.samples, self._sum = 0, 0.0
+        if not self.active or self.estimate is None:  # (the estimator's finding stands)
+            self.surface, self.isolated_at_s = '', None
+        what = 'nothing was latched' if since is None else f'released the fault of {since:.2f} s'
+        return self._set_level(), what
+
     def _set_level(self) -> bool:
         if self.silent and not self.active:
             level = STALE
             msg = (
                 f'no status from {", ".join(self.silent)} for more than '
                 f'{self.silent_after_s:g} s (it was reporting a fault)'
+            )
+        elif not self.active and self._latch.held:
+            level = ERROR
+            msg = (
+                f'{self.surface} fault (latched since {self._latch.since_s:.2f} s; no '
+                'detector reports it now)'
             )
         elif not self.active:
             level = OK
@@ -331,6 +365,7 @@ class IsolatorMonitor:
             level = ERROR
             what = f'{self.estimate[1].replace("_", " ")} ' if self.estimate else ''
             msg = f'{self.surface} {what}fault (reported by {", ".join(self.active)})'
+            self._latch.confirm(self.isolated_at_s if self.isolated_at_s is not None else 0.0)
         changed = level != self.level or msg != self.message
         self.level, self.message = level, msg
         return changed
@@ -349,6 +384,7 @@ class IsolatorMonitor:
                 'fault_kind': self.estimate[1] if self.estimate else '',
                 'loe_estimate': fmt_number(self.estimate[2]) if self.estimate else '',
                 'isolated_at': fmt_number(self.isolated_at_s),
+                KEY_LATCHED_SINCE: fmt_number(self.latched_since_s),
                 'reported_by': ','.join(self.active),
                 KEY_MODEL: self.model_id,
                 KEY_SAMPLES: str(self.samples),

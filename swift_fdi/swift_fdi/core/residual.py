@@ -32,9 +32,9 @@ import math
 
 import numpy as np
 from swift_msgs_py.levels import ERROR, OK, STALE, WARN
-from swift_msgs_py.names import KEY_FAULT_DETECTED_AT, KEY_SAMPLES
+from swift_msgs_py.names import KEY_FAULT_DETECTED_AT, KEY_LATCHED_SINCE, KEY_SAMPLES
 
-from swift_fdi.core.hysteresis import Hysteresis, first_set
+from swift_fdi.core.hysteresis import LATCH, Hysteresis, Latch, first_set
 from swift_fdi.core.rls import RecursiveLeastSquares
 from swift_fdi.core.status import StaleWatch, Status, StreamMonitor, fmt_number
 
@@ -305,6 +305,7 @@ class ResponseMonitor(StreamMonitor):
         params: ResponseParams,
         model_id: str = 'rls-arx',
         stale_after_s: float = 1.0,
+        latch: bool = LATCH,
     ) -> None:
         names = [c.name for c in channels]
         missing = [n for n in names if n not in params.threshold]
@@ -317,6 +318,7 @@ class ResponseMonitor(StreamMonitor):
         self.params = params
         self.model_id = model_id
         self._alarm = Hysteresis(params.persistence)
+        self._latch = Latch(latch)
         self._watch = StaleWatch(stale_after_s)
         self.models = {
             c.name: ChannelModel(
@@ -386,8 +388,8 @@ class ResponseMonitor(StreamMonitor):
             if skipped and self.samples > p.warmup
             else ''
         )
-        if self._alarm.update(above) and self.alarm:
-            self.alarms += 1
+        if self._alarm.update(above) and self._alarm.state:
+            self.alarms += self._confirm(t_s)
             if self.fault_detected_at_s is None:
                 self.fault_detected_at_s = t_s
         self.worst = max(self.score, key=lambda n: self.score[n] / p.threshold[n])
@@ -407,7 +409,7 @@ class ResponseMonitor(StreamMonitor):
         elif self._rejected_why:
             level, msg = WARN, f'sample rejected: {self._rejected_why} ({self.rejected} so far)'
         elif self.alarm:
-            level, msg = ERROR, f'response to commands changed ({self.worst})'
+            level, msg = ERROR, f'response to commands changed ({self.worst}{self.latch_note()})'
         elif self.samples <= self.params.warmup:
             level = OK
             msg = f'learning the response ({self.samples}/{self.params.warmup})'
@@ -427,6 +429,7 @@ class ResponseMonitor(StreamMonitor):
         values.update(
             {
                 KEY_FAULT_DETECTED_AT: fmt_number(self.fault_detected_at_s),
+                KEY_LATCHED_SINCE: fmt_number(self.latched_since_s),
                 KEY_SAMPLES: str(self.samples),
                 'model': self.model_id,
                 'alarms': str(self.alarms),

@@ -7,7 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 import math
 
-from swift_fdi.core.hysteresis import Hysteresis
+from swift_fdi.core.hysteresis import Hysteresis, Latch
 
 
 @dataclass
@@ -80,18 +80,47 @@ class StaleWatch:
 
 class StreamMonitor:
     """What the monitors of a sample stream share: an alarm kept by one
-    :class:`~swift_fdi.core.hysteresis.Hysteresis` and a :class:`StaleWatch` on the input.
-    Subclasses create ``_alarm`` and ``_watch`` and implement ``_set_level``."""
+    :class:`~swift_fdi.core.hysteresis.Hysteresis`, held by a
+    :class:`~swift_fdi.core.hysteresis.Latch` once confirmed, and a :class:`StaleWatch` on
+    the input. Subclasses create ``_alarm``, ``_latch`` and ``_watch``, call :meth:`_confirm`
+    when the hysteresis sets, and implement ``_set_level``."""
 
     _alarm: Hysteresis
+    _latch: Latch
     _watch: StaleWatch
     level: int
     message: str
 
     @property
     def alarm(self) -> bool:
-        """The alarm, as the hysteresis confirmed it."""
-        return self._alarm.state
+        """The alarm: as the hysteresis confirmed it, or held by the latch since."""
+        return self._alarm.state or self._latch.held
+
+    @property
+    def latched_since_s(self) -> float | None:
+        """When the alarm the latch holds was confirmed (None: nothing held)."""
+        return self._latch.since_s
+
+    def latch_note(self) -> str:
+        """What an ERROR message adds while only the latch holds the alarm ('' otherwise)."""
+        if self._alarm.state or not self._latch.held:
+            return ''
+        return f'; latched since {self._latch.since_s:.2f} s, the evidence has cleared'
+
+    def _confirm(self, t_s: float) -> bool:
+        """The hysteresis set at ``t_s``: latch it; True when it is a new alarm (not one the
+        latch already held, whose evidence came back)."""
+        new = not self._latch.held
+        self._latch.confirm(t_s)
+        return new
+
+    def reset_alarm(self) -> tuple[bool, str]:
+        """Release the latched alarm and the hysteresis (a fault that is still there is
+        confirmed again from new samples): (whether the level changed, what was done)."""
+        since = self._latch.reset()
+        self._alarm.reset(False)
+        what = 'nothing was latched' if since is None else f'released the alarm of {since:.2f} s'
+        return self._set_level(), what
 
     @property
     def persistence(self) -> int:
@@ -112,7 +141,8 @@ class StreamMonitor:
 
     def check_stale(self, now_s: float) -> bool:
         """Mark the monitor STALE when no sample came for ``stale_after_s``; True on a
-        change. No input: no claim either way, so the alarm clears."""
+        change. No input: no new claim either way, so the hysteresis clears (an alarm
+        already latched stays held)."""
         if not self._watch.check(now_s):
             return False
         self._alarm.reset(False)

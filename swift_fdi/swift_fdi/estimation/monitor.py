@@ -19,12 +19,13 @@ from swift_msgs_py.levels import ERROR, OK, STALE, WARN
 from swift_msgs_py.names import (
     KEY_FAULT_DETECTED_AT,
     KEY_ISOLATED_SURFACE,
+    KEY_LATCHED_SINCE,
     KEY_MODEL,
     KEY_P_FAULT,
     KEY_SAMPLES,
 )
 
-from swift_fdi.core.hysteresis import Hysteresis
+from swift_fdi.core.hysteresis import LATCH, Hysteresis, Latch
 from swift_fdi.core.status import StaleWatch, Status, StreamMonitor, fmt_number
 from swift_fdi.estimation.bank import EffectivenessEstimator, Estimate
 
@@ -42,12 +43,19 @@ KIND_WORDS = {'loe': 'loss of effectiveness', 'stuck': 'stuck', 'bias': 'bias'}
 
 
 class EstimatorMonitor(StreamMonitor):
-    """The estimator's decision and status; see the module docstring."""
+    """The estimator's decision and status; see the module docstring. With ``latch`` a
+    confirmed fault stays ERROR, with the finding (surface, kind, LOE) it was confirmed with,
+    until :meth:`reset_alarm`."""
 
-    def __init__(self, estimator: EffectivenessEstimator, stale_after_s: float = 1.0) -> None:
+    def __init__(
+        self, estimator: EffectivenessEstimator, stale_after_s: float = 1.0, latch: bool = LATCH
+    ) -> None:
         self.est = estimator
         self.dt_s = estimator.model.dt_s
         self._alarm = Hysteresis(1)  # the bank's threshold is the decision: no persistence
+        self._latch = Latch(latch)
+        #: the finding the alarm was confirmed with: surface, kind, LOE, effectiveness, sd
+        self._finding: tuple[str, str, float, float, float] | None = None
         self._watch = StaleWatch(stale_after_s)
         self.model_id = (
             f'glr-bank: {len(estimator.hyps)} hypotheses, threshold '
@@ -153,8 +161,10 @@ class EstimatorMonitor(StreamMonitor):
         self.samples += 1
         self._since_restart += 1
         self._rejected_why = ''
-        if self._alarm.update(bool(reading.alarm[0])) and self.alarm:
-            self.alarms += 1
+        if self._alarm.update(bool(reading.alarm[0])) and self._alarm.state:
+            if not self._latch.held:
+                self._finding = self._current_finding()
+            self.alarms += self._confirm(t_s)
             if self.fault_detected_at_s is None:
                 self.fault_detected_at_s = t_s
         return self._set_level()
@@ -173,19 +183,35 @@ class EstimatorMonitor(StreamMonitor):
         h = self.est.hyps[int(self.reading.leader[0])]
         return h.surface, h.kind, float(self.reading.loe[0])
 
+    def _current_finding(self) -> tuple[str, str, float, float, float]:
+        """The leading hypothesis now: surface, kind, LOE, its effectiveness and sd."""
+        surface, kind, loe = self.leader()
+        e = float(self.reading.effectiveness[surface][0])
+        return surface, kind, loe, e, float(self.reading.effectiveness_std[surface][0])
+
+    def finding(self) -> tuple[str, str, float, float, float] | None:
+        """What the ERROR status reports: the bank's leader while it is over its threshold,
+        the finding the latch holds after (None without an alarm)."""
+        if self._alarm.state and self.reading is not None:
+            return self._current_finding()
+        return self._finding if self._latch.held else None
+
+    def reset_alarm(self) -> tuple[bool, str]:
+        self._finding = None
+        return super().reset_alarm()
+
     def _set_level(self) -> bool:
+        finding = self.finding()
         if self._watch.stale:
             level, msg = STALE, self._watch.message()
         elif self._rejected_why:
             level, msg = WARN, f'sample rejected: {self._rejected_why} ({self.rejected} so far)'
-        elif self.alarm:
-            surface, kind, loe = self.leader()
-            e = self.reading.effectiveness[surface][0]
-            sd = self.reading.effectiveness_std[surface][0]
+        elif finding is not None:
+            surface, kind, loe, e, sd = finding
             msg = f'{surface} {KIND_WORDS[kind]}'
             if kind == 'loe':
                 msg += f' {loe * 100:.0f} %'
-            level, msg = ERROR, f'{msg}: effectiveness {e:.2f} +- {sd:.2f}'
+            level, msg = ERROR, f'{msg}: effectiveness {e:.2f} +- {sd:.2f}{self.latch_note()}'
         elif self._lost:
             level, msg = WARN, 'the model no longer describes the flight: no evidence'
         elif self._since_restart < self._warmup:
@@ -205,14 +231,15 @@ class EstimatorMonitor(StreamMonitor):
             values[f'effectiveness_{s}'] = fmt_number(r.effectiveness[s][0] if r else None)
             values[f'effectiveness_std_{s}'] = fmt_number(r.effectiveness_std[s][0] if r else None)
             values[f'p_{s}'] = fmt_number(r.p_surface[s][0] if r else None)
-        surface, kind, loe = self.leader()
+        surface, kind, loe, *_ = self.finding() or ('', '', None)
         values.update(
             {
                 KEY_P_FAULT: fmt_number(r.p_fault[0] if r else None),
-                KEY_ISOLATED_SURFACE: surface if self.alarm else '',
-                'fault_kind': kind if self.alarm else '',
-                'loe_estimate': fmt_number(loe) if self.alarm and kind == 'loe' else '',
+                KEY_ISOLATED_SURFACE: surface,
+                'fault_kind': kind,
+                'loe_estimate': fmt_number(loe) if kind == 'loe' else '',
                 KEY_FAULT_DETECTED_AT: fmt_number(self.fault_detected_at_s),
+                KEY_LATCHED_SINCE: fmt_number(self.latched_since_s),
                 KEY_SAMPLES: str(self.samples),
                 KEY_MODEL: self.model_id,
                 'alarms': str(self.alarms),

@@ -249,16 +249,65 @@ class GraphObserver(Node):
         # reply reader yet: on a loaded machine the first answer can be lost to that DDS
         # discovery race, so an unanswered request is sent again (applied twice, the same
         # fault results; without a start time it starts at the later request's time)
+        result = self._call(self.inject_client, req, timeout_s)
+        return [(r.successful, r.reason) for r in result.results]
+
+    def _call(self, client, request, timeout_s: float):
+        """``request`` answered within ``timeout_s``, sent again every RESEND_AFTER_S (an
+        unanswered request: see :meth:`inject`); TimeoutError naming the service."""
         deadline = time.monotonic() + timeout_s
         while True:
-            future = self.inject_client.call_async(req)
+            future = client.call_async(request)
             left = deadline - time.monotonic()
             if self.spin_until(future.done, min(RESEND_AFTER_S, max(left, 0.0))):
-                return [(r.successful, r.reason) for r in future.result().results]
-            self.inject_client.remove_pending_request(future)
+                return future.result()
+            client.remove_pending_request(future)
             if time.monotonic() >= deadline:
-                name = self.inject_client.srv_name
-                raise TimeoutError(f'{name} did not answer in {timeout_s:g} s')
+                raise TimeoutError(f'{client.srv_name} did not answer in {timeout_s:g} s')
+
+    def reset_services(self, timeout_s: float = 10.0, settle_s: float = 1.0) -> list[str]:
+        """The monitors' ``~/reset`` services (std_srvs/Trigger) of the nodes in this
+        namespace, once discovery has found some and found no new one for ``settle_s``
+        (empty after ``timeout_s``)."""
+        ns = self.get_namespace().rstrip('/')
+        found: list[str] = []
+        stable_since = time.monotonic()
+        deadline = stable_since + timeout_s
+
+        def settled() -> bool:
+            nonlocal found, stable_since
+            names = sorted(
+                n
+                for n, types in self.get_service_names_and_types()
+                if 'std_srvs/srv/Trigger' in types
+                and n.endswith('/reset')
+                and n.rsplit('/', 2)[0] == ns
+            )
+            if names != found:
+                found, stable_since = names, time.monotonic()
+            return bool(found) and time.monotonic() - stable_since >= settle_s
+
+        self.spin_until(settled, max(deadline - time.monotonic(), 0.0))
+        return found
+
+    def reset_monitors(self, timeout_s: float = 10.0) -> list[tuple[str, bool, str]]:
+        """Call every monitor's ``~/reset`` in this namespace: (node, success, message) per
+        node; an empty list when none was found within ``timeout_s``. (A reset sent twice
+        releases nothing more: resending an unanswered one is safe.)"""
+        from std_srvs.srv import Trigger
+
+        out = []
+        for name in self.reset_services(timeout_s):
+            client = self.create_client(Trigger, name)
+            try:
+                if not client.wait_for_service(timeout_sec=timeout_s):
+                    out.append((name.rsplit('/', 1)[0], False, 'the service went away'))
+                    continue
+                r = self._call(client, Trigger.Request(), timeout_s)
+                out.append((name.rsplit('/', 1)[0], r.success, r.message))
+            finally:
+                self.destroy_client(client)
+        return out
 
 
 def decode(msgtype: str, data: bytes):

@@ -22,11 +22,13 @@ from typing import Any
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
+from std_srvs.srv import Trigger
 from swift_msgs_py.in_process import Handle, InProcessBus, publisher, subscription
-from swift_msgs_py.names import DIAGNOSTICS_TOPIC
+from swift_msgs_py.names import DIAGNOSTICS_TOPIC, RESET_SERVICE
 from swift_msgs_py.params import Param, Value, declare_params, on_set_params
 from swift_msgs_py.qos import DIAGNOSTICS_QOS
 
+from swift_fdi.core.hysteresis import LATCH
 from swift_fdi.core.monitor import STALE_AFTER_S
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR
 from swift_fdi.core.status import Status, status_due
@@ -61,6 +63,12 @@ AUTOSTART = Param(
     'autostart',
     True,
     'configure and activate at start (false: wait for a lifecycle manager)',
+)
+LATCH_PARAM = Param(
+    'latch',
+    LATCH,
+    'hold a confirmed fault in ERROR until ~/reset (false: it clears when the evidence does)',
+    at_configure=True,
 )
 
 
@@ -115,6 +123,7 @@ class MonitorNode(LifecycleNode):
         #: a second topic the status also goes to (the detectors: the isolator's feed)
         self.also_publish_on: str | None = None
         self._also_pub = None
+        self.create_service(Trigger, RESET_SERVICE, self.reset_callback)
         if self.param('autostart'):
             if self.trigger_configure() != TransitionCallbackReturn.SUCCESS:
                 raise ValueError(self.configure_error or f'{name}: configuration failed')
@@ -213,6 +222,19 @@ class MonitorNode(LifecycleNode):
                 self.destroy_publisher(getattr(pub, 'publisher', pub))
         self._status_pub = self._also_pub = None
         self.monitor = None
+
+    def reset_callback(self, request: Trigger.Request, response: Trigger.Response):
+        """``~/reset``: release the monitor's latched alarm (std_srvs/Trigger); refused
+        while the node is not active. The new status is published at once."""
+        if not self.active or self.monitor is None:
+            response.success, response.message = False, 'not active: nothing to reset'
+            return response
+        changed, what = self.monitor.reset_alarm()
+        self.get_logger().info(f'reset: {what}')
+        if changed:
+            self.publish(self.now_s())
+        response.success, response.message = True, what
+        return response
 
     # -- status ------------------------------------------------------------------------------
     def timer_callback(self) -> None:

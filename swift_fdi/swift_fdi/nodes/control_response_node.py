@@ -34,6 +34,7 @@ from swift_fdi.core.control_response import (
 from swift_fdi.core.residual import ResponseMonitor
 from swift_fdi.nodes.base import (
     AUTOSTART,
+    LATCH_PARAM,
     STALE_AFTER,
     STATUS_PERIOD,
     DemandHistory,
@@ -51,6 +52,7 @@ PARAMS = (
         'model_dir', '', f'folder of {PARAMS_FILE}; empty = the shipped models', at_configure=True
     ),
     STALE_AFTER,
+    LATCH_PARAM,
     STATUS_PERIOD,
     AUTOSTART,
 )
@@ -73,7 +75,11 @@ class ControlResponse(MonitorNode):
         path = Path(self.model_dir()) / PARAMS_FILE
         params = load_params(path)
         self.monitor = ResponseMonitor(
-            SIL_CHANNELS, params, f'rls-arx@{path.name}', self.param('stale_after')
+            SIL_CHANNELS,
+            params,
+            f'rls-arx@{path.name}',
+            self.param('stale_after'),
+            self.param('latch'),
         )
         # recent demands: the filtered sample comes through one more node than its demand,
         # so the demand for the next sample may already be here

@@ -41,6 +41,7 @@ from swift_fdi.estimation.bank import BANK_SURFACES, FA_BUDGET_PER_HOUR, Effecti
 from swift_fdi.estimation.monitor import NO_DEMAND, SAME_STAMP_S, EstimatorMonitor
 from swift_fdi.nodes.base import (
     AUTOSTART,
+    LATCH_PARAM,
     STALE_AFTER,
     STATUS_PERIOD,
     DemandHistory,
@@ -109,6 +110,7 @@ PARAMS = (
         at_configure=True,
     ),
     STALE_AFTER,
+    LATCH_PARAM,
     STATUS_PERIOD,
     AUTOSTART,
 )
@@ -150,7 +152,7 @@ class EffectivenessEstimatorNode(MonitorNode):
             surfaces=surfaces,
             fa_budget_per_hour=self.param('fa_budget_per_hour'),
         )
-        self.monitor = EstimatorMonitor(est, self.param('stale_after'))
+        self.monitor = EstimatorMonitor(est, self.param('stale_after'), self.param('latch'))
         self.plausibility = ImuPlausibility()
         self.demands = DemandHistory(DEMAND_HISTORY)
         self.pending: deque[tuple[float, np.ndarray]] = deque()

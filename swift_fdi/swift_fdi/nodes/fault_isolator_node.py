@@ -33,6 +33,7 @@ from swift_fdi.core.monitor import IsolatorMonitor
 from swift_fdi.core.posterior import load_posterior
 from swift_fdi.nodes.base import (
     AUTOSTART,
+    LATCH_PARAM,
     MODEL_DIR,
     STATUS_PERIOD,
     MonitorNode,
@@ -52,6 +53,7 @@ PARAMS = (
         minimum=0.0,
         exclusive_minimum=True,
     ),
+    LATCH_PARAM,
     STATUS_PERIOD,
     AUTOSTART,
 )
@@ -70,7 +72,9 @@ class FaultIsolator(MonitorNode):
     def configure(self) -> None:
         """Load the isolator model (digest checked), build the monitor, subscribe."""
         loaded = load_posterior(self.model_dir(), self.param('model'))
-        self.monitor = IsolatorMonitor(loaded.posterior.p1, loaded.artifact_id)
+        self.monitor = IsolatorMonitor(
+            loaded.posterior.p1, loaded.artifact_id, self.param('latch')
+        )
         self.detector_names = {name: surface for surface, name in DETECTOR_DIAG.items()}
         self.in_alarm: set[str] = set()
         self.heard: dict[str, float] = {}  # reporter -> steady-clock time of its last status

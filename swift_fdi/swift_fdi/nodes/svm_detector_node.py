@@ -23,7 +23,14 @@ from swift_msgs_py.qos import COMMAND_QOS, SENSOR_SUBSCRIBER_QOS
 
 from swift_fdi.core.monitor import COMMANDS_TIMEOUT_S, PERSISTENCE, THRESHOLD, DetectorMonitor
 from swift_fdi.core.posterior import load_posterior
-from swift_fdi.nodes.base import AUTOSTART, MODEL_DIR, STALE_AFTER, STATUS_PERIOD, MonitorNode
+from swift_fdi.nodes.base import (
+    AUTOSTART,
+    LATCH_PARAM,
+    MODEL_DIR,
+    STALE_AFTER,
+    STATUS_PERIOD,
+    MonitorNode,
+)
 from swift_msgs_py import conversions as cv
 
 #: The node's parameters (docs/design.md "Parameters"; config/fdi.yaml holds each default).
@@ -76,6 +83,7 @@ PARAMS = (
         read_only=False,
         minimum=0.0,
     ),
+    LATCH_PARAM,
     STATUS_PERIOD,
     AUTOSTART,
     Param(
@@ -125,6 +133,7 @@ class SvmDetector(MonitorNode):
             persistence,
             stale_after,
             self.param('commands_timeout'),
+            self.param('latch'),
         )
         self.subscribe(Imu, relative(IMU_FILTERED_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS)
         # the controller's output: whether the loop the models learnt is still closed

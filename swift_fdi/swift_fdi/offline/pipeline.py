@@ -33,6 +33,7 @@ from swift_msgs_py.names import (
 )
 
 from swift_fdi.core.control_response import DEMAND_MAX_AGE_S, PAIRS, SIL_CHANNELS
+from swift_fdi.core.hysteresis import LATCH
 from swift_fdi.core.monitor import (
     PERSISTENCE,
     STALE_AFTER_S,
@@ -136,6 +137,7 @@ def run_offline(
     response_params: ResponseParams | None = None,
     estimator: EffectivenessEstimator | None = None,
     record_no_fault_run: bool = False,
+    latch: bool = LATCH,
 ) -> OfflineResult:
     """Replay samples ``imu_frd`` (n, 6; a NaN row is a sample the filter drops) stamped
     ``t_s`` (n,) through the monitor graph; ``detectors`` maps surface -> its posterior.
@@ -144,7 +146,9 @@ def run_offline(
     ``demand`` and ``estimator``, the effectiveness estimator runs on the raw samples, each
     paired with the demand stamped alike, and the isolator hears it as the node does
     (``record_no_fault_run``: its trace keeps the no-fault filter's run, ``no_fault_run``,
-    when that covered every sample in one stretch)."""
+    when that covered every sample in one stretch). ``latch``: the monitors hold a
+    confirmed alarm, as the nodes do by default (off: every confirmation is an alarm onset
+    of its own, what the evaluations count)."""
     t_s = np.asarray(t_s, dtype=float)
     imu_frd = np.asarray(imu_frd, dtype=float)
     n = len(t_s)
@@ -178,6 +182,7 @@ def run_offline(
             threshold,
             persistence,
             stale_after_s,
+            latch=latch,
         )
         pub = _Publisher(DETECTOR_DIAG[s], s, status_period_s, events)
         p_fault[s] = np.full(n, np.nan)
@@ -200,11 +205,11 @@ def run_offline(
             raise ValueError('the effectiveness estimator needs the surface demands')
         est_mon, level['estimator'], est_trace = _estimator(
             t_s, idx, imu_frd, demand, estimator, stale_after_s, status_period_s, events,
-            record_no_fault_run,
+            record_no_fault_run, latch,
         )  # fmt: skip
 
     # the isolator, with the detectors' levels before each sample (see the module docstring)
-    iso = IsolatorMonitor(isolator.posterior.p1, isolator.artifact_id)
+    iso = IsolatorMonitor(isolator.posterior.p1, isolator.artifact_id, latch)
     iso_pub = _Publisher(DIAG_ISOLATION, 'isolator', status_period_s, events)
     names = sorted(mons)
     alarm = np.column_stack([level[s][idx] == ERROR for s in names])
@@ -248,7 +253,7 @@ def run_offline(
     response = response_stats = None
     if demand is not None and response_params is not None:
         response, level['control_response'], response_stats = _response(
-            t_s, idx, filtered, demand, response_params, status_period_s, events
+            t_s, idx, filtered, demand, response_params, status_period_s, events, latch
         )
     events.sort(key=lambda e: e.t_s)  # stable: at one time, detectors before the isolator
     return OfflineResult(
@@ -270,8 +275,9 @@ def run_offline(
 
 
 def _estimator(
-    t_s, idx, imu_frd, demand, estimator, stale_after_s, status_period_s, events, record=False
-):
+    t_s, idx, imu_frd, demand, estimator, stale_after_s, status_period_s, events, record=False,
+    latch=LATCH,
+):  # fmt: skip
     """The effectiveness_estimator node over the plausible raw samples, each with the demand
     stamped alike (a sample without one is refused, as the node refuses it)."""
     t_d, d = np.asarray(demand[0], dtype=float), np.asarray(demand[1], dtype=float)
@@ -281,7 +287,7 @@ def _estimator(
         j = np.clip(np.searchsorted(t_d, t - SAME_STAMP_S), 0, len(t_d) - 1)
         paired = np.abs(t_d[j] - t) <= SAME_STAMP_S
         dem[paired] = d[j[paired]]
-    mon = EstimatorMonitor(estimator, stale_after_s)
+    mon = EstimatorMonitor(estimator, stale_after_s, latch)
     pub = _Publisher(DIAG_EFFECTIVENESS, 'estimator', status_period_s, events)
     n = len(t_s)
     level = np.full(n, -1, dtype=int)
@@ -311,7 +317,7 @@ def _estimator(
     return mon, level, trace
 
 
-def _response(t_s, idx, filtered, demand, params, status_period_s, events):
+def _response(t_s, idx, filtered, demand, params, status_period_s, events, latch=LATCH):
     """The control_response node over the filtered samples (see control_response_node): each
     paired with the demand stamped at or before it, the channels' statistics over the whole
     record at once, then the node's decision sample by sample."""
@@ -339,7 +345,7 @@ def _response(t_s, idx, filtered, demand, params, status_period_s, events):
                 )
                 pieces.append(statistic(ze, zg, params.statistic))
         stats[ch.name] = np.concatenate(pieces) if pieces else np.zeros(0)
-    mon = ResponseMonitor(SIL_CHANNELS, params)
+    mon = ResponseMonitor(SIL_CHANNELS, params, latch=latch)
     pub = _Publisher(DIAG_CONTROL_RESPONSE, 'response', status_period_s, events)
     level = np.full(len(t_s), -1, dtype=int)
     columns = {n: v.tolist() for n, v in stats.items()}

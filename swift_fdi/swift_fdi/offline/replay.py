@@ -25,6 +25,7 @@ from swift_msgs_py.names import (
 )
 
 from swift_fdi.core.control_response import PARAMS_FILE, load_params
+from swift_fdi.core.hysteresis import LATCH
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
 from swift_fdi.core.stream_filter import MONITOR_WINDOW
 from swift_fdi.offline.bag_reader import BagError, ImuStream, read_imu
@@ -146,10 +147,13 @@ def replay_bag(
     resample: bool = False,
     turbulence: str = 'light',
     airspeed_mps: float = 15.0,
+    latch: bool = LATCH,
 ) -> Replay:
     """Read ``bag`` and run the monitors over its Imu stream (nothing written); the
     effectiveness estimator too when the bag has the demands (expecting ``turbulence`` about
-    ``airspeed_mps``), as the node would with those parameters."""
+    ``airspeed_mps``), as the node would with those parameters; ``latch`` as the nodes'
+    parameter (a bag of a graph run with ``latch:=false`` replays to its decisions with it
+    off)."""
     model_dir = Path(model_dir) if model_dir else SHIPPED_MODEL_DIR
     detectors = {s: load_posterior(model_dir, s) for s in DETECTOR_DIAG}
     isolator = load_posterior(model_dir, 'isolator')
@@ -173,6 +177,7 @@ def replay_bag(
         demand=demand,
         response_params=params,
         estimator=estimator,
+        latch=latch,
     )
     return Replay(stream, t, X, result, from_hz)
 

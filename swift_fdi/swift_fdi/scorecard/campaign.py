@@ -223,6 +223,7 @@ def score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
         response_params=params,
         estimator=est,
         record_no_fault_run=True,
+        latch=False,  # every confirmation counts as an alarm (an operator resets each)
     )
     t = flight.t_s
     t_f = spec.fault_time_s if spec.cell is not None else math.inf
