@@ -10,6 +10,7 @@
 * ``demo``: the SIL graph over DDS, a fault injected through the service, a summary
 * ``inject``: inject (or clear) a fault in a running graph through the service
 * ``reset``: release the monitors' latched alarms in a running graph
+* ``recover-bag``: the piece a killed recorder left open, rebuilt from its journal
 * ``record``: the graph's topics to a split rosbag2 (the bag_recorder node)
 * ``replay``: a recorded bag through the monitors, offline
 * ``play``: a bag back into a running graph
@@ -160,6 +161,12 @@ def _build_parser() -> argparse.ArgumentParser:
         'default: a confirmed fault holds, as the nodes do)',
     )
 
+    recover = sub.add_parser(
+        'recover-bag',
+        help='rebuild the piece a killed recorder left open from its journal',
+    )
+    recover.add_argument('bag', help='the bag folder `swift-fdi record` was writing')
+
     play = sub.add_parser(
         'play', help='publish a rosbag2 into a running graph with its timing and /clock'
     )
@@ -290,6 +297,7 @@ COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     'replay': commands.do_replay,
     'record': commands.do_record,
     'play': commands.do_play,
+    'recover-bag': commands.do_recover_bag,
     'import-alfa': commands.do_import_alfa,
     'sample-bags': commands.do_sample_bags,
     'alfa-eval': commands.do_alfa_eval,

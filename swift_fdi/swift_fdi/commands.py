@@ -310,6 +310,18 @@ def do_replay(args: argparse.Namespace) -> int:
     return 0
 
 
+def do_recover_bag(args: argparse.Namespace) -> int:
+    from swift_msgs_py.bags import recover_bag
+
+    got = recover_bag(args.bag)
+    if not got:
+        print(f'{args.bag}: nothing to recover (the bag was closed)')
+    for r in got:
+        cut = ' (its last record was cut by the kill: left out)' if r.cut_short else ''
+        print(f'{args.bag}: recovered {r.file}: {r.messages} messages, {r.span_s:.2f} s{cut}')
+    return 0
+
+
 def do_play(args: argparse.Namespace) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException

@@ -9,7 +9,9 @@ rosbags finalises a storage file only at ``close()`` (the sqlite commit, the MCA
 therefore splits, as rosbag2's ``--max-bag-duration`` / ``--max-bag-size`` do: it writes one
 piece at a time in ``<bag>/.open/``, and when a piece is full it closes it, moves its file
 into ``<bag>/`` and rewrites ``<bag>/metadata.yaml`` (atomically) to list every closed piece.
-After a SIGKILL the bag holds every closed piece and only those; the open one is lost.
+After a SIGKILL the bag holds every closed piece and only those; the open one is in its
+journal (:mod:`swift_msgs_py.journal`, handed to the OS every 0.25 s), which
+:func:`recover_bag` (``swift-fdi recover-bag``) turns into the piece it would have been.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from rosbags.interfaces import (
 from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
+from swift_msgs_py.journal import SUFFIX, Journal, read_journal
 from swift_msgs_py.names import (
     ACTUATOR_COMMAND_TOPIC,
     ACTUATOR_DEMAND_TOPIC,
@@ -164,6 +167,101 @@ def merge_metadata(pieces: list[dict]) -> dict:
     }
 
 
+def _qos_fields(profile: QoSProfile) -> dict:
+    """A QoS profile as the journal's JSON (the fields a bag's offered QoS records)."""
+    return {
+        'history': int(profile.history),
+        'depth': int(profile.depth),
+        'reliability': int(profile.reliability),
+        'durability': int(profile.durability),
+        'liveliness': int(profile.liveliness),
+    }
+
+
+class _Piece:
+    """One storage file being written in ``<bag>/.open/<name>``, with its journal unless
+    ``journal`` is False (a piece rebuilt from one)."""
+
+    def __init__(
+        self,
+        bag: Path,
+        name: str,
+        storage: str,
+        compress: bool,
+        specs: dict[str, TopicSpec],
+        journal: bool = True,
+    ) -> None:
+        self.dir = bag / OPEN_DIR / name
+        writer = Writer(self.dir, version=9, storage_plugin=STORAGE[storage])
+        if compress:
+            writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+        writer.open()
+        self.connections = {
+            topic: writer.add_connection(
+                topic, spec.msgtype, typestore=TYPESTORE, offered_qos_profiles=[bag_qos(spec.qos)]
+            )
+            for topic, spec in specs.items()
+        }
+        self.index = {topic: i for i, topic in enumerate(specs)}
+        self.writer = writer
+        self.journal: Journal | None = None
+        if journal:
+            header = {
+                'piece': name,
+                'storage': storage,
+                'compress': compress,
+                'topics': [
+                    {'name': t, 'msgtype': s.msgtype, 'qos': _qos_fields(s.qos)}
+                    for t, s in specs.items()
+                ],
+            }
+            self.journal = Journal(bag / OPEN_DIR / f'{name}{SUFFIX}', header)
+        self.start_ns: int | None = None
+        self.end_ns: int | None = None
+        self.bytes = 0
+
+    def write(self, topic: str, t_ns: int, data: bytes) -> None:
+        self.writer.write(self.connections[topic], t_ns, data)
+        if self.journal is not None:
+            self.journal.append(self.index[topic], t_ns, data)
+        if self.start_ns is None:
+            self.start_ns = t_ns
+        self.end_ns = t_ns
+        self.bytes += len(data)
+
+    def close_into(self, bag: Path) -> tuple[Path, dict]:
+        """Close the file, move it into ``bag`` (synced), drop the work folder: (the file,
+        its one-piece metadata). The journal stays until the bag lists the piece."""
+        self.writer.close()
+        info = _yaml().load((self.dir / 'metadata.yaml').read_text())
+        info = info['rosbag2_bagfile_information']
+        (name,) = info['relative_file_paths']
+        dst = bag / name
+        (self.dir / name).replace(dst)
+        with dst.open('rb') as f:
+            os.fsync(f.fileno())
+        shutil.rmtree(self.dir)
+        return dst, info
+
+    def discard(self) -> None:
+        """Close and drop an empty piece."""
+        self.writer.close()
+        shutil.rmtree(self.dir)
+        if self.journal is not None:
+            self.journal.close(remove=True)
+
+
+def _list_pieces(bag: Path, infos: list[dict], custom: dict[str, str] | None = None) -> None:
+    """``<bag>/metadata.yaml`` listing the pieces of ``infos`` (atomically replaced), with
+    ``custom`` in its ``custom_data`` (rosbag2's free-form key/value strings)."""
+    merged = merge_metadata(infos)
+    if custom:
+        merged['custom_data'] = {**(merged.get('custom_data') or {}), **custom}
+    text = StringIO()
+    _yaml().dump({'rosbag2_bagfile_information': merged}, text)
+    _atomic_write(bag / 'metadata.yaml', text.getvalue())
+
+
 class BagWriter:
     """A rosbag2 (version 9) written in closed pieces; see the module docstring.
 
@@ -171,7 +269,8 @@ class BagWriter:
     A piece closes after ``split_duration_s`` of log time or ``split_size_bytes`` of messages
     (None: never, so one piece at :meth:`close`). MCAP pieces are zstd-compressed per chunk
     unless ``compress`` is False (rosbag2's MCAP plugin reads them as they are). The pieces
-    are named ``<name>_<i>`` (``name`` defaults to the folder's).
+    are named ``<name>_<i>`` (``name`` defaults to the folder's). ``custom_data`` (strings)
+    goes into the bag's metadata with every listing.
     """
 
     def __init__(
@@ -206,69 +305,53 @@ class BagWriter:
         self.count = 0
         self.pieces: list[Path] = []  # closed storage files
         self._metadata: list[dict] = []
+        self.custom_data: dict[str, str] = {}
         self.path.mkdir(parents=True)
         (self.path / OPEN_DIR).mkdir()
-        self._writer: Writer | None = None
+        self._piece: _Piece | None = None
         self._open_piece()
 
     def _open_piece(self) -> None:
-        piece = self.path / OPEN_DIR / f'{self.name}_{len(self.pieces)}'
-        writer = Writer(piece, version=9, storage_plugin=STORAGE[self.storage])
-        if self.compress:
-            writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
-        writer.open()
-        self._connections = {
-            topic: writer.add_connection(
-                topic, spec.msgtype, typestore=TYPESTORE, offered_qos_profiles=[bag_qos(spec.qos)]
-            )
-            for topic, spec in self.specs.items()
-        }
-        self._writer, self._piece = writer, piece
-        self._piece_start_ns: int | None = None
-        self._piece_bytes = 0
+        name = f'{self.name}_{len(self.pieces)}'
+        self._piece = _Piece(self.path, name, self.storage, self.compress, self.specs)
 
     def _close_piece(self) -> None:
-        writer, self._writer = self._writer, None
-        writer.close()
-        info = _yaml().load((self._piece / 'metadata.yaml').read_text())
-        info = info['rosbag2_bagfile_information']
-        (name,) = info['relative_file_paths']
-        dst = self.path / name
-        (self._piece / name).replace(dst)
-        with dst.open('rb') as f:
-            os.fsync(f.fileno())
-        shutil.rmtree(self._piece)
+        piece, self._piece = self._piece, None
+        dst, info = piece.close_into(self.path)
         self.pieces.append(dst)
         self._metadata.append(info)
-        text = StringIO()
-        _yaml().dump({'rosbag2_bagfile_information': merge_metadata(self._metadata)}, text)
-        _atomic_write(self.path / 'metadata.yaml', text.getvalue())
+        _list_pieces(self.path, self._metadata, self.custom_data)
+        piece.journal.close(remove=True)  # the bag lists the piece now
+
+    def flush(self) -> None:
+        """Hand the open piece's journal to the OS now (a recorder's idle timer)."""
+        if self._piece is not None:
+            self._piece.journal.flush()
 
     def write(self, topic: str, t_ns: int, data: bytes) -> None:
         """One serialized message received at ``t_ns`` (the bag's log time, ns)."""
-        if self._writer is None:
+        if self._piece is None:
             raise ValueError(f'{self.path} is closed')
-        if self._piece_start_ns is None:
-            self._piece_start_ns = t_ns
-        elif (
-            self.split_duration_ns is not None
-            and t_ns - self._piece_start_ns >= self.split_duration_ns
-        ) or (self.split_size_bytes is not None and self._piece_bytes >= self.split_size_bytes):
+        piece = self._piece
+        if piece.start_ns is not None and (
+            (
+                self.split_duration_ns is not None
+                and t_ns - piece.start_ns >= self.split_duration_ns
+            )
+            or (self.split_size_bytes is not None and piece.bytes >= self.split_size_bytes)
+        ):
             self._close_piece()
             self._open_piece()
-            self._piece_start_ns = t_ns
-        self._writer.write(self._connections[topic], t_ns, data)
-        self._piece_bytes += len(data)
+        self._piece.write(topic, t_ns, data)
         self.count += 1
 
     def close(self) -> None:
         """Close the open piece (it joins the bag) and remove the work folder."""
-        if self._writer is None:
+        if self._piece is None:
             return
-        if self._piece_start_ns is None and self.pieces:
-            self._writer.close()  # an empty piece after a split adds nothing
-            self._writer = None
-            shutil.rmtree(self._piece)
+        if self._piece.start_ns is None and self.pieces:
+            self._piece.discard()  # an empty piece after a split adds nothing
+            self._piece = None
         else:
             self._close_piece()
         shutil.rmtree(self.path / OPEN_DIR, ignore_errors=True)
@@ -278,3 +361,54 @@ class BagWriter:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+class Recovered(NamedTuple):
+    """A piece :func:`recover_bag` rebuilt from its journal."""
+
+    file: str
+    messages: int
+    span_s: float  # log time from its first to its last message
+    cut_short: bool  # the journal's last record was cut by the kill (not recovered)
+
+
+def recover_bag(path: str | Path) -> list[Recovered]:
+    """Rebuild the pieces a killed writer left open from their journals, list them in
+    ``metadata.yaml`` and remove the work folder; [] when there is nothing to recover (a bag
+    closed cleanly). A piece the bag already lists (killed after closing it) is not added
+    twice. ValueError naming the path when it is not a bag folder or a journal is unreadable;
+    then nothing is changed."""
+    bag = Path(path)
+    if not bag.is_dir():
+        raise ValueError(f'{bag}: not a bag folder')
+    work = bag / OPEN_DIR
+    meta = bag / 'metadata.yaml'
+    if not work.is_dir():
+        if not meta.exists():
+            raise ValueError(f'{bag}: not a bag folder (no metadata.yaml, no {OPEN_DIR}/)')
+        return []
+    journals = [(j, *read_journal(j)) for j in sorted(work.glob(f'*{SUFFIX}'))]
+    infos = (
+        [_yaml().load(meta.read_text())['rosbag2_bagfile_information']] if meta.exists() else []
+    )
+    listed = {Path(f).stem for info in infos for f in info['relative_file_paths']}
+    out = []
+    for _, header, records, cut in journals:
+        name = header['piece']
+        if name in listed or not records:
+            continue
+        specs = {
+            t['name']: TopicSpec(t['msgtype'], QoSProfile(**t['qos'])) for t in header['topics']
+        }
+        shutil.rmtree(work / name, ignore_errors=True)  # the storage file the kill cut short
+        piece = _Piece(bag, name, header['storage'], header['compress'], specs, journal=False)
+        topics = list(specs)
+        for index, t_ns, data in records:
+            piece.write(topics[index], t_ns, data)
+        dst, info = piece.close_into(bag)
+        infos.append(info)
+        _list_pieces(bag, infos)
+        span = (piece.end_ns - piece.start_ns) * 1e-9
+        out.append(Recovered(dst.name, len(records), span, cut))
+    shutil.rmtree(work)
+    return out

@@ -21,6 +21,7 @@ from rosbags.highlevel import AnyReader
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 from swift_fdi.live.graph import GraphObserver, LaunchedGraph, fdi_launch_file
+from swift_fdi.offline.bag_reader import read_imu
 from swift_fdi.offline.replay import replay_bag
 from swift_msgs_py.bags import TYPESTORE
 from swift_msgs_py.levels import STALE
@@ -117,13 +118,28 @@ def test_recorder_killed_mid_flight_leaves_its_closed_pieces(tmp_path, sig):
     pieces = sorted(bag.glob('*.mcap'))
     if sig == signal.SIGKILL:
         assert rec.returncode == -signal.SIGKILL
-        # the open piece is lost (at most a second of sim time), every closed one is there
+        # the open piece is not listed (up to a second of sim time), every closed one is
         assert len(pieces) >= 8 and (bag / '.open').exists(), (pieces, log)
         assert len(stamps) >= 0.95 * 550 and stamps[-1] >= 10.0, (len(stamps), log)
+        # its journal rebuilds it: the bag then ends where the recording did
+        r = subprocess.run(
+            [str(BIN / 'swift-fdi'), 'recover-bag', str(bag)],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+        assert r.returncode == 0 and 'recovered' in r.stdout, r.stdout + r.stderr
+        after = [round(t, 6) for t in read_imu(bag).t_s.tolist()]
+        assert after[: len(stamps)] == stamps and after == sorted(set(after))
+        assert after[-1] >= sent[-1] - 0.25, (after[-1], sent[-1])
+        assert not (bag / '.open').exists()
     else:
         assert rec.returncode == 0, log
         assert not (bag / '.open').exists() and len(pieces) >= 11
         assert len(stamps) >= 0.95 * len(sent) and stamps[-1] >= 11.9, (len(stamps), log)
+        # what it could not have received it says, in the bag and in its last line
+        meta = (bag / 'metadata.yaml').read_text()
+        assert 'swift.gaps' in meta and 'gaps:' in log, log
     assert listed == total  # metadata.yaml counts what the listed pieces hold
 
 

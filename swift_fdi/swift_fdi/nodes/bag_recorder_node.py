@@ -5,13 +5,27 @@ message as it arrives (serialized, never deserialized), stamped with the node's 
 time with ``use_sim_time``, as ``ros2 bag record --use-sim-time``), in pieces closed every
 ``split_duration_s`` of that time or ``split_size_mb`` of messages (see
 :class:`swift_msgs_py.bags.BagWriter`). SIGINT/SIGTERM closes the open piece; after a SIGKILL
-every closed piece is readable.
+every closed piece is readable, and ``swift-fdi recover-bag`` rebuilds the open one from its
+journal (at most the last 0.25 s is lost).
+
+Nothing is written on the callback path: a callback only queues the message; a writer thread
+writes, compresses and journals, so a slow disk or a compressing chunk does not hold up the
+executor and the best-effort readers' queues. What the recorder cannot have received it
+counts: on a best-effort stream (the IMU, the demands, ...) a header stamp that jumps by more
+than :data:`GAP_FACTOR` times the stream's own spacing is a gap; the gaps per topic go into
+the bag's ``custom_data`` (``swift.gaps``, JSON: topic -> [gaps, samples missing, longest s])
+and the node's last log line.
 """
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Callable
+import json
+import struct
+import threading
 
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.subscription import Subscription
 from swift_msgs_py.bags import GRAPH_TOPICS, STORAGE, BagWriter, message_class
@@ -30,6 +44,54 @@ def subscribe_raw(node: Node, topic: str, callback: Callable[[bytes], None]) -> 
     if qos.reliability == SENSOR_QOS.reliability:
         qos = SENSOR_SUBSCRIBER_QOS
     return node.create_subscription(message_class(msgtype), topic, callback, qos, raw=True)
+
+
+#: A stamp step this many times the stream's spacing (its median step so far) is a gap.
+GAP_FACTOR = 1.5
+#: Steps the spacing is learnt from before gaps are counted.
+SPACING_STEPS = 25
+#: Wall seconds between two journal hand-overs while the streams are quiet.
+FLUSH_PERIOD_S = 0.25
+_STAMP = struct.Struct('<iI')  # CDR (little endian): header.stamp sec, nanosec after 4 bytes
+
+
+def header_stamp_ns(data: bytes) -> int | None:
+    """The stamp of a serialized message whose first field is a std_msgs/Header or a
+    builtin_interfaces/Time (every graph topic): read in place, no deserialisation."""
+    if len(data) < 12 or data[1] != 1:  # little-endian CDR only
+        return None
+    sec, nsec = _STAMP.unpack_from(data, 4)
+    return sec * 1_000_000_000 + nsec
+
+
+class GapCounter:
+    """Gaps in one stream's header stamps (see the module docstring)."""
+
+    def __init__(self) -> None:
+        self.last_ns: int | None = None
+        self.steps: list[int] = []
+        self.spacing_ns: float | None = None
+        self.gaps = 0
+        self.missing = 0
+        self.longest_s = 0.0
+
+    def take(self, stamp_ns: int) -> None:
+        last, self.last_ns = self.last_ns, stamp_ns
+        if last is None or stamp_ns <= last:
+            return
+        step = stamp_ns - last
+        if self.spacing_ns is None:
+            self.steps.append(step)
+            if len(self.steps) >= SPACING_STEPS:
+                self.spacing_ns = float(sorted(self.steps)[len(self.steps) // 2])
+            return
+        if step > GAP_FACTOR * self.spacing_ns:
+            self.gaps += 1
+            self.missing += round(step / self.spacing_ns) - 1
+            self.longest_s = max(self.longest_s, step * 1e-9)
+
+    def summary(self) -> list:
+        return [self.gaps, self.missing, round(self.longest_s, 3)]
 
 
 #: The node's parameters (docs/design.md "Parameters"), all set at start-up.
@@ -62,6 +124,15 @@ class BagRecorder(Node):
             split_duration_s=split_duration_s or None,
             split_size_bytes=int(split_size_mb * 1e6) or None,
         )
+        self.queue: deque[tuple[str, int, bytes]] = deque()
+        self.gaps = {
+            t: GapCounter()
+            for t in self.writer.topics
+            if t in GRAPH_TOPICS and GRAPH_TOPICS[t][1].reliability == SENSOR_QOS.reliability
+        }
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._write_loop, name='bag_writer', daemon=True)
+        self._thread.start()
         self.subs = [subscribe_raw(self, t, self._callback_for(t)) for t in self.writer.topics]
         self.get_logger().info(
             f'recording {len(self.subs)} topics to {path} ({storage}, a piece every '
@@ -69,16 +140,63 @@ class BagRecorder(Node):
         )
 
     def _callback_for(self, topic: str) -> Callable[[bytes], None]:
+        clock = self.get_clock()
+
         def callback(data: bytes) -> None:
-            self.writer.write(topic, self.get_clock().now().nanoseconds, data)
+            self.queue.append((topic, clock.now().nanoseconds, data))
 
         return callback
 
+    def _write_loop(self) -> None:
+        """The writer thread: drain the queue into the bag; hand the journal to the OS when
+        the streams are quiet."""
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        last_flush = steady.now().nanoseconds
+        while True:
+            stopping = self._stop.is_set()
+            wrote = self._drain()
+            now = steady.now().nanoseconds
+            if now - last_flush >= FLUSH_PERIOD_S * 1e9:
+                self.writer.flush()
+                last_flush = now
+            if stopping:
+                return
+            if not wrote:
+                self._stop.wait(0.005)
+
+    def _drain(self) -> int:
+        n = 0
+        while self.queue:
+            topic, t_ns, data = self.queue.popleft()
+            counter = self.gaps.get(topic)
+            if counter is not None:
+                stamp = header_stamp_ns(data)
+                if stamp is not None:
+                    counter.take(stamp)
+            self.writer.write(topic, t_ns, data)
+            n += 1
+        if n:
+            self.writer.custom_data['swift.gaps'] = json.dumps(
+                {t: c.summary() for t, c in self.gaps.items()}
+            )
+        return n
+
     def destroy_node(self) -> None:
-        """Close the open piece, then the node."""
+        """Write what is queued, close the open piece, then the node."""
+        for sub in self.subs:
+            self.destroy_subscription(sub)
+        self.subs = []
+        self._stop.set()
+        self._thread.join()
         self.writer.close()
+        gaps = ', '.join(
+            f'{t} {c.gaps} ({c.missing} samples, longest {c.longest_s:.2f} s)'
+            for t, c in self.gaps.items()
+            if c.gaps
+        )
         self.get_logger().info(
-            f'{self.writer.count} messages in {len(self.writer.pieces)} pieces: {self.writer.path}'
+            f'{self.writer.count} messages in {len(self.writer.pieces)} pieces: '
+            f'{self.writer.path}; gaps: {gaps or "none"}'
         )
         super().destroy_node()
 
