@@ -20,8 +20,14 @@ JSON object:
   expected). In light turbulence the elevator SVM's own false alarms move in time after a
   stretch of refused samples, which this measure would count: that is why the flights are calm.
 
-Not measured here yet (issue 18): a killed controller or detector in a live graph, the
-recorder's losses under load and when killed.
+* ``recorder_kill_lost_s``: ``swift-fdi record`` of a 50 Hz IMU stream in real time,
+  SIGKILLed at a random point of its third 10 s piece, then ``swift-fdi recover-bag``: the
+  sim seconds of samples sent before the kill that the bag lacks, the worst of
+  ``recorder_kill_runs`` (target <= 1 s); ``recorder_kill_lost_s_unrecovered``: the same
+  before the recovery (the open piece lost).
+
+Not measured here yet (issue 18): a killed controller or detector in a live graph (the node
+tests check them), the recorder's losses in ``make demo`` under load.
 
 Run: ``.venv/bin/python bench/robustness.py``.
 """
@@ -232,9 +238,78 @@ def offline_bad_data() -> dict:
     return {'false_alarms_bad_data': bad, 'false_alarms_clean': clean}
 
 
+def recorder_kill(runs: int = 3) -> dict:
+    """``swift-fdi record`` of a 50 Hz IMU stream (real time, default 10 s pieces) SIGKILLed
+    at a random point in its third piece: the sim seconds of samples sent before the kill
+    that the bag lacks, as it is and after ``swift-fdi recover-bag`` (the worst of ``runs``)."""
+    import random
+    import signal
+    import subprocess
+    import sys
+
+    import rclpy
+    from rclpy.node import Node
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import Imu
+    from swift_fdi.offline.bag_reader import read_imu
+    from swift_msgs_py.bags import recover_bag
+    from swift_msgs_py.names import CLOCK_TOPIC, IMU_TOPIC
+    from swift_msgs_py.qos import CLOCK_QOS, SENSOR_QOS
+
+    from swift_msgs_py import conversions as cv
+
+    bin_dir = Path(sys.executable).parent
+    rng = random.Random(18)
+    lost_before, lost_after = [], []
+    for run in range(runs):
+        domain = DOMAIN + 10 + run
+        bag = Path(tempfile.mkdtemp(prefix='robustness_rec_')) / 'flight'
+        env = {**os.environ, 'ROS_DOMAIN_ID': str(domain)}
+        rec = subprocess.Popen(
+            [str(bin_dir / 'swift-fdi'), 'record', str(bag), '--topics', IMU_TOPIC,
+             CLOCK_TOPIC, '--use-sim-time'],
+            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        )  # fmt: skip
+        ctx = rclpy.Context()
+        rclpy.init(context=ctx, domain_id=domain)
+        node = Node('robustness_imu', context=ctx)
+        imu = node.create_publisher(Imu, IMU_TOPIC, SENSOR_QOS)
+        clock = node.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
+        try:
+            deadline = time.monotonic() + 30
+            while imu.get_subscription_count() < 1 or clock.get_subscription_count() < 1:
+                if time.monotonic() > deadline:
+                    raise RuntimeError('the recorder did not subscribe')
+                time.sleep(0.05)
+            time.sleep(2.5)  # its readers match this writer a little later
+            kill_at = 20.0 + rng.uniform(0.5, 9.5)
+            t, start = 0.0, time.monotonic()
+            while t < kill_at:
+                clock.publish(cv.clock(t))
+                imu.publish(cv.imu_msg(t, np.array([0.5, 0.0, -9.8, 0.0, 0.0, 0.0])))
+                last_sent = t
+                t += 0.02
+                time.sleep(max(0.0, start + t - time.monotonic()))
+            rec.send_signal(signal.SIGKILL)
+            rec.wait(timeout=20)
+        finally:
+            node.destroy_node()
+            rclpy.try_shutdown(context=ctx)
+            if rec.poll() is None:
+                rec.kill()
+        lost_before.append(last_sent - float(read_imu(bag).t_s[-1]))
+        recover_bag(bag)
+        lost_after.append(last_sent - float(read_imu(bag).t_s[-1]))
+    return {
+        'recorder_kill_lost_s': round(max(lost_after), 3),
+        'recorder_kill_lost_s_unrecovered': round(max(lost_before), 3),
+        'recorder_kill_runs': runs,
+    }
+
+
 def main() -> None:
     t0 = time.perf_counter()
-    figures = {**offline_bad_data(), **live_requests()}
+    figures = {**offline_bad_data(), **live_requests(), **recorder_kill()}
     figures['wall_s'] = round(time.perf_counter() - t0, 1)
     print(json.dumps(figures))
 

@@ -45,6 +45,7 @@ ROS_PACKAGES = {
     'diagnostic_msgs',
     'std_msgs',
     'lifecycle_msgs',
+    'std_srvs',
     'rosgraph_msgs',
     'builtin_interfaces',
     'ament_index_python',

@@ -41,9 +41,12 @@ def test_a_confirmed_fault_latches_until_reset_and_is_confirmed_again_after():
     assert m.latched_since_s is None and m.status().values['latched_since'] == ''
     assert _feed(m, 1.0, [0.9] * 5)[-1] == ERROR
     # the evidence fades (the controller compensates): the fault stays reported
-    levels = _feed(m, 1.1, [0.1] * 100 + [0.9] * 5 + [0.1] * 95)  # back for a moment
+    levels = _feed(m, 1.1, [0.1] * 100 + [0.9] * 5 + [0.1] * 96)  # back for a moment
     assert set(levels) == {ERROR} and m.alarm
     assert 'latched since 1.08 s' in m.message and m.status().values['latched_since'] == '1.08'
+    # degraded input does not hide a confirmed fault: ERROR, naming what was refused
+    assert not m.update(5.12, np.full(6, math.nan)) and m.level == ERROR
+    assert 'rejected (NaN/Inf)' in m.message
     # no input: STALE over it; the latched ERROR is back with the samples
     assert m.check_stale(7.0) and m.level == STALE
     _feed(m, 7.1, [0.1])  # (a gap: WARN for one sample)

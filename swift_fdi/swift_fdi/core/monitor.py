@@ -200,16 +200,19 @@ class DetectorMonitor(StreamMonitor):
         return self._set_level()
 
     def _set_level(self) -> bool:
+        warn = ''
+        if self._commands is not None and self._commands.stale:
+            timeout = self._commands.stale_after_s
+            warn = f'no actuator commands for more than {timeout:g} s: no verdict without the loop'
+        elif self._degraded:
+            warn = self._degraded
         if self._watch.stale:
             level, msg = STALE, self._watch.message()
-        elif self._commands is not None and self._commands.stale:
-            timeout = self._commands.stale_after_s
-            level = WARN
-            msg = f'no actuator commands for more than {timeout:g} s: no verdict without the loop'
-        elif self._degraded:
-            level, msg = WARN, self._degraded
-        elif self.alarm:
-            level, msg = ERROR, f'fault detected (p_fault {self.p_fault:.3f}{self.latch_note()})'
+        elif self.alarm:  # a confirmed fault outranks degraded input, which it names
+            msg = f'fault detected (p_fault {self.p_fault:.3f}{self.latch_note()})'
+            level, msg = ERROR, f'{msg}; {warn}' if warn else msg
+        elif warn:
+            level, msg = WARN, warn
         else:
             level, msg = OK, 'nominal'
         return self._change_level(level, msg)

@@ -404,12 +404,16 @@ class ResponseMonitor(StreamMonitor):
         return self._set_level()
 
     def _set_level(self) -> bool:
+        rejected = ''
+        if self._rejected_why:
+            rejected = f'sample rejected: {self._rejected_why} ({self.rejected} so far)'
         if self._watch.stale:
             level, msg = STALE, self._watch.message()
-        elif self._rejected_why:
-            level, msg = WARN, f'sample rejected: {self._rejected_why} ({self.rejected} so far)'
-        elif self.alarm:
-            level, msg = ERROR, f'response to commands changed ({self.worst}{self.latch_note()})'
+        elif self.alarm:  # a confirmed fault outranks degraded input, which it names
+            msg = f'response to commands changed ({self.worst}{self.latch_note()})'
+            level, msg = ERROR, f'{msg}; {rejected}' if rejected else msg
+        elif rejected:
+            level, msg = WARN, rejected
         elif self.samples <= self.params.warmup:
             level = OK
             msg = f'learning the response ({self.samples}/{self.params.warmup})'

@@ -202,16 +202,20 @@ class EstimatorMonitor(StreamMonitor):
 
     def _set_level(self) -> bool:
         finding = self.finding()
+        rejected = ''
+        if self._rejected_why:
+            rejected = f'sample rejected: {self._rejected_why} ({self.rejected} so far)'
         if self._watch.stale:
             level, msg = STALE, self._watch.message()
-        elif self._rejected_why:
-            level, msg = WARN, f'sample rejected: {self._rejected_why} ({self.rejected} so far)'
-        elif finding is not None:
+        elif finding is not None:  # a confirmed fault outranks a refused sample, named
             surface, kind, loe, e, sd = finding
             msg = f'{surface} {KIND_WORDS[kind]}'
             if kind == 'loe':
                 msg += f' {loe * 100:.0f} %'
-            level, msg = ERROR, f'{msg}: effectiveness {e:.2f} +- {sd:.2f}{self.latch_note()}'
+            msg = f'{msg}: effectiveness {e:.2f} +- {sd:.2f}{self.latch_note()}'
+            level, msg = ERROR, f'{msg}; {rejected}' if rejected else msg
+        elif rejected:
+            level, msg = WARN, rejected
         elif self._lost:
             level, msg = WARN, 'the model no longer describes the flight: no evidence'
         elif self._since_restart < self._warmup:
