@@ -363,6 +363,12 @@ class BagWriter:
         self.close()
 
 
+def read_metadata(bag: str | Path) -> dict:
+    """A bag folder's ``rosbag2_bagfile_information`` (OSError, KeyError when it has none)."""
+    info = _yaml().load((Path(bag) / 'metadata.yaml').read_text())
+    return info['rosbag2_bagfile_information']
+
+
 class Recovered(NamedTuple):
     """A piece :func:`recover_bag` rebuilt from its journal."""
 

@@ -43,6 +43,21 @@ def test_recover_rebuilds_the_open_piece_from_its_journal(tmp_path, storage):
     assert recover_bag(bag) == []  # nothing left to recover
 
 
+def test_replay_says_what_the_recording_says_of_itself(tmp_path):
+    """A killed recorder's bag: its open piece named with the command that adds it; the gaps
+    the recorder counted, named with what the monitors do there."""
+    bag = tmp_path / 'b'
+    w = _killed_writer(bag, 130)
+    w.custom_data['swift.gaps'] = '{"/swift/imu": [2, 11, 0.22]}'
+    w._close_piece()  # (the listing with the recorder's count, as at a split)
+    w._open_piece()
+    notes = read_imu(bag).notes
+    assert any('swift-fdi recover-bag' in n for n in notes), notes
+    assert any('missed 11 samples of /swift/imu in 2 gaps' in n for n in notes), notes
+    recover_bag(bag)
+    assert not any('recover-bag' in n for n in read_imu(bag).notes)
+
+
 def test_a_record_cut_short_is_left_out_and_said(tmp_path):
     bag = tmp_path / 'b'
     _killed_writer(bag, 60)

@@ -38,6 +38,7 @@ class ImuStream:
     frame_id: str
     stamp_source: str  # 'header' or 'log time' (when the headers are not stamped)
     demand: tuple[np.ndarray, np.ndarray] | None = None  # (stamps s, (n, 4)) if read
+    notes: tuple[str, ...] = ()  # what the recording says of itself (bag_notes)
 
     @property
     def rate_hz(self) -> float:
@@ -66,6 +67,37 @@ def open_bag(path: str | Path) -> AnyReader:
     except Exception as exc:  # rosbags raises several kinds for a damaged file
         raise BagError(f'{path}: not a readable bag: {_one_line(exc)}') from None
     return reader
+
+
+def bag_notes(path: Path) -> tuple[str, ...]:
+    """What a recording made by ``swift-fdi record`` says of itself: a piece left open by a
+    killed recorder (not in the bag until ``swift-fdi recover-bag``), and the gaps the
+    recorder counted in its best-effort streams (``custom_data`` ``swift.gaps``)."""
+    import json
+
+    from swift_msgs_py.bags import OPEN_DIR, read_metadata
+
+    path = Path(path)
+    if not path.is_dir():
+        return ()
+    notes = []
+    if (path / OPEN_DIR).is_dir():
+        notes.append(
+            f'a killed recorder left its last piece out of the bag: swift-fdi recover-bag {path} '
+            'adds it'
+        )
+    try:
+        custom = read_metadata(path).get('custom_data') or {}
+        gaps = json.loads(custom.get('swift.gaps', '{}'))
+    except (OSError, ValueError, KeyError, AttributeError):
+        return tuple(notes)
+    for topic, (n, missing, longest_s) in sorted(gaps.items()):
+        if n:
+            notes.append(
+                f'the recorder missed {missing} samples of {topic} in {n} gaps (longest '
+                f'{longest_s:g} s): the monitors restart after each, as the live ones do'
+            )
+    return tuple(notes)
 
 
 def _one_line(exc: Exception) -> str:
@@ -170,7 +202,14 @@ def read_imu(
     if is_flu:
         X = imu_flu_to_frd(X)
     return ImuStream(
-        path, topic, stamps_ns * 1e-9, X, frame_id, source, demand.arrays() if demand else None
+        path,
+        topic,
+        stamps_ns * 1e-9,
+        X,
+        frame_id,
+        source,
+        demand.arrays() if demand else None,
+        bag_notes(path),
     )
 
 

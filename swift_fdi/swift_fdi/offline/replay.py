@@ -60,6 +60,7 @@ class Replay:
             )
             + f', {self.t_s[0]:.3f} to {self.t_s[-1]:.3f} s, frame {s.frame_id!r}'
         ]
+        lines += [f'  bag: {note}' for note in s.notes]
         if r.dropped:
             lines.append(f'  imu filter: {r.dropped} samples dropped (NaN/Inf)')
         for surface, mon in r.detectors.items():
