@@ -142,3 +142,22 @@ def spin_for(ex, seconds: float, each=None) -> None:
         if each is not None:
             each()
         ex.spin_once(timeout_sec=0.05)
+
+
+def live_transitions(bag: Path) -> dict[str, list[tuple[float, int]]]:
+    """(stamp s, new level) of each monitor's level changes, from the recorded /diagnostics."""
+    from rosbags.highlevel import AnyReader
+    from swift_msgs_py.bags import TYPESTORE
+    from swift_msgs_py.names import DIAGNOSTICS_TOPIC
+
+    out: dict[str, list[tuple[float, int]]] = {}
+    with AnyReader([bag], default_typestore=TYPESTORE) as r:
+        conns = [c for c in r.connections if c.topic == DIAGNOSTICS_TOPIC]
+        for c, _, raw in r.messages(connections=conns):
+            msg = r.deserialize(raw, c.msgtype)
+            t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+            for st in msg.status:
+                seen = out.setdefault(status_task(st.name), [])
+                if not seen or seen[-1][1] != st.level:
+                    seen.append((round(t, 6), int(st.level)))
+    return out

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
-from support import imu_cdr, write_imu_bag
+from support import imu_cdr, live_transitions, write_imu_bag
 from swift_fdi.offline.bag_reader import BagError, read_imu
 from swift_fdi.offline.replay import replay_bag, write_outputs
 from swift_msgs_py.bags import TYPESTORE, BagWriter
@@ -46,21 +46,6 @@ def swift_fdi(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run(
         [str(BIN / 'swift-fdi'), *map(str, args)], capture_output=True, text=True, timeout=120
     )
-
-
-def live_transitions(bag: Path) -> dict[str, list[tuple[float, int]]]:
-    """(stamp s, new level) of each monitor's level changes, from the recorded /diagnostics."""
-    out: dict[str, list[tuple[float, int]]] = {}
-    with AnyReader([bag], default_typestore=TYPESTORE) as r:
-        conns = [c for c in r.connections if c.topic == DIAGNOSTICS_TOPIC]
-        for c, _, raw in r.messages(connections=conns):
-            msg = r.deserialize(raw, c.msgtype)
-            t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-            for st in msg.status:
-                seen = out.setdefault(status_task(st.name), [])
-                if not seen or seen[-1][1] != st.level:
-                    seen.append((round(t, 6), int(st.level)))
-    return out
 
 
 def _bad_bags(tmp: Path) -> dict[str, tuple[Path, list[str], str]]:
@@ -249,3 +234,16 @@ def test_bad_bags_are_refused_in_one_line(tmp_path):
         assert len(lines) == 1 and lines[0].startswith('swift-fdi replay: error:'), (case, lines)
         assert re.search(pattern, lines[0]), (case, lines[0])
         assert not out.exists(), case  # nothing written that looks like a result
+
+
+def test_plots_break_their_lines_at_the_recordings_gaps(tmp_path):
+    from swift_fdi.offline.replay import break_at_gaps, plot_replay
+
+    t = np.r_[np.arange(100) * 0.02, 5.0 + np.arange(100) * 0.02]  # 3 s without samples
+    y = np.arange(200.0)
+    tt, yy, gaps = break_at_gaps(t, y)
+    assert gaps == [(pytest.approx(1.98), 5.0)] and len(tt) == len(yy) == 201
+    assert np.isnan(yy[100]) and 1.98 < tt[100] < 5.0 and np.array_equal(yy[101:], y[100:])
+    assert break_at_gaps(t[:100], y[:100])[2] == []  # no gap, nothing inserted
+    rp = replay_bag(write_imu_bag(tmp_path / 'b', t))
+    assert plot_replay(rp, tmp_path / 'r.png').stat().st_size > 10_000

@@ -222,25 +222,40 @@ def plot_demo(bag: Path, obs: GraphObserver, cfg: DemoConfig, path: Path) -> Pat
     import matplotlib.pyplot as plt
 
     from swift_fdi.core.monitor import THRESHOLD
-    from swift_fdi.offline.replay import replay_bag
+    from swift_fdi.offline.replay import break_at_gaps, replay_bag, shade_gaps
 
     offline = replay_bag(bag, IMU_TOPIC, cfg.model_dir or None, turbulence=cfg.turbulence).result
-    t, X = offline.t_s, offline.filtered
+    tr = offline.estimator_trace
+    keys = [
+        f'{kind}_{surface}'
+        for surface in DETECTOR_DIAG
+        for kind in ('effectiveness', 'effectiveness_std')
+    ]
+    # the recording's gaps as gaps: the lines break there, a grey band says so
+    t, X, *columns, gaps = break_at_gaps(
+        offline.t_s,
+        offline.filtered,
+        *(offline.p_fault[s] for s in DETECTOR_DIAG),
+        *((tr[k] for k in keys) if tr is not None else ()),
+    )
+    p_fault = dict(zip(DETECTOR_DIAG, columns, strict=False))
+    if tr is not None:
+        tr = dict(zip(keys, columns[len(DETECTOR_DIAG) :], strict=True))
     fig, axes = plt.subplots(
         4, 1, figsize=(10, 10), sharex=True, gridspec_kw={'height_ratios': [2, 2, 2, 1.4]}
     )
+    shade_gaps(axes[:3], gaps)
     axes[0].plot(t, X[:, 4], lw=0.8, label='q (filtered)')
     axes[0].plot(t, X[:, 3], lw=0.8, label='p (filtered)')
     axes[0].set_ylabel('rad/s')
     axes[0].legend(loc='upper left')
     for surface in DETECTOR_DIAG:
-        axes[1].plot(t, offline.p_fault[surface], lw=0.8, label=f'P({surface} fault), SVM')
+        axes[1].plot(t, p_fault[surface], lw=0.8, label=f'P({surface} fault), SVM')
     axes[1].axhline(THRESHOLD, ls='--', color='grey', lw=0.8, label='SVM threshold')
     axes[1].set_ylabel('posterior')
     axes[1].legend(loc='upper left')
     # each surface's effectiveness as the estimator saw it (the same bag, offline), its 2-sigma
     # band, and the truth the simulator was told
-    tr = offline.estimator_trace
     if tr is not None:
         for surface in DETECTOR_DIAG:
             e, sd = tr[f'effectiveness_{surface}'], tr[f'effectiveness_std_{surface}']
@@ -268,7 +283,7 @@ def plot_demo(bag: Path, obs: GraphObserver, cfg: DemoConfig, path: Path) -> Pat
     end = float(t[-1]) if len(t) else cfg.until_s
     for row, (name, _) in enumerate(strips):
         recs = obs.statuses.get(name, [])
-        for r, nxt in zip(recs, [*recs[1:], None], strict=True):
+        for r, nxt in zip(recs, [*recs[1:], None][: len(recs)], strict=True):
             stop = nxt.t_s if nxt is not None else end
             if stop > r.t_s:
                 axes[3].broken_barh(

@@ -26,6 +26,7 @@ from swift_msgs_py.names import (
 
 from swift_fdi.core.control_response import PARAMS_FILE, load_params
 from swift_fdi.core.hysteresis import LATCH
+from swift_fdi.core.monitor import GAP_PERIODS
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
 from swift_fdi.core.stream_filter import MONITOR_WINDOW
 from swift_fdi.offline.bag_reader import BagError, ImuStream, read_imu
@@ -272,25 +273,53 @@ def write_diagnostics_bag(result: OfflineResult, path: Path) -> Path:
     return path
 
 
+def break_at_gaps(t_s: np.ndarray, *series: np.ndarray) -> tuple:
+    """(t, each series, the gaps as (start, end) s) with a NaN row inserted in every gap of
+    the stamps longer than the monitors' (GAP_PERIODS median steps): a plotted line then breaks
+    there instead of drawing across what was not recorded."""
+    t = np.asarray(t_s, dtype=float)
+    dt = np.diff(t)
+    if not len(dt):
+        return (t, *series, [])
+    k = np.flatnonzero(dt > GAP_PERIODS * np.median(dt)) + 1
+    gaps = [(float(t[i - 1]), float(t[i])) for i in k]
+    mid = t[k - 1] + 0.5 * dt[k - 1]
+    out = [np.insert(np.asarray(y, dtype=float), k, np.nan, axis=0) for y in series]
+    return (np.insert(t, k, mid), *out, gaps)
+
+
+def shade_gaps(axes, gaps: list[tuple[float, float]]) -> None:
+    """Grey bands where the recording has no samples (one legend entry)."""
+    for ax in axes:
+        for j, (a, b) in enumerate(gaps):
+            ax.axvspan(a, b, color='0.85', lw=0, label='no samples' if j == 0 else None)
+
+
 def plot_replay(replay: Replay, path: Path) -> Path:
-    """Posteriors over time, thresholds and the alarms, under the filtered rates."""
+    """Posteriors over time, thresholds and the alarms, under the filtered rates; the
+    recording's gaps as gaps."""
     import matplotlib
 
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
     r = replay.result
-    t = r.t_s - r.t_s[0]
+    names = list(r.detectors)
+    t, filtered, p_aileron, *p_fault, gaps = break_at_gaps(
+        r.t_s - r.t_s[0], r.filtered, r.p_aileron, *(r.p_fault[s] for s in names)
+    )
+    p_fault = dict(zip(names, p_fault, strict=True))
     fig, axes = plt.subplots(3, 1, figsize=(10, 7.5), sharex=True)
+    shade_gaps(axes, gaps)
     ax = axes[0]
     for j, name in zip((3, 4, 5), ('p', 'q', 'r'), strict=True):
-        ax.plot(t, r.filtered[:, j], lw=0.8, label=f'{name} (filtered)')
+        ax.plot(t, filtered[:, j], lw=0.8, label=f'{name} (filtered)')
     ax.set_ylabel('body rate, rad/s (FRD)')
     ax.legend(loc='upper left', fontsize=8)
     ax.set_title(f'{replay.stream.bag.name}: {replay.stream.topic}')
     ax = axes[1]
     for s, mon in r.detectors.items():
-        (line,) = ax.plot(t, r.p_fault[s], lw=0.8, label=f'P({s} fault)')
+        (line,) = ax.plot(t, p_fault[s], lw=0.8, label=f'P({s} fault)')
         if mon.fault_detected_at_s is not None:
             ax.axvline(mon.fault_detected_at_s - r.t_s[0], color=line.get_color(), ls='--')
     thr = next(iter(r.detectors.values())).threshold
@@ -299,7 +328,7 @@ def plot_replay(replay: Replay, path: Path) -> Path:
     ax.set_ylabel('posterior')
     ax.legend(loc='upper left', fontsize=8)
     ax = axes[2]
-    ax.plot(t, r.p_aileron, lw=1.0, label='P(aileron), episode mean')
+    ax.plot(t, p_aileron, lw=1.0, label='P(aileron), episode mean')
     ax.axhline(0.5, color='k', lw=0.8, ls=':')
     ax.set_ylim(-0.02, 1.02)
     ax.set_ylabel('isolator')
