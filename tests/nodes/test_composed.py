@@ -10,6 +10,7 @@ import subprocess
 import sys
 
 from diagnostic_msgs.msg import DiagnosticArray
+import numpy as np
 import pytest
 import rclpy
 from sensor_msgs.msg import Imu
@@ -90,7 +91,9 @@ def test_composed_graph_finds_an_elevator_loe_and_publishes_what_the_nodes_do(tm
     )
     args = {
         'composed': 'true',
-        'real_time_factor': 5.0,
+        # 3x real time: at 5x the 2-core machine fell behind, refused samples (no demand
+        # stamped alike) and the estimator once raised a false alarm before the fault
+        'real_time_factor': 3.0,
         'seed': 4,
         'wait_for_imu_subscribers': 1,  # the container's one subscription
     }
@@ -124,8 +127,12 @@ def test_composed_graph_finds_an_elevator_loe_and_publishes_what_the_nodes_do(tm
         (DIAG_IMU_FILTER, 'imu_filter'),
     ):
         assert f'{node}: {task}' in names, sorted(names)
-    # the filtered stream still goes out over DDS (50 Hz)
-    assert len(filtered) > 0.8 * 50 * (end - 5.0), len(filtered)
+    # the filtered stream still goes out over DDS (50 Hz) all through the flight. It is best
+    # effort on 2 cores shared with the whole SIL: at 5x real time the observer heard 1,504-1,826
+    # of about 2,150 samples, lost evenly over the flight, with or without a fault (throughput
+    # is bench/graph_latency.py's), so each 8 s must hold some, not most
+    heard = np.histogram(filtered, bins=np.arange(8.0, end + 1e-9, 8.0))[0]
+    assert len(filtered) > 0.5 * 50 * (end - 5.0) and (heard > 0.25 * 50 * 8).all(), heard
     hit = first_error(obs.statuses[DIAG_EFFECTIVENESS])
     assert hit is not None and FAULT_AT_S <= hit.t_s <= FAULT_AT_S + 5.0, hit
     assert hit.values['isolated_surface'] == 'elevator'
