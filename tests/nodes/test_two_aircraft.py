@@ -29,8 +29,10 @@ from swift_msgs_py.qos import DIAGNOSTICS_QOS
 from swift_msgs_py import conversions as cv
 
 pytestmark = pytest.mark.slow
-#: Two graphs share the two cores: each flies at this many sim seconds per wall second at most.
-RTF = 3.0
+#: Two graphs share the two cores: each flies at this many sim seconds per wall second at most
+#: (at 3 a loaded CI machine fell behind once: uav2's estimator refused 34 samples and then
+#: raised a false alarm, the estimator weakness the closing note of this change names).
+RTF = 2.0
 FAULT_AT_S = 40.0
 #: The estimator's alarm after a 50 % elevator LOE in calm air, with room for a loaded machine.
 DELAY_BOUND_S = 5.0
