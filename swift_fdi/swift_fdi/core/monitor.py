@@ -206,15 +206,8 @@ class DetectorMonitor(StreamMonitor):
             warn = f'no actuator commands for more than {timeout:g} s: no verdict without the loop'
         elif self._degraded:
             warn = self._degraded
-        if self._watch.stale:
-            level, msg = STALE, self._watch.message()
-        elif self.alarm:  # a confirmed fault outranks degraded input, which it names
-            msg = f'fault detected (p_fault {self.p_fault:.3f}{self.latch_note()})'
-            level, msg = ERROR, f'{msg}; {warn}' if warn else msg
-        elif warn:
-            level, msg = WARN, warn
-        else:
-            level, msg = OK, 'nominal'
+        error = f'fault detected (p_fault {self.p_fault:.3f}{self.latch_note()})'
+        level, msg = self._ranked(error if self.alarm else None, warn) or (OK, 'nominal')
         return self._change_level(level, msg)
 
     def status(self) -> Status:

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
-from swift_msgs_py.levels import ERROR, OK, STALE, WARN
+from swift_msgs_py.levels import OK, STALE, WARN
 from swift_msgs_py.names import KEY_FAULT_DETECTED_AT, KEY_LATCHED_SINCE, KEY_SAMPLES
 
 from swift_fdi.core.hysteresis import LATCH, Hysteresis, Latch, first_set
@@ -407,13 +407,10 @@ class ResponseMonitor(StreamMonitor):
         rejected = ''
         if self._rejected_why:
             rejected = f'sample rejected: {self._rejected_why} ({self.rejected} so far)'
-        if self._watch.stale:
-            level, msg = STALE, self._watch.message()
-        elif self.alarm:  # a confirmed fault outranks degraded input, which it names
-            msg = f'response to commands changed ({self.worst}{self.latch_note()})'
-            level, msg = ERROR, f'{msg}; {rejected}' if rejected else msg
-        elif rejected:
-            level, msg = WARN, rejected
+        error = f'response to commands changed ({self.worst}{self.latch_note()})'
+        ranked = self._ranked(error if self.alarm else None, rejected)
+        if ranked is not None:
+            level, msg = ranked
         elif self.samples <= self.params.warmup:
             level = OK
             msg = f'learning the response ({self.samples}/{self.params.warmup})'

@@ -7,6 +7,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 import math
 
+from swift_msgs_py.levels import ERROR, STALE, WARN
+
 from swift_fdi.core.hysteresis import Hysteresis, Latch
 
 
@@ -106,6 +108,17 @@ class StreamMonitor:
         if self._alarm.state or not self._latch.held:
             return ''
         return f'; latched since {self._latch.since_s:.2f} s, the evidence has cleared'
+
+    def _ranked(self, error: str | None, warn: str) -> tuple[int, str] | None:
+        """The rank every monitor's level follows, STALE over ERROR over WARN: no input is
+        STALE; a confirmed fault (``error``, its message; None without one) outranks degraded
+        input (``warn``, '' without), which its message then names. None when neither holds
+        (the monitor's own OK and WARN rules follow)."""
+        if self._watch.stale:
+            return STALE, self._watch.message()
+        if error is not None:
+            return ERROR, f'{error}; {warn}' if warn else error
+        return (WARN, warn) if warn else None
 
     def _confirm(self, t_s: float) -> bool:
         """The hysteresis set at ``t_s``: latch it; True when it is a new alarm (not one the

@@ -15,7 +15,7 @@ from collections.abc import Iterator
 import math
 
 import numpy as np
-from swift_msgs_py.levels import ERROR, OK, STALE, WARN
+from swift_msgs_py.levels import OK, STALE, WARN
 from swift_msgs_py.names import (
     KEY_FAULT_DETECTED_AT,
     KEY_ISOLATED_SURFACE,
@@ -205,17 +205,16 @@ class EstimatorMonitor(StreamMonitor):
         rejected = ''
         if self._rejected_why:
             rejected = f'sample rejected: {self._rejected_why} ({self.rejected} so far)'
-        if self._watch.stale:
-            level, msg = STALE, self._watch.message()
-        elif finding is not None:  # a confirmed fault outranks a refused sample, named
+        error = None
+        if finding is not None:
             surface, kind, loe, e, sd = finding
-            msg = f'{surface} {KIND_WORDS[kind]}'
+            error = f'{surface} {KIND_WORDS[kind]}'
             if kind == 'loe':
-                msg += f' {loe * 100:.0f} %'
-            msg = f'{msg}: effectiveness {e:.2f} +- {sd:.2f}{self.latch_note()}'
-            level, msg = ERROR, f'{msg}; {rejected}' if rejected else msg
-        elif rejected:
-            level, msg = WARN, rejected
+                error += f' {loe * 100:.0f} %'
+            error = f'{error}: effectiveness {e:.2f} +- {sd:.2f}{self.latch_note()}'
+        ranked = self._ranked(error, rejected)
+        if ranked is not None:
+            level, msg = ranked
         elif self._lost:
             level, msg = WARN, 'the model no longer describes the flight: no evidence'
         elif self._since_restart < self._warmup:
