@@ -40,6 +40,9 @@ def test_the_record_path_decides_as_the_sample_path():
     t[1000:] += 2.0  # a gap: the bank starts again
     t[600] = t[599] + 0.03  # a spacing the model does not step at
     d[700] = np.nan  # a sample without its demand
+    keep = np.ones(len(t), dtype=bool)
+    keep[[800, 900, 901, 902]] = False  # samples that never came
+    t, d, y = t[keep], d[keep], y[keep]
     live, rec = _monitor(), _monitor()
     a = [
         (live.update(tk, dk, yk), live.level, live.message)
@@ -47,13 +50,53 @@ def test_the_record_path_decides_as_the_sample_path():
     ]
     b = [(c, rec.level, rec.message) for c, _, _ in rec.run(t, d, y)]
     assert a == b
-    # 599 -> 600 and 600 -> 601 are both off the spacing, and 700 has no demand
-    assert live.restarts == rec.restarts == 1 and live.rejected == rec.rejected == 3
+    # 600 is off the spacing (refused: 601 comes after a hole of one sample), 700 has no
+    # demand (a hole), 800 and 900-902 never came
+    assert live.restarts == rec.restarts == 1 and live.rejected == rec.rejected == 2
+    assert live.missing == rec.missing == 1 + 1 + 3
     levels = [lv for _, lv, _ in a]
     assert levels[600] == WARN and 'spacing' in a[600][2]
+    assert levels[601] == WARN and '1 sample(s) missing' in a[601][2]
     assert levels[700] == WARN and NO_DEMAND in a[700][2]
+    assert levels[800] == WARN and '1 sample(s) missing' in a[800][2]
+    assert levels[899] == WARN and '3 sample(s) missing' in a[899][2]
     assert levels[1000] == WARN and 'gap' in a[1000][2]  # restarted: says so, no alarm
     assert ERROR not in levels[:1500] and ERROR in levels[1500:]  # the fault at 30 s + 2 s
+
+
+def _holed(f, burst: int, seed: int):
+    """The flight's samples with 40 holes of ``burst`` samples (what a loaded machine's
+    transport loses): the kept rows."""
+    rng = np.random.default_rng(seed)
+    keep = np.ones(len(f.t_s), dtype=bool)
+    for s in rng.choice(np.arange(200, len(f.t_s) - 20), 40, replace=False):
+        keep[s : s + burst] = False
+    return keep
+
+
+def test_holes_in_the_stream_are_no_evidence_and_lose_none():
+    """Samples that never came or came without their demand: the bank is predicted through
+    them. Stepping from the older state instead raised 2 false alarms in this nominal flight
+    (development seed 601, 40 holes of 5 samples); evidence of a real fault carries across
+    the holes, the alarm as soon as without them (seed 604: 0.30 s after the fault)."""
+    f = _flight(None, seed=601, t_f=30.0, duration_s=120.0)
+    keep = _holed(f, 5, 601)
+    no_demand = f.command.copy()
+    no_demand[~keep] = np.nan
+    for t, d, y in ((f.t_s[keep], f.command[keep], f.imu[keep]), (f.t_s, no_demand, f.imu)):
+        mon = EstimatorMonitor(_estimator(), latch=False)
+        levels = [lv for _ in mon.run(t, d, y) for lv in (mon.level,)]
+        assert mon.alarms == 0 and ERROR not in levels, mon.status()
+        assert mon.missing + mon.rejected == (~keep).sum() and mon.restarts == 0
+    f = _flight(FaultCell('aileron', 'loe', 0.3), seed=604, t_f=30.0, duration_s=40.0)
+    keep = _holed(f, 5, 604)
+    delays = []
+    for k in (np.ones(len(f.t_s), dtype=bool), keep):
+        mon = EstimatorMonitor(_estimator(), latch=False)
+        for _ in mon.run(f.t_s[k], f.command[k], f.imu[k]):
+            pass
+        delays.append(mon.fault_detected_at_s - 30.0)
+    assert 0.0 < delays[1] <= delays[0] + 0.1, delays
 
 
 def test_offline_graph_runs_it_and_the_isolator_names_its_finding():

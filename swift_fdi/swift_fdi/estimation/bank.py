@@ -119,15 +119,18 @@ def _shift(x, pos, g, rigid, u, dv) -> None:
 
 @numba.njit(**JIT)
 def _bank(
-    command, imu, k0, X, POS, G, values, U, PV, kinds, surfaces, frozen, cus, Pm, A, H, F, K,
-    Si, Qd, Rn, rigid, Ag, Fg, Cg, lo, hi, a, dt_s, n_sub, warmup, nu, pv0, g_out, rec_e0,
-    rec_gains, rec_sinv,
+    command, imu, measured, evidence, k0, X, POS, G, values, U, PV, kinds, surfaces, frozen,
+    cus, Pm, A, H, F, K, Si, Qd, Rn, rigid, Ag, Fg, Cg, lo, hi, a, dt_s, n_sub, warmup, nu, pv0,
+    g_out, rec_e0, rec_gains, rec_sinv,
 ):  # fmt: skip
     """Step the bank over ``n`` samples from sample ``k0``; row 0 of ``X``, ``POS``, ``G`` is
     the no-fault filter, row ``j + 1`` hypothesis ``j``. Writes each sample's CUSUMs to
     ``g_out`` (and, when their first dimension is ``n``, the no-fault filter's innovations,
-    gains and inverse innovation covariances to ``rec_*``). Returns the number of samples
-    stepped: fewer than ``n`` when the no-fault filter lost the aircraft."""
+    gains and inverse innovation covariances to ``rec_*``). A sample with ``measured`` False
+    is a hole (no IMU to use): every filter is predicted through it under its ``command``,
+    uncorrected, its covariance grows, and no evidence is gathered; one with ``evidence``
+    False corrects the filters but holds the CUSUMs. Returns the number of samples stepped:
+    fewer than ``n`` when the no-fault filter lost the aircraft."""
     n = command.shape[0]
     nh = kinds.shape[0]
     tau = servo_taus(a)
@@ -145,8 +148,15 @@ def _bank(
     dv = np.zeros(nh)
     h = dt_s / n_sub
     record = rec_gains.shape[0] == n
+    no_dz = np.zeros(Pm.shape[0])
     for k in range(n):
         fault_targets(command[k], NO_FAULT, -1, 0.0, lo, hi, targets[0])
+        if not measured[k]:
+            _predict_through(
+                k, command, X, POS, G, values, U, kinds, surfaces, frozen, cus, Pm, F, Qd,
+                rigid, Fg, Cg, lo, hi, a, tau, h, n_sub, wind, work, targets, no_dz, g_out,
+            )  # fmt: skip
+            continue
         ok0 = innovation(
             X[0], POS[0], G[0], targets[0], frozen[0], tau, lo, hi, Cg, a, imu[k], wind, seen0,
             yhat, e0,
@@ -182,7 +192,10 @@ def _bank(
                 PV[j] = PV[j] / d
             else:
                 llr = _log_density_ratio(e[j] @ Si @ e[j], q0, nu)
-            cus[j] = max(0.0, cus[j] + llr) if k0 + k >= warmup else 0.0
+            if k0 + k < warmup:
+                cus[j] = 0.0
+            elif evidence[k] or not ok[j]:
+                cus[j] = max(0.0, cus[j] + llr)
             g_out[k, j] = cus[j]
         if record:
             rec_e0[k] = e0
@@ -218,6 +231,41 @@ def _bank(
                     U[j, nr + i] = 1.0
                     PV[j] = pv0
     return n
+
+
+@numba.njit(**JIT)
+def _predict_through(
+    k, command, X, POS, G, values, U, kinds, surfaces, frozen, cus, Pm, F, Qd, rigid, Fg, Cg,
+    lo, hi, a, tau, h, n_sub, wind, work, targets, no_dz, g_out,
+):  # fmt: skip
+    """:func:`_bank` over a hole at row ``k``: the Kalman filter's time update alone (a
+    missing measurement), the CUSUMs held."""
+    Pn = F @ Pm @ F.T + Qd
+    Pm[:, :] = 0.5 * (Pn + Pn.T)
+    correct_predict(
+        X[0], POS[0], G[0], no_dz, rigid, targets[0], frozen[0], 0.0, tau, lo, hi, Cg, Fg, a, h,
+        n_sub, wind, work,
+    )  # fmt: skip
+    nr = rigid.shape[0]
+    for j in range(kinds.shape[0]):
+        g_out[k, j] = cus[j]
+        i = surfaces[j]
+        if cus[j] > 0.0:
+            fault_targets(command[k], kinds[j], surfaces[j], values[j], lo, hi, targets[j + 1])
+            correct_predict(
+                X[j + 1], POS[j + 1], G[j + 1], no_dz, rigid, targets[j + 1], frozen[j + 1],
+                values[j], tau, lo, hi, Cg, Fg, a, h, n_sub, wind, work,
+            )  # fmt: skip
+            if kinds[j] == STUCK:
+                un = F @ U[j]
+                U[j] = un
+                U[j, nr + i] = 1.0
+        else:
+            X[j + 1] = X[0]
+            POS[j + 1] = POS[0]
+            G[j + 1] = G[0]
+            if kinds[j] == STUCK:
+                values[j] = POS[0, i]
 
 
 @numba.njit(**JIT)
@@ -437,19 +485,39 @@ class EffectivenessEstimator:
         )
 
     def update(
-        self, command: np.ndarray, imu: np.ndarray, record: bool = False
+        self,
+        command: np.ndarray,
+        imu: np.ndarray,
+        record: bool = False,
+        measured: np.ndarray | None = None,
+        evidence: np.ndarray | None = None,
     ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
         """Feed samples (``command`` (n, 4) surface demands, ``imu`` (n, 6), FRD, SI) and
         return their CUSUMs (n, hypotheses); rows after the no-fault filter lost the
-        aircraft (``state.lost``) repeat the last CUSUMs (no evidence). ``record``: also the
-        no-fault filter's innovations, gains and inverse innovation covariances (what the
-        oracle's hypotheses need)."""
+        aircraft (``state.lost``) repeat the last CUSUMs (no evidence). ``measured`` (n,)
+        False marks a hole: a sample time without an IMU sample to use, which the filters
+        are predicted through (their time update alone) and which adds no evidence; its
+        ``imu`` row is not read; ``evidence`` (n,) False: a measured sample that corrects
+        the filters but adds no evidence (the CUSUMs held). ``record``: also the no-fault
+        filter's innovations, gains and inverse innovation covariances (what the oracle's
+        hypotheses need; NaN innovations and zero gains in a hole)."""
         command = np.ascontiguousarray(np.atleast_2d(command), dtype=float)
         imu = np.ascontiguousarray(np.atleast_2d(imu), dtype=float)
         if command.shape[1:] != (4,) or imu.shape[1:] != (6,) or len(command) != len(imu):
             raise ValueError(
                 f'estimator: want commands (n, 4) and IMU (n, 6), got {command.shape} and '
                 f'{imu.shape}'
+            )
+        if measured is None:
+            measured = np.ones(len(command), dtype=np.bool_)
+        if evidence is None:
+            evidence = np.ones(len(command), dtype=np.bool_)
+        measured = np.ascontiguousarray(measured, dtype=np.bool_)
+        evidence = np.ascontiguousarray(evidence, dtype=np.bool_)
+        if measured.shape != (len(command),) or evidence.shape != measured.shape:
+            raise ValueError(
+                f'estimator: want measured and evidence ({len(command)},), got '
+                f'{measured.shape} and {evidence.shape}'
             )
         st, m = self.state, self.model
         n, nh, nz = len(command), len(self.hyps), m.P0.shape[0]
@@ -461,8 +529,9 @@ class EffectivenessEstimator:
         done = 0
         if not st.lost:
             done = _bank(
-                command, imu, st.samples, st.X, st.POS, st.G, st.values, st.U, st.PV, self._kinds,
-                self._surf, self._frozen, st.cusum, st.Pm, st.A, st.H, st.F, st.K, st.Si,
+                command, imu, measured, evidence, st.samples, st.X, st.POS, st.G, st.values,
+                st.U, st.PV, self._kinds, self._surf, self._frozen, st.cusum, st.Pm, st.A, st.H,
+                st.F, st.K, st.Si,
                 m.Qd, m.Rn, self._rigid, m.Ag, m.Fg, m.Cg, self.lo, self.hi,
                 self.airframe, m.dt_s, SUBSTEPS, round(self.warmup_s / m.dt_s),
                 self.innovation_dof, self.stuck_prior_std_rad**2, g, *rec,

@@ -7,11 +7,19 @@ demand and the raw IMU sample stamped alike, with the rules every monitor shares
 use (no demand to pair with, a sample spacing the model does not step at, a gap, the model no
 longer describing the flight), ERROR while the bank is over its threshold. A gap or time going
 back starts the bank again from trim (a new flight, a looped bag): never an alarm.
+
+A sample it refuses (no demand, a value not finite) or one that never came leaves a hole in a
+stream that goes on: the bank is predicted through it under the last demand (a Kalman filter's
+time update for a missing measurement), gathers no evidence there, and goes on with the
+evidence it had. Stepping the next sample from an older state instead (what it did before)
+read the hole as model error: 4 false alarms in 12 light-turbulence development flights of
+120 s with 40 holes of 5 samples each (docs/estimator.md).
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterator
+from dataclasses import dataclass
 import math
 
 import numpy as np
@@ -36,6 +44,9 @@ SPACING_TOLERANCE = 0.2
 RESTART_GAP_S = 0.5
 #: Two stamps this close are the same sample time (s): a sample and its demand pair.
 SAME_STAMP_S = 1e-6
+#: After a hole of n sample times the filters settle for this many times n samples (their
+#: correction large, their states apart) before evidence counts again (the CUSUMs held).
+HOLE_SETTLE = 2.0
 #: Why a sample without its demand is refused.
 NO_DEMAND = 'no surface demand stamped alike'
 #: Kind names in the status.
@@ -67,7 +78,12 @@ class EstimatorMonitor(StreamMonitor):
         self.rejected = 0
         self.restarts = 0
         self.fault_detected_at_s: float | None = None
-        self._last_t: float | None = None
+        self.missing = 0
+        self._bank_t: float | None = None  # the stamp of the bank's last step
+        self._held: np.ndarray | None = None  # the demand it stepped with
+        self._missing_before = 0
+        self._hole = 0  # the rows of the hole the bank is in
+        self._settle = 0  # rows left before evidence counts again
         self._rejected_why = ''
         self._restart_why = ''
         self._lost = False
@@ -86,34 +102,60 @@ class EstimatorMonitor(StreamMonitor):
         self.restarts += 1
         self._restart_why = f'restarted at {t_s:.2f} s: {why}'
 
-    def _classify(self, t_s: float, demand: np.ndarray, imu: np.ndarray) -> tuple[str, str]:
-        """What a pair stamped ``t_s`` does, from its stamp and values alone: (why the bank
-        restarts first or '', why the pair is refused or '')."""
-        last, self._last_t = self._last_t, t_s
-        restart = ''
-        if last is not None:
-            step = t_s - last
+    def _classify(self, t_s: float, demand: np.ndarray, imu: np.ndarray) -> _Plan:
+        """What a pair stamped ``t_s`` does, from its stamp and values alone (the spacing is
+        taken from the bank's last step, so a refused sample leaves a hole, not a shift)."""
+        restart, missing = '', 0
+        if self._bank_t is not None:
+            step = t_s - self._bank_t
             if step <= 0.0 or step > RESTART_GAP_S:
                 restart = 'time went back' if step <= 0.0 else f'a {step:.2f} s gap'
-            elif abs(step / self.dt_s - 1.0) > SPACING_TOLERANCE:
-                return '', f'sample spacing {step:.4f} s, the model steps {self.dt_s:.4f} s'
+            else:
+                m = round(step / self.dt_s)
+                if m < 1 or abs(step / self.dt_s - m) > SPACING_TOLERANCE:
+                    why = f'sample spacing {step:.4f} s, the model steps {self.dt_s:.4f} s'
+                    return _Plan('', why)
+                missing = m - 1
+        if restart:
+            self._bank_t = self._held = None
+            self._hole = self._settle = 0
+        why = ''
         if np.isnan(demand).all():
-            return restart, NO_DEMAND
-        if not (np.isfinite(demand).all() and np.isfinite(imu).all()):
-            return restart, 'a demand or IMU value is not finite'
-        return restart, ''
+            why = NO_DEMAND
+        elif not (np.isfinite(demand).all() and np.isfinite(imu).all()):
+            why = 'a demand or IMU value is not finite'
+        gap_demand = self._held
+        held = demand if np.isfinite(demand).all() else gap_demand
+        if held is None:  # nothing yet to predict the aircraft with
+            return _Plan(restart, why)
+        self._bank_t, self._held = t_s, held
+        self._hole += missing
+        evidence = False
+        if why:
+            self._hole += 1
+        else:
+            if self._hole:  # the filters settle after a hole before evidence counts again
+                self._settle = math.ceil(HOLE_SETTLE * self._hole)
+                self._hole = 0
+            evidence = self._settle == 0
+            self._settle = max(self._settle - 1, 0)
+        return _Plan(restart, why, missing, True, held, gap_demand, evidence)
 
     def update(self, t_s: float, demand: np.ndarray, imu: np.ndarray) -> bool:
-        """One pair: the four surface demands (rad, throttle 0-1) and the IMU sample (FRD, SI)
-        stamped ``t_s``; True when the level changed."""
+        """One pair: the four surface demands (rad, throttle 0-1; all NaN: none came) and
+        the IMU sample (FRD, SI) stamped ``t_s``; True when the level changed."""
         demand, imu = np.asarray(demand, dtype=float), np.asarray(imu, dtype=float)
-        restart, why = self._classify(t_s, demand, imu)
-        if restart:
-            self.restart(t_s, restart)
-        if why:
-            return self.reject(t_s, why)
-        g, _ = self.est.update(demand[None, :], imu[None, :])
-        return self._take(t_s, self.est.assess(g[-1]), self.est.state.lost)
+        plan = self._classify(t_s, demand, imu)
+        if plan.restart:
+            self.restart(t_s, plan.restart)
+        if not plan.steps:
+            return self.reject(t_s, plan.why)
+        d, y, measured, evidence = plan.rows(imu)
+        g, _ = self.est.update(d, y, measured=measured, evidence=evidence)
+        self.missing += plan.missing
+        if plan.why:
+            return self.reject(t_s, plan.why)
+        return self._take(t_s, self.est.assess(g[-1]), self.est.state.lost, plan.missing)
 
     def run(
         self, t_s: np.ndarray, demand: np.ndarray, imu: np.ndarray, record: bool = False
@@ -123,44 +165,50 @@ class EstimatorMonitor(StreamMonitor):
         Yields after each sample, the monitor then in that sample's state: (level changed,
         the stretch's reading or None for a refused sample, the sample's row in it).
         ``record``: keep each stretch's no-fault filter run in ``recorded`` (innovations,
-        gains, inverse innovation covariances of its samples: what the oracle needs)."""
+        gains, inverse innovation covariances of its rows: what the oracle needs)."""
         self.recorded: list[tuple[np.ndarray, ...]] = []
         t_s = np.asarray(t_s, dtype=float)
+        demand, imu = np.asarray(demand, dtype=float), np.asarray(imu, dtype=float)
         plan = [self._classify(float(t), d, y) for t, d, y in zip(t_s, demand, imu, strict=True)]
-        self._last_t = None  # the replay below classifies nothing again
-        starts = [0] + [k for k, (r, _) in enumerate(plan) if r]
-        readings: dict[int, tuple[Estimate, int]] = {}
+        starts = sorted({0, *(k for k, p in enumerate(plan) if p.restart)})
         for a, b in zip(starts, starts[1:] + [len(plan)], strict=True):
-            use = [k for k in range(a, b) if not plan[k][1]]
-            if a > 0:
-                self.restart(float(t_s[a]), plan[a][0])
-            done = 0
-            if use:
+            if plan[a].restart:
+                self.restart(float(t_s[a]), plan[a].restart)
+            rows: list[tuple[np.ndarray, ...]] = []
+            row_of: dict[int, int] = {}
+            for k in range(a, b):
+                if plan[k].steps:
+                    rows.append(plan[k].rows(imu[k]))
+                    row_of[k] = sum(len(r[0]) for r in rows) - 1
+            readings = None
+            if rows:
+                d, y, measured, evidence = (np.concatenate(c) for c in zip(*rows, strict=True))
                 before = self.est.state.samples
-                g, rec = self.est.update(demand[use], imu[use], record=record)
+                g, rec = self.est.update(d, y, record, measured, evidence)
                 if rec is not None:
                     self.recorded.append(rec)
                 done = self.est.state.samples - before
-                r = self.est.assess(g)
-                readings = {k: (r, m) for m, k in enumerate(use)}
+                readings = self.est.assess(g)
             for k in range(a, b):
-                t = float(t_s[k])
-                if plan[k][1]:
-                    yield self.reject(t, plan[k][1]), None, -1
+                t, p = float(t_s[k]), plan[k]
+                self.missing += p.missing
+                if not p.steps or p.why:
+                    yield self.reject(t, p.why), None, -1
                     continue
-                r, m = readings[k]
-                yield self._take(t, _row(r, m), m >= done), r, m
-        self._last_t = float(t_s[-1]) if len(t_s) else None
+                m = row_of[k]
+                yield self._take(t, _row(readings, m), m >= done, p.missing), readings, m
 
-    def _take(self, t_s: float, reading: Estimate, lost: bool) -> bool:
+    def _take(self, t_s: float, reading: Estimate, lost: bool, missing: int = 0) -> bool:
         """The bank's reading after an accepted pair (``lost``: its no-fault filter had lost
-        the aircraft by then): the alarm and the level."""
+        the aircraft by then; ``missing``: sample times before it without a sample, which
+        the bank was predicted through): the alarm and the level."""
         self._watch.seen(t_s)
         self.reading = reading
         self._lost = lost
         self.samples += 1
         self._since_restart += 1
         self._rejected_why = ''
+        self._missing_before = missing
         if self._alarm.update(bool(reading.alarm[0])) and self._alarm.state:
             if not self._latch.held:
                 self._finding = self._current_finding()
@@ -205,6 +253,11 @@ class EstimatorMonitor(StreamMonitor):
         rejected = ''
         if self._rejected_why:
             rejected = f'sample rejected: {self._rejected_why} ({self.rejected} so far)'
+        elif self._missing_before:
+            rejected = (
+                f'{self._missing_before} sample(s) missing before this one, the model '
+                f'predicted through them ({self.missing} so far)'
+            )
         error = None
         if finding is not None:
             surface, kind, loe, e, sd = finding
@@ -247,10 +300,39 @@ class EstimatorMonitor(StreamMonitor):
                 KEY_MODEL: self.model_id,
                 'alarms': str(self.alarms),
                 'rejected_samples': str(self.rejected),
+                'missing_samples': str(self.missing),
                 'restarts': str(self.restarts),
             }
         )
         return Status(self.level, self.message, values)
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """What :meth:`EstimatorMonitor._classify` makes of a pair: restart the bank first
+    (why, or ''), refuse it as evidence (why, or ''), the sample times missing before it,
+    and whether the bank steps at it (with ``demand``; the missing ones with
+    ``gap_demand``, the last demand it had: a surface holds its last command)."""
+
+    restart: str
+    why: str
+    missing: int = 0
+    steps: bool = False
+    demand: np.ndarray | None = None
+    gap_demand: np.ndarray | None = None
+    evidence: bool = False
+
+    def rows(self, imu: np.ndarray) -> tuple[np.ndarray, ...]:
+        """The bank's rows for this pair: (demands, IMU, measured, evidence), holes first."""
+        n = self.missing
+        gap = np.tile(self.gap_demand, (n, 1)) if n else np.empty((0, len(self.demand)))
+        d = np.vstack([gap, self.demand[None, :]])
+        y = np.vstack([np.full((n, 6), np.nan), imu[None, :]])
+        measured = np.zeros(n + 1, dtype=np.bool_)
+        measured[n] = not self.why
+        evidence = np.zeros(n + 1, dtype=np.bool_)
+        evidence[n] = self.evidence
+        return d, y, measured, evidence
 
 
 def _row(r: Estimate, m: int) -> Estimate:

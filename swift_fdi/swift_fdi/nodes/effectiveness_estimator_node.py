@@ -38,7 +38,7 @@ from swift_sim.turbulence import DRYDEN
 
 from swift_fdi.core.plausibility import ImuPlausibility
 from swift_fdi.estimation.bank import BANK_SURFACES, FA_BUDGET_PER_HOUR, EffectivenessEstimator
-from swift_fdi.estimation.monitor import NO_DEMAND, SAME_STAMP_S, EstimatorMonitor
+from swift_fdi.estimation.monitor import SAME_STAMP_S, EstimatorMonitor
 from swift_fdi.nodes.base import (
     AUTOSTART,
     LATCH_PARAM,
@@ -212,11 +212,10 @@ class EffectivenessEstimatorNode(MonitorNode):
                 if newest < t - SAME_STAMP_S and self.pending[-1][0] - t <= PAIR_WAIT_S:
                     return  # its demand may still come
             self.pending.popleft()
-            if demand is None:
-                changed = self.monitor.reject(t, f'{NO_DEMAND} on {ACTUATOR_DEMAND_TOPIC}')
-            else:
-                changed = self.monitor.update(t, demand, row)
-                self.publish_estimate()
+            if demand is None:  # a hole the bank is predicted through
+                demand = np.full(4, np.nan)
+            changed = self.monitor.update(t, demand, row)
+            self.publish_estimate()
             if changed:
                 self.publish(t)
 
