@@ -150,7 +150,9 @@ class EstimatorMonitor(StreamMonitor):
             self.restart(t_s, plan.restart)
         if not plan.steps:
             return self.reject(t_s, plan.why)
-        d, y, measured, evidence = plan.rows(imu)
+        rows = _bank_rows(plan.missing + 1)
+        plan.fill(imu, rows, 0)
+        d, y, measured, evidence = rows
         g, _ = self.est.update(d, y, measured=measured, evidence=evidence)
         self.missing += plan.missing
         if plan.why:
@@ -174,15 +176,16 @@ class EstimatorMonitor(StreamMonitor):
         for a, b in zip(starts, starts[1:] + [len(plan)], strict=True):
             if plan[a].restart:
                 self.restart(float(t_s[a]), plan[a].restart)
-            rows: list[tuple[np.ndarray, ...]] = []
+            rows = _bank_rows(sum(p.missing + 1 for p in plan[a:b] if p.steps))
             row_of: dict[int, int] = {}
+            r = 0
             for k in range(a, b):
                 if plan[k].steps:
-                    rows.append(plan[k].rows(imu[k]))
-                    row_of[k] = sum(len(r[0]) for r in rows) - 1
+                    row_of[k] = plan[k].fill(imu[k], rows, r)
+                    r = row_of[k] + 1
             readings = None
-            if rows:
-                d, y, measured, evidence = (np.concatenate(c) for c in zip(*rows, strict=True))
+            if r:
+                d, y, measured, evidence = rows
                 before = self.est.state.samples
                 g, rec = self.est.update(d, y, record, measured, evidence)
                 if rec is not None:
@@ -322,17 +325,25 @@ class _Plan:
     gap_demand: np.ndarray | None = None
     evidence: bool = False
 
-    def rows(self, imu: np.ndarray) -> tuple[np.ndarray, ...]:
-        """The bank's rows for this pair: (demands, IMU, measured, evidence), holes first."""
+    def fill(self, imu: np.ndarray, rows: tuple[np.ndarray, ...], r: int) -> int:
+        """Write this pair's bank rows (the holes first, then its own) into ``rows``
+        (demands, IMU filled with NaN, measured, evidence) from row ``r``; returns its own."""
+        d, y, measured, evidence = rows
         n = self.missing
-        gap = np.tile(self.gap_demand, (n, 1)) if n else np.empty((0, len(self.demand)))
-        d = np.vstack([gap, self.demand[None, :]])
-        y = np.vstack([np.full((n, 6), np.nan), imu[None, :]])
-        measured = np.zeros(n + 1, dtype=np.bool_)
-        measured[n] = not self.why
-        evidence = np.zeros(n + 1, dtype=np.bool_)
-        evidence[n] = self.evidence
-        return d, y, measured, evidence
+        d[r : r + n] = self.gap_demand
+        r += n
+        d[r], y[r], measured[r], evidence[r] = self.demand, imu, not self.why, self.evidence
+        return r
+
+
+def _bank_rows(n: int) -> tuple[np.ndarray, ...]:
+    """Room for ``n`` bank rows: demands, IMU (NaN: a hole's), measured, evidence."""
+    return (
+        np.empty((n, 4)),
+        np.full((n, 6), np.nan),
+        np.zeros(n, dtype=np.bool_),
+        np.zeros(n, dtype=np.bool_),
+    )
 
 
 def _row(r: Estimate, m: int) -> Estimate:
