@@ -138,10 +138,10 @@ def listen_statuses(node, name: str, topic: str = '/diagnostics') -> list:
 def spin_for(ex, seconds: float, each=None) -> None:
     """Spin ``ex`` for ``seconds`` of wall time, calling ``each()`` before every spin."""
     end = time.monotonic() + seconds
-    while time.monotonic() < end:
+    while (left := end - time.monotonic()) > 0.0:
         if each is not None:
             each()
-        ex.spin_once(timeout_sec=0.05)
+        ex.spin_once(timeout_sec=min(left, 0.05))  # never past the end: a short spin is short
 
 
 def live_transitions(bag: Path) -> dict[str, list[tuple[float, int]]]:

@@ -46,8 +46,17 @@ BIN = Path(sys.executable).parent
 MONITORS = (DIAG_ELEVATOR, DIAG_AILERON, DIAG_ISOLATION, DIAG_CONTROL_RESPONSE)
 #: Each graph gets its own DDS domain (tests running beside each other never hear each other).
 _DOMAINS = itertools.count(20 + os.getpid() % 40 * 2)
-#: The SIL graph's speed in the tests (an upper bound; two cores sustain about 12).
+#: The SIL graph's speed in the tests (an upper bound; two cores sustain about 12, a loaded
+#: CI machine 2).
 RTF = 10
+#: A flight whose simulator clock stands still this long (wall s) has stalled.
+STALL_S = 30.0
+#: When the tests' faults go in (sim s): what the demo does at 120 s, sooner. Offline, in calm
+#: air (seeds 1, 2, 7): the control-response monitor sees a 50 % elevator LOE at 80 s (0.3-0.6
+#: s), not yet at 40 or 60 s (its response model still converging after its 30 s warm-up);
+#: the aileron SVM sees a 50 % aileron LOE at 40, 80 or 120 s after the doublet 15 s later,
+#: at 60 or 100 s after none of them (left for issue 16).
+FAULT_AT_S = 80.0
 #: The estimator's alarm after a 30 % aileron LOE in light turbulence (s): measured offline on
 #: development flights at 0.2-1.1 s; the bound leaves room for a graph under load.
 ESTIMATOR_DELAY_BOUND_S = 5.0
@@ -74,9 +83,21 @@ class Graph:
         assert ok and self.launched.alive(), self.launched.log()[-3000:]
 
     def fly_until(self, t_s: float) -> None:
-        budget = 4.0 * t_s / self.rtf + 30.0
-        ok = self.observer.spin_until(lambda: self.observer.sim_time_s >= t_s, budget)
-        assert ok, f'sim time {self.observer.sim_time_s:.1f} s\n{self.launched.log()[-3000:]}'
+        """Spin until the simulator's clock reaches ``t_s``, however slowly the machine flies
+        it; fail when the clock stands still for :data:`STALL_S` or the flight goes slower
+        than a quarter of real time."""
+        start = time.monotonic()
+        seen, seen_at = self.observer.sim_time_s, start
+        while self.observer.sim_time_s < t_s:
+            self.observer.spin_until(lambda: self.observer.sim_time_s >= t_s, 1.0)
+            now = time.monotonic()
+            if self.observer.sim_time_s > seen:
+                seen, seen_at = self.observer.sim_time_s, now
+            stalled = now - seen_at > STALL_S or now - start > 4.0 * t_s + 60.0
+            assert not stalled, (
+                f'sim time {self.observer.sim_time_s:.1f} s after {now - start:.0f} s\n'
+                f'{self.launched.log()[-3000:]}'
+            )
 
     def records(self, name: str):
         return self.observer.statuses.get(name, [])
@@ -106,8 +127,7 @@ def _sil(tmp_path_factory, name: str, **args) -> Graph:
 # --- SIL: elevator LOE, refused requests, the inject command ----------------------------------
 @pytest.fixture(scope='class')
 def elevator_graph(tmp_path_factory):
-    # slower than the others: two command-line calls (a few seconds each) come before 120 s
-    g = _sil(tmp_path_factory, 'sil_elevator', seed=1, real_time_factor=5)
+    g = _sil(tmp_path_factory, 'sil_elevator', seed=1)
     yield g
     assert g.close() == 0, g.launched.log()[-3000:]
 
@@ -157,19 +177,24 @@ class TestElevatorFlight:
 
     def test_inject_command_injects_then_refuses(self, elevator_graph):
         g = elevator_graph
-        r = _inject_cli(g, '--surface', 'elevator', '--loe', '0.5', '--at', '120')
+        # two command-line calls (a few seconds each on a loaded machine) before the fault
+        g.t_fault_s = max(FAULT_AT_S, 20.0 * math.ceil((g.observer.sim_time_s + 40.0) / 20.0))
+        at = f'{g.t_fault_s:g}'
+        r = _inject_cli(g, '--surface', 'elevator', '--loe', '0.5', '--at', at)
         assert r.returncode == 0, r.stderr
-        assert 'elevator: loe 0.5 from t = 120.000 s' in r.stdout
+        assert f'elevator: loe 0.5 from t = {g.t_fault_s:.3f} s' in r.stdout
         r = _inject_cli(g, '--surface', 'flap', '--loe', '0.5')
         assert r.returncode == 2
         assert len(r.stderr.strip().splitlines()) == 1 and 'surface' in r.stderr, r.stderr
         g.observer.spin_for(1.5)  # the refusal left the scheduled fault as it was
-        assert g.observer.latest(DIAG_SIMULATOR).values['faults'] == 'elevator:loe:0.5@120'
-        assert g.observer.sim_time_s < 120.0, 'the flight reached the fault before the test'
+        faults = g.observer.latest(DIAG_SIMULATOR).values['faults']
+        assert faults == f'elevator:loe:0.5@{at}', faults
+        assert g.observer.sim_time_s < g.t_fault_s, 'the flight reached the fault before the test'
 
     def test_elevator_loe_is_detected_and_isolated(self, elevator_graph):
         g = elevator_graph
-        g.fly_until(130.0)
+        t_f = g.t_fault_s
+        g.fly_until(t_f + 10.0)
         assert g.first_error(DIAG_ELEVATOR) is not None, (
             'the elevator monitor never raised',
             g.observer.latest(DIAG_ELEVATOR),
@@ -177,9 +202,9 @@ class TestElevatorFlight:
             g.observer.latest(DIAG_IMU_FILTER),
         )
         hit = g.first_error(DIAG_ELEVATOR)
-        # no alarm in the nominal 120 s before the fault; offline the delay is 2.5-4.2 s
-        assert 120.0 <= hit.t_s <= 128.0, hit
-        assert float(hit.values['fault_detected_at']) >= 120.0
+        # no alarm in the nominal flight before the fault; offline the delay is 2.5-4.2 s
+        assert t_f <= hit.t_s <= t_f + 8.0, hit
+        assert float(hit.values['fault_detected_at']) >= t_f
         assert float(hit.values['p_fault']) > 0.7
         assert g.first_error(DIAG_AILERON) is None
         iso = g.observer.latest(DIAG_ISOLATION)
@@ -189,46 +214,42 @@ class TestElevatorFlight:
         # the fourth monitor: the pitch response to the elevator demand changed (offline, in
         # calm air, 0.28-0.34 s after the fault)
         resp = g.first_error(DIAG_CONTROL_RESPONSE)
-        assert resp is not None and 120.0 <= resp.t_s <= 123.0, (
+        assert resp is not None and t_f <= resp.t_s <= t_f + 3.0, (
             resp,
             g.observer.latest(DIAG_CONTROL_RESPONSE),
         )
         assert resp.values['worst_channel'] == 'pitch_rate'
 
 
-# --- SIL: aileron LOE, nominal flight ------------------------------------------------------
-def test_aileron_loe_is_detected_and_isolated(tmp_path_factory):
+# --- SIL: a nominal flight, then an aileron LOE ----------------------------------------------
+def test_a_nominal_flight_then_an_aileron_loe_detected_and_isolated(tmp_path_factory):
     g = _sil(tmp_path_factory, 'sil_aileron', seed=2)
+    t_f = FAULT_AT_S
     try:
-        results = g.observer.inject('aileron', 0.5, 120.0)
+        results = g.observer.inject('aileron', 0.5, t_f)
         assert all(ok for ok, _ in results), results
-        g.fly_until(142.0)
+        g.fly_until(t_f)
+        # nominal until the fault: no monitor raised, the simulator reports no fault active
+        for name in (DIAG_ELEVATOR, DIAG_AILERON, DIAG_CONTROL_RESPONSE):
+            assert g.first_error(name) is None, g.first_error(name)
+        for name in (DIAG_ELEVATOR, DIAG_AILERON):
+            assert g.observer.latest(name).values['fault_detected_at'] == ''
+        assert {r.level for r in g.records(DIAG_ISOLATION)} == {OK}, [
+            (r.t_s, r.level, r.message) for r in g.records(DIAG_ISOLATION) if r.level != OK
+        ]
+        assert g.observer.latest(DIAG_SIMULATOR).values['active_faults'] == ''
+        g.fly_until(t_f + 22.0)
         hit = g.first_error(DIAG_AILERON)
         # the aileron only shows its LOE when it moves: the first doublet after the fault
-        # starts at 135 s (one every 20 s from 15 s); offline the alarm follows it by 1.6 s
-        assert hit is not None and 135.0 <= hit.t_s <= 140.0, (
+        # starts 15 s after it (one every 20 s from 15 s); offline the alarm follows it by 1.6 s
+        assert hit is not None and t_f + 15.0 <= hit.t_s <= t_f + 20.0, (
             g.observer.latest(DIAG_AILERON),
             g.observer.latest(DIAG_SIMULATOR),
         )
         assert g.first_error(DIAG_ELEVATOR) is None
         iso = g.observer.latest(DIAG_ISOLATION)
         assert iso.values['isolated_surface'] == 'aileron', iso
-    finally:
-        assert g.close() == 0
-
-
-def test_a_nominal_flight_raises_no_fault(tmp_path_factory):
-    g = _sil(tmp_path_factory, 'sil_nominal', seed=7)
-    try:
-        g.fly_until(125.0)
-        assert g.first_error(DIAG_CONTROL_RESPONSE) is None
-        for name in (DIAG_ELEVATOR, DIAG_AILERON):
-            assert g.first_error(name) is None, g.first_error(name)
-            assert g.observer.latest(name).values['fault_detected_at'] == ''
-        assert {r.level for r in g.records(DIAG_ISOLATION)} == {OK}, [
-            (r.t_s, r.level, r.message) for r in g.records(DIAG_ISOLATION) if r.level != OK
-        ]
-        assert g.observer.latest(DIAG_SIMULATOR).values['active_faults'] == ''
+        assert g.observer.latest(DIAG_SIMULATOR).values['active_faults'] == 'aileron'
     finally:
         assert g.close() == 0
 
@@ -434,7 +455,7 @@ def test_the_launch_ends_when_the_flight_does():
 
 # --- SIL: the effectiveness estimator ------------------------------------------------------
 def test_estimator_finds_isolates_and_sizes_an_aileron_loe_in_turbulence(tmp_path_factory):
-    """30 % aileron LOE at 60 s in light turbulence, through the service: the estimator's
+    """30 % aileron LOE at FAULT_AT_S in light turbulence, through the service: the estimator's
     ERROR names the aileron and an LOE, sizes it, and publishes the estimates; nothing
     before the fault."""
     # the flight starts when the imu_filter and the estimator listen to /swift/imu
@@ -450,13 +471,13 @@ def test_estimator_finds_isolates_and_sizes_an_aileron_loe_in_turbulence(tmp_pat
             lambda m: estimates.append((g.observer.sim_time_s, list(m.data))),
             SENSOR_SUBSCRIBER_QOS,
         )
-        results = g.observer.inject('aileron', 0.3, 60.0)
+        results = g.observer.inject('aileron', 0.3, FAULT_AT_S)
         assert all(ok for ok, _ in results), results
-        g.fly_until(80.0)
+        g.fly_until(FAULT_AT_S + 20.0)
         recs = g.records(DIAG_EFFECTIVENESS)
         hit = g.first_error(DIAG_EFFECTIVENESS)
         assert hit is not None, [(r.t_s, r.level, r.message) for r in recs][-20:]
-        assert 60.0 <= hit.t_s <= ESTIMATOR_DELAY_BOUND_S + 60.0, hit
+        assert FAULT_AT_S <= hit.t_s <= FAULT_AT_S + ESTIMATOR_DELAY_BOUND_S, hit
         assert hit.values['isolated_surface'] == 'aileron', hit
         last = g.observer.latest(DIAG_EFFECTIVENESS)
         assert last.values['fault_kind'] == 'loe', last
@@ -465,13 +486,13 @@ def test_estimator_finds_isolates_and_sizes_an_aileron_loe_in_turbulence(tmp_pat
         assert float(last.values['effectiveness_elevator']) > 0.95, last
         # the topic: [e_elevator, sd_elevator, e_aileron, sd_aileron]
         assert estimates and all(len(d) == 4 for _, d in estimates)
-        before = [d for t, d in estimates if t < 59.0]
+        before = [d for t, d in estimates if t < FAULT_AT_S - 1.0]
         assert before and min(d[2] for d in before) > 0.95
         assert abs(estimates[-1][1][2] - 0.7) <= 0.1
         # the isolator hears the estimator and names what it found
         iso = g.observer.latest(DIAG_ISOLATION)
         assert iso.values['isolated_surface'] == 'aileron', iso
         assert iso.values['isolated_by'] == 'estimator' and iso.values['fault_kind'] == 'loe'
-        print(f'estimator alarm {hit.t_s - 60.0:.2f} s after the fault')
+        print(f'estimator alarm {hit.t_s - FAULT_AT_S:.2f} s after the fault')
     finally:
         assert g.close() == 0

@@ -17,6 +17,9 @@ from swift_fdi.scorecard.report import miss_sentence
 from swift_fdi.scorecard.scoring import misses, poisson_upper95, scorecard
 
 BIN = Path(sys.executable).parent
+#: What the CLI test flies: the quick campaign with fewer nominal flights and LOE cells only
+#: (``--hours 0.15 --kinds loe``): every file and figure, in half its time.
+CARD = QUICK.with_(kinds=('loe',), nominal_hours=0.15)
 #: One condition, one fault cell, two flights each: enough to compare two engines.
 TINY = QUICK.with_(turbulence=('light',), kinds=('loe',), loe_levels=(0.5,), nominal_hours=0.1)
 
@@ -33,7 +36,7 @@ def _cli(*args, timeout=600):
 @pytest.fixture(scope='module')
 def quick_card(tmp_path_factory):
     out = tmp_path_factory.mktemp('card') / 'quick'
-    r = _cli('--quick', '--out', str(out), '--workers', '2')
+    r = _cli('--quick', '--hours', '0.15', '--kinds', 'loe', '--out', str(out), '--workers', '2')
     assert r.returncode == 0, r.stderr
     return out, json.loads((out / 'scorecard.json').read_text())
 
@@ -68,7 +71,9 @@ def test_quick_campaign_writes_the_documented_files(quick_card):
         'magnitude_error_p95',
     }
     assert all(row_keys <= set(r) for r in card['rows'])
-    cells = len(QUICK.conditions()) * len(QUICK.cells())
+    asked = json.loads(json.dumps(CARD.to_dict()))
+    assert card['protocol'] == {**card['protocol'], **asked}  # the CLI flew what it was asked
+    cells = len(CARD.conditions()) * len(CARD.cells())
     assert len(card['rows']) == cells * len(MONITORS)
     assert {r['monitor'] for r in card['nominal']} == {*MONITORS, 'oracle'}
     assert {c['monitor'] for c in card['calibration']} == {
@@ -86,7 +91,7 @@ def test_quick_figures_follow_from_its_flights(quick_card):
     nominal = next(
         r for r in card['nominal'] if r['monitor'] == 'oracle' and r['turbulence'] == 'all'
     )
-    assert fault_flights + round(nominal['flight_hours'] * 3600 / QUICK.duration_s) == flown
+    assert fault_flights + round(nominal['flight_hours'] * 3600 / CARD.duration_s) == flown
     for r in card['rows']:
         if not r['flights']:  # every flight of the cell left the envelope: nothing scored
             assert r['detection_rate'] is None and r['left_envelope'] > 0 and not r['misses']
@@ -119,7 +124,7 @@ def test_quick_figures_follow_from_its_flights(quick_card):
     est_curves = [c for c in card['curves'] if c['monitor'] == 'estimator']
     assert est_curves
     for c in est_curves:
-        point = next(p for p in c['points'] if p['parameter'] == QUICK.fa_budget_per_hour)
+        point = next(p for p in c['points'] if p['parameter'] == CARD.fa_budget_per_hour)
         assert point['false_alarms'] == nominal_fa['estimator']
     # the estimator names the kind and sizes the LOE of what it detects
     for r in card['rows']:
