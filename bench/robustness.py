@@ -26,8 +26,14 @@ JSON object:
   ``recorder_kill_runs`` (target <= 1 s); ``recorder_kill_lost_s_unrecovered``: the same
   before the recovery (the open piece lost).
 
+* ``recorder_lost_samples``: ``swift-fdi demo`` (150 s of flight, its recorder in its own
+  process) while a second SIL graph in another DDS domain flies at up to 50x real time on the
+  same machine: the IMU samples the bag lacks between its first and last, the worst of
+  ``recorder_load_runs`` (target 0); ``recorder_lost_samples_counted``: what the recorder
+  counted of them itself, in the bag's ``swift.gaps``.
+
 Not measured here yet (issue 18): a killed controller or detector in a live graph (the node
-tests check them), the recorder's losses in ``make demo`` under load.
+tests check them).
 
 Run: ``.venv/bin/python bench/robustness.py``.
 """
@@ -307,9 +313,54 @@ def recorder_kill(runs: int = 3) -> dict:
     }
 
 
+def recorder_under_load(runs: int = 2) -> dict:
+    """``swift-fdi demo`` (its SIL graph and its recorder, 150 s of flight at its default
+    real-time factor) while a second SIL graph, in another DDS domain, flies as fast as it can
+    on the same machine: the IMU samples the simulator published (one every 0.02 s between
+    the bag's first and last) that the bag lacks, the worst of ``runs``; and what the
+    recorder counted of them itself (``swift.gaps``)."""
+    import subprocess
+    import sys
+
+    from swift_fdi.live.graph import LaunchedGraph, sil_launch_file
+    from swift_fdi.offline.bag_reader import read_imu
+    from swift_msgs_py.bags import read_metadata
+    from swift_msgs_py.names import IMU_TOPIC
+
+    bin_dir = Path(sys.executable).parent
+    lost, counted, walls = [], [], []
+    for run in range(runs):
+        tmp = Path(tempfile.mkdtemp(prefix='robustness_load_'))
+        load_args = {'real_time_factor': '50', 'duration_s': '3000', 'seed': str(run)}
+        load_env = {'ROS_DOMAIN_ID': str(DOMAIN + 20 + run)}
+        with LaunchedGraph(sil_launch_file(), load_args, tmp / 'load.log', load_env):
+            time.sleep(15.0)  # the load is flying before the demo starts
+            t0 = time.monotonic()
+            r = subprocess.run(
+                [str(bin_dir / 'swift-fdi'), 'demo', '--out', str(tmp / 'demo'), '--bag',
+                 str(tmp / 'bag')],
+                env={**os.environ, 'ROS_DOMAIN_ID': str(DOMAIN + 30 + run)},
+                capture_output=True, text=True, timeout=1200,
+            )  # fmt: skip
+            walls.append(time.monotonic() - t0)
+        if r.returncode != 0:
+            raise RuntimeError(f'swift-fdi demo failed: {r.stderr.strip()[-500:]}')
+        t = read_imu(tmp / 'bag').t_s
+        expected = round((t[-1] - t[0]) / 0.02) + 1
+        lost.append(expected - len(t))
+        gaps = json.loads(read_metadata(tmp / 'bag')['custom_data'].get('swift.gaps', '{}'))
+        counted.append(gaps.get(IMU_TOPIC, [0, 0, 0.0])[1])
+    return {
+        'recorder_lost_samples': max(lost),
+        'recorder_lost_samples_counted': counted[lost.index(max(lost))],
+        'recorder_load_runs': runs,
+        'recorder_load_demo_wall_s': round(max(walls), 1),
+    }
+
+
 def main() -> None:
     t0 = time.perf_counter()
-    figures = {**offline_bad_data(), **live_requests(), **recorder_kill()}
+    figures = {**offline_bad_data(), **live_requests(), **recorder_kill(), **recorder_under_load()}
     figures['wall_s'] = round(time.perf_counter() - t0, 1)
     print(json.dumps(figures))
 

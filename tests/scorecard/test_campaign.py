@@ -20,8 +20,15 @@ BIN = Path(sys.executable).parent
 #: What the CLI test flies: the quick campaign with fewer nominal flights and LOE cells only
 #: (``--hours 0.15 --kinds loe``): every file and figure, in half its time.
 CARD = QUICK.with_(kinds=('loe',), nominal_hours=0.15)
-#: One condition, one fault cell, two flights each: enough to compare two engines.
-TINY = QUICK.with_(turbulence=('light',), kinds=('loe',), loe_levels=(0.5,), nominal_hours=0.1)
+#: One condition, one fault level, a flight of each surface's and one nominal: enough to
+#: compare two engines.
+TINY = QUICK.with_(
+    turbulence=('light',),
+    kinds=('loe',),
+    loe_levels=(0.5,),
+    nominal_hours=0.05,
+    fault_flights_per_cell=1,
+)
 
 
 def _cli(*args, timeout=600):

@@ -55,7 +55,7 @@ class DemoConfig:
     turbulence: str = 'none'
     seed: int = 0
     model_dir: str = ''
-    startup_timeout_s: float = 60.0
+    startup_timeout_s: float = 180.0  # nine processes starting on a loaded 2-core machine: > 60 s
     open_loop: bool = False  # no controller: trim plus the pilot's inputs
     excitation: str = 'default'  # the simulator's pilot inputs (elevator for open loop)
 
@@ -112,10 +112,8 @@ def run_demo(
             if not ok:
                 raise RuntimeError(f'inject_fault refused: {why}')
         log(f'at sim t = {observer.sim_time_s:.1f} s: inject_fault -> {results[0][1]}')
-        budget = 5.0 * cfg.until_s / cfg.real_time_factor + 30.0
-        done = observer.spin_until(
-            lambda: observer.sim_time_s >= cfg.until_s or not graph.alive(), budget
-        )
+        # a loaded machine flies slower than the real-time factor asks: fail on a stall only
+        done = observer.fly_until(cfg.until_s, alive=graph.alive)
         if not done or not graph.alive():
             raise RuntimeError(
                 f'the flight stopped at sim t = {observer.sim_time_s:.1f} s; '
@@ -125,7 +123,7 @@ def run_demo(
         observer.destroy_node()
         rclpy.try_shutdown()
         code = graph.stop()
-        writer.close()
+        observer.recording.close()
     wall = time.monotonic() - wall0
     summary = _summary(observer, cfg, wall, code, bag, writer.count)
     summary['plot'] = str(plot_demo(bag, observer, cfg, out / 'demo.png'))
@@ -194,6 +192,15 @@ def _summary(
         f'{cfg.until_s:g} s of flight in {wall_s:.1f} s of wall time (including start-up), '
         f'graph exit status {code}'
     )
+    rec = obs.recording
+    imu_gaps = rec.gap_summary().get(IMU_TOPIC, [0, 0, 0.0])
+    recorder = {
+        'gaps': rec.gap_summary(),
+        'imu_lost_samples': imu_gaps[1],
+        'failed': rec.failed or None,
+        'not_written': rec.dropped,
+    }
+    lines.append(f'recorder: {rec.report()}')
     return {
         'config': cfg.__dict__,
         'monitors': monitors,
@@ -202,6 +209,7 @@ def _summary(
         'graph_exit_status': code,
         'bag': str(bag),
         'bag_messages': n,
+        'recorder': recorder,
         'lines': lines,
     }
 

@@ -37,8 +37,9 @@ from swift_msgs_py.names import (
 )
 from swift_msgs_py.node import relative
 from swift_msgs_py.qos import CLOCK_QOS, DIAGNOSTICS_QOS
+from swift_msgs_py.recording import QueuedWriter
 
-from swift_fdi.nodes.bag_recorder_node import subscribe_raw
+from swift_fdi.nodes.bag_recorder_node import best_effort, subscribe_raw
 from swift_msgs_py import conversions as cv
 from swift_msgs_py import inject_fault as inj
 
@@ -152,7 +153,10 @@ class GraphObserver(Node):
         super().__init__(name, namespace=namespace, context=context)
         self.sim_time_s = 0.0  # the latest sim time seen (/clock, or diagnostics stamps)
         self.statuses: dict[str, list[StatusRecord]] = {}
-        self.recorder = record
+        #: the recording (a queue and a writer thread, as the bag_recorder node records)
+        self.recording = (
+            None if record is None else QueuedWriter(record, best_effort(record.topics))
+        )
         if follow_clock:  # /clock comes with every sample: only when it must be exact
             # a namespaced SIL remaps /clock into its namespace (sil.launch.xml)
             self.create_subscription(Clock, relative(CLOCK_TOPIC), self.clock_callback, CLOCK_QOS)
@@ -185,10 +189,19 @@ class GraphObserver(Node):
             self._join_timer.cancel()
 
     def _recorder_for(self, topic: str) -> Callable[[bytes], None]:
+        put = self.recording.put
+
         def callback(data: bytes) -> None:
-            self.recorder.write(topic, int(self.sim_time_s * 1e9), data)
+            put(topic, int(self.sim_time_s * 1e9), data)
 
         return callback
+
+    def destroy_node(self) -> None:
+        """Write what the recording queued (the bag stays open for its owner), then the
+        node."""
+        if self.recording is not None:
+            self.recording.stop()
+        super().destroy_node()
 
     def clock_callback(self, msg: Clock) -> None:
         """Sim time from the simulator."""
@@ -222,6 +235,24 @@ class GraphObserver(Node):
                 return True
             self._executor.spin_once(timeout_sec=0.02)
         return condition()
+
+    def fly_until(
+        self, t_s: float, stall_s: float = 30.0, alive: Callable[[], bool] = lambda: True
+    ) -> bool:
+        """Spin until the sim clock reaches ``t_s``, however slowly a loaded machine flies;
+        False when the clock stands still for ``stall_s`` wall seconds or ``alive()`` no
+        longer holds (the graph died)."""
+        seen, seen_at = self.sim_time_s, time.monotonic()
+        while self.sim_time_s < t_s:
+            if not alive():
+                return False
+            self.spin_until(lambda: self.sim_time_s >= t_s, 0.5)
+            now = time.monotonic()
+            if self.sim_time_s > seen:
+                seen, seen_at = self.sim_time_s, now
+            elif now - seen_at > stall_s:
+                return False
+        return True
 
     def inject(
         self,
