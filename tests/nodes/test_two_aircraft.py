@@ -14,7 +14,7 @@ import pytest
 import rclpy
 from swift_fdi.live.demo import first_error
 from swift_fdi.live.graph import GraphObserver, LaunchedGraph, sil_launch_file
-from swift_msgs_py.levels import ERROR, OK
+from swift_msgs_py.levels import ERROR, OK, STALE
 from swift_msgs_py.names import (
     DIAG_CONTROL_RESPONSE,
     DIAG_EFFECTIVENESS,
@@ -117,9 +117,12 @@ def test_two_namespaced_aircraft_never_collide(tmp_path):
             name = f'{vehicle}/elevator_detector: {DIAG_ELEVATOR}'
             assert heard.get(name) == f'{vehicle}/elevator', sorted(heard)
             assert heard.get(f'{vehicle}/simulator: {DIAG_SIMULATOR}') == vehicle
-        # one aggregated tree with both vehicles, each at its own level
+        # one aggregated tree with both vehicles, each at its own level: uav1's fault is not
+        # uav2's (in one fresh-clone CI run the loaded machine's aggregator had last heard
+        # uav2's estimator too long before, and said STALE: a timing state, not a fault)
         assert tree.get('/uav1/actuators/effectiveness') == ERROR, tree
-        assert tree.get('/uav1') == ERROR and tree.get('/uav2/actuators/effectiveness') == OK, tree
+        assert tree.get('/uav1') == ERROR, tree
+        assert tree.get('/uav2/actuators/effectiveness') in (OK, STALE), tree
     finally:
         codes = {ns: g.stop() for ns, g in graphs.items()}
         for o in obs.values():
