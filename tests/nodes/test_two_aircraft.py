@@ -14,7 +14,7 @@ import pytest
 import rclpy
 from swift_fdi.live.demo import first_error
 from swift_fdi.live.graph import GraphObserver, LaunchedGraph, sil_launch_file
-from swift_msgs_py.levels import ERROR, OK, STALE
+from swift_msgs_py.levels import ERROR, OK, STALE, WARN
 from swift_msgs_py.names import (
     DIAG_CONTROL_RESPONSE,
     DIAG_EFFECTIVENESS,
@@ -118,11 +118,12 @@ def test_two_namespaced_aircraft_never_collide(tmp_path):
             assert heard.get(name) == f'{vehicle}/elevator', sorted(heard)
             assert heard.get(f'{vehicle}/simulator: {DIAG_SIMULATOR}') == vehicle
         # one aggregated tree with both vehicles, each at its own level: uav1's fault is not
-        # uav2's (in one fresh-clone CI run the loaded machine's aggregator had last heard
-        # uav2's estimator too long before, and said STALE: a timing state, not a fault)
+        # uav2's. On a loaded machine uav2's estimator may say WARN (samples that never came)
+        # or the aggregator STALE (not heard lately): seen in two fresh-clone CI runs; what
+        # must not be there is uav1's ERROR
         assert tree.get('/uav1/actuators/effectiveness') == ERROR, tree
         assert tree.get('/uav1') == ERROR, tree
-        assert tree.get('/uav2/actuators/effectiveness') in (OK, STALE), tree
+        assert tree.get('/uav2/actuators/effectiveness') in (OK, WARN, STALE), tree
     finally:
         codes = {ns: g.stop() for ns, g in graphs.items()}
         for o in obs.values():
