@@ -153,8 +153,8 @@ def _bank(
         fault_targets(command[k], NO_FAULT, -1, 0.0, lo, hi, targets[0])
         if not measured[k]:
             _predict_through(
-                k, command, X, POS, G, values, U, kinds, surfaces, frozen, cus, Pm, F, Qd,
-                rigid, Fg, Cg, lo, hi, a, tau, h, n_sub, wind, work, targets, no_dz, g_out,
+                k, command, X, POS, G, values, U, PV, kinds, surfaces, frozen, cus, Pm, F, Qd,
+                rigid, Fg, Cg, lo, hi, a, tau, h, n_sub, wind, work, targets, no_dz, g_out, pv0,
             )  # fmt: skip
             continue
         ok0 = innovation(
@@ -222,21 +222,29 @@ def _bank(
                     U[j] = un
                     U[j, nr + i] = 1.0  # the frozen position is the estimate itself
             else:  # no evidence for this fault yet: were it to start now, it starts here
-                X[j + 1] = X[0]
-                POS[j + 1] = POS[0]
-                G[j + 1] = G[0]
-                if kinds[j] == STUCK:
-                    values[j] = POS[0, i]
-                    U[j] = 0.0
-                    U[j, nr + i] = 1.0
-                    PV[j] = pv0
+                _start_here(j, X, POS, G, values, U, PV, kinds, surfaces, nr, pv0)
     return n
 
 
 @numba.njit(**JIT)
+def _start_here(j, X, POS, G, values, U, PV, kinds, surfaces, nr, pv0) -> None:
+    """Hypothesis ``j`` re-started from the no-fault filter (its fault would start now; a
+    stuck surface where the no-fault filter has it, with the prior spread ``pv0``)."""
+    X[j + 1] = X[0]
+    POS[j + 1] = POS[0]
+    G[j + 1] = G[0]
+    if kinds[j] == STUCK:
+        i = surfaces[j]
+        values[j] = POS[0, i]
+        U[j] = 0.0
+        U[j, nr + i] = 1.0
+        PV[j] = pv0
+
+
+@numba.njit(**JIT)
 def _predict_through(
-    k, command, X, POS, G, values, U, kinds, surfaces, frozen, cus, Pm, F, Qd, rigid, Fg, Cg,
-    lo, hi, a, tau, h, n_sub, wind, work, targets, no_dz, g_out,
+    k, command, X, POS, G, values, U, PV, kinds, surfaces, frozen, cus, Pm, F, Qd, rigid, Fg,
+    Cg, lo, hi, a, tau, h, n_sub, wind, work, targets, no_dz, g_out, pv0,
 ):  # fmt: skip
     """:func:`_bank` over a hole at row ``k``: the Kalman filter's time update alone (a
     missing measurement), the CUSUMs held."""
@@ -261,11 +269,7 @@ def _predict_through(
                 U[j] = un
                 U[j, nr + i] = 1.0
         else:
-            X[j + 1] = X[0]
-            POS[j + 1] = POS[0]
-            G[j + 1] = G[0]
-            if kinds[j] == STUCK:
-                values[j] = POS[0, i]
+            _start_here(j, X, POS, G, values, U, PV, kinds, surfaces, nr, pv0)
 
 
 @numba.njit(**JIT)
