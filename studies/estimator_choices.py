@@ -9,14 +9,18 @@ estimated with a 3 degree prior):
 * ``gaussian``, ``dof10``: the innovations' likelihood;
 * ``no_warmup``: evidence from the first sample on;
 * ``stuck_frozen``: a stuck hypothesis' position frozen where the no-fault filter had the
-  surface at the candidate onset (prior 0).
+  surface at the candidate onset (prior 0);
+* ``no_stall_hold``, ``stall_settle_0``, ``stall_settle_1s``: evidence gathered past the lift
+  curve's peak, or held there with no settling, or with 1 s of it (shipped: 0.5 s).
 
 Measured per variant: false alarms on 46 nominal flights of 180 s (the scorecard's 12
 conditions, 4 seeds each, 2.3 h), the delay of a 30 % aileron LOE in light turbulence (10
 flights, fault at 60 s), and the kind named 5 s after the alarm of a stuck elevator in calm air
-(2 flights, fault at 100 s). Prints a table, then, as its last line, one JSON object.
+(2 flights, fault at 100 s), and false alarms near the stall: 60 nominal flights of 180 s in
+moderate turbulence at 15 m/s (seeds 602,000-602,059; those that stay in the envelope are
+scored). Prints a table, then, as its last line, one JSON object.
 
-Run: ``.venv/bin/python studies/estimator_choices.py [--jobs 2]`` (about 3 minutes on 2 cores).
+Run: ``.venv/bin/python studies/estimator_choices.py [--jobs 2]`` (about 8 minutes on 2 cores).
 """
 
 from __future__ import annotations
@@ -38,6 +42,9 @@ VARIANTS = {
     'dof10': {'innovation_dof': 10.0},
     'no_warmup': {'warmup_s': 0.0},
     'stuck_frozen': {'stuck_prior_std_rad': 0.0},
+    'no_stall_hold': {'stall_alpha_rad': math.inf},
+    'stall_settle_0': {'stall_settle_s': 0.0},
+    'stall_settle_1s': {'stall_settle_s': 1.0},
 }
 RATE_HZ = 50.0
 
@@ -47,6 +54,13 @@ def _flights() -> list[tuple[str, FlightSpec]]:
     out = [
         ('nominal', FlightSpec(0, Condition(*c), None, 601000 + i, 60.0, 1.0, 180.0))
         for i, c in enumerate(conds * 4)
+    ]
+    out += [
+        (
+            'near_stall',
+            FlightSpec(0, Condition('moderate', e, 15.0), None, 602000 + i, 60.0, 1.0, 180.0),
+        )
+        for i, e in enumerate(('none', 'pilot') * 30)
     ]
     out += [
         (
@@ -116,21 +130,33 @@ def main() -> None:
     hours = sum(r['hours'] for r in nominal)
     figures: dict = {'nominal_flights': len(nominal), 'nominal_hours': round(hours, 2)}
     print(f'{len(nominal)} nominal flights ({hours:.2f} h) in the envelope')
-    print('variant       | false alarms | 30 % aileron LOE delay s (median, max) | stuck kind')
+    stall = [r for r in results if r['group'] == 'near_stall' and r['ok']]
+    stall_h = sum(r['hours'] for r in stall)
+    figures.update({'near_stall_flights': len(stall), 'near_stall_hours': round(stall_h, 2)})
+    print(f'{len(stall)} near-stall flights ({stall_h:.2f} h) in the envelope')
+    print(
+        'variant         | false alarms | near stall | 30 % aileron LOE delay s (median, max) '
+        '| stuck kind'
+    )
     for name in VARIANTS:
         fa = sum(r[name]['alarms_before'] for r in nominal)
+        fa_stall = sum(r[name]['alarms_before'] for r in stall)
         d = [r[name]['delay_s'] for r in results if r['group'] == 'aileron30' and r['ok']]
         found = [x for x in d if x is not None]
         kinds = [r[name]['kind_5s'] for r in results if r['group'] == 'stuck' and r['ok']]
         figures[name] = {
             'false_alarms': fa,
+            'false_alarms_near_stall': fa_stall,
             'aileron30_found': f'{len(found)}/{len(d)}',
             'aileron30_delay_median_s': float(np.median(found)) if found else None,
             'aileron30_delay_max_s': max(found) if found else None,
             'stuck_kind_5s': kinds,
         }
         med = f'{np.median(found):.2f}, {max(found):.2f}' if found else '-'
-        print(f'{name:13s} | {fa:12d} | {len(found)}/{len(d)} found: {med:24s} | {kinds}')
+        print(
+            f'{name:15s} | {fa:12d} | {fa_stall:10d} | {len(found)}/{len(d)} found: {med:24s} '
+            f'| {kinds}'
+        )
     print(json.dumps(figures))
 
 

@@ -28,8 +28,10 @@ def _flight(turbulence='light', cell=None, seed=640, airspeed_mps=15.0):
     return simulate(spec.scenario())
 
 
-def _estimator(turbulence='light', airspeed_mps=15.0):
-    return EffectivenessEstimator.for_flight(airspeed_mps, turbulence, SMALL_UAV_NOISE_STD, 50.0)
+def _estimator(turbulence='light', airspeed_mps=15.0, **choices):
+    return EffectivenessEstimator.for_flight(
+        airspeed_mps, turbulence, SMALL_UAV_NOISE_STD, 50.0, **choices
+    )
 
 
 def _first_alarm(est, f):
@@ -147,3 +149,24 @@ def test_refuses_an_unknown_surface_and_bad_shapes():
         hypotheses(('elevator', 'flap'))
     with pytest.raises(ValueError, match=r'\(n, 4\)'):
         _estimator().update(np.zeros((3, 3)), np.zeros((3, 6)))
+
+
+def test_no_evidence_past_the_stall():
+    """A development flight in moderate turbulence at 15 m/s (seed 602,027 of
+    studies/estimator_choices.py) whose angle of attack reaches 14.7 degrees: evidence
+    gathered past the lift curve's peak, where the model is its stall blend, raises a false
+    alarm; held there, none, and held only around those moments."""
+    spec = FlightSpec(0, Condition('moderate', 'pilot', 15.0), None, 602027, 60.0, 1.0, 50.0)
+    f = simulate(spec.scenario())
+    _, a, k = _first_alarm(_estimator('moderate', stall_alpha_rad=math.inf), f)
+    assert k is not None and 40.0 < f.t_s[k] < 43.0
+    est = _estimator('moderate')
+    assert math.degrees(est.stall_alpha_rad) == pytest.approx(11.9, abs=0.05)
+    _, a, _ = _first_alarm(est, f)
+    assert not a.alarm.any()
+    alpha = np.arctan2(f.state[:, 5] - f.wind[:, 2], f.state[:, 3] - f.wind[:, 0])
+    # held (by the filter's own estimate of the angle of attack) where the aircraft was past
+    # the peak (69 % of those samples here), and for 6 % of the flight in all
+    past = np.abs(alpha) > est.stall_alpha_rad
+    assert past.any() and est.stalled[past].mean() > 0.5
+    assert est.stalled.mean() < 0.06

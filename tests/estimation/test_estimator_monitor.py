@@ -99,6 +99,20 @@ def test_holes_in_the_stream_are_no_evidence_and_lose_none():
     assert 0.0 < delays[1] <= delays[0] + 0.1, delays
 
 
+def test_past_the_stall_it_says_so_and_raises_nothing():
+    """Development seed 602,027 (moderate turbulence, 15 m/s): where the angle of attack is
+    past the lift curve's peak the monitor says WARN and why, counts those samples, and
+    raises no alarm (tests/estimation/test_bank.py has the alarm it raised before)."""
+    spec = FlightSpec(0, Condition('moderate', 'pilot', 15.0), None, 602027, 60.0, 1.0, 50.0)
+    f = simulate(spec.scenario())
+    est = EffectivenessEstimator.for_flight(15.0, 'moderate', SMALL_UAV_NOISE_STD, 50.0)
+    mon = EstimatorMonitor(est, latch=False)
+    seen = [(mon.level, mon.message) for _ in mon.run(f.t_s, f.command, f.imu)]
+    stall = [m for lv, m in seen if lv == WARN and 'stall' in m]
+    assert ERROR not in {lv for lv, _ in seen} and mon.alarms == 0
+    assert len(stall) == mon.stalled == int(mon.status().values['stall_samples']) > 0
+
+
 def test_offline_graph_runs_it_and_the_isolator_names_its_finding():
     f = _flight(FaultCell('aileron', 'loe', 0.5), seed=661)
     det, iso, params = _models(str(SHIPPED_MODEL_DIR))

@@ -13,7 +13,9 @@ onset" (a multiple-model, GLR bank).
   no-fault filter's covariance, so one burst of model error buys bounded evidence; a stuck
   surface's position is estimated within its hypothesis (a two-stage filter) and its
   likelihood is the marginal one over a prior of :data:`STUCK_PRIOR_STD_RAD`. No evidence is
-  gathered for :data:`WARMUP_S` after a (re)start.
+  gathered for :data:`WARMUP_S` after a (re)start, nor past the stall (the no-fault filter's
+  angle of attack beyond the lift curve's peak, :func:`lift_peak_alpha_rad`) and for
+  :data:`STALL_SETTLE_S` after: the model's stall is a blend fitted to no data.
 - **Detection**: ``max_j g_j >= h`` with ``h`` from the false-alarm budget: Lorden's bound per
   CUSUM and a union bound over the hypotheses (:func:`alarm_threshold`), not from data.
 - **Posteriors**: hypothesis ``j``'s posterior odds against no fault are ``exp(g_j - h)`` (a
@@ -30,12 +32,17 @@ steps of 20 %, stuck, and a bias of +-1.5 degrees, on the elevator and the ailer
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 import math
 
 import numba
 import numpy as np
+from scipy import optimize
 from swift_sim.actuators import NO_FAULT, STUCK
+from swift_sim.aerodynamics import lift_coefficient
 from swift_sim.airframe import SURFACES, SWIFT, Airframe
+from swift_sim.dynamics import U as U_MPS  # (U: a stuck filter's sensitivity)
+from swift_sim.dynamics import W as W_MPS
 from swift_sim.jit import JIT
 
 from swift_fdi.estimation.model_filter import (
@@ -63,6 +70,14 @@ STUCK_PRIOR_STD_RAD = math.radians(3.0)
 #: After a (re)start from trim the no-fault filter settles (its first innovations carry the
 #: gusts and the state it did not know): no evidence is gathered for this long (s).
 WARMUP_S = 2.0
+#: Past the lift curve's peak (the stall) the aircraft's lift is the model's sigmoid blend
+#: into flat-plate lift, fitted to no data, and the filters' linearisation fails: where the
+#: no-fault filter's angle of attack is beyond the peak, and for this long after (s), the
+#: filters correct but gather no evidence (the CUSUMs held). On development flights
+#: (studies/estimator_choices.py, moderate turbulence at 15 m/s) every false alarm came within
+#: 1 s after the flight's largest angle of attack, 13.5-16 degrees: 12 in 2.1 h; held with
+#: 0.5 s or 1 s of settling, 7; held with none, 23 (the filters come out of the stall apart).
+STALL_SETTLE_S = 0.5
 #: Degrees of freedom of the innovations' Student-t likelihood (inf: Gaussian). Chosen on
 #: development flights (studies/estimator_choices.py, never scored seeds): with Gaussian
 #: innovations a 0.06 s burst of model error near the stall (moderate turbulence, 15 m/s,
@@ -86,6 +101,16 @@ def hypotheses(surfaces: tuple[str, ...] = BANK_SURFACES) -> tuple[Hypothesis, .
         out.append(Hypothesis(s, 'stuck', math.nan))  # its position: where it stopped
         out += [Hypothesis(s, 'bias', b) for b in BIAS_GRID_RAD]
     return tuple(out)
+
+
+@lru_cache
+def lift_peak_alpha_rad(a: Airframe = SWIFT) -> float:
+    """The angle of attack (rad) at the peak of the airframe's lift curve: beyond it the
+    model is in its stall blend."""
+    res = optimize.minimize_scalar(
+        lambda x: -lift_coefficient(x, a), bounds=(0.0, 2.0 * a.stall_alpha0_rad), method='bounded'
+    )
+    return float(res.x)
 
 
 def alarm_threshold(n_hypotheses: int, fa_per_hour: float, sample_rate_hz: float) -> float:
@@ -121,7 +146,7 @@ def _shift(x, pos, g, rigid, u, dv) -> None:
 def _bank(
     command, imu, measured, evidence, k0, X, POS, G, values, U, PV, kinds, surfaces, frozen,
     cus, Pm, A, H, F, K, Si, Qd, Rn, rigid, Ag, Fg, Cg, lo, hi, a, dt_s, n_sub, warmup, nu, pv0,
-    g_out, rec_e0, rec_gains, rec_sinv,
+    alpha_max, stall_settle, stall_hold, g_out, stalled_out, rec_e0, rec_gains, rec_sinv,
 ):  # fmt: skip
     """Step the bank over ``n`` samples from sample ``k0``; row 0 of ``X``, ``POS``, ``G`` is
     the no-fault filter, row ``j + 1`` hypothesis ``j``. Writes each sample's CUSUMs to
@@ -129,8 +154,11 @@ def _bank(
     gains and inverse innovation covariances to ``rec_*``). A sample with ``measured`` False
     is a hole (no IMU to use): every filter is predicted through it under its ``command``,
     uncorrected, its covariance grows, and no evidence is gathered; one with ``evidence``
-    False corrects the filters but holds the CUSUMs. Returns the number of samples stepped:
-    fewer than ``n`` when the no-fault filter lost the aircraft."""
+    False corrects the filters but holds the CUSUMs, and so does one where the no-fault
+    filter's angle of attack is beyond ``alpha_max`` (rad, either sign) or was within the
+    last ``stall_settle`` samples (``stall_hold[0]``: samples left; ``stalled_out[k]``: the
+    sample was held so). Returns the number of samples stepped: fewer than ``n`` when the
+    no-fault filter lost the aircraft."""
     n = command.shape[0]
     nh = kinds.shape[0]
     tau = servo_taus(a)
@@ -151,6 +179,7 @@ def _bank(
     no_dz = np.zeros(Pm.shape[0])
     for k in range(n):
         fault_targets(command[k], NO_FAULT, -1, 0.0, lo, hi, targets[0])
+        stalled_out[k] = stall_hold[0] > 0
         if not measured[k]:
             _predict_through(
                 k, command, X, POS, G, values, U, PV, kinds, surfaces, frozen, cus, Pm, F, Qd,
@@ -163,6 +192,11 @@ def _bank(
         )  # fmt: skip
         if not ok0:
             return k
+        if abs(math.atan2(X[0, W_MPS] - wind[2], X[0, U_MPS] - wind[0])) > alpha_max:
+            stall_hold[0] = stall_settle + 1
+        stalled = stall_hold[0] > 0
+        stalled_out[k] = stalled
+        stall_hold[0] = max(stall_hold[0] - 1, 0)
         if not covariance_step(
             k0 + k, X[0], POS[0], seen0, G[0], rigid, Cg, Ag, tau, frozen[0], a, A, H, F, Pm, Qd,
             Rn, dt_s, K, Si,
@@ -194,7 +228,7 @@ def _bank(
                 llr = _log_density_ratio(e[j] @ Si @ e[j], q0, nu)
             if k0 + k < warmup:
                 cus[j] = 0.0
-            elif evidence[k] or not ok[j]:
+            elif (evidence[k] and not stalled) or not ok[j]:
                 cus[j] = max(0.0, cus[j] + llr)
             g_out[k, j] = cus[j]
         if record:
@@ -375,6 +409,7 @@ class BankState:
     F: np.ndarray
     K: np.ndarray
     Si: np.ndarray
+    stall_hold: np.ndarray  # samples left without evidence after the stall (1,)
     samples: int = 0
     lost: bool = False
 
@@ -407,12 +442,20 @@ class EffectivenessEstimator:
     innovation_dof: float = INNOVATION_DOF
     warmup_s: float = WARMUP_S
     stuck_prior_std_rad: float = STUCK_PRIOR_STD_RAD
+    #: evidence is held beyond this angle of attack (rad; None: the airframe's stall, inf:
+    #: never) and for ``stall_settle_s`` after
+    stall_alpha_rad: float | None = None
+    stall_settle_s: float = STALL_SETTLE_S
     hyps: tuple[Hypothesis, ...] = field(init=False)
     threshold: float = field(init=False)
     state: BankState = field(init=False)
 
     def __post_init__(self) -> None:
         self.hyps = hypotheses(tuple(self.surfaces))
+        if self.stall_alpha_rad is None:
+            self.stall_alpha_rad = lift_peak_alpha_rad(self.airframe)
+        #: per row of the last :meth:`update`: its evidence held for the stall
+        self.stalled = np.zeros(0, dtype=np.bool_)
         self.lo, self.hi = (np.asarray(v, dtype=float) for v in self.limits)
         self._kinds = np.array([FAULT_CODES[h.kind] for h in self.hyps], dtype=np.int64)
         self._surf = np.array([SURFACES.index(h.surface) for h in self.hyps], dtype=np.int64)
@@ -486,6 +529,7 @@ class EffectivenessEstimator:
             F=np.eye(nz),
             K=np.zeros((nz, 6)),
             Si=np.zeros((6, 6)),
+            stall_hold=np.zeros(1, dtype=np.int64),
         )
 
     def update(
@@ -526,6 +570,7 @@ class EffectivenessEstimator:
         st, m = self.state, self.model
         n, nh, nz = len(command), len(self.hyps), m.P0.shape[0]
         g = np.empty((n, nh))
+        self.stalled = np.zeros(n, dtype=np.bool_)
         if record:
             rec = (np.full((n, 6), np.nan), np.zeros((n, nz, 6)), np.zeros((n, 6, 6)))
         else:
@@ -538,7 +583,8 @@ class EffectivenessEstimator:
                 st.F, st.K, st.Si,
                 m.Qd, m.Rn, self._rigid, m.Ag, m.Fg, m.Cg, self.lo, self.hi,
                 self.airframe, m.dt_s, SUBSTEPS, round(self.warmup_s / m.dt_s),
-                self.innovation_dof, self.stuck_prior_std_rad**2, g, *rec,
+                self.innovation_dof, self.stuck_prior_std_rad**2, self.stall_alpha_rad,
+                round(self.stall_settle_s / m.dt_s), st.stall_hold, g, self.stalled, *rec,
             )  # fmt: skip
             st.samples += done
             st.lost = done < n

@@ -14,6 +14,9 @@ time update for a missing measurement), gathers no evidence there, and goes on w
 evidence it had. Stepping the next sample from an older state instead (what it did before)
 read the hole as model error: 4 false alarms in 12 light-turbulence development flights of
 120 s with 40 holes of 5 samples each (docs/estimator.md).
+
+Past the stall (the no-fault filter's angle of attack beyond the lift curve's peak) the model
+is outside what it describes: the bank gathers no evidence there (WARN), and keeps what it had.
 """
 
 from __future__ import annotations
@@ -79,6 +82,8 @@ class EstimatorMonitor(StreamMonitor):
         self.restarts = 0
         self.fault_detected_at_s: float | None = None
         self.missing = 0
+        self.stalled = 0  # samples whose evidence was held for the stall
+        self._stalled = False
         self._bank_t: float | None = None  # the stamp of the bank's last step
         self._held: np.ndarray | None = None  # the demand it stepped with
         self._missing_before = 0
@@ -157,7 +162,8 @@ class EstimatorMonitor(StreamMonitor):
         self.missing += plan.missing
         if plan.why:
             return self.reject(t_s, plan.why)
-        return self._take(t_s, self.est.assess(g[-1]), self.est.state.lost, plan.missing)
+        reading, stalled = self.est.assess(g[-1]), bool(self.est.stalled[-1])
+        return self._take(t_s, reading, self.est.state.lost, plan.missing, stalled)
 
     def run(
         self, t_s: np.ndarray, demand: np.ndarray, imu: np.ndarray, record: bool = False
@@ -183,7 +189,7 @@ class EstimatorMonitor(StreamMonitor):
                 if plan[k].steps:
                     row_of[k] = plan[k].fill(imu[k], rows, r)
                     r = row_of[k] + 1
-            readings = None
+            readings, stalled = None, np.zeros(0, dtype=np.bool_)
             if r:
                 d, y, measured, evidence = rows
                 before = self.est.state.samples
@@ -191,7 +197,7 @@ class EstimatorMonitor(StreamMonitor):
                 if rec is not None:
                     self.recorded.append(rec)
                 done = self.est.state.samples - before
-                readings = self.est.assess(g)
+                readings, stalled = self.est.assess(g), self.est.stalled
             for k in range(a, b):
                 t, p = float(t_s[k]), plan[k]
                 self.missing += p.missing
@@ -199,15 +205,21 @@ class EstimatorMonitor(StreamMonitor):
                     yield self.reject(t, p.why), None, -1
                     continue
                 m = row_of[k]
-                yield self._take(t, _row(readings, m), m >= done, p.missing), readings, m
+                change = self._take(t, _row(readings, m), m >= done, p.missing, bool(stalled[m]))
+                yield change, readings, m
 
-    def _take(self, t_s: float, reading: Estimate, lost: bool, missing: int = 0) -> bool:
+    def _take(
+        self, t_s: float, reading: Estimate, lost: bool, missing: int = 0, stalled: bool = False
+    ) -> bool:
         """The bank's reading after an accepted pair (``lost``: its no-fault filter had lost
         the aircraft by then; ``missing``: sample times before it without a sample, which
-        the bank was predicted through): the alarm and the level."""
+        the bank was predicted through; ``stalled``: its evidence held, the angle of attack
+        past the lift curve's peak): the alarm and the level."""
         self._watch.seen(t_s)
         self.reading = reading
         self._lost = lost
+        self._stalled = stalled
+        self.stalled += stalled
         self.samples += 1
         self._since_restart += 1
         self._rejected_why = ''
@@ -261,6 +273,11 @@ class EstimatorMonitor(StreamMonitor):
                 f'{self._missing_before} sample(s) missing before this one, the model '
                 f'predicted through them ({self.missing} so far)'
             )
+        elif self._stalled:
+            rejected = (
+                "angle of attack past the lift curve's peak (stall), beyond the model: no "
+                f'evidence ({self.stalled} samples so far)'
+            )
         error = None
         if finding is not None:
             surface, kind, loe, e, sd = finding
@@ -304,6 +321,7 @@ class EstimatorMonitor(StreamMonitor):
                 'alarms': str(self.alarms),
                 'rejected_samples': str(self.rejected),
                 'missing_samples': str(self.missing),
+                'stall_samples': str(self.stalled),
                 'restarts': str(self.restarts),
             }
         )
