@@ -32,8 +32,16 @@ JSON object:
   ``recorder_load_runs`` (target 0); ``recorder_lost_samples_counted``: what the recorder
   counted of them itself, in the bag's ``swift.gaps``.
 
-Not measured here yet (issue 18): a killed controller or detector in a live graph (the node
-tests check them).
+* ``live_false_alarms``: actuator alarms (ERROR onsets of the isolator, the aileron detector,
+  the control-response monitor and the estimator; the elevator detector's own status is the
+  spoof's name, and it is killed) in one calm SIL flight of the full graph (seed 2, 5x real
+  time, no fault) in which, in turn, a third party publishes an ERROR status named as the
+  elevator detector's on /diagnostics for 5 s (``spoof``, from 20 s), the elevator detector
+  is SIGKILLed (30 s), the controller is SIGKILLed (45 s) and the IMU filter is SIGKILLed
+  (75 s); by cause, target 0 each. ``stale_reported_s``: wall seconds from a kill to its
+  consumers saying STALE: the aggregator's ``/swift/actuators/elevator`` after the elevator
+  detector (its ``stale_after``, 5 s by default, as ROS's diagnostic_aggregator), the aileron
+  detector's own status after the IMU filter (its ``stale_after``, 1 s) (target <= 2 s).
 
 Run: ``.venv/bin/python bench/robustness.py``.
 """
@@ -358,9 +366,134 @@ def recorder_under_load(runs: int = 2) -> dict:
     }
 
 
+def live_dead_nodes() -> dict:
+    """A spoofed status and three killed nodes in one live SIL flight (the module docstring)."""
+    import re
+    import signal
+
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+    import rclpy
+    from swift_fdi.live.graph import GraphObserver, LaunchedGraph, sil_launch_file
+    from swift_msgs_py.discovery import discovery_defaults
+    from swift_msgs_py.levels import ERROR, STALE
+    from swift_msgs_py.names import (
+        DIAG_AILERON,
+        DIAG_CONTROL_RESPONSE,
+        DIAG_EFFECTIVENESS,
+        DIAG_ISOLATION,
+        DIAGNOSTICS_AGG_TOPIC,
+        DIAGNOSTICS_TOPIC,
+        status_task,
+    )
+    from swift_msgs_py.qos import DIAGNOSTICS_QOS
+
+    from swift_msgs_py import conversions as cv
+
+    discovery_defaults(os.environ)
+    domain = DOMAIN + 10
+    log = Path(tempfile.mkdtemp(prefix='robustness_live_')) / 'graph.log'
+    args = {'real_time_factor': '5', 'seed': '2', 'wait_for_imu_subscribers': '2'}
+    watched = (DIAG_ISOLATION, DIAG_AILERON, DIAG_CONTROL_RESPONSE, DIAG_EFFECTIVENESS)
+    heard: list[tuple[float, float, str, int]] = []  # wall s, sim s, task, level
+    trees: list[tuple[float, dict[str, int]]] = []  # wall s, the aggregated tree's levels
+    events: dict[str, tuple[float, float]] = {}  # cause -> (wall s, sim s) it began
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    obs = GraphObserver(name='robustness_live', follow_clock=True, context=ctx)
+
+    def on_diagnostics(msg: DiagnosticArray) -> None:
+        now = time.monotonic()
+        for st in msg.status:
+            heard.append((now, obs.sim_time_s, status_task(st.name), cv.status_level(st)))
+
+    def on_tree(msg: DiagnosticArray) -> None:
+        trees.append((time.monotonic(), {st.name: cv.status_level(st) for st in msg.status}))
+
+    obs.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, on_diagnostics, DIAGNOSTICS_QOS)
+    obs.create_subscription(DiagnosticArray, DIAGNOSTICS_AGG_TOPIC, on_tree, DIAGNOSTICS_QOS)
+    spoof = obs.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
+    g = LaunchedGraph(sil_launch_file(), args, log, {'ROS_DOMAIN_ID': str(domain)}).start()
+
+    def kill(label: str) -> None:
+        pid = int(re.search(rf'started {label} \[pid (\d+)\]', g.log())[1])
+        os.kill(pid, signal.SIGKILL)
+        events[label] = (time.monotonic(), obs.sim_time_s)
+
+    try:
+        for at_s, cause in (
+            (20.0, 'spoof'),
+            (30.0, 'elevator_detector'),
+            (45.0, 'lqr_controller'),
+        ):
+            if not obs.fly_until(at_s, alive=g.alive):
+                raise RuntimeError(f'the SIL flight stopped before {at_s} s: {log}')
+            if cause == 'spoof':
+                events[cause] = (time.monotonic(), obs.sim_time_s)
+                fake = DiagnosticStatus(
+                    level=DiagnosticStatus.ERROR,
+                    name='elevator_detector: elevator actuator',
+                    message='elevator fault',
+                    hardware_id='swift/elevator',
+                    values=[KeyValue(key='p_fault', value='0.99')],
+                )
+                end = time.monotonic() + 5.0
+                while time.monotonic() < end:
+                    spoof.publish(DiagnosticArray(status=[fake]))
+                    obs.spin_for(0.1)
+            else:
+                kill(cause)
+        # the simulator waits for the dead controller (lockstep_timeout, wall), then holds trim
+        if not obs.fly_until(75.0, alive=g.alive):
+            raise RuntimeError(f'the SIL flight stopped before 75 s: {log}')
+        kill('imu_filter')
+        obs.spin_for(5.0)
+    finally:
+        g.stop()
+        obs.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+
+    def onsets(task: str, t0: float, t1: float) -> int:
+        """The task's status turning ERROR between wall times ``t0`` and ``t1``."""
+        mine = [(w, lv) for w, _, name, lv in heard if name == task]
+        before = [None] + [lv for _, lv in mine[:-1]]
+        return sum(
+            lv == ERROR and b != ERROR and t0 <= w < t1
+            for (w, lv), b in zip(mine, before, strict=True)
+        )
+
+    starts = sorted(events.items(), key=lambda kv: kv[1][0])
+    out: dict = {'live_flight_s': round(obs.sim_time_s, 1)}
+    alarms = {}
+    for i, (cause, (w0, _)) in enumerate(starts):
+        w1 = starts[i + 1][1][0] if i + 1 < len(starts) else math.inf
+        alarms[cause] = sum(onsets(task, w0, w1) for task in watched)
+        for task in watched:
+            if onsets(task, w0, w1):
+                print(f'{cause}: {task} raised ERROR')
+    out['live_false_alarms'] = alarms
+
+    def stale_after_kill(cause: str, seen) -> float | None:
+        w0 = events[cause][0]
+        return next((round(w - w0, 2) for w, levels in seen if w > w0 and levels), None)
+
+    agg = [(w, t.get('/swift/actuators/elevator') == STALE) for w, t in trees]
+    det = [(w, lv == STALE) for w, _, name, lv in heard if name == DIAG_AILERON]
+    out['stale_reported_s'] = {
+        'aggregator_after_elevator_detector': stale_after_kill('elevator_detector', agg),
+        'aileron_detector_after_imu_filter': stale_after_kill('imu_filter', det),
+    }
+    return out
+
+
 def main() -> None:
     t0 = time.perf_counter()
-    figures = {**offline_bad_data(), **live_requests(), **recorder_kill(), **recorder_under_load()}
+    figures = {
+        **offline_bad_data(),
+        **live_requests(),
+        **live_dead_nodes(),
+        **recorder_kill(),
+        **recorder_under_load(),
+    }
     figures['wall_s'] = round(time.perf_counter() - t0, 1)
     print(json.dumps(figures))
 
