@@ -110,7 +110,7 @@ def test_past_the_stall_it_says_so_and_raises_nothing():
     seen = [(mon.level, mon.message) for _ in mon.run(f.t_s, f.command, f.imu)]
     stall = [m for lv, m in seen if lv == WARN and 'stall' in m]
     assert ERROR not in {lv for lv, _ in seen} and mon.alarms == 0
-    assert len(stall) == mon.stalled == int(mon.status().values['stall_samples']) > 0
+    assert len(stall) == mon.stall_samples == int(mon.status().values['stall_samples']) > 0
 
 
 def test_offline_graph_runs_it_and_the_isolator_names_its_finding():

@@ -82,7 +82,7 @@ class EstimatorMonitor(StreamMonitor):
         self.restarts = 0
         self.fault_detected_at_s: float | None = None
         self.missing = 0
-        self.stalled = 0  # samples whose evidence was held for the stall
+        self.stall_samples = 0  # samples whose evidence was held for the stall
         self._stalled = False
         self._bank_t: float | None = None  # the stamp of the bank's last step
         self._held: np.ndarray | None = None  # the demand it stepped with
@@ -219,7 +219,7 @@ class EstimatorMonitor(StreamMonitor):
         self.reading = reading
         self._lost = lost
         self._stalled = stalled
-        self.stalled += stalled
+        self.stall_samples += stalled
         self.samples += 1
         self._since_restart += 1
         self._rejected_why = ''
@@ -275,8 +275,9 @@ class EstimatorMonitor(StreamMonitor):
             )
         elif self._stalled:
             rejected = (
-                "angle of attack past the lift curve's peak (stall), beyond the model: no "
-                f'evidence ({self.stalled} samples so far)'
+                "angle of attack past the lift curve's peak (stall) now or in the last "
+                f'{self.est.stall_settle_s:g} s: beyond the model, no evidence '
+                f'({self.stall_samples} samples so far)'
             )
         error = None
         if finding is not None:
@@ -321,7 +322,7 @@ class EstimatorMonitor(StreamMonitor):
                 'alarms': str(self.alarms),
                 'rejected_samples': str(self.rejected),
                 'missing_samples': str(self.missing),
-                'stall_samples': str(self.stalled),
+                'stall_samples': str(self.stall_samples),
                 'restarts': str(self.restarts),
             }
         )
