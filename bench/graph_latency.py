@@ -131,10 +131,6 @@ def _rss_mb(pid: int) -> float:
     return int(re.search(r'VmRSS:\s+(\d+)', text).group(1)) / 1024.0
 
 
-def _pids(log: str) -> dict[str, int]:
-    return {m.group(1): int(m.group(2)) for m in re.finditer(r'started (\S+) \[pid (\d+)\]', log)}
-
-
 def _pct(lat: list[float], q: float) -> float:
     return float(np.percentile(lat, q)) if lat else float('nan')
 
@@ -165,7 +161,7 @@ def measure_graph(seconds_1khz: float, log_dir: Path, composed: bool) -> dict:
         lat, dropped = probe.run(100.0, 10.0, env)
         out['p50_ms'], out['p99_ms'] = _pct(lat, 50), _pct(lat, 99)
         out['dropped_100hz'] = dropped
-        pids = _pids(graph.log())
+        pids = graph.pids()
         cpu0 = {k: _cpu_s(pids[k]) for k in labels}
         w0 = time.perf_counter()
         lat, dropped = probe.run(1000.0, seconds_1khz, env)

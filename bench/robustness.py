@@ -368,7 +368,6 @@ def recorder_under_load(runs: int = 2) -> dict:
 
 def live_dead_nodes() -> dict:
     """A spoofed status and three killed nodes in one live SIL flight (the module docstring)."""
-    import re
     import signal
 
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -415,8 +414,7 @@ def live_dead_nodes() -> dict:
     g = LaunchedGraph(sil_launch_file(), args, log, {'ROS_DOMAIN_ID': str(domain)}).start()
 
     def kill(label: str) -> None:
-        pid = int(re.search(rf'started {label} \[pid (\d+)\]', g.log())[1])
-        os.kill(pid, signal.SIGKILL)
+        os.kill(g.pids()[label], signal.SIGKILL)
         events[label] = (time.monotonic(), obs.sim_time_s)
 
     try:
@@ -452,23 +450,24 @@ def live_dead_nodes() -> dict:
         obs.destroy_node()
         rclpy.try_shutdown(context=ctx)
 
-    def onsets(task: str, t0: float, t1: float) -> int:
-        """The task's status turning ERROR between wall times ``t0`` and ``t1``."""
+    # wall times at which each watched status turned ERROR
+    rises: dict[str, list[float]] = {}
+    for task in watched:
         mine = [(w, lv) for w, _, name, lv in heard if name == task]
         before = [None] + [lv for _, lv in mine[:-1]]
-        return sum(
-            lv == ERROR and b != ERROR and t0 <= w < t1
-            for (w, lv), b in zip(mine, before, strict=True)
-        )
-
+        rises[task] = [
+            w for (w, lv), b in zip(mine, before, strict=True) if lv == ERROR and b != ERROR
+        ]
     starts = sorted(events.items(), key=lambda kv: kv[1][0])
     out: dict = {'live_flight_s': round(obs.sim_time_s, 1)}
     alarms = {}
     for i, (cause, (w0, _)) in enumerate(starts):
         w1 = starts[i + 1][1][0] if i + 1 < len(starts) else math.inf
-        alarms[cause] = sum(onsets(task, w0, w1) for task in watched)
-        for task in watched:
-            if onsets(task, w0, w1):
+        alarms[cause] = 0
+        for task, ws in rises.items():
+            n = sum(w0 <= w < w1 for w in ws)
+            alarms[cause] += n
+            if n:
                 print(f'{cause}: {task} raised ERROR')
     out['live_false_alarms'] = alarms
 

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-import re
 import signal
 
 import pytest
@@ -43,7 +42,7 @@ def test_a_killed_controller_raises_no_actuator_alarm(tmp_path: Path):
     try:
         assert obs.spin_until(lambda: obs.sim_time_s >= KILL_AT_S or not g.alive(), 120)
         assert g.alive(), g.log()[-3000:]
-        pid = int(re.search(r'started lqr_controller \[pid (\d+)\]', g.log())[1])
+        pid = g.pids()['lqr_controller']
         os.kill(pid, signal.SIGKILL)
         killed_at = obs.sim_time_s
         # the simulator waits lockstep_timeout (5 s wall) for the command, then holds trim

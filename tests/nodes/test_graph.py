@@ -279,10 +279,6 @@ class ImuSource:
             self.g.observer.spin_for(pace_s)
 
 
-def _pid_of(log: str, label: str) -> int:
-    return int(re.search(rf'started {label} \[pid (\d+)\]', log).group(1))
-
-
 def test_monitors_on_an_external_imu_stale_nan_and_restart(tmp_path_factory):
     log = tmp_path_factory.mktemp('fdi') / 'graph.log'
     g = Graph(fdi_launch_file(), {}, log)
@@ -337,7 +333,7 @@ def test_monitors_on_an_external_imu_stale_nan_and_restart(tmp_path_factory):
 
         # kill the elevator detector: the launcher reports it; a new one picks up at once
         # (from here at real time: discovery takes wall time, the claim is about sim time)
-        pid = _pid_of(g.launched.log(), 'elevator_detector')
+        pid = g.launched.pids()['elevator_detector']
         os.kill(pid, signal.SIGKILL)
         g.observer.spin_until(lambda: 'elevator_detector died' in g.launched.log(), 10)
         assert re.search(r'elevator_detector died \[pid \d+, exit code -9\]', g.launched.log())
@@ -410,7 +406,7 @@ def test_without_commands_the_simulator_holds_trim_and_says_so(tmp_path):
         assert g.observer.spin_until(
             lambda: g.observer.latest(DIAG_SIMULATOR).message == 'flying', 30
         )
-        os.kill(_pid_of(g.launched.log(), 'lqr_controller'), signal.SIGKILL)
+        os.kill(g.launched.pids()['lqr_controller'], signal.SIGKILL)
         ok = g.observer.spin_until(
             lambda: 'holding trim' in g.observer.latest(DIAG_SIMULATOR).message, 20
         )

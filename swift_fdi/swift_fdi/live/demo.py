@@ -193,10 +193,10 @@ def _summary(
         f'graph exit status {code}'
     )
     rec = obs.recording
-    imu_gaps = rec.gap_summary().get(IMU_TOPIC, [0, 0, 0.0])
+    gaps = rec.gap_summary()
     recorder = {
-        'gaps': rec.gap_summary(),
-        'imu_lost_samples': imu_gaps[1],
+        'gaps': gaps,
+        'imu_lost_samples': gaps.get(IMU_TOPIC, [0, 0, 0.0])[1],
         'failed': rec.failed or None,
         'not_written': rec.dropped,
     }

@@ -13,6 +13,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 import os
 from pathlib import Path
+import re
 import signal
 import subprocess
 import sys
@@ -108,6 +109,11 @@ class LaunchedGraph:
     def log(self) -> str:
         """What the launcher and its nodes printed so far."""
         return self.log_path.read_text(errors='replace') if self.log_path else ''
+
+    def pids(self) -> dict[str, int]:
+        """The process id of every node started so far, by its launch label (the
+        launcher's ``started <label> [pid <n>]`` lines)."""
+        return {m[1]: int(m[2]) for m in re.finditer(r'started (\S+) \[pid (\d+)\]', self.log())}
 
     def __enter__(self) -> LaunchedGraph:
         return self.start()
