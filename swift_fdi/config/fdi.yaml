@@ -7,6 +7,8 @@
   ros__parameters:
     # causal moving-mean window, samples (what the models were trained on) [>= 1, <= 10000] (start-up)
     window: 25
+    # the IMU rate the models were trained for (Hz): the mean is over the samples of the last window periods of it, however many of them arrived [> 0] (start-up)
+    sample_rate_hz: 50.0
     # a gap longer than this (s), or time going back, restarts the mean [> 0] (start-up)
     reset_after_s: 0.5
     # wall seconds without an input sample before the status says STALE (a dead IMU, a dead simulator: a steady clock, since sim time stops with the simulator) [> 0] (run time)
@@ -26,7 +28,7 @@
     hardware_id: ''
     # P(fault) above which a sample counts towards an alarm [> 0, <= 1] (run time)
     threshold: 0.7
-    # consecutive samples above (below) the threshold that raise (clear) the alarm [>= 1, <= 100000] (run time)
+    # samples above (below) the threshold for this many periods of the model rate raise (clear) the alarm [>= 1, <= 100000] (run time)
     persistence: 25
     # seconds without a sample before the status says STALE [> 0] (run time)
     stale_after: 1.0
@@ -55,7 +57,7 @@
     hardware_id: ''
     # P(fault) above which a sample counts towards an alarm [> 0, <= 1] (run time)
     threshold: 0.7
-    # consecutive samples above (below) the threshold that raise (clear) the alarm [>= 1, <= 100000] (run time)
+    # samples above (below) the threshold for this many periods of the model rate raise (clear) the alarm [>= 1, <= 100000] (run time)
     persistence: 25
     # seconds without a sample before the status says STALE [> 0] (run time)
     stale_after: 1.0

@@ -27,6 +27,27 @@ def test_restart_forgets_the_count_and_reset_sets_at_once():
     assert not h.state and not h.update(True)
 
 
+def test_held_in_time_it_changes_where_the_count_does_and_lost_samples_do_not_delay_it():
+    rng = np.random.default_rng(4)
+    period = 0.02
+    for _ in range(30):
+        cond = rng.random(300) < 0.8
+        t = np.arange(300) * period + rng.uniform(-0.2, 0.2, 300) * period  # jitter
+        counted, timed = Hysteresis(5), Hysteresis(5, period)
+        for c, ts in zip(cond, t, strict=True):
+            assert counted.update(c) == timed.update(c, ts)
+    # lost samples: the condition holds from 1.00 s, but only every other sample arrives
+    h = Hysteresis(25, period)
+    stamps = 1.0 + np.arange(0, 40, 2) * period
+    changed = [h.update(True, ts) for ts in stamps]
+    # set at the first sample 24 periods (0.48 s) after the first, the 13th that came
+    assert changed.index(True) == 12 and h.state
+    with pytest.raises(ValueError, match='stamp'):
+        Hysteresis(3, period).update(True)
+    with pytest.raises(ValueError, match='period'):
+        Hysteresis(3, 0.0)
+
+
 @pytest.mark.parametrize('bad', [0, -3, 2.5, True])
 def test_persistence_must_be_a_whole_number_of_samples(bad):
     with pytest.raises(ValueError, match='persistence'):

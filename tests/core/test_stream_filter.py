@@ -2,7 +2,12 @@
 
 import numpy as np
 import pytest
-from swift_fdi.core.stream_filter import CausalMovingMean
+from swift_fdi.core.stream_filter import (
+    MONITOR_RATE_HZ,
+    CausalMovingMean,
+    StreamFilter,
+    TimeWindowMean,
+)
 from swift_fdi.learn.features import moving_mean
 
 
@@ -18,3 +23,34 @@ def test_online_filter_equals_the_batch_filter_and_refuses_bad_samples():
             f.update(bad)
     np.testing.assert_array_equal(f.value, before)  # state untouched by the refusals
     assert len(f) == 25
+
+
+def test_the_time_window_is_the_count_window_at_the_rate_and_spans_the_same_time_when_lossy():
+    from swift_sim.scenario import OUTPUT_RATE_HZ
+
+    assert MONITOR_RATE_HZ == OUTPUT_RATE_HZ  # the models' rate is what the simulator flies
+    rng = np.random.default_rng(2)
+    X = rng.normal(size=(600, 6)) * 5 + 10
+    # jitter: successive stamps a period apart to within 0.4 of one
+    t = np.arange(600) / 50.0 + rng.uniform(-0.2, 0.2, 600) / 50.0
+    by_count, by_time = CausalMovingMean(25), TimeWindowMean(25, 50.0)
+    for ti, x in zip(t, X, strict=True):
+        np.testing.assert_allclose(by_time.update(ti, x), by_count.update(x), rtol=0, atol=1e-9)
+    # a third of the samples lost: the mean of those of the last 24.5 periods, not the last 25
+    keep = rng.random(600) > 1 / 3
+    tk, Xk = np.arange(600)[keep] / 50.0, X[keep]
+    f = TimeWindowMean(25, 50.0)
+    for i, (ti, x) in enumerate(zip(tk, Xk, strict=True)):
+        got = f.update(ti, x)
+        inside = tk[: i + 1] > ti - 24.5 / 50.0
+        np.testing.assert_allclose(got, Xk[: i + 1][inside].mean(axis=0), rtol=0, atol=1e-9)
+    assert len(f) < 25
+
+
+def test_the_stream_filter_restarts_after_a_gap_and_refuses_a_bad_rate():
+    f = StreamFilter()
+    f.update(0.0, np.array([0.0, 0, -9.8, 0, 0, 0]))
+    out = f.update(0.8, np.array([1.0, 0, -9.8, 0, 0, 0]))  # after a 0.8 s gap: itself alone
+    assert out[0] == 1.0 and f.resets == 1
+    with pytest.raises(ValueError, match='sample rate'):
+        StreamFilter(sample_rate_hz=0.0)

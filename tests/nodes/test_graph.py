@@ -230,7 +230,10 @@ def test_a_nominal_flight_then_an_aileron_loe_detected_and_isolated(tmp_path_fac
         assert {r.level for r in g.records(DIAG_ISOLATION)} == {OK}, [
             (r.t_s, r.level, r.message) for r in g.records(DIAG_ISOLATION) if r.level != OK
         ]
-        assert g.observer.latest(DIAG_SIMULATOR).values['active_faults'] == ''
+        # the simulator's statuses stamped before the fault say none is active (the latest
+        # may already be stamped after it: the clock passes t_f before the test looks)
+        before = [r for r in g.records(DIAG_SIMULATOR) if r.t_s < t_f]
+        assert before and {r.values['active_faults'] for r in before} == {''}, before[-3:]
         g.fly_until(t_f + 22.0)
         hit = g.first_error(DIAG_AILERON)
         # the aileron only shows its LOE when it moves: the first doublet after the fault

@@ -1,10 +1,15 @@
 """One hysteresis primitive for every alarm: a state that follows its condition only after
 the condition has held for ``persistence`` consecutive samples, set and clear alike.
 
-PX4's failure detector keeps one ``systemlib::Hysteresis`` per check; here the monitors
-count samples instead of time (their input is a fixed-rate stream, and a bag replays at any
-speed). :func:`first_set` and :func:`held_peak` are the same rule over a whole record, for
-the evaluations and the calibrations.
+PX4's failure detector keeps one ``systemlib::Hysteresis`` per check. Here the persistence
+is a count of samples and, given the stream's nominal ``period_s``, is held in the samples'
+own stamps (never the wall clock, so a bag replays at any speed): the condition must hold
+over ``persistence`` sample periods of flight, however many of its samples were lost on the
+way. At the nominal rate the two rules change state at the same sample; on a stream that
+loses samples a count would need more flight than it was tuned for, and miss faults that
+show for a limited time (``studies/sample_loss.py``). :func:`first_set` and
+:func:`held_peak` are the rule over a whole record at the nominal rate, for the evaluations
+and the calibrations.
 
 A :class:`Latch` holds what the hysteresis confirmed: an actuator fault, once confirmed, stays
 reported until someone resets it (the nodes' ``~/reset`` service), not until the evidence
@@ -25,28 +30,48 @@ def check_persistence(persistence: int) -> int:
 
 class Hysteresis:
     """``state`` becomes the condition once it has differed from ``state`` for
-    ``persistence`` consecutive samples."""
+    ``persistence`` consecutive samples; with ``period_s``, for ``persistence`` periods of
+    the samples' stamps (the samples that came all differing, none lost for longer than the
+    caller's gap rule allows: :meth:`restart` on a gap)."""
 
-    def __init__(self, persistence: int) -> None:
+    def __init__(self, persistence: int, period_s: float | None = None) -> None:
         self.persistence = check_persistence(persistence)
+        if period_s is not None and not (np.isfinite(period_s) and period_s > 0.0):
+            raise ValueError(f'sample period must be > 0 s, got {period_s}')
+        self.period_s = period_s
         self.state = False
         self._run = 0
+        self._since_s: float | None = None  # stamp of the first differing sample
 
-    def update(self, condition: bool) -> bool:
-        """One sample's condition; True when ``state`` changed."""
-        self._run = self._run + 1 if bool(condition) != self.state else 0
-        if self._run < self.persistence:
+    def update(self, condition: bool, t_s: float | None = None) -> bool:
+        """One sample's condition (stamped ``t_s``, needed with ``period_s``); True when
+        ``state`` changed."""
+        if bool(condition) == self.state:
+            self._run, self._since_s = 0, None
             return False
-        self.state, self._run = bool(condition), 0
+        self._run += 1
+        if self.period_s is None:
+            held = self._run >= self.persistence
+        else:
+            if t_s is None:
+                raise ValueError("a hysteresis held in time needs each sample's stamp")
+            if self._since_s is None:
+                self._since_s = float(t_s)
+            # the persistence-th sample at the nominal rate is persistence - 1 periods after
+            # the first; half a period of slack for jittered stamps
+            held = t_s - self._since_s >= (self.persistence - 1.5) * self.period_s
+        if not held:
+            return False
+        self.state, self._run, self._since_s = bool(condition), 0, None
         return True
 
     def restart(self) -> None:
         """Forget the samples counted towards a change (a gap in the stream)."""
-        self._run = 0
+        self._run, self._since_s = 0, None
 
     def reset(self, state: bool = False) -> None:
         """Set ``state`` at once and forget the count (no input: no claim either way)."""
-        self.state, self._run = bool(state), 0
+        self.state, self._run, self._since_s = bool(state), 0, None
 
 
 #: Whether the monitors latch a confirmed alarm by default (the nodes' ``latch`` parameter;

@@ -70,7 +70,9 @@ class DetectorMonitor(StreamMonitor):
     """One actuator's fault detector.
 
     ``p_fault`` maps one feature row (ax, ay, az m/s^2, p, q, r rad/s, body FRD) to
-    P(fault); ``sample_rate_hz`` is the rate the model was trained for (gap detection).
+    P(fault); ``sample_rate_hz`` is the rate the model was trained for (gap detection, and
+    the period the persistence is held in: ``persistence`` periods of the samples' stamps,
+    so a stream that loses samples confirms after the same flight time, not later).
 
     The models learnt a closed loop: the aircraft under its controller. Once actuator commands
     have been heard (:meth:`commands_heard`), commands that stop for ``commands_timeout_s``
@@ -102,7 +104,7 @@ class DetectorMonitor(StreamMonitor):
         p_fault(np.zeros(6))  # a posterior that cannot take a sample fails here, not in flight
         self.model_id = model_id
         self.threshold = float(threshold)
-        self._alarm = Hysteresis(persistence)
+        self._alarm = Hysteresis(persistence, 1.0 / sample_rate_hz)
         self._latch = Latch(latch)
         self._watch = StaleWatch(stale_after_s)
         self._commands = _commands_watch(commands_timeout_s)
@@ -185,7 +187,8 @@ class DetectorMonitor(StreamMonitor):
         self.samples += 1
         self.p_fault = float(p_fault)
         lost = self._commands is not None and self._commands.stale
-        if not lost and self._alarm.update(self.p_fault > self.threshold) and self._alarm.state:
+        changed = not lost and self._alarm.update(self.p_fault > self.threshold, t_s)
+        if changed and self._alarm.state:
             self.alarms += self._confirm(t_s)
             if self.fault_detected_at_s is None:
                 self.fault_detected_at_s = t_s

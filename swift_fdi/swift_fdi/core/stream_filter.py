@@ -4,6 +4,12 @@ What the ``imu_filter`` node computes onboard and the monitors' models are train
 mean of the current and ``window - 1`` previous samples (never a future one), restarted after
 a gap or when time goes back. The offline replay uses the same rule on whole records
 (:func:`swift_fdi.offline.batch.stream_filter_batch`, equal to it to rounding).
+
+Onboard the window is the samples of the last ``window`` sample periods at the models' rate
+(:class:`TimeWindowMean`), not the last ``window`` samples that arrived: at the nominal rate
+the two are the same samples, but on a stream that loses samples a count window stretches
+over more of the flight than the models were trained on, and the aileron SVM took nominal
+doublets for faults (``studies/sample_loss.py``; docs/robustness.md).
 """
 
 from __future__ import annotations
@@ -18,6 +24,8 @@ from swift_fdi.core.plausibility import ImuPlausibility
 #: The monitors' causal moving-mean window, samples (0.5 s at 50 Hz): the filter node's
 #: default and what the models are trained on.
 MONITOR_WINDOW = 25
+#: The IMU rate the models are trained for (Hz): the window's samples are its periods.
+MONITOR_RATE_HZ = 50.0
 
 
 class CausalMovingMean:
@@ -65,6 +73,54 @@ class CausalMovingMean:
         return self._sum / len(self._buffer)
 
 
+class TimeWindowMean:
+    """Online causal mean of the samples stamped within the last ``window`` periods of
+    ``sample_rate_hz``: a sample stays while it is less than ``window - 0.5`` periods older
+    than the newest, so at the nominal rate (stamps a period apart to within half a period)
+    it is :class:`CausalMovingMean` of ``window``, and when samples are lost it is the mean
+    of those that came, over the same span of flight. Stamps must increase (the caller restarts
+    it when they do not). A running sum, recomputed from the samples every ``window``
+    updates, so rounding does not drift."""
+
+    def __init__(
+        self, window: int, sample_rate_hz: float, n_channels: int = len(IMU_CHANNELS)
+    ) -> None:
+        if int(window) != window or window < 1:
+            raise ValueError(f'moving-mean window must be a whole number >= 1, got {window}')
+        if not (np.isfinite(sample_rate_hz) and sample_rate_hz > 0.0):
+            raise ValueError(f'sample rate must be > 0 Hz, got {sample_rate_hz}')
+        self.window = int(window)
+        self.n_channels = n_channels
+        #: how much older than the newest sample one may be and still count (s)
+        self.horizon_s = (self.window - 0.5) / float(sample_rate_hz)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every sample (after a gap in the stream)."""
+        self._t: deque[float] = deque()
+        self._x: deque[np.ndarray] = deque()
+        self._sum = np.zeros(self.n_channels)
+        self._since_resum = 0
+
+    def __len__(self) -> int:
+        return len(self._x)
+
+    def update(self, t_s: float, sample: np.ndarray) -> np.ndarray:
+        """Add one sample (n_channels,) stamped ``t_s`` and return the current mean."""
+        x = np.asarray(sample, dtype=float)
+        self._t.append(float(t_s))
+        self._x.append(x)
+        self._sum += x
+        while t_s - self._t[0] >= self.horizon_s:
+            self._t.popleft()
+            self._sum -= self._x.popleft()
+        self._since_resum += 1
+        if self._since_resum >= self.window:
+            self._sum = np.sum(self._x, axis=0)
+            self._since_resum = 0
+        return self._sum / len(self._x)
+
+
 #: A step between IMU samples longer than this (s), or time going back, restarts the filter.
 RESET_AFTER_S = 0.5
 
@@ -72,12 +128,19 @@ RESET_AFTER_S = 0.5
 class StreamFilter:
     """The imu_filter stage on a stream: the causal moving mean, restarted after a gap longer
     than ``reset_after_s`` or when time goes back (a new flight, a looped bag), so samples
-    from before are not mixed with those after. The node and the offline replay share it."""
+    from before are not mixed with those after. The node and the offline replay share it.
+    The mean is over the last ``window`` periods of ``sample_rate_hz``
+    (:class:`TimeWindowMean`)."""
 
-    def __init__(self, window: int = MONITOR_WINDOW, reset_after_s: float = RESET_AFTER_S):
+    def __init__(
+        self,
+        window: int = MONITOR_WINDOW,
+        reset_after_s: float = RESET_AFTER_S,
+        sample_rate_hz: float = MONITOR_RATE_HZ,
+    ):
         if not reset_after_s > 0.0:
             raise ValueError(f'reset_after must be > 0 s, got {reset_after_s}')
-        self.mean = CausalMovingMean(window)
+        self.mean = TimeWindowMean(window, sample_rate_hz)
         self.plausibility = ImuPlausibility()
         self.reset_after_s = float(reset_after_s)
         self.last_t_s: float | None = None
@@ -92,12 +155,11 @@ class StreamFilter:
         why = self.plausibility.check(t_s, sample, now_s)
         if why:
             raise ValueError(why)
-        mean = self.mean.update(sample)
         last = self.last_t_s
         if last is not None and not 0.0 < t_s - last <= self.reset_after_s:
             self.resets += 1
             self.mean.reset()
-            mean = self.mean.update(sample)
+        mean = self.mean.update(t_s, sample)
         self.last_t_s = t_s
         self.samples += 1
         return mean

@@ -20,19 +20,16 @@ from swift_sim.flight import Flight
 from swift_sim.imu import SMALL_UAV_NOISE_STD, ImuModel
 from swift_sim.scenario import (
     CRUISE_SPEED_MPS,
-    OUTPUT_RATE_HZ,
     PAPER_DURATION_S,
     PAPER_FAULT_TIME_S,
     Scenario,
 )
 
-from swift_fdi.core.stream_filter import MONITOR_WINDOW
+from swift_fdi.core.stream_filter import MONITOR_RATE_HZ, MONITOR_WINDOW
 from swift_fdi.learn.features import Dataset, concatenate, flight_dataset
 from swift_fdi.learn.svm import SVMClassifier
 from swift_fdi.learn.tuning import N_EVALUATIONS, TuneResult, tune
 
-#: IMU rate the monitors are trained for (the simulator node's default output rate).
-MONITOR_RATE_HZ = OUTPUT_RATE_HZ
 #: Every STRIDE-th filtered sample trains (2.5 Hz): neighbours at 50 Hz carry almost the same
 #: information, and the SVM's cost grows with the square of the sample count.
 TRAIN_STRIDE = 20

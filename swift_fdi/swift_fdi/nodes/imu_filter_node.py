@@ -30,7 +30,12 @@ from swift_msgs_py.node import relative, spin_node, status_identity
 from swift_msgs_py.params import Param, declare_params, on_set_params
 from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_QOS, SENSOR_SUBSCRIBER_QOS
 
-from swift_fdi.core.stream_filter import MONITOR_WINDOW, RESET_AFTER_S, StreamFilter
+from swift_fdi.core.stream_filter import (
+    MONITOR_RATE_HZ,
+    MONITOR_WINDOW,
+    RESET_AFTER_S,
+    StreamFilter,
+)
 from swift_msgs_py import conversions as cv
 
 #: The node's parameters (docs/design.md "Parameters"; config/fdi.yaml holds each default).
@@ -41,6 +46,14 @@ PARAMS = (
         'causal moving-mean window, samples (what the models were trained on)',
         minimum=1,
         maximum=10000,
+    ),
+    Param(
+        'sample_rate_hz',
+        MONITOR_RATE_HZ,
+        'the IMU rate the models were trained for (Hz): the mean is over the samples of the '
+        'last window periods of it, however many of them arrived',
+        minimum=0.0,
+        exclusive_minimum=True,
     ),
     Param(
         'reset_after_s',
@@ -62,14 +75,15 @@ PARAMS = (
 
 
 class ImuFilter(Node):
-    """Moving mean of the last ``window`` IMU samples, republished per sample."""
+    """Moving mean of the IMU samples of the last ``window`` periods, republished per sample."""
 
     def __init__(self, bus: InProcessBus | None = None, **node_kwargs) -> None:
         """``bus``: the composed process's local topics (None: every topic over DDS)."""
         super().__init__('imu_filter', **node_kwargs)
         v = declare_params(self, PARAMS)
         window = v['window']
-        self.filter = StreamFilter(window, v['reset_after_s'])
+        rate_hz = v['sample_rate_hz']
+        self.filter = StreamFilter(window, v['reset_after_s'], rate_hz)
         on_set_params(self, PARAMS, {'stale_after': lambda x: setattr(self, 'stale_after_s', x)})
         self.stale_after_s = v['stale_after']
         self.last_input_s: float | None = None  # monotonic receipt time of the last sample
@@ -82,7 +96,9 @@ class ImuFilter(Node):
         subscription(self, bus, Imu, relative(IMU_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS)
         # the status runs on the steady clock, so it still says STALE when sim time stops
         self.create_timer(1.0, self.status_callback, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self.get_logger().info(f'causal moving mean over {window} samples')
+        self.get_logger().info(
+            f'causal moving mean over {window} samples at {rate_hz:g} Hz ({window / rate_hz:g} s)'
+        )
 
     def imu_callback(self, msg: Imu) -> None:
         """Filter one sample; drop and count a bad one."""

@@ -68,7 +68,8 @@ PARAMS = (
     Param(
         'persistence',
         PERSISTENCE,
-        'consecutive samples above (below) the threshold that raise (clear) the alarm',
+        'samples above (below) the threshold for this many periods of the model rate raise '
+        '(clear) the alarm',
         read_only=False,
         minimum=1,
         maximum=100000,
