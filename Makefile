@@ -23,10 +23,14 @@ $(STAMP): requirements.txt $(SETUP_FILES)
 	$(BIN)/python -m pip install --quiet --no-deps $(foreach p,$(PACKAGES),-e ./$(p))
 	touch $(STAMP)
 
+# The tests without ROS 2 on both cores (a file per worker at a time, so its module fixtures
+# run once), then those that bring up nodes over DDS alone, in order (tests/conftest.py).
+PYTEST_WORKERS ?= 2
 test: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -m "not ros" -n $(PYTEST_WORKERS) --dist loadfile
+	$(BIN)/python -m pytest -q -m ros
 
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest -q -m "not slow"

@@ -11,7 +11,9 @@ estimated with a 3 degree prior):
 * ``stuck_frozen``: a stuck hypothesis' position frozen where the no-fault filter had the
   surface at the candidate onset (prior 0);
 * ``no_stall_hold``, ``stall_settle_0``, ``stall_settle_1s``: evidence gathered past the lift
-  curve's peak, or held there with no settling, or with 1 s of it (shipped: 0.5 s).
+  curve's peak, or held there with no settling, or with 1 s of it (shipped: 0.5 s);
+* ``stall_from_1pc``, ``stall_from_2pc``: held from where the lift curve falls 1 % (9.5
+  degrees) or 2 % (10.5 degrees) below its linear part, before its peak.
 
 Measured per variant: false alarms on 46 nominal flights of 180 s (the scorecard's 12
 conditions, 4 seeds each, 2.3 h), the delay of a 30 % aileron LOE in light turbulence (10
@@ -45,6 +47,10 @@ VARIANTS = {
     'no_stall_hold': {'stall_alpha_rad': math.inf},
     'stall_settle_0': {'stall_settle_s': 0.0},
     'stall_settle_1s': {'stall_settle_s': 1.0},
+    # held from where the lift curve falls 1 % / 2 % below its linear part (9.5 / 10.5
+    # degrees for the SWIFT), not from its peak (11.9)
+    'stall_from_1pc': {'stall_alpha_rad': math.radians(9.5)},
+    'stall_from_2pc': {'stall_alpha_rad': math.radians(10.5)},
 }
 RATE_HZ = 50.0
 
@@ -95,15 +101,16 @@ def _flights() -> list[tuple[str, FlightSpec]]:
     return out
 
 
-def _one(group: str, spec: FlightSpec) -> dict:
-    """Every variant on one flight."""
+def _one(group: str, spec: FlightSpec, variants: tuple[str, ...]) -> dict:
+    """Every variant of ``variants`` on one flight."""
     sc = spec.scenario()
     fl = simulate(sc)
     out = {'group': group, 'ok': fl.ok, 'hours': float(fl.t_s[-1]) / 3600.0}
     if not fl.ok:
         return out
     c = spec.condition
-    for name, change in VARIANTS.items():
+    for name in variants:
+        change = VARIANTS[name]
         est = EffectivenessEstimator.for_flight(
             c.airspeed_mps, c.turbulence, sc.imu.noise_std, RATE_HZ, **change
         )
@@ -124,8 +131,12 @@ def _one(group: str, spec: FlightSpec) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--jobs', type=int, default=2)
+    parser.add_argument('--variants', nargs='+', choices=list(VARIANTS), default=list(VARIANTS))
     args = parser.parse_args()
-    results = Parallel(n_jobs=args.jobs, verbose=5)(delayed(_one)(g, s) for g, s in _flights())
+    variants = tuple(args.variants)
+    results = Parallel(n_jobs=args.jobs, verbose=5)(
+        delayed(_one)(g, s, variants) for g, s in _flights()
+    )
     nominal = [r for r in results if r['group'] == 'nominal' and r['ok']]
     hours = sum(r['hours'] for r in nominal)
     figures: dict = {'nominal_flights': len(nominal), 'nominal_hours': round(hours, 2)}
@@ -138,7 +149,7 @@ def main() -> None:
         'variant         | false alarms | near stall | 30 % aileron LOE delay s (median, max) '
         '| stuck kind'
     )
-    for name in VARIANTS:
+    for name in variants:
         fa = sum(r[name]['alarms_before'] for r in nominal)
         fa_stall = sum(r[name]['alarms_before'] for r in stall)
         d = [r[name]['delay_s'] for r in results if r['group'] == 'aileron30' and r['ok']]

@@ -1,7 +1,9 @@
 """Shared fixtures: trim points and designed controllers are computed once per session; two
-small fitted models for the artifact tests."""
+small fitted models for the artifact tests. Which tests bring up ROS 2 (the ``ros`` marker)."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,6 +11,22 @@ from swift_control.lqr import design_controller
 from swift_fdi.learn.svm import SVMClassifier
 from swift_sim.scenario import CLOSED_LOOP_SPEED_MPS, CRUISE_SPEED_MPS
 from swift_sim.trim import trim
+
+#: Test files that bring up ROS 2 nodes over DDS (launched graphs, a node's process, the
+#: colcon-installed executables): marked ``ros``. ``make test`` runs the other tests first, on
+#: both cores (``pytest -n 2 -m "not ros"``), then these alone, one after another (``-m ros``):
+#: a live graph flies in real time, and beside a campaign using both cores it lost the
+#: deadlines its tests set (a command-line call took 22 s, the flight passed its fault).
+ROS_FILES = ('msgs/test_spin_node.py', 'nodes/', 'test_packaging.py')
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark the tests of :data:`ROS_FILES` ``ros``."""
+    root = Path(__file__).parent
+    for item in items:
+        rel = Path(item.fspath).relative_to(root).as_posix()
+        if any(rel.startswith(f) for f in ROS_FILES):
+            item.add_marker(pytest.mark.ros)
 
 
 @pytest.fixture(scope='session')
