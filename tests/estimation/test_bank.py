@@ -151,22 +151,33 @@ def test_refuses_an_unknown_surface_and_bad_shapes():
         _estimator().update(np.zeros((3, 3)), np.zeros((3, 6)))
 
 
-def test_no_evidence_past_the_stall():
+def test_no_evidence_near_the_stall():
     """A development flight in moderate turbulence at 15 m/s (seed 602,027 of
     studies/estimator_choices.py) whose angle of attack reaches 14.7 degrees: evidence
-    gathered past the lift curve's peak, where the model is its stall blend, raises a false
-    alarm; held there, none, and held only around those moments."""
+    gathered where the lift curve has left its linear part, up to and past its peak, raises a
+    false alarm; held there, none, and held only around those moments."""
+    from swift_fdi.estimation.bank import lift_linear_limit_alpha_rad, lift_peak_alpha_rad
+    from swift_sim.aerodynamics import lift_coefficient
+    from swift_sim.airframe import SWIFT
+
     spec = FlightSpec(0, Condition('moderate', 'pilot', 15.0), None, 602027, 60.0, 1.0, 50.0)
     f = simulate(spec.scenario())
     _, a, k = _first_alarm(_estimator('moderate', stall_alpha_rad=math.inf), f)
     assert k is not None and 40.0 < f.t_s[k] < 43.0
     est = _estimator('moderate')
-    assert math.degrees(est.stall_alpha_rad) == pytest.approx(11.9, abs=0.05)
+    # where the lift is 1 % short of the linear lift: 9.7 degrees, the peak at 11.9
+    x = est.stall_alpha_rad
+    assert x == lift_linear_limit_alpha_rad() and math.degrees(lift_peak_alpha_rad()) > 11.8
+    linear = SWIFT.C_L_0 + SWIFT.C_L_alpha * x
+    assert lift_coefficient(x, SWIFT) == pytest.approx(0.99 * linear, rel=1e-6)
+    assert math.degrees(x) == pytest.approx(9.7, abs=0.05)
     _, a, _ = _first_alarm(est, f)
     assert not a.alarm.any()
     alpha = np.arctan2(f.state[:, 5] - f.wind[:, 2], f.state[:, 3] - f.wind[:, 0])
     # held (by the filter's own estimate of the angle of attack) where the aircraft was past
-    # the peak (69 % of those samples here), and for 6 % of the flight in all
+    # it (89 % of those samples here), and for 13 % of this flight in all
     past = np.abs(alpha) > est.stall_alpha_rad
-    assert past.any() and est.stalled[past].mean() > 0.5
-    assert est.stalled.mean() < 0.06
+    assert past.any() and est.stalled[past].mean() > 0.7
+    assert est.stalled.mean() < 0.2
+    with pytest.raises(ValueError, match='lift loss'):
+        lift_linear_limit_alpha_rad(loss=0.0)

@@ -99,10 +99,11 @@ def test_holes_in_the_stream_are_no_evidence_and_lose_none():
     assert 0.0 < delays[1] <= delays[0] + 0.1, delays
 
 
-def test_past_the_stall_it_says_so_and_raises_nothing():
+def test_near_the_stall_it_says_so_and_raises_nothing():
     """Development seed 602,027 (moderate turbulence, 15 m/s): where the angle of attack is
-    past the lift curve's peak the monitor says WARN and why, counts those samples, and
-    raises no alarm (tests/estimation/test_bank.py has the alarm it raised before)."""
+    near the stall (the lift curve off its linear part) the monitor says WARN and why, counts
+    those samples, and raises no alarm (tests/estimation/test_bank.py has the alarm it raised
+    before)."""
     spec = FlightSpec(0, Condition('moderate', 'pilot', 15.0), None, 602027, 60.0, 1.0, 50.0)
     f = simulate(spec.scenario())
     est = EffectivenessEstimator.for_flight(15.0, 'moderate', SMALL_UAV_NOISE_STD, 50.0)

@@ -13,9 +13,10 @@ onset" (a multiple-model, GLR bank).
   no-fault filter's covariance, so one burst of model error buys bounded evidence; a stuck
   surface's position is estimated within its hypothesis (a two-stage filter) and its
   likelihood is the marginal one over a prior of :data:`STUCK_PRIOR_STD_RAD`. No evidence is
-  gathered for :data:`WARMUP_S` after a (re)start, nor past the stall (the no-fault filter's
-  angle of attack beyond the lift curve's peak, :func:`lift_peak_alpha_rad`) and for
-  :data:`STALL_SETTLE_S` after: the model's stall is a blend fitted to no data.
+  gathered for :data:`WARMUP_S` after a (re)start, nor near the stall (the no-fault filter's
+  angle of attack where the lift curve has left its linear part by :data:`STALL_LIFT_LOSS`,
+  :func:`lift_linear_limit_alpha_rad`, 9.7 degrees for the SWIFT, whose peak is at 11.9) and
+  for :data:`STALL_SETTLE_S` after: the model's stall is a blend fitted to no data.
 - **Detection**: ``max_j g_j >= h`` with ``h`` from the false-alarm budget: Lorden's bound per
   CUSUM and a union bound over the hypotheses (:func:`alarm_threshold`), not from data.
 - **Posteriors**: hypothesis ``j``'s posterior odds against no fault are ``exp(g_j - h)`` (a
@@ -70,13 +71,14 @@ STUCK_PRIOR_STD_RAD = math.radians(3.0)
 #: After a (re)start from trim the no-fault filter settles (its first innovations carry the
 #: gusts and the state it did not know): no evidence is gathered for this long (s).
 WARMUP_S = 2.0
-#: Past the lift curve's peak (the stall) the aircraft's lift is the model's sigmoid blend
-#: into flat-plate lift, fitted to no data, and the filters' linearisation fails: where the
-#: no-fault filter's angle of attack is beyond the peak, and for this long after (s), the
-#: filters correct but gather no evidence (the CUSUMs held). On development flights
-#: (studies/estimator_choices.py, moderate turbulence at 15 m/s) every false alarm came within
-#: 1 s after the flight's largest angle of attack, 13.5-16 degrees: 12 in 2.1 h; held with
-#: 0.5 s or 1 s of settling, 7; held with none, 23 (the filters come out of the stall apart).
+#: Near the stall (from :data:`STALL_LIFT_LOSS` short of linear lift, up to and past the
+#: peak) the model's lift is a sigmoid blend into flat-plate lift, fitted to no data, and the
+#: filters' linearisation fails: where the no-fault filter's angle of attack is there, and for
+#: this long after (s), the filters correct but gather no evidence (the CUSUMs held). On
+#: development flights (studies/estimator_choices.py, moderate turbulence at 15 m/s) every
+#: false alarm came within 1 s after the flight's largest angle of attack, 13.5-16 degrees: 12
+#: in 2.1 h; held from the peak with 0.5 s or 1 s of settling, 7; with none, 23 (the filters
+#: come out of the stall apart).
 STALL_SETTLE_S = 0.5
 #: Degrees of freedom of the innovations' Student-t likelihood (inf: Gaussian). Chosen on
 #: development flights (studies/estimator_choices.py, never scored seeds): with Gaussian
@@ -111,6 +113,32 @@ def lift_peak_alpha_rad(a: Airframe = SWIFT) -> float:
         lambda x: -lift_coefficient(x, a), bounds=(0.0, 2.0 * a.stall_alpha0_rad), method='bounded'
     )
     return float(res.x)
+
+
+#: The evidence is held where the lift curve has left its linear part by this fraction: the
+#: filters' model is the linear lift plus the stall blend, the blend is fitted to no data, and
+#: near the peak the curve bends faster than the filters, relinearised every 0.1 s, follow.
+#: Development flights (studies/estimator_choices.py, moderate turbulence at 15 m/s, 2.1 h):
+#: held from the peak, 7 false alarms; from 2 % below the linear lift, 2; from 1 %, 1, the
+#: evidence then held over 7.8 % of those flights, and a 30 % elevator or aileron LOE there
+#: found as fast (12 of 12, median 0.35 s).
+STALL_LIFT_LOSS = 0.01
+
+
+def lift_linear_limit_alpha_rad(a: Airframe = SWIFT, loss: float = STALL_LIFT_LOSS) -> float:
+    """The angle of attack (rad) below the lift curve's peak at which the lift has fallen
+    ``loss`` (a fraction) below the linear lift ``C_L_0 + C_L_alpha * alpha``: where the
+    model's stall begins to show."""
+    if not 0.0 < loss < 1.0:
+        raise ValueError(f'lift loss must be in (0, 1), got {loss}')
+    peak = lift_peak_alpha_rad(a)
+
+    def short(x: float) -> float:
+        return lift_coefficient(x, a) - (1.0 - loss) * (a.C_L_0 + a.C_L_alpha * x)
+
+    if short(peak) > 0.0:  # the curve is within ``loss`` of linear up to its peak
+        return peak
+    return float(optimize.brentq(short, 0.0, peak, xtol=1e-9))
 
 
 def alarm_threshold(n_hypotheses: int, fa_per_hour: float, sample_rate_hz: float) -> float:
@@ -442,8 +470,9 @@ class EffectivenessEstimator:
     innovation_dof: float = INNOVATION_DOF
     warmup_s: float = WARMUP_S
     stuck_prior_std_rad: float = STUCK_PRIOR_STD_RAD
-    #: evidence is held beyond this angle of attack (rad; None: the airframe's stall, inf:
-    #: never) and for ``stall_settle_s`` after
+    #: evidence is held beyond this angle of attack (rad; None: where the airframe's lift
+    #: leaves its linear part, :func:`lift_linear_limit_alpha_rad`; inf: never) and for
+    #: ``stall_settle_s`` after
     stall_alpha_rad: float | None = None
     stall_settle_s: float = STALL_SETTLE_S
     hyps: tuple[Hypothesis, ...] = field(init=False)
@@ -453,7 +482,7 @@ class EffectivenessEstimator:
     def __post_init__(self) -> None:
         self.hyps = hypotheses(tuple(self.surfaces))
         if self.stall_alpha_rad is None:
-            self.stall_alpha_rad = lift_peak_alpha_rad(self.airframe)
+            self.stall_alpha_rad = lift_linear_limit_alpha_rad(self.airframe)
         #: per row of the last :meth:`update`: its evidence held for the stall
         self.stalled = np.zeros(0, dtype=np.bool_)
         self.lo, self.hi = (np.asarray(v, dtype=float) for v in self.limits)

@@ -15,8 +15,9 @@ evidence it had. Stepping the next sample from an older state instead (what it d
 read the hole as model error: 4 false alarms in 12 light-turbulence development flights of
 120 s with 40 holes of 5 samples each (docs/estimator.md).
 
-Past the stall (the no-fault filter's angle of attack beyond the lift curve's peak) the model
-is outside what it describes: the bank gathers no evidence there (WARN), and keeps what it had.
+Near the stall (the no-fault filter's angle of attack where the lift curve has left its linear
+part, short of its peak) the model is outside what it describes well: the bank gathers no
+evidence there (WARN), and keeps what it had.
 """
 
 from __future__ import annotations
@@ -275,8 +276,8 @@ class EstimatorMonitor(StreamMonitor):
             )
         elif self._stalled:
             rejected = (
-                "angle of attack past the lift curve's peak (stall) now or in the last "
-                f'{self.est.stall_settle_s:g} s: beyond the model, no evidence '
+                'angle of attack near the stall (the lift curve off its linear part) now or '
+                f'in the last {self.est.stall_settle_s:g} s: beyond the model, no evidence '
                 f'({self.stall_samples} samples so far)'
             )
         error = None
