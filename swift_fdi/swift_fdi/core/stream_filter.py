@@ -9,7 +9,7 @@ Onboard the window is the samples of the last ``window`` sample periods at the m
 (:class:`TimeWindowMean`), not the last ``window`` samples that arrived: at the nominal rate
 the two are the same samples, but on a stream that loses samples a count window stretches
 over more of the flight than the models were trained on, and the aileron SVM took nominal
-doublets for faults (``studies/sample_loss.py``; docs/robustness.md).
+doublets for faults (``studies/sample_loss.py``; docs/ros2.md "A stream that loses samples").
 """
 
 from __future__ import annotations
