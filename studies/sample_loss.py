@@ -19,12 +19,15 @@ rule; latch off, so every confirmation counts) three ways:
 Development seeds only (600-629); nothing here is scored. Prints a table per loss pattern
 and, as its last line, one JSON object.
 
-Run: ``.venv/bin/python studies/sample_loss.py`` (about 8 minutes).
+Run: ``.venv/bin/python studies/sample_loss.py [--plot docs/img/sample_loss.png]`` (about 8
+minutes).
 """
 
 from __future__ import annotations
 
+import argparse
 import json
+from pathlib import Path
 
 import numpy as np
 from swift_control.lqr import design_controller
@@ -101,6 +104,9 @@ def scenario(seed: int, turbulence: str, surface: str | None) -> Scenario:
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--plot', default='docs/img/sample_loss.png', help='where the plot goes')
+    args = parser.parse_args()
     posts = {s: load_posterior(SHIPPED_MODEL_DIR, s).posterior for s in ('elevator', 'aileron')}
     plan = [(s, tb, surf) for s in SEEDS for tb in ('none', 'light') for surf in (None,)]
     plan += [(s, 'none', surf) for s in SEEDS for surf in ('elevator', 'aileron')]
@@ -173,7 +179,45 @@ def main() -> None:
                         f'{fa_calm / hours_calm:12.1f}  {len(delays):3d}/{len(faulty):<4d}  '
                         + (f'{med:.2f}' if med is not None else '-')
                     )
+    plot(summary, Path(args.plot))
     print(json.dumps(summary))
+
+
+def plot(summary: list[dict], path: Path) -> None:
+    """Aileron false alarms per calm flight-hour and aileron LOEs found, against the loss."""
+    import matplotlib
+
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    styles = {'count': ('C3', 'o'), 'time_filter': ('C1', 's'), 'time': ('C0', 'D')}
+    for bursty, dash in ((False, '-'), (True, ':')):
+        for variant, (colour, marker) in styles.items():
+            rows = [
+                r
+                for r in summary
+                if r['bursty'] == bursty and r['window'] == variant and r['detector'] == 'aileron'
+            ]
+            loss = [100 * r['loss'] for r in rows]
+            label = f'{variant}, {"bursts" if bursty else "single"}'
+            fa = [r['false_alarms_calm'] / r['calm_hours'] for r in rows]
+            found = [r['detected'] / r['faulty'] for r in rows]
+            axes[0].plot(loss, fa, dash, color=colour, marker=marker, label=label)
+            axes[1].plot(loss, found, dash, color=colour, marker=marker, label=label)
+    axes[0].set(xlabel='IMU samples lost (%)', ylabel='false alarms per flight-hour')
+    axes[0].set_title('aileron SVM, calm air, nominal doublets', fontsize=10)
+    axes[1].set(xlabel='IMU samples lost (%)', ylabel='fraction found', ylim=(0, 1.05))
+    axes[1].set_title('aileron SVM, 50 % aileron LOE', fontsize=10)
+    axes[1].legend(fontsize=7, loc='lower left')
+    fig.suptitle(
+        'count: 25 samples that came; time: the samples of 25 periods (shipped)', fontsize=9
+    )
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    print(f'plot: {path}')
 
 
 if __name__ == '__main__':
