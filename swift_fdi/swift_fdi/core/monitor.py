@@ -1,8 +1,8 @@
 """Online monitors: the decision logic of the detector and isolator nodes, without ROS.
 
 A :class:`DetectorMonitor` turns one filtered IMU sample at a time into a health level: the
-posterior of a fault, an alarm after :data:`PERSISTENCE` consecutive samples above
-:data:`THRESHOLD` (one outlier raises nothing), cleared after as many below it. It says
+posterior of a fault, an alarm after the samples of :data:`PERSISTENCE` sample periods in a
+row above :data:`THRESHOLD` (one outlier raises nothing), cleared after as long below it. It says
 WARN for degraded input (a NaN/Inf sample, a gap in the stream) and STALE when no sample
 came for ``stale_after_s``. ``fault_detected_at_s`` keeps the first alarm of the flight.
 

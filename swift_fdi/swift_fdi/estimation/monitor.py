@@ -215,7 +215,7 @@ class EstimatorMonitor(StreamMonitor):
         """The bank's reading after an accepted pair (``lost``: its no-fault filter had lost
         the aircraft by then; ``missing``: sample times before it without a sample, which
         the bank was predicted through; ``stalled``: its evidence held, the angle of attack
-        past the lift curve's peak): the alarm and the level."""
+        near the stall): the alarm and the level."""
         self._watch.seen(t_s)
         self.reading = reading
         self._lost = lost
