@@ -35,6 +35,7 @@ from swift_fdi.core.hysteresis import Hysteresis
 from swift_fdi.core.monitor import PERSISTENCE, DetectorMonitor
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
 from swift_fdi.core.stream_filter import MONITOR_RATE_HZ, MONITOR_WINDOW
+from swift_fdi.learn.features import moving_mean
 from swift_fdi.offline.batch import stream_filter_batch
 from swift_sim.actuators import Fault
 from swift_sim.batch import simulate_batch
@@ -53,10 +54,7 @@ VARIANTS = ('count', 'time_filter', 'time')
 def count_window(t_s: np.ndarray, X: np.ndarray) -> np.ndarray:
     """The mean of the last MONITOR_WINDOW samples that arrived (no restarts: the losses
     here leave no gap of 0.5 s)."""
-    c = np.cumsum(np.vstack([np.zeros(X.shape[1]), X]), axis=0)
-    i = np.arange(1, len(X) + 1)
-    lo = np.maximum(0, i - MONITOR_WINDOW)
-    return (c[i] - c[lo]) / (i - lo)[:, None]
+    return moving_mean(X, MONITOR_WINDOW, 'causal')
 
 
 def time_window(t_s: np.ndarray, X: np.ndarray) -> np.ndarray:

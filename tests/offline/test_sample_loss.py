@@ -31,11 +31,11 @@ def _flight(fault):
 
 
 def _run(f, keep=None):
-    from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
+    from swift_fdi.core.posterior import SHIPPED_MODEL_DIR
     from swift_fdi.offline.pipeline import run_offline
+    from swift_fdi.scorecard.campaign import _models
 
-    detectors = {s: load_posterior(SHIPPED_MODEL_DIR, s) for s in ('elevator', 'aileron')}
-    isolator = load_posterior(SHIPPED_MODEL_DIR, 'isolator')
+    detectors, isolator, _ = _models(str(SHIPPED_MODEL_DIR))  # loaded once, digest-checked
     keep = np.ones(len(f.t_s), dtype=bool) if keep is None else keep
     return run_offline(f.t_s[keep], f.imu[keep], detectors, isolator, latch=False).detectors
 

@@ -125,6 +125,7 @@ def lift_peak_alpha_rad(a: Airframe = SWIFT) -> float:
 STALL_LIFT_LOSS = 0.01
 
 
+@lru_cache
 def lift_linear_limit_alpha_rad(a: Airframe = SWIFT, loss: float = STALL_LIFT_LOSS) -> float:
     """The angle of attack (rad) below the lift curve's peak at which the lift has fallen
     ``loss`` (a fraction) below the linear lift ``C_L_0 + C_L_alpha * alpha``: where the
