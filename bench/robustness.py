@@ -40,7 +40,7 @@ JSON object:
   is SIGKILLed (30 s), the controller is SIGKILLed (45 s) and the IMU filter is SIGKILLed
   (75 s); by cause, target 0 each. ``stale_reported_s``: wall seconds from a kill to its
   consumers saying STALE: the aggregator's ``/swift/actuators/elevator`` after the elevator
-  detector (its ``stale_after``, 5 s by default, as ROS's diagnostic_aggregator), the aileron
+  detector (its ``stale_after``, 1.5 s by default: three heartbeats), the aileron
   detector's own status after the IMU filter (its ``stale_after``, 1 s) (target <= 2 s).
 
 Run: ``.venv/bin/python bench/robustness.py``.

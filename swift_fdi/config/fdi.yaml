@@ -37,7 +37,7 @@
     # hold a confirmed fault in ERROR until ~/reset (false: it clears when the evidence does) (next configure)
     latch: true
     # seconds between periodic statuses (a level change is published at once) [> 0] (run time)
-    status_period_s: 1.0
+    status_period_s: 0.5
     # configure and activate at start (false: wait for a lifecycle manager) (start-up)
     autostart: true
     # a status for every sample, stamped with its time (benchmarks, debugging; not for flight: /diagnostics traffic at the IMU rate) (run time)
@@ -66,7 +66,7 @@
     # hold a confirmed fault in ERROR until ~/reset (false: it clears when the evidence does) (next configure)
     latch: true
     # seconds between periodic statuses (a level change is published at once) [> 0] (run time)
-    status_period_s: 1.0
+    status_period_s: 0.5
     # configure and activate at start (false: wait for a lifecycle manager) (start-up)
     autostart: true
     # a status for every sample, stamped with its time (benchmarks, debugging; not for flight: /diagnostics traffic at the IMU rate) (run time)
@@ -81,7 +81,7 @@
     # hold a confirmed fault in ERROR until ~/reset (false: it clears when the evidence does) (next configure)
     latch: true
     # seconds between periodic statuses (a level change is published at once) [> 0] (run time)
-    status_period_s: 1.0
+    status_period_s: 0.5
     # configure and activate at start (false: wait for a lifecycle manager) (start-up)
     autostart: true
 
@@ -91,12 +91,12 @@
     model_dir: ''
     # the isolator model's name in the manifest (next configure)
     model: isolator
-    # wall seconds without a status from a reporter in ERROR before its alarm lapses (a dead detector: the isolator then says STALE; reporters publish once a second) [> 0] (run time)
+    # wall seconds without a status from a reporter in ERROR before its alarm lapses (a dead detector: the isolator then says STALE; reporters publish twice a second) [> 0] (run time)
     reporter_timeout: 1.5
     # hold a confirmed fault in ERROR until ~/reset (false: it clears when the evidence does) (next configure)
     latch: true
     # seconds between periodic statuses (a level change is published at once) [> 0] (run time)
-    status_period_s: 1.0
+    status_period_s: 0.5
     # configure and activate at start (false: wait for a lifecycle manager) (start-up)
     autostart: true
 
@@ -121,13 +121,13 @@
     # hold a confirmed fault in ERROR until ~/reset (false: it clears when the evidence does) (next configure)
     latch: true
     # seconds between periodic statuses (a level change is published at once) [> 0] (run time)
-    status_period_s: 1.0
+    status_period_s: 0.5
     # configure and activate at start (false: wait for a lifecycle manager) (start-up)
     autostart: true
 
 /**/diagnostic_aggregator:
   ros__parameters:
     # wall seconds without a status before it is published STALE (a dead node) [> 0] (run time)
-    stale_after: 5.0
+    stale_after: 1.5
     # wall seconds between two publications of the tree [0.01 .. 60] (start-up)
-    period: 1.0
+    period: 0.25

@@ -43,6 +43,11 @@ def spin_node(make_node: Callable[[], Node], args: list[str] | None = None) -> i
     """Run the node ``make_node()`` builds until a signal or shutdown; the exit status. A
     node with ``children`` (a composed process) spins them on the same executor and is torn
     down after them."""
+    # a crash in the native layers (SIGSEGV, SIGABRT) prints every thread's Python stack
+    # before the process dies, so the launcher's "died [exit code -11]" comes with a where.
+    # rclpy's events executor enables this too, but only once it exists: a node that died
+    # of SIGSEGV while starting (the aggregator, once in CI) said nothing
+    faulthandler.enable()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
     signals = (signal.SIGINT, signal.SIGTERM)

@@ -34,7 +34,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from swift_msgs_py.frames import BODY_FRAME_FLU
 from swift_msgs_py.in_process import InProcessBus, publisher, subscription
-from swift_msgs_py.levels import ERROR, OK, WARN
+from swift_msgs_py.levels import ERROR, HEARTBEAT_S, OK, WARN
 from swift_msgs_py.names import (
     ACTUATOR_COMMAND_TOPIC,
     ACTUATOR_DEMAND_TOPIC,
@@ -188,7 +188,7 @@ class Simulator(Node):
         self._rtf_window = (time.monotonic(), 0.0)
         self.achieved_rtf = math.nan
         self.create_timer(TICK_S, self.tick_callback)
-        self.create_timer(1.0, self.status_callback)
+        self.create_timer(HEARTBEAT_S, self.status_callback)
         self._publish_state_at_rest()
         self.get_logger().info(
             f'SWIFT at {airspeed:g} m/s, IMU {imu_hz:g} Hz, physics {physics_hz:g} Hz, '
@@ -338,7 +338,7 @@ class Simulator(Node):
 
     # --- status -------------------------------------------------------------------------
     def status_callback(self) -> None:
-        """Once a second: the simulator's status and the real-time factor achieved."""
+        """Every heartbeat (0.5 s): the simulator's status and the real-time factor achieved."""
         wall, sim = time.monotonic(), self.flight.t_s
         w0, s0 = self._rtf_window
         self.achieved_rtf = (sim - s0) / (wall - w0) if wall > w0 else math.nan

@@ -1,6 +1,7 @@
 """What every node's main() does on a stop: SIGINT or SIGTERM while callbacks are running
 ends it with status 0, and a teardown that hangs ends it with status 1 and every thread's
-stack, not with a process that never exits."""
+stack, not with a process that never exits; a crash in native code prints where it was.
+"""
 
 from __future__ import annotations
 
@@ -25,6 +26,10 @@ CHILD = textwrap.dedent(
     class Busy(Node):
         def __init__(self):
             super().__init__('busy')
+            if os.environ.get('CRASH'):
+                import ctypes
+                print('up', flush=True)
+                ctypes.string_at(0)  # a crash in native code while starting: SIGSEGV
             self.pub = self.create_publisher(String, 'busy', 10)
             self.n = 0
             self.create_timer(0.001, self.tick)
@@ -78,3 +83,12 @@ def test_a_hung_teardown_exits_with_its_stack():
     assert proc.returncode == 1, out
     assert 1.0 <= time.monotonic() - t0 < 5.0
     assert 'destroy_node' in out and 'Timeout' in out, out  # faulthandler's dump
+
+
+def test_a_native_crash_while_starting_says_where():
+    """The launcher reports 'died [exit code -11]'; the node's own output says where, even
+    before the executor exists (rclpy's events executor enables faulthandler only then)."""
+    proc = _start(154, CRASH='1')
+    out = proc.communicate(timeout=20)[0]
+    assert proc.returncode == -signal.SIGSEGV, out
+    assert 'Segmentation fault' in out and 'in __init__' in out, out

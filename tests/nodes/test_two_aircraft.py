@@ -14,7 +14,7 @@ import pytest
 import rclpy
 from swift_fdi.live.demo import first_error
 from swift_fdi.live.graph import GraphObserver, LaunchedGraph, sil_launch_file
-from swift_msgs_py.levels import ERROR, OK, STALE, WARN
+from swift_msgs_py.levels import ERROR
 from swift_msgs_py.names import (
     DIAG_CONTROL_RESPONSE,
     DIAG_EFFECTIVENESS,
@@ -38,6 +38,12 @@ FAULT_AT_S = 40.0
 DELAY_BOUND_S = 5.0
 
 
+def _file_levels(tree: dict[str, set[int]], msg: DiagnosticArray) -> None:
+    """Add each path's level in one /diagnostics_agg array to ``tree``."""
+    for s in msg.status:
+        tree.setdefault(s.name, set()).add(cv.status_level(s))
+
+
 def test_two_namespaced_aircraft_never_collide(tmp_path):
     domain = 90 + os.getpid() % 10
     env = {'ROS_DOMAIN_ID': str(domain)}
@@ -48,7 +54,7 @@ def test_two_namespaced_aircraft_never_collide(tmp_path):
         for ns in ('/uav1', '/uav2')
     }
     heard: dict[str, str] = {}  # status name -> hardware_id, as on /diagnostics
-    tree: dict[str, int] = {}  # the last /diagnostics_agg, path -> level
+    tree: dict[str, set[int]] = {}  # every level /diagnostics_agg gave each path
     listener = obs['/uav1']
     listener.create_subscription(
         DiagnosticArray,
@@ -59,7 +65,7 @@ def test_two_namespaced_aircraft_never_collide(tmp_path):
     listener.create_subscription(
         DiagnosticArray,
         DIAGNOSTICS_AGG_TOPIC,
-        lambda m: tree.update({s.name: cv.status_level(s) for s in m.status}),
+        lambda m: _file_levels(tree, m),
         DIAGNOSTICS_QOS,
     )
     graphs = {}
@@ -118,12 +124,13 @@ def test_two_namespaced_aircraft_never_collide(tmp_path):
             assert heard.get(name) == f'{vehicle}/elevator', sorted(heard)
             assert heard.get(f'{vehicle}/simulator: {DIAG_SIMULATOR}') == vehicle
         # one aggregated tree with both vehicles, each at its own level: uav1's fault is not
-        # uav2's. On a loaded machine uav2's estimator may say WARN (samples that never came)
-        # or the aggregator STALE (not heard lately): seen in two fresh-clone CI runs; what
-        # must not be there is uav1's ERROR
-        assert tree.get('/uav1/actuators/effectiveness') == ERROR, tree
-        assert tree.get('/uav1') == ERROR, tree
-        assert tree.get('/uav2/actuators/effectiveness') in (OK, WARN, STALE), tree
+        # uav2's. On a loaded machine a status may come late and the tree say STALE for a
+        # while (not heard for 1.5 s; seen in fresh-clone CI runs even at 5 s), and uav2's
+        # estimator WARN (samples that never came); what uav2 must never show is ERROR
+        assert ERROR in tree.get('/uav1/actuators/effectiveness', ()), tree
+        assert ERROR in tree.get('/uav1', ()), tree
+        assert tree.get('/uav2/actuators/effectiveness'), tree
+        assert ERROR not in tree['/uav2/actuators/effectiveness'], tree
     finally:
         codes = {ns: g.stop() for ns, g in graphs.items()}
         for o in obs.values():

@@ -14,12 +14,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from swift_msgs_py.levels import ERROR, OK, STALE, WARN
+from swift_msgs_py.levels import ERROR, HEARTBEAT_S, OK, STALE, STALE_AFTER_HEARTBEATS, WARN
 from swift_msgs_py.names import DIAG_TREE, status_task
 
 from swift_fdi.core.status import check_stale_after
 
 LEVEL_WORDS = {OK: 'OK', WARN: 'Warning', ERROR: 'Error', STALE: 'Stale'}
+#: A status unheard for this long (s) is STALE: three heartbeats (1.5 s), so a node that
+#: died shows within 2 s and one late status does not (ROS's diagnostic_aggregator: 5 s).
+STALE_AFTER_S = STALE_AFTER_HEARTBEATS * HEARTBEAT_S
 
 
 @dataclass
@@ -53,7 +56,7 @@ def vehicle_of(hardware_id: str) -> str:
 class Aggregator:
     """The tree of the statuses heard; :meth:`heard` each one, :meth:`tree` on a timer."""
 
-    def __init__(self, stale_after_s: float = 5.0) -> None:
+    def __init__(self, stale_after_s: float = STALE_AFTER_S) -> None:
         self.stale_after_s = check_stale_after(stale_after_s)
         self.entries: dict[tuple[str, str], Entry] = {}
 

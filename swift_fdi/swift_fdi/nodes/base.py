@@ -24,6 +24,7 @@ import numpy as np
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from std_srvs.srv import Trigger
 from swift_msgs_py.in_process import Handle, InProcessBus, publisher, subscription
+from swift_msgs_py.levels import HEARTBEAT_S
 from swift_msgs_py.names import DIAGNOSTICS_TOPIC, RESET_SERVICE
 from swift_msgs_py.params import Param, Value, declare_params, on_set_params
 from swift_msgs_py.qos import DIAGNOSTICS_QOS
@@ -39,7 +40,7 @@ CHECK_PERIOD_S = 0.1
 #: The parameters every monitor node has (its own tables add them).
 STATUS_PERIOD = Param(
     'status_period_s',
-    1.0,
+    HEARTBEAT_S,
     'seconds between periodic statuses (a level change is published at once)',
     read_only=False,
     minimum=0.0,

@@ -4,7 +4,7 @@ Pairs every filtered IMU sample with the latest surface demand (``/swift/actuato
 the controller's command plus the pilot's inputs) and runs
 :class:`swift_fdi.core.residual.ResponseMonitor` on elevator -> pitch rate and aileron -> roll
 rate (:mod:`swift_fdi.core.control_response`), publishing ``swift_fdi: control response`` on
-``/diagnostics``: at once when the level changes, once a second otherwise. Without demands
+``/diagnostics``: at once when the level changes, every 0.5 s otherwise. Without demands
 (a stream with no simulator behind it) it says WARN and classifies nothing.
 """
 

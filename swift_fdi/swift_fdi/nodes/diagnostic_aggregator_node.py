@@ -16,19 +16,20 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from swift_msgs_py.levels import HEARTBEAT_S
 from swift_msgs_py.names import DIAGNOSTICS_AGG_TOPIC, DIAGNOSTICS_TOPIC
 from swift_msgs_py.node import spin_node
 from swift_msgs_py.params import Param, declare_params, on_set_params
 from swift_msgs_py.qos import DIAGNOSTICS_QOS
 
-from swift_fdi.core.aggregate import Aggregator
+from swift_fdi.core.aggregate import STALE_AFTER_S, Aggregator
 from swift_msgs_py import conversions as cv
 
 #: The node's parameters (docs/design.md "Parameters"; config/fdi.yaml holds each default).
 PARAMS = (
     Param(
         'stale_after',
-        5.0,
+        STALE_AFTER_S,
         'wall seconds without a status before it is published STALE (a dead node)',
         read_only=False,
         minimum=0.0,
@@ -36,7 +37,7 @@ PARAMS = (
     ),
     Param(
         'period',
-        1.0,
+        HEARTBEAT_S / 2,
         'wall seconds between two publications of the tree',
         minimum=0.01,
         maximum=60.0,

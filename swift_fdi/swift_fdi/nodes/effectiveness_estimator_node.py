@@ -4,7 +4,7 @@ Pairs every raw IMU sample (``/swift/imu``) with the surface demand stamped alik
 (``/swift/actuators/demand``; a sample waits for its demand up to :data:`PAIR_WAIT_S`) and
 runs :class:`swift_fdi.estimation.monitor.EstimatorMonitor`: a bank of model filters under
 fault hypotheses (:mod:`swift_fdi.estimation.bank`). Publishes ``swift_fdi: control
-effectiveness`` on ``/diagnostics`` (at once on a level change, once a second otherwise) and
+effectiveness`` on ``/diagnostics`` (at once on a level change, every 0.5 s otherwise) and
 every estimate on ``/swift/fdi/effectiveness`` (std_msgs/Float64MultiArray: per surface, in
 the order of the ``surfaces`` parameter, its effectiveness and standard deviation; layout in
 docs/design.md). Implausible IMU samples (:mod:`swift_fdi.core.plausibility`) are refused with

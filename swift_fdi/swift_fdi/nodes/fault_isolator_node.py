@@ -48,7 +48,7 @@ PARAMS = (
         'reporter_timeout',
         1.5,
         'wall seconds without a status from a reporter in ERROR before its alarm lapses '
-        '(a dead detector: the isolator then says STALE; reporters publish once a second)',
+        '(a dead detector: the isolator then says STALE; reporters publish twice a second)',
         read_only=False,
         minimum=0.0,
         exclusive_minimum=True,

@@ -19,7 +19,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import Imu
 from swift_msgs_py.in_process import InProcessBus, publisher, subscription
-from swift_msgs_py.levels import ERROR, OK, STALE, WARN
+from swift_msgs_py.levels import ERROR, HEARTBEAT_S, OK, STALE, WARN
 from swift_msgs_py.names import (
     DIAG_IMU_FILTER,
     DIAGNOSTICS_TOPIC,
@@ -95,7 +95,9 @@ class ImuFilter(Node):
         self.pub = publisher(self, bus, Imu, relative(IMU_FILTERED_TOPIC), SENSOR_QOS)
         subscription(self, bus, Imu, relative(IMU_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS)
         # the status runs on the steady clock, so it still says STALE when sim time stops
-        self.create_timer(1.0, self.status_callback, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.create_timer(
+            HEARTBEAT_S, self.status_callback, clock=Clock(clock_type=ClockType.STEADY_TIME)
+        )
         self.get_logger().info(
             f'causal moving mean over {window} samples at {rate_hz:g} Hz ({window / rate_hz:g} s)'
         )
@@ -123,7 +125,7 @@ class ImuFilter(Node):
         self.pub.publish(cv.imu_like(msg, filtered))
 
     def status_callback(self) -> None:
-        """Once a second (wall): samples filtered, dropped, restarts; STALE without input."""
+        """Every heartbeat (0.5 s wall): samples, drops, restarts; STALE without input."""
         self.publish_status(whole_period=True)
 
     def publish_status(self, whole_period: bool) -> None:

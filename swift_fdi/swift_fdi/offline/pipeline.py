@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import math
 
 import numpy as np
-from swift_msgs_py.levels import ERROR
+from swift_msgs_py.levels import ERROR, HEARTBEAT_S
 from swift_msgs_py.names import (
     DEFAULT_NODE,
     DETECTOR_DIAG,
@@ -132,7 +132,7 @@ def run_offline(
     threshold: float = THRESHOLD,
     persistence: int = PERSISTENCE,
     stale_after_s: float = STALE_AFTER_S,
-    status_period_s: float = 1.0,
+    status_period_s: float = HEARTBEAT_S,
     demand: tuple[np.ndarray, np.ndarray] | None = None,
     response_params: ResponseParams | None = None,
     estimator: EffectivenessEstimator | None = None,
