@@ -10,6 +10,7 @@ import signal
 import subprocess
 import sys
 import textwrap
+import threading
 import time
 
 import pytest
@@ -89,6 +90,12 @@ def test_a_native_crash_while_starting_says_where():
     """The launcher reports 'died [exit code -11]'; the node's own output says where, even
     before the executor exists (rclpy's events executor enables faulthandler only then)."""
     proc = _start(154, CRASH='1')
-    out = proc.communicate(timeout=20)[0]
+    # read on from the reader _start used: communicate() would skip what its readline()
+    # already buffered, which is where a crash's few lines land
+    killer = threading.Timer(20.0, proc.kill)
+    killer.start()
+    out = proc.stdout.read()
+    proc.wait()
+    killer.cancel()
     assert proc.returncode == -signal.SIGSEGV, out
     assert 'Segmentation fault' in out and 'in __init__' in out, out
