@@ -40,6 +40,8 @@ BIN = Path(sys.executable).parent
 
 
 BAGS = Path(__file__).resolve().parents[2] / 'bags'
+#: The detectors' persistence (samples): a detector that starts late has settled after it.
+PERSISTENCE_SAMPLES = 25
 
 
 _DOMAINS = itertools.count(110 + os.getpid() % 40 * 2)
@@ -200,11 +202,16 @@ def test_played_bag_drives_the_live_monitors_to_the_offline_decisions(tmp_path):
                 live.append((round(rec.t_s, 6), rec.level))
                 if rec.level != STALE:  # published on the sample that changed it
                     missed.add(index[round(rec.t_s, 6)] + 1 - int(rec.values['samples']))
-        # the first samples may go before discovery completes between filter and detector;
-        # after that, none is lost: the same number missing at every change
-        assert len(missed) == 1 and missed <= set(range(6)), (surface, missed)
         lv = rp.result.level[surface]
-        offline = [(round(rp.t_s[i], 6), int(lv[i])) for i in np.flatnonzero(np.diff(lv)) + 1]
+        changes = np.flatnonzero(np.diff(lv)) + 1
+        offline = [(round(rp.t_s[i], 6), int(lv[i])) for i in changes]
+        # the first samples may go before discovery completes between filter and detector
+        # (0-5 here, 404 once in a fresh-clone CI run: the filter's writer matched the
+        # detector 2 s after the observer saw it); after that, none is lost: the same number
+        # missing at every change, and all of them before the first decision to compare
+        assert len(missed) == 1, (surface, missed)
+        first = changes[0] if len(changes) else len(lv)  # the aileron's level never changes
+        assert min(missed) < first - 2 * PERSISTENCE_SAMPLES, (surface, missed, first)
         # a node working off a backlog can be called STALE by its clock for a moment (the
         # player's /clock runs ahead of the queued samples); then the level it had resumes
         steady = []
