@@ -20,6 +20,7 @@ from rclpy.node import Node
 from rosbags.highlevel import AnyReader
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
+from swift_fdi.core.monitor import PERSISTENCE
 from swift_fdi.live.graph import GraphObserver, LaunchedGraph, fdi_launch_file
 from swift_fdi.offline.bag_reader import read_imu
 from swift_fdi.offline.replay import replay_bag
@@ -40,8 +41,6 @@ BIN = Path(sys.executable).parent
 
 
 BAGS = Path(__file__).resolve().parents[2] / 'bags'
-#: The detectors' persistence (samples): a detector that starts late has settled after it.
-PERSISTENCE_SAMPLES = 25
 
 
 _DOMAINS = itertools.count(110 + os.getpid() % 40 * 2)
@@ -211,7 +210,7 @@ def test_played_bag_drives_the_live_monitors_to_the_offline_decisions(tmp_path):
         # missing at every change, and all of them before the first decision to compare
         assert len(missed) == 1, (surface, missed)
         first = changes[0] if len(changes) else len(lv)  # the aileron's level never changes
-        assert min(missed) < first - 2 * PERSISTENCE_SAMPLES, (surface, missed, first)
+        assert min(missed) < first - 2 * PERSISTENCE, (surface, missed, first)
         # a node working off a backlog can be called STALE by its clock for a moment (the
         # player's /clock runs ahead of the queued samples); then the level it had resumes
         steady = []
