@@ -12,12 +12,14 @@ from swift_fdi.learn.svm import SVMClassifier
 from swift_sim.scenario import CLOSED_LOOP_SPEED_MPS, CRUISE_SPEED_MPS
 from swift_sim.trim import trim
 
-#: Test files that bring up ROS 2 nodes over DDS (launched graphs, a node's process, the
-#: colcon-installed executables): marked ``ros``. ``make test`` runs the other tests first, on
-#: both cores (``pytest -n 2 -m "not ros"``), then these alone, one after another (``-m ros``):
-#: a live graph flies in real time, and beside a campaign using both cores it lost the
-#: deadlines its tests set (a command-line call took 22 s, the flight passed its fault).
-ROS_FILES = ('msgs/test_spin_node.py', 'nodes/', 'test_packaging.py')
+#: Test files that bring up ROS 2 nodes over DDS with deadlines (launched graphs, a node's
+#: process): marked ``ros``. ``make test`` runs the other tests first, on both cores (``pytest
+#: -n 2 -m "not ros"``), then these alone, one after another (``-m ros``): a live graph flies in
+#: real time, and beside a campaign using both cores it lost the deadlines its tests set (a
+#: command-line call took 22 s, the flight passed its fault). The colcon build test
+#: (test_packaging.py) starts one node and waits up to 60 s for its first status, no flight:
+#: it runs with the others, where its minute of building overlaps them.
+ROS_FILES = ('msgs/test_spin_node.py', 'nodes/')
 
 
 def pytest_collection_modifyitems(config, items):

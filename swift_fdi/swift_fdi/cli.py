@@ -213,6 +213,7 @@ def _build_parser() -> argparse.ArgumentParser:
     ae.add_argument(
         '--sizes', type=int, nargs='+', default=[5, 10, 15, 19], help='training-set sizes'
     )
+    ae.add_argument('--draws', type=int, help='random training sets per size (seed 0; 10)')
     ae.add_argument('--out', default='alfa_eval_out', help='report, JSON and plots')
     ae.add_argument('--no-baseline', action='store_true', help="skip the paper's SVM row")
 

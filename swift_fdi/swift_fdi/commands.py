@@ -388,7 +388,10 @@ def _learning_curve(args: argparse.Namespace) -> int:
 
     if args.path is None or args.train is not None or args.test is not None:
         raise ValueError('--learning-curve takes a flights folder, not --train/--test')
-    curve = learning_curve(args.path, tuple(args.sizes))
+    draws = {} if args.draws is None else {'draws': args.draws}
+    if args.draws is not None and args.draws < 1:
+        raise ValueError(f'--draws {args.draws}: want at least 1 training set per size')
+    curve = learning_curve(args.path, tuple(args.sizes), **draws)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     tmp = out / 'learning_curve.json.part'

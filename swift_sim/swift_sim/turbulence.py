@@ -17,7 +17,6 @@ from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
-from scipy import signal
 
 
 class DrydenParameters(NamedTuple):
@@ -61,6 +60,8 @@ def _discrete_filters(
     airspeed_mps: float, level: str, dt_s: float
 ) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
     """Bilinear-transform (b, a) of the three filters, cached per airspeed, level and step."""
+    from scipy import signal  # here: scipy.signal costs 1.6 s to import, the CLI needs none
+
     filters = dryden_filters(airspeed_mps, DRYDEN[level])
     return tuple(signal.bilinear(num, den, fs=1.0 / dt_s) for num, den in filters)
 
@@ -78,6 +79,8 @@ def dryden_gusts(
     gusts = np.zeros((n_steps, 3))
     if level == 'none' or n_steps == 0:
         return gusts
+    from scipy import signal
+
     white = rng.standard_normal((n_steps, 3)) * np.sqrt(np.pi / dt_s)
     for i, (b, a) in enumerate(_discrete_filters(float(airspeed_mps), level, float(dt_s))):
         # start the filter in its stationary state rather than at rest: run a warm-up

@@ -180,14 +180,19 @@ def test_alfa_eval_learning_curve(tmp_path):
     flights left out scored; its JSON and plot; sizes that leave nothing out are refused."""
     out = tmp_path / 'curve'
     cmd = [str(BIN / 'swift-fdi'), 'alfa-eval', str(BAGS), '--learning-curve', '--out', str(out)]
-    r = subprocess.run([*cmd, '--sizes', '1', '2'], capture_output=True, text=True, timeout=300)
+    r = subprocess.run(
+        [*cmd, '--sizes', '1', '2', '--draws', '3'], capture_output=True, text=True, timeout=300
+    )
     assert r.returncode == 0, r.stderr[-2000:]
     curve = json.loads((out / 'learning_curve.json').read_text())
     assert curve['headline'] == 'response' and curve['flights'] == 3
     assert [s['train_flights'] for s in curve['summary']] == [1, 2]
+    assert [s['draws'] for s in curve['summary']] == [3, 3] and len(curve['rows']) == 6
     for row in curve['rows']:
         assert row['flights'] <= 3 - row['train_flights']
         assert row['accuracy'] is None or 0.0 <= row['accuracy'] <= 1.0
     assert (out / 'learning_curve.png').stat().st_size > 0
     bad = subprocess.run([*cmd, '--sizes', '3'], capture_output=True, text=True, timeout=120)
     assert bad.returncode == 2 and 'leave none out' in bad.stderr
+    bad = subprocess.run([*cmd, '--draws', '0'], capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2 and 'at least 1 training set' in bad.stderr

@@ -51,14 +51,19 @@ _DOMAINS = itertools.count(20 + os.getpid() % 40 * 2)
 RTF = 10
 #: A flight whose simulator clock stands still this long (wall s) has stalled.
 STALL_S = 30.0
-#: When the tests' faults go in (sim s): what the demo does at 120 s, sooner. Offline, in calm
-#: air (seeds 1, 2, 7): the control-response monitor sees a 50 % elevator LOE at 80 s (0.3-0.6
-#: s), not yet at 40 or 60 s (its response model still converging after its 30 s warm-up);
-#: the aileron SVM sees a 50 % aileron LOE at 40, 80 or 120 s after the doublet 15 s later,
-#: at 60 or 100 s after none of them (left for issue 16).
-FAULT_AT_S = 80.0
-#: The elevator flight's: in the full suite the control-response monitor missed a 50 % elevator
-#: LOE at 80 s once (its model still converging; at 100 s offline 0.34 s): at 100 s or later.
+#: When the aileron flights' faults go in (sim s): what the demo does at 120 s, sooner. Offline,
+#: in calm air (seeds 1, 2, 7), the aileron SVM sees a 50 % aileron LOE at 40, 80 or 120 s
+#: after the doublet 15 s later, at 60 or 100 s after none of them (left for issue 16); the
+#: estimator needs 2 s after its start. At 40 s rather than 80 s each flight is about 16 s
+#: of wall time shorter; the elevator flight's fault comes later (below).
+FAULT_AT_S = 40.0
+#: How long the estimator's flight goes on after the fault (sim s): its alarm comes 0.2-1.1 s
+#: after it offline, its LOE estimate is within 0.1 of the truth some seconds later.
+ESTIMATOR_AFTER_S = 10.0
+#: The elevator flight's: the control-response monitor sees a 50 % elevator LOE at 80 s offline
+#: (0.3-0.6 s), not yet at 40 or 60 s (its response model still converging after its 30 s
+#: warm-up); in the full suite it missed one at 80 s once (at 100 s offline 0.34 s): at 100 s
+#: or later.
 ELEVATOR_FAULT_AT_S = 100.0
 #: The estimator's alarm after a 30 % aileron LOE in light turbulence (s): measured offline on
 #: development flights at 0.2-1.1 s; the bound leaves room for a graph under load.
@@ -465,7 +470,7 @@ def test_estimator_finds_isolates_and_sizes_an_aileron_loe_in_turbulence(tmp_pat
         )
         results = g.observer.inject('aileron', 0.3, FAULT_AT_S)
         assert all(ok for ok, _ in results), results
-        g.fly_until(FAULT_AT_S + 20.0)
+        g.fly_until(FAULT_AT_S + ESTIMATOR_AFTER_S)
         recs = g.records(DIAG_EFFECTIVENESS)
         hit = g.first_error(DIAG_EFFECTIVENESS)
         assert hit is not None, [(r.t_s, r.level, r.message) for r in recs][-20:]

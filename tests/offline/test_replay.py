@@ -225,15 +225,25 @@ def test_ros1_bag(tmp_path):
     assert len(replay_bag(path).t_s) == 100
 
 
-def test_bad_bags_are_refused_in_one_line(tmp_path):
-    for case, (path, extra, pattern) in _bad_bags(tmp_path).items():
+def test_bad_bags_are_refused_in_one_line(tmp_path, capsys):
+    """Each bad bag through the command's entry point, in this process (a process each cost
+    2-3 s of imports per case); the installed executable once, for its exit code."""
+    from swift_fdi.cli import main
+
+    cases = _bad_bags(tmp_path)
+    for case, (path, extra, pattern) in cases.items():
         out = tmp_path / f'out_{case.replace(" ", "_")}'
-        res = swift_fdi('replay', path, *extra, '--out', out)
-        assert res.returncode == 2, (case, res.stdout, res.stderr)
-        lines = res.stderr.strip().splitlines()
+        rc = main(['replay', str(path), *extra, '--out', str(out)])
+        res = capsys.readouterr()
+        assert rc == 2, (case, res.out, res.err)
+        lines = res.err.strip().splitlines()
         assert len(lines) == 1 and lines[0].startswith('swift-fdi replay: error:'), (case, lines)
         assert re.search(pattern, lines[0]), (case, lines[0])
         assert not out.exists(), case  # nothing written that looks like a result
+    path, extra, pattern = cases['truncated']
+    res = swift_fdi('replay', path, *extra, '--out', tmp_path / 'out_process')
+    assert res.returncode == 2 and re.search(pattern, res.stderr), res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
 
 
 def test_plots_break_their_lines_at_the_recordings_gaps(tmp_path):

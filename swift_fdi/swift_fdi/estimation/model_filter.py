@@ -30,7 +30,7 @@ import math
 
 import numba
 import numpy as np
-from scipy import linalg, signal
+from scipy import linalg
 from swift_control.linearisation import linearise
 from swift_sim.actuators import (
     FAULT_KINDS,
@@ -144,6 +144,8 @@ def _gust_model(airspeed_mps: float, turbulence: str) -> tuple[np.ndarray, ...]:
     level's standard deviation for unit-intensity white noise."""
     if turbulence == 'none':
         return np.zeros((0, 0)), np.zeros((0, 3)), np.zeros((3, 0))
+    from scipy import signal  # here: 1.2 s to import, which a CLI's refusal should not wait
+
     blocks = []
     sigmas = DRYDEN[turbulence][3:]
     for (num, den), sigma in zip(
@@ -197,6 +199,8 @@ def filter_model(
         Lc[nr + nd :, :3] = Bg
     Lc[:nr, 3:] = np.diag([MODEL_NOISE_STD[i] for i in rs])
     Hc = np.hstack([C_x, C_d, C_w @ Cg if ng else np.zeros((6, 0))])
+    from scipy import signal
+
     dt = 1.0 / sample_rate_hz
     F, G, *_ = signal.cont2discrete((Fc, Gc, Hc, np.zeros((6, nd))), dt, method='zoh')
     Qd = _van_loan(Fc, Lc @ Lc.T, dt)
