@@ -3,7 +3,7 @@
 <package format="3">
   <name>swift_control</name>
   <version>0.1.0</version>
-  <description>Linearisation and LQR control of the SWIFT UAV (python-control).</description>
+  <description>Linearisation and LQR control of the SWIFT UAV (scipy's Riccati solver, checked against python-control).</description>
   <maintainer email="maintainers@swift-health-monitor.org">SWIFT health monitor maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -14,9 +14,10 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
 
-  <exec_depend>python3-control</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
 
+  <test_depend>python3-control</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -1,4 +1,4 @@
-"""Linearisation and LQR control of the SWIFT UAV (python-control)."""
+"""Linearisation and LQR control of the SWIFT UAV (scipy's Riccati solver)."""
 
 from glob import glob
 
@@ -16,12 +16,12 @@ setup(
         ('share/' + package_name + '/launch', glob('launch/*.launch.xml')),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
     ],
-    install_requires=['control', 'numpy', 'swift_msgs_py', 'swift_sim'],
+    install_requires=['numpy', 'scipy', 'swift_msgs_py', 'swift_sim'],
     extras_require={'test': ['pytest']},
     zip_safe=True,
     maintainer='SWIFT health monitor maintainers',
     maintainer_email='maintainers@swift-health-monitor.org',
-    description='Linearisation and LQR control of the SWIFT UAV (python-control).',
+    description="Linearisation and LQR control of the SWIFT UAV (scipy's Riccati solver).",
     license='Apache-2.0',
     python_requires='>=3.10',
     entry_points={

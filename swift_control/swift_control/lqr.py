@@ -1,4 +1,4 @@
-"""LQR design of the SWIFT controllers (python-control ``lqr``), as the paper's Section 2.2.
+"""LQR design of the SWIFT controllers, as the paper's Section 2.2.
 
 Longitudinal (the paper's loop): ``delta_e = delta_e_trim - K_lon (x_lon - x_lon_trim)`` on
 ``x_lon = [u, w, q, theta]``. Lateral-directional (beyond the paper, so that long closed-loop
@@ -7,6 +7,12 @@ flights stay up: the open-loop spiral mode diverges): ``[delta_a, delta_r] = -K_
 
 Weights by Bryson's rule, ``Q = diag(1 / dx_max^2)``, ``R = diag(1 / du_max^2)``, with the
 largest acceptable excursions below (SI units).
+
+The gain is python-control's ``lqr`` computed the way it computes it without slycot: the
+Riccati solution of scipy's ``solve_continuous_are``, ``K = R^-1 B^T X``, the eigenvalues of
+``A - B K`` (tests/control/test_lqr.py checks the two equal). Importing python-control costs
+3.6 s here (it loads scipy.signal and matplotlib), paid at every start of the controller
+node and of every process that designs a loop.
 """
 
 from __future__ import annotations
@@ -14,8 +20,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 import math
 
-import control
 import numpy as np
+from scipy import linalg
 from swift_sim.airframe import AILERON, ELEVATOR, RUDDER, SURFACES, SWIFT, Airframe
 from swift_sim.dynamics import N_STATES
 from swift_sim.feedback import CONTROL_RATE_HZ, StateFeedback
@@ -54,9 +60,10 @@ class LqrDesign:
 
 
 def design_loop(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> LqrDesign:
-    """Continuous-time LQR on one sub-model."""
-    K, _, E = control.lqr(A, B, Q, R)
-    return LqrDesign(np.asarray(K), Q, R, np.asarray(E))
+    """Continuous-time LQR on one sub-model (python-control's ``lqr``; module docstring)."""
+    X = linalg.solve_continuous_are(A, B, Q, R)
+    K = np.linalg.solve(R, B.T @ X)
+    return LqrDesign(K, Q, R, np.linalg.eigvals(A - B @ K))
 
 
 def design_controller(

@@ -9,7 +9,15 @@ from swift_control.linearisation import (
     linearise,
     longitudinal_modes,
 )
-from swift_control.lqr import closed_loop_matrix
+from swift_control.lqr import (
+    LAT_INPUT_MAX,
+    LAT_STATE_MAX,
+    LON_INPUT_MAX,
+    LON_STATE_MAX,
+    bryson,
+    closed_loop_matrix,
+    design_loop,
+)
 from swift_sim.actuators import Fault
 from swift_sim.airframe import ELEVATOR
 from swift_sim.dynamics import THETA, U, W, state_derivative
@@ -56,6 +64,23 @@ def test_open_loop_modes_are_plausible_for_a_10kg_uav(trim_cruise):
     assert dutch.eigenvalue.real < 0 and 1.0 < dutch.wn_radps < 8.0
     # spiral: slow, whichever its sign (the Aerosonde set gives a slowly divergent one)
     assert abs(spiral.eigenvalue.real) < 0.3
+
+
+def test_the_gains_are_python_controls_lqr(trim_slow):
+    """design_loop solves the Riccati equation with scipy as python-control's lqr does: the
+    same gain and closed-loop eigenvalues on both sub-models (python-control, imported here
+    only, is 3.6 s of start-up the controller node no longer pays)."""
+    import control
+
+    model = linearise(trim_slow)
+    for (A, B), xmax, umax in (
+        (model.longitudinal(), LON_STATE_MAX, LON_INPUT_MAX),
+        (model.lateral(), LAT_STATE_MAX, LAT_INPUT_MAX),
+    ):
+        ours = design_loop(A, B, bryson(xmax), bryson(umax))
+        K, _, E = control.lqr(A, B, bryson(xmax), bryson(umax))
+        assert np.allclose(ours.K, K, rtol=1e-9, atol=1e-12)
+        assert np.allclose(np.sort_complex(ours.closed_loop_eigenvalues), np.sort_complex(E))
 
 
 def test_lqr_closed_loop_is_stable_also_with_half_the_elevator(lqr, trim_slow):
