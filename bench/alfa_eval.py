@@ -16,7 +16,11 @@ the report's table, then, as its last line, one JSON object:
 * ``anchor_accuracy`` (0.8636) and ``anchor_mean_delay_s`` (2.02): the published figures;
 * ``baseline_accuracy``: the paper's SVM pipeline on the same flights (``--no-baseline``
   skips it); ``engines_accuracy``: the headline on the engine failures, scored apart;
-  ``flights``; ``wall_s``.
+  ``flights``; ``wall_s``;
+* ``nested_s``: the wall time of the leave-one-flight-out itself, which is nested (each
+  fold chooses the response monitor's design, the rate-limited channels and the warm-up, by
+  a leave-one-flight-out within its training flights; issue 17's target <= 300 s), and
+  ``designs_chosen``: how many folds chose each design.
 
 Run: ``.venv/bin/python bench/alfa_eval.py [--path ../shared/data/alfa] [--out DIR]``.
 """
@@ -46,6 +50,7 @@ def main() -> None:
 
     t0 = time.perf_counter()
     report, results = evaluate(args.path)
+    nested = time.perf_counter() - t0
     baseline = None
     if not args.no_baseline:
         baseline = svm_baseline([load_flight(p) for p in flight_folders(args.path, True)])
@@ -78,6 +83,13 @@ def main() -> None:
         figures['engines_accuracy'] = t['by_kind']['engines']['accuracy']
     figures['flights'] = tot['flights']
     figures['wall_s'] = round(wall, 1)
+    figures['nested_s'] = round(nested, 1)
+    chosen: dict[str, int] = {}
+    for fold in t['params'].values():
+        d = fold['design']
+        name = f'{"/".join(d["rate_limited"]) or "none"}, {d["warmup_s"]:g} s'
+        chosen[name] = chosen.get(name, 0) + 1
+    figures['designs_chosen'] = chosen
     print(json.dumps({k: round(v, 4) if isinstance(v, float) else v for k, v in figures.items()}))
 
 

@@ -80,7 +80,7 @@ def test_alfa_eval_a_flight_without_servo_outputs_is_judged_by_what_it_has():
     """A flight that did not record rc/out (or a nav_info pair) is evaluated on the topics it
     has: the output-channel check lists it as unmonitored instead of scoring it, the response
     monitor judges it on the pairs it has, and the report names the missing topic."""
-    from swift_fdi.alfa.fit import fit, prepare
+    from swift_fdi.alfa.fit import DEFAULT_DESIGN, fit, prepare
     from swift_fdi.alfa.flights import load_flight
     from swift_fdi.alfa.score import run_flight, totals
     from swift_fdi.alfa.signals import SERVO_TOPIC, flight_signals
@@ -89,7 +89,8 @@ def test_alfa_eval_a_flight_without_servo_outputs_is_judged_by_what_it_has():
         'carbonZ_2018-09-11-14-41-38_no_failure',
         'carbonZ_2018-09-11-17-27-13_2_both_ailerons_failure',
     )
-    train = [prepare(flight_signals(load_flight(BAGS / n))) for n in names]
+    # the one design fit uses unless told (prepare's default is every design nested fits try)
+    train = [prepare(flight_signals(load_flight(BAGS / n)), (DEFAULT_DESIGN,)) for n in names]
     held = load_flight(BAGS / 'carbonZ_2018-09-11-14-41-51_elevator_failure')
     del held.topics[SERVO_TOPIC], held.topics['/mavros/nav_info/yaw']
     signals = flight_signals(held)
@@ -107,7 +108,7 @@ def test_alfa_eval_the_throttle_has_its_own_margin():
     """The throttle's long healthy idle stretches set its threshold, not the surfaces': a
     training flight whose throttle held ten times longer changes the throttle's threshold
     only (a shared margin slowed every surface)."""
-    from swift_fdi.alfa.fit import fit, prepare
+    from swift_fdi.alfa.fit import DEFAULT_DESIGN, fit, prepare
     from swift_fdi.alfa.flights import load_flight
     from swift_fdi.alfa.signals import flight_signals
 
@@ -116,7 +117,8 @@ def test_alfa_eval_the_throttle_has_its_own_margin():
         'carbonZ_2018-09-11-14-41-51_elevator_failure',
         'carbonZ_2018-09-11-17-27-13_2_both_ailerons_failure',
     )
-    train = [prepare(flight_signals(load_flight(BAGS / n))) for n in names]
+    # the one design fit uses unless told (prepare's default is every design nested fits try)
+    train = [prepare(flight_signals(load_flight(BAGS / n)), (DEFAULT_DESIGN,)) for n in names]
     before = fit(train)
     train[0].servo_scores['throttle'] = 10.0 * train[0].servo_scores['throttle'] + 50.0
     after = fit(train)
@@ -196,3 +198,44 @@ def test_alfa_eval_learning_curve(tmp_path):
     assert bad.returncode == 2 and 'leave none out' in bad.stderr
     bad = subprocess.run([*cmd, '--draws', '0'], capture_output=True, text=True, timeout=120)
     assert bad.returncode == 2 and 'at least 1 training set' in bad.stderr
+
+
+def test_the_design_is_chosen_by_a_leave_one_out_within_the_training_flights():
+    """fit_nested judges each design on every training flight with a fit on the others (its
+    whole-record rule), and those judgements are what the online monitor does on that flight
+    with that fit; the design judged right most often is the one fitted."""
+    from swift_fdi.alfa.fit import Design, fit, fit_nested, prepare
+    from swift_fdi.alfa.flights import load_flight
+    from swift_fdi.alfa.score import headline_result, run_flight
+    from swift_fdi.alfa.signals import flight_signals
+
+    designs = (Design((), 20.0), Design(('roll',), 30.0))
+    train = [
+        prepare(flight_signals(load_flight(BAGS / n)), designs)
+        for n in (NOMINAL, ELEVATOR, AILERONS)
+    ]
+    params = fit_nested(train, designs)
+    assert [(tuple(r['rate_limited']), r['warmup_s']) for r in params.selection] == [
+        tuple(d) for d in designs
+    ]
+    alarmed = 0
+    for design, row in zip(designs, params.selection, strict=True):
+        right = 0
+        for j, held in enumerate(train):
+            inner = fit([p for i, p in enumerate(train) if i != j], design)
+            online = run_flight(held.signals, inner)['response']
+            right += online.correct
+            # the learning curve's whole-record result is the sample-by-sample one
+            batch = headline_result(held, inner)
+            assert (batch.first_alarm_s, batch.false_alarms, batch.correct) == (
+                online.first_alarm_s,
+                online.false_alarms,
+                online.correct,
+            ), (design, held.signals.name)
+            alarmed += batch.first_alarm_s is not None
+        assert row['judged'] == 3 and row['right'] == right, (design, row, right)
+    assert alarmed  # the comparison saw alarms, not only silence
+    chosen = params.selection[designs.index(params.design)]
+    assert chosen['right'] == max(r['right'] for r in params.selection)
+    assert params.response.warmup == int(params.design.warmup_s * 10)
+    assert params.to_dict()['design'] == params.design.to_dict()

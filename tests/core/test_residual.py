@@ -218,3 +218,23 @@ def test_whole_record_scores_are_the_monitors():
     batch = cusum_scores(stats, restarts, params)
     for name in online:
         assert batch[name].tolist() == online[name]
+
+
+def test_the_whole_record_cusum_is_the_recursion():
+    """cusum's running-sum form equals S_k = max(0, S_{k-1} + |z_k| - drift) sample by
+    sample, NaN samples leaving S as it was, over long records at several drifts."""
+    from swift_fdi.core.residual import cusum
+
+    rng = np.random.default_rng(3)
+    z = rng.standard_t(3, 20_000) * 2.0
+    z[rng.random(len(z)) < 0.05] = np.nan
+    z[:300] = np.nan
+    for drift in (0.5, 2.0, 4.0):
+        s, want = 0.0, np.empty(len(z))
+        for k, v in enumerate(np.abs(z)):
+            if not np.isnan(v):
+                s = max(0.0, s + v - drift)
+            want[k] = s
+        got = cusum(z, drift)
+        assert np.allclose(got, want, rtol=0.0, atol=1e-9 * max(1.0, np.abs(want).max()))
+        assert (got >= 0.0).all() and (got[:300] == 0.0).all()

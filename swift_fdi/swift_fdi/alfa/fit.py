@@ -1,18 +1,22 @@
 """The monitors' parameters from training flights only: every grid point's scores once per
 flight (:func:`prepare`), then thresholds by the leave-one-out margin rule and the grid point
-that finds most training faults (:func:`fit`)."""
+that finds most training faults (:func:`fit`), and the design choices the grid does not make
+(which channels are rate-limited, the warm-up) by a leave-one-flight-out inside the training
+flights (:func:`fit_nested`): nothing is chosen on a flight that is then scored."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 import itertools
 import math
+from typing import NamedTuple
 
 import numpy as np
 
 from swift_fdi.alfa.signals import (
     CHANNELS,
     ENGINE_CHANNELS,
+    HEADLINE_KINDS,
     RATE_HZ,
     SCALE_WINDOW_S,
     SERVO_CHANNELS,
@@ -20,11 +24,11 @@ from swift_fdi.alfa.signals import (
     WARMUP_S,
     FlightSignals,
 )
-from swift_fdi.core.hysteresis import held_peak
+from swift_fdi.core.hysteresis import first_set, held_peak, set_indices
 from swift_fdi.core.residual import (
+    ResponseChannel,
     ResponseParams,
     cusum,
-    first_alarm,
     residual_series,
     statistic,
 )
@@ -43,14 +47,42 @@ GRID = {
 MARGINS = (1.0, 1.1, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0)
 
 
+class Design(NamedTuple):
+    """The response monitor's choices that the grid search does not make: the channels whose
+    model is driven through the rate limit (:class:`ResponseChannel`), the warm-up (s)."""
+
+    rate_limited: tuple[str, ...]
+    warmup_s: float
+
+    def channels(self) -> list[ResponseChannel]:
+        """:data:`CHANNELS` with this design's rate limits."""
+        return [replace(c, rate_limited=c.name in self.rate_limited) for c in CHANNELS]
+
+    def to_dict(self) -> dict:
+        return {'rate_limited': list(self.rate_limited), 'warmup_s': self.warmup_s}
+
+
+#: What :func:`fit_nested` chooses among inside each training fold: no channel, the roll
+#: channel (the choice made after looking at the 20 shared flights) or all three
+#: rate-limited; a warm-up of 20, 30 (the one fixed before any fit) or 45 s.
+DESIGNS = tuple(
+    Design(rl, w) for rl in ((), ('roll',), ('roll', 'pitch', 'yaw')) for w in (20.0, 30.0, 45.0)
+)
+#: The design :func:`fit` uses when not told: the one shipped before the nested selection.
+DEFAULT_DESIGN = Design(('roll',), WARMUP_S)
+
+
 @dataclass
 class Prepared:
-    """A flight's CUSUM scores for every grid point: they do not depend on the training
-    flights, so leave-one-out computes them once."""
+    """A flight's CUSUM scores for every design and grid point: they do not depend on the
+    training flights, so leave-one-out computes them once."""
 
     signals: FlightSignals
-    scores: dict[tuple[float, int, float], dict[str, np.ndarray]] = field(default_factory=dict)
+    #: (design, (forgetting, horizon, statistic, drift)) -> per channel, the CUSUM score
+    scores: dict[tuple[Design, tuple], dict[str, np.ndarray]] = field(default_factory=dict)
     servo_scores: dict[str, np.ndarray] = field(default_factory=dict)
+    _peaks: dict[tuple, np.ndarray] = field(default_factory=dict, repr=False)
+    _stacked: dict[tuple, np.ndarray] = field(default_factory=dict, repr=False)
 
     @property
     def fault_free(self) -> np.ndarray:
@@ -58,10 +90,31 @@ class Prepared:
         s = self.signals
         return np.ones(len(s.t_s), bool) if s.onset_s is None else s.t_s < s.onset_s
 
-    def peak(self, key: tuple, persistence: int) -> dict[str, float]:
-        """Per channel, the largest score held for ``persistence`` samples while fault-free."""
-        free = self.fault_free
-        return {n: held_peak(score[free], persistence) for n, score in self.scores[key].items()}
+    def peak(self, design: Design, key: tuple, persistence: int) -> np.ndarray:
+        """Per channel of :data:`CHANNELS`, the largest score held for ``persistence``
+        samples while fault-free (computed once: a nested fit asks again and again)."""
+        memo = (design, key, persistence)
+        if memo not in self._peaks:
+            free = self.fault_free
+            scores = self.scores[(design, key)]
+            self._peaks[memo] = np.array(
+                [held_peak(scores[c.name][free], persistence) for c in CHANNELS]
+            )
+        return self._peaks[memo]
+
+    def stacked(self, design: Design, key: tuple) -> np.ndarray:
+        """The scores of :data:`CHANNELS` as rows of one array (kept: see :meth:`peak`)."""
+        memo = (design, key)
+        if memo not in self._stacked:
+            scores = self.scores[memo]
+            self._stacked[memo] = np.vstack([scores[c.name] for c in CHANNELS])
+        return self._stacked[memo]
+
+    def first_alarm(self, design: Design, key: tuple, threshold: np.ndarray, persistence: int):
+        """:func:`swift_fdi.core.residual.first_alarm` on the stacked scores (thresholds in
+        the order of :data:`CHANNELS`)."""
+        above = (self.stacked(design, key) > threshold[:, None]).any(axis=0)
+        return first_set(above, persistence)
 
     def servo_peak(self) -> dict[str, float]:
         """Per servo channel, the largest score after the warm-up while fault-free."""
@@ -69,24 +122,32 @@ class Prepared:
         return {n: float(v[free].max(initial=0.0)) for n, v in self.servo_scores.items()}
 
 
-def prepare(signals: FlightSignals) -> Prepared:
-    """Every grid point's CUSUM scores of one flight."""
+def prepare(signals: FlightSignals, designs: tuple[Design, ...] = DESIGNS) -> Prepared:
+    """Every design's and grid point's CUSUM scores of one flight."""
     prep = Prepared(signals)
-    warm = int(WARMUP_S * RATE_HZ)
     for lam, horizon in itertools.product(GRID['forgetting'], GRID['horizon']):
-        series = {}
+        series = {}  # (channel, rate-limited) -> (z_error, z_gain)
         for ch in CHANNELS:
             u, y = signals.pairs[ch.name]
-            series[ch.name] = residual_series(
-                ch, u, y, lam, horizon, int(SCALE_WINDOW_S * RATE_HZ)
-            )
-        for stat, drift in itertools.product(GRID['statistic'], GRID['drift']):
-            scores = {}
-            for n, (ze, zg) in series.items():
-                z = statistic(ze, zg, stat)
-                z[:warm] = np.nan
-                scores[n] = cusum(z, drift)
-            prep.scores[(lam, horizon, stat, drift)] = scores
+            for limited in sorted({ch.name in d.rate_limited for d in designs}):
+                series[(ch.name, limited)] = residual_series(
+                    replace(ch, rate_limited=limited),
+                    u,
+                    y,
+                    lam,
+                    horizon,
+                    int(SCALE_WINDOW_S * RATE_HZ),
+                )
+        for design in designs:
+            warm = int(design.warmup_s * RATE_HZ)
+            for stat, drift in itertools.product(GRID['statistic'], GRID['drift']):
+                scores = {}
+                for ch in CHANNELS:
+                    ze, zg = series[(ch.name, ch.name in design.rate_limited)]
+                    z = statistic(ze, zg, stat)
+                    z[:warm] = np.nan
+                    scores[ch.name] = cusum(z, drift)
+                prep.scores[(design, (lam, horizon, stat, drift))] = scores
     if signals.servo:
         prep.servo_scores = servo_scores(
             SERVO_CHANNELS + ENGINE_CHANNELS, signals.servo, signals.servo_demand
@@ -101,52 +162,55 @@ def margin_thresholds(peaks: np.ndarray) -> np.ndarray:
     training flight out of that maximum would not have made it raise a false alarm (flights
     differ: the margin is what the training flights say the next flight may need). With one
     training flight there is nothing to check against and the largest margin is taken."""
+    peaks = np.asarray(peaks, dtype=float)
     margin = MARGINS[-1]
-    for m in MARGINS if len(peaks) > 1 else ():
-        others = [np.delete(peaks, j, axis=0).max(axis=0) for j in range(len(peaks))]
-        if all((peaks[j] <= m * others[j] + 1.0).all() for j in range(len(peaks))):
-            margin = m
-            break
+    if len(peaks) > 1:
+        # per flight and channel, the largest peak of the other flights: the largest of all,
+        # or the second largest for the flight that holds it (a tie leaves the largest)
+        ranked = np.sort(peaks, axis=0)
+        others = np.where(peaks == ranked[-1], ranked[-2], ranked[-1])
+        for m in MARGINS:
+            if (peaks <= m * others + 1.0).all():
+                margin = m
+                break
     return margin * peaks.max(axis=0) + 1.0
 
 
 @dataclass
 class MonitorParams:
-    """What :func:`fit` chooses on the training flights: the response monitor's parameters,
-    the surface outputs' and the throttle's thresholds (nats; empty when the flights have no
-    servo outputs)."""
+    """What :func:`fit` chooses on the training flights: the response monitor's parameters
+    and design, the surface outputs' and the throttle's thresholds (nats; empty when the
+    flights have no servo outputs); with :func:`fit_nested`, how each design scored."""
 
     response: ResponseParams
     servo_threshold: dict[str, float]
     engine_threshold: dict[str, float] = field(default_factory=dict)
+    design: Design = DEFAULT_DESIGN
+    selection: list[dict] = field(default_factory=list)
 
     def to_dict(self) -> dict:
         return {
             **self.response.to_dict(),
+            'design': self.design.to_dict(),
             'servo_threshold': self.servo_threshold,
             'engine_threshold': self.engine_threshold,
+            **({'selection': self.selection} if self.selection else {}),
         }
 
 
-def fit(train: list[Prepared]) -> MonitorParams:
-    """Thresholds and hyperparameters from training flights only.
-
-    For each grid point, the response channels' thresholds come from the training flights'
-    fault-free peaks (:func:`margin_thresholds`); the grid point detecting most training
-    surface faults after their onset, then with the least mean delay, wins. The servo
-    thresholds come from the same rule on the servo scores, the surfaces' and the
-    throttle's each with their own margin.
-    """
+def _response_fit(train: list[Prepared], design: Design) -> ResponseParams:
+    """The grid point and thresholds of ``design`` from ``train`` (see :func:`fit`)."""
     best = None
     names = [c.name for c in CHANNELS]
-    for key, persistence in itertools.product(train[0].scores, GRID['persistence']):
-        peaks = np.array([[p.peak(key, persistence)[n] for n in names] for p in train])
-        threshold = dict(zip(names, margin_thresholds(peaks).tolist(), strict=True))
+    keys = [key for d, key in train[0].scores if d == design]
+    if not keys:
+        raise ValueError(f'design {design} was not prepared')
+    faulty = [p for p in train if p.signals.kind in SURFACE_KINDS]
+    for key, persistence in itertools.product(keys, GRID['persistence']):
+        thresholds = margin_thresholds(np.stack([p.peak(design, key, persistence) for p in train]))
         found, delays = 0, []
-        for p in train:
-            if p.signals.kind not in SURFACE_KINDS:
-                continue
-            k = first_alarm(p.scores[key], threshold, persistence)
+        for p in faulty:
+            k = p.first_alarm(design, key, thresholds, persistence)
             if k is not None and p.signals.t_s[k] >= p.signals.onset_s:
                 found += 1
                 delays.append(p.signals.t_s[k] - p.signals.onset_s)
@@ -154,16 +218,28 @@ def fit(train: list[Prepared]) -> MonitorParams:
         if best is None or rank > best[0]:
             lam, horizon, stat, drift = key
             params = ResponseParams(
-                threshold,
+                dict(zip(names, thresholds.tolist(), strict=True)),
                 drift,
                 persistence,
-                int(WARMUP_S * RATE_HZ),
+                int(design.warmup_s * RATE_HZ),
                 lam,
                 horizon,
                 int(SCALE_WINDOW_S * RATE_HZ),
                 stat,
             )
             best = (rank, params)
+    return best[1]
+
+
+def fit(train: list[Prepared], design: Design = DEFAULT_DESIGN) -> MonitorParams:
+    """Thresholds and hyperparameters from training flights only, for one ``design``.
+
+    For each grid point, the response channels' thresholds come from the training flights'
+    fault-free peaks (:func:`margin_thresholds`); the grid point detecting most training
+    surface faults after their onset, then with the least mean delay, wins. The servo
+    thresholds come from the same rule on the servo scores, the surfaces' and the
+    throttle's each with their own margin.
+    """
     servo_peaks = [p.servo_peak() for p in train if p.servo_scores]  # each flight's, once
 
     def output_thresholds(channels: list[ServoChannel]) -> dict[str, float]:
@@ -174,5 +250,75 @@ def fit(train: list[Prepared]) -> MonitorParams:
         return dict(zip(names, margin_thresholds(peaks).tolist(), strict=True))
 
     return MonitorParams(
-        best[1], output_thresholds(SERVO_CHANNELS), output_thresholds(ENGINE_CHANNELS)
+        _response_fit(train, design),
+        output_thresholds(SERVO_CHANNELS),
+        output_thresholds(ENGINE_CHANNELS),
+        design,
     )
+
+
+def response_outcome(prep: Prepared, design: Design, params: ResponseParams) -> bool | None:
+    """Whether the response monitor fitted as ``params`` judges ``prep``'s flight right (an
+    alarm after the onset of a fault, none in a fault-free flight), from its whole-record
+    scores; None for a flight outside the headline kinds."""
+    s = prep.signals
+    if s.kind not in HEADLINE_KINDS:
+        return None
+    k = _first_alarm(prep, design, params)
+    if s.onset_s is None:
+        return k is None
+    return k is not None and bool(s.t_s[k] >= s.onset_s)
+
+
+def _above(prep: Prepared, design: Design, params: ResponseParams) -> np.ndarray:
+    key = (params.forgetting, params.horizon, params.statistic, params.drift)
+    threshold = np.array([params.threshold[c.name] for c in CHANNELS])
+    return (prep.stacked(design, key) > threshold[:, None]).any(axis=0)
+
+
+def _first_alarm(prep: Prepared, design: Design, params: ResponseParams) -> int | None:
+    return first_set(_above(prep, design, params), params.persistence)
+
+
+def alarm_onsets(prep: Prepared, params: MonitorParams) -> np.ndarray:
+    """Grid indices at which the response monitor fitted as ``params`` raises each alarm on
+    ``prep``'s flight, from its whole-record scores: the rule of
+    :class:`swift_fdi.core.residual.ResponseMonitor` (one persistence on any channel above
+    its threshold), which the sample-by-sample run reaches too (tests/alfa/)."""
+    above = _above(prep, params.design, params.response)
+    return set_indices(above, params.response.persistence)
+
+
+def fit_nested(train: list[Prepared], designs: tuple[Design, ...] = DESIGNS) -> MonitorParams:
+    """:func:`fit` with the design chosen inside ``train``: each design is fitted on all but
+    one training flight and judged on that one, for every training flight in turn (a
+    leave-one-flight-out within the training flights); the design judging most of them
+    right wins, ties to the smaller mean delay, then to the order of ``designs``. With fewer
+    than two training flights there is nothing to judge on: the first design."""
+    rows = []
+    for design in designs:
+        right = judged = 0
+        delays = []
+        for j, held in enumerate(train):
+            if held.signals.kind not in HEADLINE_KINDS or len(train) < 2:
+                continue
+            params = _response_fit([p for i, p in enumerate(train) if i != j], design)
+            ok = response_outcome(held, design, params)
+            judged += 1
+            right += bool(ok)
+            if ok and held.signals.onset_s is not None:
+                k = _first_alarm(held, design, params)
+                delays.append(float(held.signals.t_s[k] - held.signals.onset_s))
+        rows.append(
+            {
+                **design.to_dict(),
+                'judged': judged,
+                'right': right,
+                'mean_delay_s': float(np.mean(delays)) if delays else None,
+            }
+        )
+    ranks = [(r['right'], -(r['mean_delay_s'] or 0.0) if r['right'] else 0.0) for r in rows]
+    best = max(range(len(designs)), key=lambda i: (ranks[i], -i))
+    params = fit(train, designs[best])
+    params.selection = rows
+    return params

@@ -154,7 +154,9 @@ def write_report(
         lines.append(
             f'| {r.name} | {r.kind} | {_fmt(r.onset_s, ".1f")} | ' + ' | '.join(cells) + ' | '
             f'drift {p.drift:g}, forgetting {p.forgetting:g}, horizon {p.horizon}, '
-            f'persistence {p.persistence}, statistic {p.statistic} | '
+            f'persistence {p.persistence}, statistic {p.statistic}, '
+            f'rate-limited {"/".join(r.params.design.rate_limited) or "none"}, '
+            f'warm-up {r.params.design.warmup_s:g} s | '
             f'{", ".join(r.signals.missing) if r.signals else ""} |'
         )
     (out / 'report.md').write_text('\n'.join(lines) + '\n')

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from swift_fdi.alfa.fit import MonitorParams, fit, prepare
+from swift_fdi.alfa.fit import MonitorParams, Prepared, alarm_onsets, fit_nested, prepare
 from swift_fdi.alfa.flights import CITATION, flight_folders, load_flight
 from swift_fdi.alfa.signals import (
     CHANNELS,
@@ -76,7 +76,8 @@ def run_flight(signals: FlightSignals, params: MonitorParams) -> dict[str, Fligh
     response monitor on the grid, the servo-output monitor on each output message; the
     result of each, by :data:`MONITORS`."""
     p = params.response
-    mon = ResponseMonitor(CHANNELS, p, latch=False)  # each confirmation is an alarm
+    # each confirmation is an alarm; the channels rate-limited as the fit's design says
+    mon = ResponseMonitor(params.design.channels(), p, latch=False)
     n = len(signals.t_s)
     scores = {c.name: np.zeros(n) for c in CHANNELS}
     resp_alarm = np.zeros(n, bool)
@@ -130,6 +131,21 @@ def run_flight(signals: FlightSignals, params: MonitorParams) -> dict[str, Fligh
             monitored[name],
         )
     return out
+
+
+def headline_result(prep: Prepared, params: MonitorParams) -> FlightResult:
+    """The headline monitor's result on a flight from its whole-record scores: what
+    :func:`run_flight` gives it sample by sample (tests/alfa/test_evaluate.py), at a fraction
+    of the cost, for the learning curve's many fits."""
+    s = prep.signals
+    t_on = s.t_s[alarm_onsets(prep, params)]
+    first = float(t_on[0]) if len(t_on) else None
+    before = len(t_on) if s.onset_s is None else int(np.count_nonzero(t_on < s.onset_s))
+    correct = first is None if s.onset_s is None else first is not None and first >= s.onset_s
+    free = float(s.t_s[-1]) if s.onset_s is None else float(s.onset_s)
+    return FlightResult(
+        s.name, s.kind, s.onset_s, first, before, free, correct, {}, s.t_s, params, s, HEADLINE
+    )
 
 
 def _held_outputs(
@@ -252,10 +268,15 @@ def _load(path: str | Path, what: str) -> list:
 
 
 def _prepare(flights: list, desc: str) -> tuple[list, list[str]]:
-    """The flights' signals, and the names of those without ground truth (listed apart)."""
+    """The flights' signals and scores, a flight per core (joblib), and the names of those
+    without ground truth (listed apart)."""
+    from joblib import Parallel, delayed
     from tqdm import tqdm
 
-    prepared = [prepare(flight_signals(f)) for f in tqdm(flights, desc=desc)]
+    jobs = Parallel(n_jobs=-1, return_as='generator')(
+        delayed(prepare)(flight_signals(f)) for f in flights
+    )
+    prepared = list(tqdm(jobs, desc=desc, total=len(flights)))
     unscored = [p.signals.name for p in prepared if p.signals.kind == UNLABELLED]
     return [p for p in prepared if p.signals.kind != UNLABELLED], unscored
 
@@ -291,10 +312,11 @@ def evaluate(path: str | Path) -> tuple[dict, dict[str, list[FlightResult]]]:
         )
     results: dict[str, list[FlightResult]] = {m: [] for m in MONITORS}
     for i, held in enumerate(tqdm(prepared, desc='leave one flight out')):
-        params = fit([p for j, p in enumerate(prepared) if j != i])
+        params = fit_nested([p for j, p in enumerate(prepared) if j != i])
         for m, r in run_flight(held.signals, params).items():
             results[m].append(r)
-    return _report(path, results, prepared, unscored, 'leave one flight out'), results
+    protocol = 'leave one flight out (nested: the design chosen by one within the training set)'
+    return _report(path, results, prepared, unscored, protocol), results
 
 
 def evaluate_split(
@@ -311,7 +333,7 @@ def evaluate_split(
     scored, unscored = _prepare(test_flights, 'innovations (test)')
     if not fitted:
         raise ValueError(f'{train}: no labelled ALFA flight to fit on')
-    params = fit(fitted)
+    params = fit_nested(fitted)
     results: dict[str, list[FlightResult]] = {m: [] for m in MONITORS}
     for held in scored:
         for m, r in run_flight(held.signals, params).items():
@@ -347,11 +369,9 @@ def learning_curve(
     for size in usable:
         for draw in tqdm(range(draws), desc=f'learning curve, {size} flights'):
             chosen = set(rng.choice(n, size, replace=False).tolist())
-            params = fit([p for i, p in enumerate(prepared) if i in chosen])
+            params = fit_nested([p for i, p in enumerate(prepared) if i in chosen])
             scored = [
-                run_flight(p.signals, params)[HEADLINE]
-                for i, p in enumerate(prepared)
-                if i not in chosen
+                headline_result(p, params) for i, p in enumerate(prepared) if i not in chosen
             ]
             t = totals([r for r in scored if r.kind in HEADLINE_KINDS])
             rows.append({'train_flights': size, 'draw': draw, **t})

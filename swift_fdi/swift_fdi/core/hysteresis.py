@@ -107,21 +107,27 @@ def first_set(condition: np.ndarray, persistence: int) -> int | None:
     """Index of the sample at which a :class:`Hysteresis` starting clear would first set
     over the record ``condition``, or None."""
     persistence = check_persistence(persistence)
-    c = np.asarray(condition, dtype=bool)
-    if len(c) < persistence:
+    hits = np.flatnonzero(np.asarray(condition, dtype=bool))
+    if len(hits) < persistence:
         return None
-    held = np.lib.stride_tricks.sliding_window_view(c, persistence).all(axis=1)
-    hits = np.flatnonzero(held)
-    return int(hits[0]) + persistence - 1 if len(hits) else None
+    # ``persistence`` true samples in a row end at hits[i + persistence - 1] exactly when
+    # they span persistence - 1 steps (the indices increase strictly)
+    run = hits[persistence - 1 :] - hits[: len(hits) - persistence + 1] == persistence - 1
+    i = int(np.argmax(run))
+    return int(hits[i + persistence - 1]) if run[i] else None
 
 
 def held_peak(score: np.ndarray, persistence: int) -> float:
     """The largest value ``score`` holds for ``persistence`` consecutive samples: what a
     threshold must exceed for the rule not to set on it; 0 for a shorter record."""
     persistence = check_persistence(persistence)
+    score = np.asarray(score, dtype=float)
     if len(score) < persistence:
         return 0.0
-    return float(np.lib.stride_tricks.sliding_window_view(score, persistence).min(axis=1).max())
+    held = score[persistence - 1 :].copy()  # the least of each window, ending at each sample
+    for lag in range(1, persistence):
+        np.minimum(held, score[persistence - 1 - lag : len(score) - lag], out=held)
+    return float(held.max())
 
 
 def set_indices(condition: np.ndarray, persistence: int) -> np.ndarray:
