@@ -26,7 +26,14 @@ Prints readable lines, then, as its last line, one JSON object:
   the whole SIL graph sustains (``sil.launch.xml``, ``real_time_factor:=100`` as an upper
   bound, 50 Hz IMU, lockstep loop): a process per node; the monitors composed; and the
   monitors composed with the controller in the simulator's process
-  (``controller_in_simulator:=true``, ``sil_container``).
+  (``controller_in_simulator:=true``, ``sil_container``);
+* ``..._kept`` beside each: the share of the IMU samples flown in that time that reached the
+  IMU filter (its status's ``samples`` against the sim time between two of its statuses, at
+  the simulator's 50 Hz). The SIL's lockstep loop holds the simulator and the controller to
+  each other, not to the monitors: a rate the monitors cannot keep up with loses samples in
+  DDS, and a real-time factor is only worth what the monitors kept of it.
+
+``--sil-only`` measures the SIL figures alone.
 
 Run: ``.venv/bin/python bench/graph_latency.py [--seconds 60]``. Uses ROS_DOMAIN_ID 90-92.
 """
@@ -51,8 +58,15 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from swift_fdi.live.graph import GraphObserver, LaunchedGraph, fdi_launch_file, sil_launch_file
 from swift_msgs_py.discovery import discovery_defaults
-from swift_msgs_py.names import DIAG_ELEVATOR, DIAG_SIMULATOR, IMU_TOPIC, status_task
+from swift_msgs_py.names import (
+    DIAG_ELEVATOR,
+    DIAG_IMU_FILTER,
+    DIAG_SIMULATOR,
+    IMU_TOPIC,
+    status_task,
+)
 from swift_msgs_py.qos import DIAGNOSTICS_QOS
+from swift_sim.scenario import OUTPUT_RATE_HZ
 
 HERE = Path(__file__).resolve().parent
 #: The monitor processes of each form of the graph (composed:=false / true).
@@ -221,8 +235,9 @@ SIL_FORMS = (
 )
 
 
-def measure_sil(seconds: float, log_dir: Path, label: str, args: dict) -> float:
-    """The real-time factor the SIL graph sustains."""
+def measure_sil(seconds: float, log_dir: Path, label: str, args: dict) -> tuple[float, float]:
+    """The real-time factor the SIL graph sustains, and the share of the IMU samples flown
+    meanwhile that the IMU filter received."""
     domain = 92
     ctx = _context(domain)
     obs = GraphObserver(context=ctx, name='rtf_probe')
@@ -235,9 +250,15 @@ def measure_sil(seconds: float, log_dir: Path, label: str, args: dict) -> float:
     try:
         if not obs.spin_until(lambda: obs.sim_time_s > 5.0, 60):
             raise RuntimeError(f'the SIL graph did not fly; see {log_dir / "sil.log"}')
+        filt0 = obs.latest(DIAG_IMU_FILTER)
         w0, s0 = time.monotonic(), obs.sim_time_s
         obs.spin_for(seconds)
         rtf = (obs.sim_time_s - s0) / (time.monotonic() - w0)
+        filt1 = obs.latest(DIAG_IMU_FILTER)
+        if filt0 is None or filt1 is None or filt1.t_s <= filt0.t_s:
+            raise RuntimeError(f'no IMU filter statuses to count samples by: {filt0}, {filt1}')
+        got = int(filt1.values['samples']) - int(filt0.values['samples'])
+        kept = got / ((filt1.t_s - filt0.t_s) * OUTPUT_RATE_HZ)
         status = obs.latest(DIAG_SIMULATOR)
         if status is None or status.message != 'flying':
             raise RuntimeError(f'simulator: {status}')
@@ -245,18 +266,37 @@ def measure_sil(seconds: float, log_dir: Path, label: str, args: dict) -> float:
         obs.destroy_node()
         rclpy.try_shutdown(context=ctx)
         graph.stop()
-    return rtf
+    return rtf, kept
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--seconds', type=float, default=60.0, help='length of the 1 kHz phase')
+    parser.add_argument('--sil-only', action='store_true', help='the SIL figures alone')
     args = parser.parse_args()
     discovery_defaults(os.environ)
     log_dir = Path(tempfile.mkdtemp(prefix='graph_latency_'))
     figures: dict = {}
+    if not args.sil_only:
+        measure_monitors(args.seconds, log_dir, figures)
+    for label, sil_args in SIL_FORMS:
+        rtf, kept = measure_sil(20.0, log_dir, label, sil_args)
+        figures[label], figures[f'{label}_kept'] = rtf, kept
+        print(
+            f'SIL graph {sil_args or "(defaults)"} sustains {rtf:.1f}x real time; the IMU '
+            f'filter received {kept:.1%} of the samples flown'
+        )
+    print(f'logs in {log_dir}')
+    print(
+        json.dumps({k: (round(v, 4) if isinstance(v, float) else v) for k, v in figures.items()})
+    )
+
+
+def measure_monitors(seconds: float, log_dir: Path, figures: dict) -> None:
+    """The monitor graph's latency, drops, CPU and memory, a process each and composed, and
+    the floor of two bare relays, into ``figures``."""
     for composed in (False, True):
-        got = measure_graph(args.seconds, log_dir, composed)
+        got = measure_graph(seconds, log_dir, composed)
         what = 'composed (one process)' if composed else 'a process per monitor'
         print(
             f'monitor graph, {what}: p50 {got["p50_ms"]:.3f} ms, p99 {got["p99_ms"]:.3f} ms at '
@@ -268,7 +308,7 @@ def main() -> None:
             f'{got["cpu_percent_total"]}; RSS total {got["rss_mb_total"]} MB'
         )
         figures.update({(f'{k}_composed' if composed else k): v for k, v in got.items()})
-    floor = measure_floor(min(args.seconds, 20.0))
+    floor = measure_floor(min(seconds, 20.0))
     figures.update(floor)
     for suffix in ('', '_composed'):
         figures[f'ratio_p99_vs_floor{suffix}'] = (
@@ -281,14 +321,6 @@ def main() -> None:
         f'floor (two bare relays): p50 {floor["floor_p50_ms"]:.3f} ms, p99 '
         f'{floor["floor_p99_ms"]:.3f} ms at 1 kHz; ratio p99 {figures["ratio_p99_vs_floor"]:.2f}'
         f' separate, {figures["ratio_p99_vs_floor_composed"]:.2f} composed (target <= 2)'
-    )
-    for label, sil_args in SIL_FORMS:
-        rtf = measure_sil(20.0, log_dir, label, sil_args)
-        figures[label] = rtf
-        print(f'SIL graph {sil_args or "(defaults)"} sustains {rtf:.1f}x real time')
-    print(f'logs in {log_dir}')
-    print(
-        json.dumps({k: (round(v, 4) if isinstance(v, float) else v) for k, v in figures.items()})
     )
 
 

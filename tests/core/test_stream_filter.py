@@ -54,3 +54,19 @@ def test_the_stream_filter_restarts_after_a_gap_and_refuses_a_bad_rate():
     assert out[0] == 1.0 and f.resets == 1
     with pytest.raises(ValueError, match='sample rate'):
         StreamFilter(sample_rate_hz=0.0)
+
+
+def test_lost_samples_are_counted_from_the_stamps():
+    """Steps of one period count nothing; a step of m periods (to the nearest) m - 1, also
+    across a gap that restarts the mean; a refused out-of-order sample none."""
+    from swift_fdi.core.stream_filter import StreamFilter
+
+    f = StreamFilter(window=5, reset_after_s=0.5, sample_rate_hz=50.0)
+    rng = np.random.default_rng(0)
+    stamps = [0.0, 0.02, 0.04, 0.1, 0.119, 0.2, 1.2]  # 2 lost, 0, 3, then a 1 s gap: 49
+    for t in stamps:
+        f.update(t, rng.normal(0.0, 0.1, 6))
+    assert f.missing == 2 + 3 + 49 and f.resets == 1 and f.samples == len(stamps)
+    with pytest.raises(ValueError, match='out of order'):
+        f.update(0.3, rng.normal(0.0, 0.1, 6))
+    assert f.missing == 54 and f.samples == len(stamps)

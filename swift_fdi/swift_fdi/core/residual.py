@@ -147,12 +147,20 @@ class ChannelModel:
         a = self._alpha
         if self.statistic != 'gain' and len(self._theta) > self.horizon:
             # the model of `horizon` samples ago, simulated forward (skipped when unused: it
-            # is most of the cost at kHz rates)
-            theta = self._theta[0]
+            # is most of the cost at kHz rates), in plain floats: the regressor of _phi
+            # dotted with theta, without an array per step (3x faster)
+            ch = self.channel
+            theta = self._theta[0].tolist()
+            ay, bu, c = theta[: ch.na], theta[ch.na : ch.na + ch.nb], theta[-1]
             start = k - self.horizon
             sim = ys[: start + 1]
             for j in range(start + 1, k + 1):
-                sim.append(float(self._phi(sim, us, j) @ theta))
+                acc = 0.0
+                for i, a_i in enumerate(ay, 1):
+                    acc += a_i * sim[j - i]
+                for i, b_i in enumerate(bu):
+                    acc += b_i * us[j - ch.delay - i]
+                sim.append(acc + c)
             err = y - sim[-1]
             self.z_error, self._ms = _normalised(err, self._ms, a)
         if k >= self.channel.history:

@@ -130,7 +130,9 @@ class StreamFilter:
     than ``reset_after_s`` or when time goes back (a new flight, a looped bag), so samples
     from before are not mixed with those after. The node and the offline replay share it.
     The mean is over the last ``window`` periods of ``sample_rate_hz``
-    (:class:`TimeWindowMean`)."""
+    (:class:`TimeWindowMean`). ``missing`` counts the sample periods that passed without a
+    sample (a step of ``m`` periods, to the nearest, is ``m - 1``): a stream that loses
+    samples says so, however it is filtered."""
 
     def __init__(
         self,
@@ -143,9 +145,11 @@ class StreamFilter:
         self.mean = TimeWindowMean(window, sample_rate_hz)
         self.plausibility = ImuPlausibility()
         self.reset_after_s = float(reset_after_s)
+        self.sample_rate_hz = float(sample_rate_hz)
         self.last_t_s: float | None = None
         self.samples = 0
         self.resets = 0
+        self.missing = 0
 
     def update(self, t_s: float, sample: np.ndarray, now_s: float | None = None) -> np.ndarray:
         """The filtered sample at ``t_s``; ValueError (saying why) for a sample that is not
@@ -156,6 +160,8 @@ class StreamFilter:
         if why:
             raise ValueError(why)
         last = self.last_t_s
+        if last is not None and t_s > last:
+            self.missing += max(round((t_s - last) * self.sample_rate_hz) - 1, 0)
         if last is not None and not 0.0 < t_s - last <= self.reset_after_s:
             self.resets += 1
             self.mean.reset()

@@ -156,6 +156,7 @@ class ImuFilter(Node):
                 {
                     'samples': str(f.samples),
                     'dropped_samples': str(self.dropped),
+                    'missing_samples': str(f.missing),
                     'restarts': str(f.resets),
                     'window': str(f.mean.window),
                     'refused': ', '.join(f'{k}: {v}' for k, v in f.plausibility.refused.items()),
