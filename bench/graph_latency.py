@@ -248,7 +248,8 @@ def measure_sil(seconds: float, log_dir: Path, label: str, args: dict) -> tuple[
         env={'ROS_DOMAIN_ID': str(domain)},
     ).start()
     try:
-        if not obs.spin_until(lambda: obs.sim_time_s > 5.0, 60):
+        flying = lambda: obs.sim_time_s > 5.0 and obs.latest(DIAG_IMU_FILTER) is not None  # noqa: E731
+        if not obs.spin_until(flying, 60):
             raise RuntimeError(f'the SIL graph did not fly; see {log_dir / "sil.log"}')
         filt0 = obs.latest(DIAG_IMU_FILTER)
         w0, s0 = time.monotonic(), obs.sim_time_s
