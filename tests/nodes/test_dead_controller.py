@@ -40,8 +40,10 @@ def test_a_killed_controller_raises_no_actuator_alarm(tmp_path: Path):
     g = LaunchedGraph(sil_launch_file(), args, log_path=log, env={'ROS_DOMAIN_ID': str(domain)})
     g.start()
     try:
-        assert obs.spin_until(lambda: obs.sim_time_s >= KILL_AT_S or not g.alive(), 120)
-        assert g.alive(), g.log()[-3000:]
+        # a node that dies before the kill (CI once saw the estimator segfault while it
+        # started) ends the wait at once, its stack in the log
+        up = obs.spin_until(lambda: obs.sim_time_s >= KILL_AT_S or not g.alive() or g.dead(), 120)
+        assert up and g.alive() and not g.dead(), (obs.sim_time_s, g.log()[-5000:])
         pid = g.pids()['lqr_controller']
         os.kill(pid, signal.SIGKILL)
         killed_at = obs.sim_time_s

@@ -110,6 +110,11 @@ class LaunchedGraph:
         """What the launcher and its nodes printed so far."""
         return self.log_path.read_text(errors='replace') if self.log_path else ''
 
+    def dead(self) -> list[str]:
+        """The nodes the launcher reported dead so far (``<label> died`` lines): a test that
+        waits for a flight can stop waiting when a node it needs has died."""
+        return re.findall(r'\[swift-launch\] (\S+) died', self.log())
+
     def pids(self) -> dict[str, int]:
         """The process id of every node started so far, by its launch label (the
         launcher's ``started <label> [pid <n>]`` lines)."""
