@@ -23,6 +23,7 @@ from swift_fdi.alfa.signals import (
     SURFACE_KINDS,
     WARMUP_S,
     FlightSignals,
+    judged_right,
 )
 from swift_fdi.core.hysteresis import first_set, held_peak, set_indices
 from swift_fdi.core.residual import (
@@ -110,11 +111,11 @@ class Prepared:
             self._stacked[memo] = np.vstack([scores[c.name] for c in CHANNELS])
         return self._stacked[memo]
 
-    def first_alarm(self, design: Design, key: tuple, threshold: np.ndarray, persistence: int):
-        """:func:`swift_fdi.core.residual.first_alarm` on the stacked scores (thresholds in
-        the order of :data:`CHANNELS`)."""
-        above = (self.stacked(design, key) > threshold[:, None]).any(axis=0)
-        return first_set(above, persistence)
+    def above(self, design: Design, key: tuple, threshold: np.ndarray) -> np.ndarray:
+        """Per grid sample, whether any channel's score is over its threshold (thresholds in
+        the order of :data:`CHANNELS`): what the monitor's one persistence rule counts, as
+        :func:`swift_fdi.core.residual.first_alarm` does on the score dicts."""
+        return (self.stacked(design, key) > threshold[:, None]).any(axis=0)
 
     def servo_peak(self) -> dict[str, float]:
         """Per servo channel, the largest score after the warm-up while fault-free."""
@@ -210,7 +211,7 @@ def _response_fit(train: list[Prepared], design: Design) -> ResponseParams:
         thresholds = margin_thresholds(np.stack([p.peak(design, key, persistence) for p in train]))
         found, delays = 0, []
         for p in faulty:
-            k = p.first_alarm(design, key, thresholds, persistence)
+            k = first_set(p.above(design, key, thresholds), persistence)
             if k is not None and p.signals.t_s[k] >= p.signals.onset_s:
                 found += 1
                 delays.append(p.signals.t_s[k] - p.signals.onset_s)
@@ -257,27 +258,10 @@ def fit(train: list[Prepared], design: Design = DEFAULT_DESIGN) -> MonitorParams
     )
 
 
-def response_outcome(prep: Prepared, design: Design, params: ResponseParams) -> bool | None:
-    """Whether the response monitor fitted as ``params`` judges ``prep``'s flight right (an
-    alarm after the onset of a fault, none in a fault-free flight), from its whole-record
-    scores; None for a flight outside the headline kinds."""
-    s = prep.signals
-    if s.kind not in HEADLINE_KINDS:
-        return None
-    k = _first_alarm(prep, design, params)
-    if s.onset_s is None:
-        return k is None
-    return k is not None and bool(s.t_s[k] >= s.onset_s)
-
-
 def _above(prep: Prepared, design: Design, params: ResponseParams) -> np.ndarray:
     key = (params.forgetting, params.horizon, params.statistic, params.drift)
     threshold = np.array([params.threshold[c.name] for c in CHANNELS])
-    return (prep.stacked(design, key) > threshold[:, None]).any(axis=0)
-
-
-def _first_alarm(prep: Prepared, design: Design, params: ResponseParams) -> int | None:
-    return first_set(_above(prep, design, params), params.persistence)
+    return prep.above(design, key, threshold)
 
 
 def alarm_onsets(prep: Prepared, params: MonitorParams) -> np.ndarray:
@@ -296,23 +280,25 @@ def fit_nested(train: list[Prepared], designs: tuple[Design, ...] = DESIGNS) -> 
     right wins, ties to the smaller mean delay, then to the order of ``designs``. With fewer
     than two training flights there is nothing to judge on: the first design."""
     rows = []
+    # the headline flights, each judged by a fit on the others (none with one flight)
+    judged_on = [j for j, p in enumerate(train) if p.signals.kind in HEADLINE_KINDS]
+    judged_on = judged_on if len(train) > 1 else []
     for design in designs:
-        right = judged = 0
+        right = 0
         delays = []
-        for j, held in enumerate(train):
-            if held.signals.kind not in HEADLINE_KINDS or len(train) < 2:
-                continue
+        for j in judged_on:
+            held = train[j].signals
             params = _response_fit([p for i, p in enumerate(train) if i != j], design)
-            ok = response_outcome(held, design, params)
-            judged += 1
-            right += bool(ok)
-            if ok and held.signals.onset_s is not None:
-                k = _first_alarm(held, design, params)
-                delays.append(float(held.signals.t_s[k] - held.signals.onset_s))
+            k = first_set(_above(train[j], design, params), params.persistence)
+            first = None if k is None else float(held.t_s[k])
+            if judged_right(first, held.onset_s):
+                right += 1
+                if held.onset_s is not None:
+                    delays.append(first - held.onset_s)
         rows.append(
             {
                 **design.to_dict(),
-                'judged': judged,
+                'judged': len(judged_on),
                 'right': right,
                 'mean_delay_s': float(np.mean(delays)) if delays else None,
             }

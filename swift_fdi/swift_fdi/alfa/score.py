@@ -23,6 +23,7 @@ from swift_fdi.alfa.signals import (
     UNLABELLED,
     FlightSignals,
     flight_signals,
+    judged_right,
     zoh,
 )
 from swift_fdi.core.residual import ResponseMonitor
@@ -113,7 +114,7 @@ def run_flight(signals: FlightSignals, params: MonitorParams) -> dict[str, Fligh
     out = {}
     for name, alarm in timelines.items():
         first, before = _outcome(t_all, alarm, onset)
-        correct = first is None if onset is None else first is not None and first >= onset
+        correct = judged_right(first, onset)
         out[name] = FlightResult(
             signals.name,
             signals.kind,
@@ -141,7 +142,7 @@ def headline_result(prep: Prepared, params: MonitorParams) -> FlightResult:
     t_on = s.t_s[alarm_onsets(prep, params)]
     first = float(t_on[0]) if len(t_on) else None
     before = len(t_on) if s.onset_s is None else int(np.count_nonzero(t_on < s.onset_s))
-    correct = first is None if s.onset_s is None else first is not None and first >= s.onset_s
+    correct = judged_right(first, s.onset_s)
     free = float(s.t_s[-1]) if s.onset_s is None else float(s.onset_s)
     return FlightResult(
         s.name, s.kind, s.onset_s, first, before, free, correct, {}, s.t_s, params, s, HEADLINE

@@ -50,6 +50,14 @@ HEADLINE_KINDS = (*SURFACE_KINDS, 'none')
 MONITOR_KINDS = {'throttle_hold': ('engines', 'none')}
 
 
+def judged_right(first_alarm_s: float | None, onset_s: float | None) -> bool:
+    """Keipour et al.'s verdict on one flight: a fault flight is right when its first alarm
+    follows the onset, a fault-free flight (no onset) when it raises none."""
+    if onset_s is None:
+        return first_alarm_s is None
+    return first_alarm_s is not None and first_alarm_s >= onset_s
+
+
 #: ALFA's flight without ground truth: it has no failure topic, but that does not make it
 #: fault-free. It is listed, never scored, never fitted on.
 UNLABELLED = 'unlabelled'
