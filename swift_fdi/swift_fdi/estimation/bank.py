@@ -53,6 +53,7 @@ from swift_sim.jit import JIT
 
 from swift_fdi.estimation.model_filter import (
     FAULT_CODES,
+    RELINEARISE_EVERY,
     RIGID_STATES,
     SEEN_AFTER_S,
     SUBSTEPS,
@@ -195,7 +196,7 @@ def _shift(x, pos, g, rigid, u, dv) -> None:
 @numba.njit(**JIT)
 def _bank(
     command, imu, measured, evidence, k0, X, POS, G, values, U, PV, kinds, surfaces, frozen,
-    cus, Pm, A, H, F, K, Si, Qd, Rn, rigid, Ag, Fg, Cg, lo, hi, a, dt_s, n_sub, warmup, nu, pv0,
+    cus, Pm, A, H, F, K, Si, B, Qd, Rn, rigid, Ag, Fg, Cg, lo, hi, a, dt_s, n_sub, warmup, nu, pv0,
     values0, alpha_max, stall_settle, floor, grace, below, stall_hold, g_out, par_out, pv_out,
     stalled_out, rec_e0, rec_gains, rec_sinv,
 ):  # fmt: skip
@@ -228,11 +229,9 @@ def _bank(
     h = dt_s / n_sub
     record = rec_gains.shape[0] == n
     no_dz = np.zeros(Pm.shape[0])
-    nz = Pm.shape[0]
     seen_in = np.empty(4)  # what the IMU sees of a change of a servo's target at once
     for i in range(4):
         seen_in[i] = 1.0 - math.exp(-SEEN_AFTER_S / tau[i])
-    B = np.zeros((nz, 4))  # a sample's response of the state to each servo's target
     dT = np.zeros(nh)  # each hypothesis' servo target's sensitivity to its parameter
     free = pv0 > 0.0
     for k in range(n):
@@ -265,7 +264,8 @@ def _bank(
             Rn, dt_s, K, Si,
         ):  # fmt: skip
             return k
-        _input_response(A, tau, dt_s, nr, B)
+        if (k0 + k) % RELINEARISE_EVERY == 0:  # the Jacobians were renewed
+            _input_response(A, tau, dt_s, nr, B)
         q0 = e0 @ Si @ e0
         for j in range(nh):
             fault_targets(command[k], kinds[j], surfaces[j], values[j], lo, hi, targets[j + 1])
@@ -280,10 +280,21 @@ def _bank(
                 # estimated with the innovations (a two-stage filter: an error dv of the
                 # parameter moves the innovation by -M dv), and the likelihood is the
                 # marginal one over the parameter's prior
-                M[j] = H @ U[j] + H[:, nr + surfaces[j]] * (seen_in[surfaces[j]] * dT[j])
-                am = Si @ M[j]
-                c = M[j] @ am
-                ae = am @ e[j]
+                col = nr + surfaces[j]
+                direct = seen_in[surfaces[j]] * dT[j]
+                for r in range(6):
+                    acc = H[r, col] * direct
+                    for q in range(U.shape[1]):
+                        acc += H[r, q] * U[j, q]
+                    M[j, r] = acc
+                c = 0.0
+                ae = 0.0
+                for r in range(6):
+                    acc = 0.0
+                    for q in range(6):
+                        acc += Si[r, q] * M[j, q]
+                    c += M[j, r] * acc
+                    ae += acc * e[j, r]
                 d = 1.0 + PV[j] * c
                 q = e[j] @ Si @ e[j] - PV[j] * ae * ae / d
                 llr = _log_density_ratio(q, q0, nu) - 0.5 * np.log(d)
@@ -316,7 +327,11 @@ def _bank(
                     values[j] = _clamp_parameter(kinds[j], values[j] + dv[j], lo[i], hi[i])
                     _shift(X[j + 1], POS[j + 1], G[j + 1], rigid, U[j], dv[j])
                     e[j] -= M[j] * dv[j]
-                    U[j] -= K @ M[j]
+                    for q in range(U.shape[1]):
+                        acc = 0.0
+                        for r in range(6):
+                            acc += K[q, r] * M[j, r]
+                        U[j, q] -= acc
                     fault_targets(
                         command[k], kinds[j], surfaces[j], values[j], lo, hi, targets[j + 1]
                     )
@@ -377,7 +392,13 @@ def _propagate_sensitivity(j, kinds, U, F, B, i, nr, dT) -> None:
     """Hypothesis ``j``'s state sensitivity to its parameter one sample on: through the
     transition, plus the parameter's effect on its servo's target (a stuck surface's
     position is the parameter itself)."""
-    un = F @ U[j]
+    nz = U.shape[1]
+    un = np.empty(nz)
+    for q in range(nz):
+        acc = 0.0
+        for r in range(nz):
+            acc += F[q, r] * U[j, r]
+        un[q] = acc
     U[j] = un
     if kinds[j] == STUCK:
         U[j, nr + i] = 1.0
@@ -522,6 +543,7 @@ class BankState:
     F: np.ndarray
     K: np.ndarray
     Si: np.ndarray
+    B: np.ndarray  # a sample's response of the state to each servo's target (nz, 4)
     stall_hold: np.ndarray  # samples left without evidence after the stall (1,)
     below: np.ndarray  # per hypothesis: samples its sum has not been above 0
     samples: int = 0
@@ -660,6 +682,7 @@ class EffectivenessEstimator:
             F=np.eye(nz),
             K=np.zeros((nz, 6)),
             Si=np.zeros((6, 6)),
+            B=np.zeros((nz, 4)),
             stall_hold=np.zeros(1, dtype=np.int64),
             below=np.zeros(nh, dtype=np.int64),
         )
@@ -714,7 +737,7 @@ class EffectivenessEstimator:
             done = _bank(
                 command, imu, measured, evidence, st.samples, st.X, st.POS, st.G, st.values,
                 st.U, st.PV, self._kinds, self._surf, self._frozen, st.cusum, st.Pm, st.A, st.H,
-                st.F, st.K, st.Si,
+                st.F, st.K, st.Si, st.B,
                 m.Qd, m.Rn, self._rigid, m.Ag, m.Fg, m.Cg, self.lo, self.hi,
                 self.airframe, m.dt_s, SUBSTEPS, round(self.warmup_s / m.dt_s),
                 self.innovation_dof, self._pv0, self._values0, self.stall_alpha_rad,
