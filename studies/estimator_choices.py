@@ -58,33 +58,6 @@ VARIANTS = {
     # linear part (10.5), not 1 % (9.7, shipped)
     'stall_at_peak': {'stall_alpha_rad': lift_peak_alpha_rad()},
     'stall_from_2pc': {'stall_alpha_rad': lift_linear_limit_alpha_rad(loss=0.02)},
-    # a hypothesis' filter re-started when its log-likelihood ratio falls this far below 0
-    # (nats), not at 0 (Page's CUSUM, shipped before)
-    'floor_0': {'cusum_floor_nats': 0.0},
-    'floor_2': {'cusum_floor_nats': -2.0},
-    'floor_5': {'cusum_floor_nats': -5.0},
-    'floor_10': {'cusum_floor_nats': -10.0},
-    # ... and each LOE hypothesis' size estimated about its grid value (prior spread 0.1),
-    # and each bias about its own (1 degree); studies/estimator_kinds.py
-    'free_loe': {'cusum_floor_nats': -5.0, 'loe_prior_std': 0.1},
-    'free': {
-        'cusum_floor_nats': -5.0,
-        'loe_prior_std': 0.1,
-        'bias_prior_std_rad': math.radians(1.0),
-    },
-    'free_page': {'loe_prior_std': 0.1, 'bias_prior_std_rad': math.radians(1.0)},
-    'free_loe_2': {'cusum_floor_nats': -2.0, 'loe_prior_std': 0.1, 'bias_prior_std_rad': 0.0},
-    'free_grace': {
-        'cusum_floor_nats': -5.0,
-        'restart_grace_s': 0.2,
-        'loe_prior_std': 0.1,
-        'bias_prior_std_rad': math.radians(1.0),
-    },
-    'free_2': {
-        'cusum_floor_nats': -2.0,
-        'loe_prior_std': 0.1,
-        'bias_prior_std_rad': math.radians(1.0),
-    },
 }
 RATE_HZ = 50.0
 

@@ -12,6 +12,7 @@ from swift_fdi.estimation.bank import (
     EffectivenessEstimator,
     alarm_threshold,
     hypotheses,
+    loe_vertex,
 )
 from swift_fdi.scorecard.oracle import Oracle
 from swift_fdi.scorecard.protocol import Condition, FaultCell, FlightSpec
@@ -35,7 +36,7 @@ def _estimator(turbulence='light', airspeed_mps=15.0, **choices):
 
 def _first_alarm(est, f):
     g, _ = est.update(f.command, f.imu)
-    a = est.assess(g, est.parameters, est.parameter_var)
+    a = est.assess(g)
     k = int(np.argmax(a.alarm)) if a.alarm.any() else None
     return g, a, k
 
@@ -52,18 +53,10 @@ def test_its_no_fault_filter_is_the_oracles():
 
 def test_sample_by_sample_is_the_whole_flight():
     f = _flight(cell=FaultCell('aileron', 'loe', 0.5))
+    whole, _ = _estimator().update(f.command, f.imu)
     est = _estimator()
-    whole, _ = est.update(f.command, f.imu)
-    par, var = est.parameters, est.parameter_var
-    est = _estimator()
-    rows, par_rows, var_rows = [], [], []
-    for k in range(len(f.imu)):
-        rows.append(est.update(f.command[k], f.imu[k])[0][0])
-        par_rows.append(est.parameters[0])
-        var_rows.append(est.parameter_var[0])
+    rows = [est.update(f.command[k], f.imu[k])[0][0] for k in range(len(f.imu))]
     np.testing.assert_allclose(np.array(rows), whole, rtol=0, atol=1e-9)
-    np.testing.assert_allclose(np.array(par_rows), par, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(np.array(var_rows), var, rtol=0, atol=1e-15)
 
 
 @pytest.mark.parametrize(
@@ -86,29 +79,6 @@ def test_finds_isolates_and_sizes_an_loe(turbulence, cell, within_s):
     assert abs(eff - (1 - cell.level)) <= 0.1 and a.effectiveness_std[cell.surface][later] < 0.1
     other = 'aileron' if cell.surface == 'elevator' else 'elevator'
     assert a.effectiveness[other][later] > 0.99 and a.p_surface[cell.surface][later] > 0.99
-
-
-@pytest.mark.parametrize(
-    ('turbulence', 'level', 'seed', 'before'),
-    [('none', 0.2, 660, ('bias', math.nan)), ('light', 0.75, 661, ('loe', 0.3))],
-)
-def test_sizes_an_loe_between_the_grid_points(turbulence, level, seed, before):
-    """An elevator LOE of 20 % (between the grid's 10 and 30 %) or 75 % at 17 m/s, named and
-    sized 5 s after the alarm. The design before (each hypothesis at its grid value, re-started
-    whenever its CUSUM reached 0) named these a bias, or an LOE of 30 %."""
-    cell = FaultCell('elevator', 'loe', level)
-    f = _flight(turbulence, cell, seed=seed, airspeed_mps=17.0)
-    for choices, (kind, loe) in (
-        ({'cusum_floor_nats': 0.0, 'loe_prior_std': 0.0, 'bias_prior_std_rad': 0.0}, before),
-        ({}, ('loe', level)),
-    ):
-        est = _estimator(turbulence, 17.0, **choices)
-        g, a, k = _first_alarm(est, f)
-        assert k is not None and T_F <= f.t_s[k] <= T_F + 0.5
-        later = min(k + 250, len(g) - 1)
-        assert est.hyps[a.leader[later]].kind == kind
-        np.testing.assert_allclose(a.loe[later], loe, atol=0.05)
-    assert abs(a.effectiveness['elevator'][later] - (1 - level)) < 0.05
 
 
 def test_names_a_stuck_surface_stuck():
@@ -135,18 +105,24 @@ def test_threshold_is_the_budget_shared_by_the_hypotheses():
     assert _estimator().threshold == pytest.approx(alarm_threshold(n, 0.1, 50.0))
 
 
+def test_vertex_of_a_parabola_is_exact():
+    levels = np.array([0.1, 0.3, 0.5, 0.7, 0.9])
+    for k, curv in ((0.37, 400.0), (0.62, 50.0)):
+        g = 30.0 - curv * (levels - k) ** 2
+        g0 = 30.0 - curv * k**2  # the grid's LOE 0 is 0 nats: shift the curve to pass there
+        k_hat, var = loe_vertex(levels, (g - g0)[None, :])
+        assert k_hat[0] == pytest.approx(k) and var[0] == pytest.approx(1 / (2 * curv))
+
+
 def test_the_compiled_assessment_is_the_numpy_one():
-    """The node's per-sample reading (a numba kernel) against the posterior algebra written
-    with numpy, on CUSUMs of every shape the bank meets and estimated parameters."""
+    """The node's per-sample reading (a numba kernel) against loe_vertex and the posterior
+    algebra written with numpy, on CUSUMs of every shape the bank meets."""
     est = _estimator()
     rng = np.random.default_rng(0)
-    nh = len(est.hyps)
-    g = np.maximum(0.0, rng.normal(5.0, 15.0, (400, nh)))
+    g = np.maximum(0.0, rng.normal(5.0, 15.0, (400, len(est.hyps))))
     g[:50] = 0.0
     g[50:100] *= 30.0  # far past the threshold
-    par = rng.uniform(0.0, 1.0, g.shape)
-    pvar = rng.uniform(0.0, 0.01, g.shape)
-    a = est.assess(g, par, pvar)
+    a = est.assess(g)
     log_odds = g - est.threshold
     top0 = np.maximum(log_odds.max(axis=1), 0.0)
     w = np.exp(log_odds - top0[:, None])
@@ -154,29 +130,18 @@ def test_the_compiled_assessment_is_the_numpy_one():
     np.testing.assert_allclose(a.p_fault, 1 - np.exp(-top0) / total, atol=1e-12)
     for s in est.surfaces:
         idx = [j for j, h in enumerate(est.hyps) if (h.surface, h.kind) == (s, 'loe')]
-        # the LOE: the mixture of the surface's LOE hypotheses' estimates
-        v = np.exp(g[:, idx] - g[:, idx].max(axis=1, keepdims=True))
-        k = (v * par[:, idx]).sum(axis=1) / v.sum(axis=1)
-        k2 = (v * (par[:, idx] ** 2 + pvar[:, idx])).sum(axis=1) / v.sum(axis=1)
+        k, var = loe_vertex(np.array([est.hyps[j].value for j in idx]), g[:, idx])
         on = np.array([h.surface == s for h in est.hyps])
         np.testing.assert_allclose(a.p_surface[s], w[:, on].sum(axis=1) / total, atol=1e-12)
         lead_here = np.array(
             [(est.hyps[j].surface, est.hyps[j].kind) == (s, 'loe') for j in a.leader]
         )
-        assert lead_here.any()
         np.testing.assert_allclose(a.loe[lead_here], k[lead_here], atol=1e-12)
         stuck = [j for j, h in enumerate(est.hyps) if (h.surface, h.kind) == (s, 'stuck')]
         w_loe, w_st = w[:, idx].sum(axis=1), w[:, stuck].sum(axis=1)
-        w_one = total - w_loe - w_st
-        mean = (w_one + w_loe * (1 - k)) / total
-        second = (w_one + w_loe * (1 - 2 * k + k2)) / total
+        mean = (total - w_loe - w_st + w_loe * (1 - k)) / total
         np.testing.assert_allclose(a.effectiveness[s], mean, atol=1e-12)
-        np.testing.assert_allclose(
-            a.effectiveness_std[s] ** 2, np.maximum(second - mean**2, 0), atol=1e-12
-        )
     assert np.isnan(a.loe[~np.array([est.hyps[j].kind == 'loe' for j in a.leader])]).all()
-    with pytest.raises(ValueError, match='parameters'):
-        est.assess(g, par[:10], pvar[:10])
 
 
 def test_refuses_an_unknown_surface_and_bad_shapes():

@@ -3,21 +3,16 @@
 What an onboard computer knows: its surface demands, its IMU and its aircraft. The no-fault
 filter (:mod:`swift_fdi.estimation.model_filter`) runs beside one filter per hypothesis of a
 grid (each surface at several losses of effectiveness, stuck, biased), all correcting with
-the no-fault filter's gains. Each hypothesis keeps a CUSUM ``g_j`` of its log-likelihood
-ratio against no fault since its filter was last (re)started from the no-fault filter's state
-(the fault would start then; a stuck hypothesis takes the surface position of that moment);
-the filter is re-started when ``g_j`` falls :data:`CUSUM_FLOOR_NATS` below 0, or is not above
-0 where no evidence can be had, and ``max(g_j, 0)`` is the statistic: the generalised
-likelihood ratio of "hypothesis j since some onset" (a multiple-model, GLR bank).
+the no-fault filter's gains. Each hypothesis keeps Page's CUSUM ``g_j`` of its log-likelihood
+ratio against no fault; while ``g_j`` is 0 its filter is re-started from the no-fault
+filter's state (the fault would start now; a stuck hypothesis takes the surface position of
+that moment), so ``g_j`` is the generalised likelihood ratio of "hypothesis j since some
+onset" (a multiple-model, GLR bank).
 
 - **Likelihoods**: the innovations' density is a Student-t (:data:`INNOVATION_DOF`) with the
-  no-fault filter's covariance, so one burst of model error buys bounded evidence. Each
-  hypothesis' parameter is estimated within it (a two-stage filter: the sensitivity of its
-  state to the parameter rides along): a stuck surface's position (prior
-  :data:`STUCK_PRIOR_STD_RAD` about where the no-fault filter had it), an LOE's size
-  (:data:`LOE_PRIOR_STD` about its grid value), a bias (:data:`BIAS_PRIOR_STD_RAD`), and its
-  likelihood is the marginal one over that prior (a mixture, so the false-alarm bound below
-  still holds). No evidence is
+  no-fault filter's covariance, so one burst of model error buys bounded evidence; a stuck
+  surface's position is estimated within its hypothesis (a two-stage filter) and its
+  likelihood is the marginal one over a prior of :data:`STUCK_PRIOR_STD_RAD`. No evidence is
   gathered for :data:`WARMUP_S` after a (re)start, nor near the stall (the no-fault filter's
   angle of attack where the lift curve has left its linear part by :data:`STALL_LIFT_LOSS`,
   :func:`lift_linear_limit_alpha_rad`, 9.7 degrees for the SWIFT, whose peak is at 11.9) and
@@ -28,8 +23,8 @@ likelihood ratio of "hypothesis j since some onset" (a multiple-model, GLR bank)
   prior that makes the alarm the point where a fault becomes as likely as none); the surface
   posteriors and each surface's effectiveness (mean and standard deviation) follow.
 - **Isolation, kind, magnitude**: the leading hypothesis names the surface and kind; the LOE is
-  the mixture of that surface's LOE hypotheses' estimates, weighted by their likelihoods, and
-  its variance the mixture's.
+  the vertex of the log-likelihood's parabola through that surface's LOE grid
+  (:func:`loe_vertex`), its variance the inverse curvature.
 
 The grid is fixed here, before any campaign was scored (docs/estimator.md): LOE 10-90 % in
 steps of 20 %, stuck, and a bias of +-1.5 degrees, on the elevator and the aileron.
@@ -44,7 +39,7 @@ import math
 import numba
 import numpy as np
 from scipy import optimize
-from swift_sim.actuators import BIAS, LOE, NO_FAULT, STUCK
+from swift_sim.actuators import NO_FAULT, STUCK
 from swift_sim.aerodynamics import lift_coefficient
 from swift_sim.airframe import SURFACES, SWIFT, Airframe
 from swift_sim.dynamics import U as U_MPS  # (U: a stuck filter's sensitivity)
@@ -53,9 +48,7 @@ from swift_sim.jit import JIT
 
 from swift_fdi.estimation.model_filter import (
     FAULT_CODES,
-    RELINEARISE_EVERY,
     RIGID_STATES,
-    SEEN_AFTER_S,
     SUBSTEPS,
     FilterModel,
     Hypothesis,
@@ -75,10 +68,6 @@ BIAS_GRID_RAD: tuple[float, ...] = (math.radians(1.5), -math.radians(1.5))
 #: The prior spread of where a stuck surface stopped, about the no-fault filter's estimate
 #: of its position at the candidate onset (rad).
 STUCK_PRIOR_STD_RAD = math.radians(3.0)
-#: The prior spread of an LOE hypothesis' size about its grid value, and of a bias hypothesis'
-#: about its own: each is estimated within its hypothesis as a stuck position is.
-LOE_PRIOR_STD = 0.1
-BIAS_PRIOR_STD_RAD = math.radians(1.0)
 #: After a (re)start from trim the no-fault filter settles (its first innovations carry the
 #: gusts and the state it did not know): no evidence is gathered for this long (s).
 WARMUP_S = 2.0
@@ -97,19 +86,8 @@ STALL_SETTLE_S = 0.5
 #: NIS 36-58) let the stuck hypothesis' free position buy 20-40 nats, 3 false alarms in 46
 #: flights; with 10, 1; with 5, none, the 30 % aileron LOE delays unchanged (median 0.43 s).
 INNOVATION_DOF = 5.0
-#: How far below 0 (nats) a hypothesis' running log-likelihood ratio may fall before its
-#: filter is re-started from the no-fault filter (a negative number). Page's CUSUM re-starts
-#: at 0; with a filter per hypothesis that discards a fault hypothesis whose first steps
-#: after the onset say little (its servo starts where the no-fault filter has it), and once
-#: the no-fault filter has drifted with the fault a hypothesis re-started from it never gets
-#: going: a 75 % elevator LOE was then named stuck, its LOE hypotheses at 0 nats. The CUSUMs
-#: reported and compared with the threshold stay ``max(g, 0)``. Chosen with the priors below
-#: on development flights (studies/estimator_kinds.py, studies/estimator_choices.py).
-CUSUM_FLOOR_NATS = -5.0
-#: ... and how long (s) it may stay at or below 0 before it is (inf: as long as it stays above
-#: the floor). Tried at 0.2 s, against the drift of a hypothesis kept apart from the no-fault
-#: filter: it did not lower the false alarms near the stall (studies/estimator_choices.py).
-RESTART_GRACE_S = math.inf
+#: The variance of an LOE spread evenly over [0, 1]: no estimate is less certain than that.
+MAX_LOE_VAR = 1.0 / 12.0
 #: The false-alarm budget the alarm threshold is set from (per flight-hour).
 FA_BUDGET_PER_HOUR = 0.1
 
@@ -196,9 +174,8 @@ def _shift(x, pos, g, rigid, u, dv) -> None:
 @numba.njit(**JIT)
 def _bank(
     command, imu, measured, evidence, k0, X, POS, G, values, U, PV, kinds, surfaces, frozen,
-    cus, Pm, A, H, F, K, Si, B, Qd, Rn, rigid, Ag, Fg, Cg, lo, hi, a, dt_s, n_sub, warmup, nu, pv0,
-    values0, alpha_max, stall_settle, floor, grace, below, stall_hold, g_out, par_out, pv_out,
-    stalled_out, rec_e0, rec_gains, rec_sinv,
+    cus, Pm, A, H, F, K, Si, Qd, Rn, rigid, Ag, Fg, Cg, lo, hi, a, dt_s, n_sub, warmup, nu, pv0,
+    alpha_max, stall_settle, stall_hold, g_out, stalled_out, rec_e0, rec_gains, rec_sinv,
 ):  # fmt: skip
     """Step the bank over ``n`` samples from sample ``k0``; row 0 of ``X``, ``POS``, ``G`` is
     the no-fault filter, row ``j + 1`` hypothesis ``j``. Writes each sample's CUSUMs to
@@ -229,24 +206,14 @@ def _bank(
     h = dt_s / n_sub
     record = rec_gains.shape[0] == n
     no_dz = np.zeros(Pm.shape[0])
-    seen_in = np.empty(4)  # what the IMU sees of a change of a servo's target at once
-    for i in range(4):
-        seen_in[i] = 1.0 - math.exp(-SEEN_AFTER_S / tau[i])
-    dT = np.zeros(nh)  # each hypothesis' servo target's sensitivity to its parameter
-    free = pv0 > 0.0
     for k in range(n):
         fault_targets(command[k], NO_FAULT, -1, 0.0, lo, hi, targets[0])
-        for j in range(nh):
-            dT[j] = _target_sensitivity(kinds[j], command[k, surfaces[j]])
         stalled_out[k] = stall_hold[0] > 0
         if not measured[k]:
             _predict_through(
                 k, command, X, POS, G, values, U, PV, kinds, surfaces, frozen, cus, Pm, F, Qd,
                 rigid, Fg, Cg, lo, hi, a, tau, h, n_sub, wind, work, targets, no_dz, g_out, pv0,
-                values0, floor, B, dT, below,
             )  # fmt: skip
-            par_out[k] = values
-            pv_out[k] = PV
             continue
         ok0 = innovation(
             X[0], POS[0], G[0], targets[0], frozen[0], tau, lo, hi, Cg, a, imu[k], wind, seen0,
@@ -264,8 +231,6 @@ def _bank(
             Rn, dt_s, K, Si,
         ):  # fmt: skip
             return k
-        if (k0 + k) % RELINEARISE_EVERY == 0:  # the Jacobians were renewed
-            _input_response(A, tau, dt_s, nr, B)
         q0 = e0 @ Si @ e0
         for j in range(nh):
             fault_targets(command[k], kinds[j], surfaces[j], values[j], lo, hi, targets[j + 1])
@@ -275,26 +240,14 @@ def _bank(
             )  # fmt: skip
             if not ok[j]:
                 llr = -np.inf
-            elif free[j]:
-                # its parameter (where a stuck surface stopped, an LOE's size, a bias) is
-                # estimated with the innovations (a two-stage filter: an error dv of the
-                # parameter moves the innovation by -M dv), and the likelihood is the
-                # marginal one over the parameter's prior
-                col = nr + surfaces[j]
-                direct = seen_in[surfaces[j]] * dT[j]
-                for r in range(6):
-                    acc = H[r, col] * direct
-                    for q in range(U.shape[1]):
-                        acc += H[r, q] * U[j, q]
-                    M[j, r] = acc
-                c = 0.0
-                ae = 0.0
-                for r in range(6):
-                    acc = 0.0
-                    for q in range(6):
-                        acc += Si[r, q] * M[j, q]
-                    c += M[j, r] * acc
-                    ae += acc * e[j, r]
+            elif kinds[j] == STUCK:
+                # where it stopped is unknown: estimated with the innovations (a two-stage
+                # filter, the position's error moves the innovation by -M dv), and the
+                # likelihood is the marginal one over the position's prior
+                M[j] = H @ U[j]
+                am = Si @ M[j]
+                c = M[j] @ am
+                ae = am @ e[j]
                 d = 1.0 + PV[j] * c
                 q = e[j] @ Si @ e[j] - PV[j] * ae * ae / d
                 llr = _log_density_ratio(q, q0, nu) - 0.5 * np.log(d)
@@ -303,12 +256,10 @@ def _bank(
             else:
                 llr = _log_density_ratio(e[j] @ Si @ e[j], q0, nu)
             if k0 + k < warmup:
-                cus[j] = floor
+                cus[j] = 0.0
             elif (evidence[k] and not stalled) or not ok[j]:
-                cus[j] = max(floor, cus[j] + llr)
-            elif cus[j] <= 0.0:
-                cus[j] = floor  # no evidence for it, none to be had now: it starts again
-            g_out[k, j] = max(cus[j], 0.0)
+                cus[j] = max(0.0, cus[j] + llr)
+            g_out[k, j] = cus[j]
         if record:
             rec_e0[k] = e0
             rec_gains[k] = K
@@ -319,115 +270,44 @@ def _bank(
         )  # fmt: skip
         for j in range(nh):
             i = surfaces[j]
-            # kept while its sum is above 0, or has been for less than ``grace`` samples
-            # and is above the floor
-            below[j] = 0 if cus[j] > 0.0 else below[j] + 1
-            if ok[j] and cus[j] > floor and below[j] <= grace:
-                if free[j]:
-                    values[j] = _clamp_parameter(kinds[j], values[j] + dv[j], lo[i], hi[i])
+            if cus[j] > 0.0 and ok[j]:
+                if kinds[j] == STUCK:
+                    values[j] = min(max(values[j] + dv[j], lo[i]), hi[i])
                     _shift(X[j + 1], POS[j + 1], G[j + 1], rigid, U[j], dv[j])
                     e[j] -= M[j] * dv[j]
-                    for q in range(U.shape[1]):
-                        acc = 0.0
-                        for r in range(6):
-                            acc += K[q, r] * M[j, r]
-                        U[j, q] -= acc
-                    fault_targets(
-                        command[k], kinds[j], surfaces[j], values[j], lo, hi, targets[j + 1]
-                    )
+                    U[j] -= K @ M[j]
                 correct_predict(
                     X[j + 1], POS[j + 1], G[j + 1], K @ e[j], rigid, targets[j + 1],
                     frozen[j + 1], values[j], tau, lo, hi, Cg, Fg, a, h, n_sub, wind, work,
                 )  # fmt: skip
-                if free[j]:
-                    _propagate_sensitivity(j, kinds, U, F, B, i, nr, dT)
+                if kinds[j] == STUCK:
+                    un = F @ U[j]
+                    U[j] = un
+                    U[j, nr + i] = 1.0  # the frozen position is the estimate itself
             else:  # no evidence for this fault yet: were it to start now, it starts here
-                _start_here(j, X, POS, G, values, U, PV, kinds, surfaces, nr, pv0, values0)
-                cus[j] = 0.0
-                below[j] = 0
-        par_out[k] = values
-        pv_out[k] = PV
+                _start_here(j, X, POS, G, values, U, PV, kinds, surfaces, nr, pv0)
     return n
 
 
 @numba.njit(**JIT)
-def _target_sensitivity(kind: int, command: float) -> float:
-    """d(servo target)/d(parameter) of a fault hypothesis at this command: an LOE ``k``
-    drives the servo to ``(1 - k) command``, a bias ``b`` to ``command + b``; a stuck
-    surface has no target (its position is the parameter)."""
-    if kind == LOE:
-        return -command
-    if kind == BIAS:
-        return 1.0
-    return 0.0
-
-
-@numba.njit(**JIT)
-def _clamp_parameter(kind: int, value: float, lo: float, hi: float) -> float:
-    """A hypothesis' parameter kept physical: a stuck position within the travel, an LOE
-    within [0, 1], a bias within the travel's span."""
-    if kind == STUCK:
-        return min(max(value, lo), hi)
-    if kind == LOE:
-        return min(max(value, 0.0), 1.0)
-    return min(max(value, lo - hi), hi - lo)
-
-
-@numba.njit(**JIT)
-def _input_response(A, tau, dt_s, nr, B) -> None:
-    """``B[:, i]``: the change of the state over one sample for a unit change of servo
-    ``i``'s target held over it, ``integral_0^dt exp(A s) ds b_i`` with the continuous input
-    ``b_i = e_servo_i / tau_i``, to the same third order as the filter's transition."""
-    nz = A.shape[0]
-    Ad = A * dt_s
-    for i in range(4):
-        v = np.zeros(nz)
-        v[nr + i] = 1.0 / tau[i]
-        av = Ad @ v
-        B[:, i] = dt_s * (v + av / 2.0 + (Ad @ av) / 6.0)
-
-
-@numba.njit(**JIT)
-def _propagate_sensitivity(j, kinds, U, F, B, i, nr, dT) -> None:
-    """Hypothesis ``j``'s state sensitivity to its parameter one sample on: through the
-    transition, plus the parameter's effect on its servo's target (a stuck surface's
-    position is the parameter itself)."""
-    nz = U.shape[1]
-    un = np.empty(nz)
-    for q in range(nz):
-        acc = 0.0
-        for r in range(nz):
-            acc += F[q, r] * U[j, r]
-        un[q] = acc
-    U[j] = un
-    if kinds[j] == STUCK:
-        U[j, nr + i] = 1.0
-    else:
-        U[j] += B[:, i] * dT[j]
-
-
-@numba.njit(**JIT)
-def _start_here(j, X, POS, G, values, U, PV, kinds, surfaces, nr, pv0, values0) -> None:
+def _start_here(j, X, POS, G, values, U, PV, kinds, surfaces, nr, pv0) -> None:
     """Hypothesis ``j`` re-started from the no-fault filter (its fault would start now; a
-    stuck surface where the no-fault filter has it), its parameter at its prior (``values0``,
-    variance ``pv0``)."""
+    stuck surface where the no-fault filter has it, with the prior spread ``pv0``)."""
     X[j + 1] = X[0]
     POS[j + 1] = POS[0]
     G[j + 1] = G[0]
-    U[j] = 0.0
-    PV[j] = pv0[j]
-    values[j] = values0[j]
     if kinds[j] == STUCK:
         i = surfaces[j]
         values[j] = POS[0, i]
+        U[j] = 0.0
         U[j, nr + i] = 1.0
+        PV[j] = pv0
 
 
 @numba.njit(**JIT)
 def _predict_through(
     k, command, X, POS, G, values, U, PV, kinds, surfaces, frozen, cus, Pm, F, Qd, rigid, Fg,
-    Cg, lo, hi, a, tau, h, n_sub, wind, work, targets, no_dz, g_out, pv0, values0, floor, B, dT,
-    below,
+    Cg, lo, hi, a, tau, h, n_sub, wind, work, targets, no_dz, g_out, pv0,
 ):  # fmt: skip
     """:func:`_bank` over a hole at row ``k``: the Kalman filter's time update alone (a
     missing measurement), the CUSUMs held."""
@@ -439,7 +319,7 @@ def _predict_through(
     )  # fmt: skip
     nr = rigid.shape[0]
     for j in range(kinds.shape[0]):
-        g_out[k, j] = max(cus[j], 0.0)
+        g_out[k, j] = cus[j]
         i = surfaces[j]
         if cus[j] > 0.0:
             fault_targets(command[k], kinds[j], surfaces[j], values[j], lo, hi, targets[j + 1])
@@ -447,20 +327,19 @@ def _predict_through(
                 X[j + 1], POS[j + 1], G[j + 1], no_dz, rigid, targets[j + 1], frozen[j + 1],
                 values[j], tau, lo, hi, Cg, Fg, a, h, n_sub, wind, work,
             )  # fmt: skip
-            if pv0[j] > 0.0:
-                _propagate_sensitivity(j, kinds, U, F, B, i, nr, dT)
+            if kinds[j] == STUCK:
+                un = F @ U[j]
+                U[j] = un
+                U[j, nr + i] = 1.0
         else:
-            _start_here(j, X, POS, G, values, U, PV, kinds, surfaces, nr, pv0, values0)
-            cus[j] = 0.0
-            below[j] = 0
+            _start_here(j, X, POS, G, values, U, PV, kinds, surfaces, nr, pv0)
 
 
 @numba.njit(**JIT)
-def _assess(g, par, pvar, threshold, on, loe_idx, stuck_idx, lead_loe, lead_surface):
-    """:meth:`EffectivenessEstimator.assess` over the rows of ``g`` (n, hypotheses) and the
-    hypotheses' parameters ``par`` and their variances ``pvar``: per row the margin over the
-    threshold, P(fault), per surface P(fault on it), its effectiveness and standard
-    deviation, the leader and its surface's LOE (see the module docstring)."""
+def _assess(g, threshold, on, loe_idx, levels, stuck_idx, lead_loe, lead_surface):
+    """:meth:`EffectivenessEstimator.assess` over the rows of ``g`` (n, hypotheses): per row
+    the margin over the threshold, P(fault), per surface P(fault on it), its effectiveness
+    and standard deviation, the leader and its LOE (see the module docstring)."""
     n, nh = g.shape
     ns = on.shape[0]
     margin = np.empty(n)
@@ -471,8 +350,11 @@ def _assess(g, par, pvar, threshold, on, loe_idx, stuck_idx, lead_loe, lead_surf
     leader = np.empty(n, dtype=np.int64)
     loe = np.full(n, np.nan)
     w = np.empty(nh)
+    x = np.empty(levels.shape[0] + 1)
+    y = np.empty(levels.shape[0] + 1)
+    x[0] = 0.0
+    x[1:] = levels
     k_of = np.empty(ns)
-    nl = loe_idx.shape[1]
     for r in range(n):
         top = -np.inf
         lead = 0
@@ -492,29 +374,18 @@ def _assess(g, par, pvar, threshold, on, loe_idx, stuck_idx, lead_loe, lead_surf
                 if on[s, j]:
                     ws += w[j]
             p_surf[r, s] = ws / total
-            # the LOE given "an LOE of this surface": the mixture of its LOE hypotheses'
-            # estimates, weighted among themselves (no underflow when all are unlikely)
-            g_top = -np.inf
-            for m in range(nl):
-                g_top = max(g_top, g[r, loe_idx[s, m]])
-            w_in = 0.0
-            k1 = 0.0
-            k2 = 0.0
+            y[0] = 0.0
             w_loe = 0.0
-            for m in range(nl):
-                j = loe_idx[s, m]
-                v = np.exp(g[r, j] - g_top)
-                w_in += v
-                k1 += v * par[r, j]
-                k2 += v * (par[r, j] * par[r, j] + pvar[r, j])
-                w_loe += w[j]
-            k_mean = k1 / w_in
-            k_second = k2 / w_in
-            k_of[s] = k_mean
+            for m in range(levels.shape[0]):
+                y[m + 1] = g[r, loe_idx[s, m]]
+                w_loe += w[loe_idx[s, m]]
+            k_hat, k_var = _vertex(x, y)
+            k_of[s] = k_hat
             w_stuck = w[stuck_idx[s]]
             w_one = total - w_loe - w_stuck
-            mean = (w_one + w_loe * (1.0 - k_mean)) / total
-            second = (w_one + w_loe * (1.0 - 2.0 * k_mean + k_second)) / total
+            e_loe = 1.0 - k_hat
+            mean = (w_one + w_loe * e_loe) / total
+            second = (w_one + w_loe * (e_loe * e_loe + k_var)) / total
             eff[r, s] = mean
             eff_sd[r, s] = np.sqrt(max(second - mean * mean, 0.0))
         margin[r] = top
@@ -523,6 +394,30 @@ def _assess(g, par, pvar, threshold, on, loe_idx, stuck_idx, lead_loe, lead_surf
         if lead_loe[lead]:
             loe[r] = k_of[lead_surface[lead]]
     return margin, p_fault, p_surf, eff, eff_sd, leader, loe
+
+
+@numba.njit(**JIT)
+def _vertex(x, y):
+    """:func:`loe_vertex` of one row: ``x`` the grid with 0 first, ``y`` its values."""
+    best = 0
+    for i in range(1, x.shape[0]):
+        if y[i] > y[best]:
+            best = i
+    i = min(max(best, 1), x.shape[0] - 2)
+    x0, x1, x2 = x[i - 1], x[i], x[i + 1]
+    y0, y1, y2 = y[i - 1], y[i], y[i + 1]
+    a = ((y2 - y1) / (x2 - x1) - (y1 - y0) / (x1 - x0)) / (x2 - x0)
+    b = (y1 - y0) / (x1 - x0) - a * (x0 + x1)
+    if a < 0.0:
+        v = min(max(-b / (2.0 * a), x0), x2)
+        var = min(-1.0 / (2.0 * a), MAX_LOE_VAR)
+    else:
+        v = x[best]
+        step = 0.0
+        for m in range(1, x.shape[0]):
+            step = max(step, x[m] - x[m - 1])
+        var = step * step / 12.0
+    return min(max(v, 0.0), 1.0), var
 
 
 @dataclass
@@ -543,9 +438,7 @@ class BankState:
     F: np.ndarray
     K: np.ndarray
     Si: np.ndarray
-    B: np.ndarray  # a sample's response of the state to each servo's target (nz, 4)
     stall_hold: np.ndarray  # samples left without evidence after the stall (1,)
-    below: np.ndarray  # per hypothesis: samples its sum has not been above 0
     samples: int = 0
     lost: bool = False
 
@@ -578,17 +471,11 @@ class EffectivenessEstimator:
     innovation_dof: float = INNOVATION_DOF
     warmup_s: float = WARMUP_S
     stuck_prior_std_rad: float = STUCK_PRIOR_STD_RAD
-    #: the prior spread of an LOE hypothesis' size about its grid value, and of a bias
-    #: hypothesis' about its own (0: the grid value itself)
-    loe_prior_std: float = LOE_PRIOR_STD
-    bias_prior_std_rad: float = BIAS_PRIOR_STD_RAD
     #: evidence is held beyond this angle of attack (rad; None: where the airframe's lift
     #: leaves its linear part, :func:`lift_linear_limit_alpha_rad`; inf: never) and for
     #: ``stall_settle_s`` after
     stall_alpha_rad: float | None = None
     stall_settle_s: float = STALL_SETTLE_S
-    cusum_floor_nats: float = CUSUM_FLOOR_NATS
-    restart_grace_s: float = RESTART_GRACE_S
     hyps: tuple[Hypothesis, ...] = field(init=False)
     threshold: float = field(init=False)
     state: BankState = field(init=False)
@@ -597,23 +484,12 @@ class EffectivenessEstimator:
         self.hyps = hypotheses(tuple(self.surfaces))
         if self.stall_alpha_rad is None:
             self.stall_alpha_rad = lift_linear_limit_alpha_rad(self.airframe)
-        #: per row of the last :meth:`update`: its evidence held for the stall, and each
-        #: hypothesis' parameter (a stuck position, an LOE, a bias) and its variance after it
+        #: per row of the last :meth:`update`: its evidence held for the stall
         self.stalled = np.zeros(0, dtype=np.bool_)
-        self.parameters = np.zeros((0, len(self.hyps)))
-        self.parameter_var = np.zeros((0, len(self.hyps)))
         self.lo, self.hi = (np.asarray(v, dtype=float) for v in self.limits)
         self._kinds = np.array([FAULT_CODES[h.kind] for h in self.hyps], dtype=np.int64)
         self._surf = np.array([SURFACES.index(h.surface) for h in self.hyps], dtype=np.int64)
         self._frozen = np.zeros((len(self.hyps) + 1, 4), dtype=np.bool_)
-        prior_std = {
-            'loe': self.loe_prior_std,
-            'stuck': self.stuck_prior_std_rad,
-            'bias': self.bias_prior_std_rad,
-        }
-        #: each hypothesis' parameter at a (re)start, and the variance of its prior
-        self._values0 = np.array([h.value for h in self.hyps])
-        self._pv0 = np.array([prior_std[h.kind] ** 2 for h in self.hyps])
         for j, h in enumerate(self.hyps):
             self._frozen[j + 1, self._surf[j]] = h.kind == 'stuck'
         self.threshold = alarm_threshold(
@@ -632,6 +508,7 @@ class EffectivenessEstimator:
         self._groups = (
             np.array([[h.surface == s for h in hs] for s in self.surfaces]),
             np.array(loe_idx, dtype=np.int64),
+            np.array(LOE_GRID, dtype=float),
             np.array(
                 [
                     next(j for j, h in enumerate(hs) if (h.surface, h.kind) == (s, 'stuck'))
@@ -674,7 +551,7 @@ class EffectivenessEstimator:
             G=np.zeros((nh + 1, ng)),
             values=values,
             U=U,
-            PV=self._pv0.copy(),
+            PV=np.full(nh, self.stuck_prior_std_rad**2),
             cusum=np.zeros(nh),
             Pm=m.P0.copy(),
             A=np.zeros((nz, nz)),
@@ -682,9 +559,7 @@ class EffectivenessEstimator:
             F=np.eye(nz),
             K=np.zeros((nz, 6)),
             Si=np.zeros((6, 6)),
-            B=np.zeros((nz, 4)),
             stall_hold=np.zeros(1, dtype=np.int64),
-            below=np.zeros(nh, dtype=np.int64),
         )
 
     def update(
@@ -726,8 +601,6 @@ class EffectivenessEstimator:
         n, nh, nz = len(command), len(self.hyps), m.P0.shape[0]
         g = np.empty((n, nh))
         self.stalled = np.zeros(n, dtype=np.bool_)
-        self.parameters = np.empty((n, nh))
-        self.parameter_var = np.empty((n, nh))
         if record:
             rec = (np.full((n, 6), np.nan), np.zeros((n, nz, 6)), np.zeros((n, 6, 6)))
         else:
@@ -737,44 +610,21 @@ class EffectivenessEstimator:
             done = _bank(
                 command, imu, measured, evidence, st.samples, st.X, st.POS, st.G, st.values,
                 st.U, st.PV, self._kinds, self._surf, self._frozen, st.cusum, st.Pm, st.A, st.H,
-                st.F, st.K, st.Si, st.B,
+                st.F, st.K, st.Si,
                 m.Qd, m.Rn, self._rigid, m.Ag, m.Fg, m.Cg, self.lo, self.hi,
                 self.airframe, m.dt_s, SUBSTEPS, round(self.warmup_s / m.dt_s),
-                self.innovation_dof, self._pv0, self._values0, self.stall_alpha_rad,
-                round(self.stall_settle_s / m.dt_s), self.cusum_floor_nats,
-                round(min(self.restart_grace_s / m.dt_s, 2.0**62)), st.below, st.stall_hold, g,
-                self.parameters, self.parameter_var, self.stalled, *rec,
+                self.innovation_dof, self.stuck_prior_std_rad**2, self.stall_alpha_rad,
+                round(self.stall_settle_s / m.dt_s), st.stall_hold, g, self.stalled, *rec,
             )  # fmt: skip
             st.samples += done
             st.lost = done < n
-        g[done:] = np.maximum(st.cusum, 0.0)
-        self.parameters[done:] = st.values
-        self.parameter_var[done:] = st.PV
+        g[done:] = st.cusum
         return g, (rec if record else None)
 
-    def assess(
-        self,
-        g: np.ndarray,
-        parameters: np.ndarray | None = None,
-        parameter_var: np.ndarray | None = None,
-    ) -> Estimate:
-        """The bank's reading from CUSUMs ``g`` (hypotheses,) or (n, hypotheses) and the
-        hypotheses' parameters and their variances of the same rows (:attr:`parameters`,
-        :attr:`parameter_var` after :meth:`update`; None: each at its grid value, certain)."""
+    def assess(self, g: np.ndarray) -> Estimate:
+        """The bank's reading from CUSUMs ``g`` (hypotheses,) or (n, hypotheses)."""
         g = np.ascontiguousarray(np.atleast_2d(g), dtype=float)
-        if parameters is None:
-            parameters = np.broadcast_to(self._values0, g.shape)
-            parameter_var = np.zeros(g.shape)
-        par = np.ascontiguousarray(np.atleast_2d(parameters), dtype=float)
-        pvar = np.ascontiguousarray(np.atleast_2d(parameter_var), dtype=float)
-        if par.shape != g.shape or pvar.shape != g.shape:
-            raise ValueError(
-                f'estimator: parameters {par.shape} and variances {pvar.shape} are not the '
-                f"CUSUMs' {g.shape}"
-            )
-        margin, p_fault, p_surf, eff, sd, leader, loe = _assess(
-            g, par, pvar, self.threshold, *self._groups
-        )
+        margin, p_fault, p_surf, eff, sd, leader, loe = _assess(g, self.threshold, *self._groups)
         names = self.surfaces
         return Estimate(
             alarm=margin >= 0.0,
@@ -786,3 +636,28 @@ class EffectivenessEstimator:
             loe=loe,
             margin_nats=margin,
         )
+
+
+def loe_vertex(levels: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The LOE that maximises the log-likelihood ratio, and its variance, from its values
+    ``g`` (n, levels) on the grid ``levels`` (with 0 nats at LOE 0, no fault): the vertex of
+    the parabola through the best grid point and its neighbours, and the inverse of its
+    curvature (the Laplace approximation, at most :data:`MAX_LOE_VAR`: a curve almost flat says
+    little, not that the LOE is anywhere); where the curve is not concave, the grid point and
+    the variance of a uniform spread over the grid step."""
+    x = np.concatenate([[0.0], levels])
+    y = np.column_stack([np.zeros(len(g)), g])
+    best = y.argmax(axis=1)
+    i = np.clip(best, 1, len(x) - 2)
+    rows = np.arange(len(g))
+    x0, x1, x2 = x[i - 1], x[i], x[i + 1]
+    y0, y1, y2 = y[rows, i - 1], y[rows, i], y[rows, i + 1]
+    a = ((y2 - y1) / (x2 - x1) - (y1 - y0) / (x1 - x0)) / (x2 - x0)
+    b = (y1 - y0) / (x1 - x0) - a * (x0 + x1)
+    concave = a < 0.0
+    with np.errstate(divide='ignore', invalid='ignore'):
+        vertex = np.where(concave, -b / (2.0 * a), x[best])
+        var = np.where(
+            concave, np.minimum(-1.0 / (2.0 * a), MAX_LOE_VAR), np.diff(x).max() ** 2 / 12.0
+        )
+    return np.clip(vertex, x0, x2).clip(0.0, 1.0), var

@@ -163,9 +163,7 @@ class EstimatorMonitor(StreamMonitor):
         self.missing += plan.missing
         if plan.why:
             return self.reject(t_s, plan.why)
-        est = self.est
-        reading = est.assess(g[-1], est.parameters[-1], est.parameter_var[-1])
-        stalled = bool(est.stalled[-1])
+        reading, stalled = self.est.assess(g[-1]), bool(self.est.stalled[-1])
         return self._take(t_s, reading, self.est.state.lost, plan.missing, stalled)
 
     def run(
@@ -200,9 +198,7 @@ class EstimatorMonitor(StreamMonitor):
                 if rec is not None:
                     self.recorded.append(rec)
                 done = self.est.state.samples - before
-                est = self.est
-                readings = est.assess(g, est.parameters, est.parameter_var)
-                stalled = est.stalled
+                readings, stalled = self.est.assess(g), self.est.stalled
             for k in range(a, b):
                 t, p = float(t_s[k]), plan[k]
                 self.missing += p.missing
