@@ -14,7 +14,9 @@ rule; latch off, so every confirmation counts) three ways:
 - ``time_filter``: the mean of the samples of the last 25 periods at 50 Hz
   (:func:`~swift_fdi.offline.batch.stream_filter_batch`), the persistence still counted;
 - ``time``: that mean, and the persistence held over 25 periods of the samples' stamps
-  (:class:`~swift_fdi.core.hysteresis.Hysteresis` with ``period_s``): what the nodes do now.
+  (:class:`~swift_fdi.core.hysteresis.Hysteresis` with ``period_s``);
+- ``time_thin``: and no verdict on a sample whose window holds fewer than
+  :data:`~swift_fdi.core.monitor.MIN_WINDOW_FILL` of its samples: what the nodes do now.
 
 Development seeds only (600-629); nothing here is scored. Prints a table per loss pattern
 and, as its last line, one JSON object.
@@ -32,7 +34,7 @@ from pathlib import Path
 import numpy as np
 from swift_control.lqr import design_controller
 from swift_fdi.core.hysteresis import Hysteresis
-from swift_fdi.core.monitor import PERSISTENCE, DetectorMonitor
+from swift_fdi.core.monitor import MIN_WINDOW_FILL, PERSISTENCE, DetectorMonitor
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
 from swift_fdi.core.stream_filter import MONITOR_RATE_HZ, MONITOR_WINDOW
 from swift_fdi.learn.features import moving_mean
@@ -48,7 +50,7 @@ FAULT_AT_S = 40.0
 SEEDS = range(600, 606)
 LOSSES = (0.0, 0.1, 0.2, 0.3)
 PATTERNS_PER_FLIGHT = 4
-VARIANTS = ('count', 'time_filter', 'time')
+VARIANTS = ('count', 'time_filter', 'time', 'time_thin')
 
 
 def count_window(t_s: np.ndarray, X: np.ndarray) -> np.ndarray:
@@ -72,10 +74,15 @@ def lose(n: int, loss: float, bursty: bool, rng: np.random.Generator) -> np.ndar
     return keep
 
 
-def onsets(posterior, t_s: np.ndarray, features: np.ndarray, counted: bool) -> list[float]:
+def onsets(
+    posterior, t_s: np.ndarray, features: np.ndarray, counted: bool, thin_rule: float = 0.0
+) -> list[float]:
     """When the detector's monitor confirmed an alarm (latch off); ``counted``: its
-    persistence counts samples (the rule before), not periods of their stamps."""
-    mon = DetectorMonitor(posterior.p1, 'study', MONITOR_RATE_HZ, latch=False)
+    persistence counts samples (the rule before), not periods of their stamps; ``thin_rule``:
+    its ``min_window_fill`` (0: off, the rule before 2026-12-18)."""
+    mon = DetectorMonitor(
+        posterior.p1, 'study', MONITOR_RATE_HZ, latch=False, min_window_fill=thin_rule
+    )
     if counted:
         mon._alarm = Hysteresis(PERSISTENCE)  # the monitor's own rule, as it was
     out = []
@@ -121,7 +128,9 @@ def main() -> None:
                     for window in VARIANTS:
                         for det, post in posts.items():
                             f_in = feats['count' if window == 'count' else 'time']
-                            hits = onsets(post, t, f_in, counted=window != 'time')
+                            timed = window in ('time', 'time_thin')
+                            fill = MIN_WINDOW_FILL if window == 'time_thin' else 0.0
+                            hits = onsets(post, t, f_in, counted=not timed, thin_rule=fill)
                             before = [h for h in hits if h < FAULT_AT_S or surf is None]
                             after = [h for h in hits if h >= FAULT_AT_S and surf == det]
                             rows.append(
@@ -189,7 +198,12 @@ def plot(summary: list[dict], path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
-    styles = {'count': ('C3', 'o'), 'time_filter': ('C1', 's'), 'time': ('C0', 'D')}
+    styles = {
+        'count': ('C3', 'o'),
+        'time_filter': ('C1', 's'),
+        'time': ('C0', 'D'),
+        'time_thin': ('C2', 'v'),
+    }
     for bursty, dash in ((False, '-'), (True, ':')):
         for variant, (colour, marker) in styles.items():
             rows = [
@@ -209,7 +223,9 @@ def plot(summary: list[dict], path: Path) -> None:
     axes[1].set_title('aileron SVM, 50 % aileron LOE', fontsize=10)
     axes[1].legend(fontsize=7, loc='lower left')
     fig.suptitle(
-        'count: 25 samples that came; time: the samples of 25 periods (shipped)', fontsize=9
+        'count: 25 samples that came; time: the samples of 25 periods; time_thin: and no '
+        'verdict on a window under 60 % full (shipped)',
+        fontsize=9,
     )
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)

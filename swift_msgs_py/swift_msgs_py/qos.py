@@ -1,8 +1,11 @@
 """QoS profiles of the graph's topics (docs/design.md): the one place they are defined.
 
-Sensor streams are best effort, keep last 5 (a late sample is worth less than the next one,
-and a reliable subscriber would not match a best-effort publisher). Commands and diagnostics
-are reliable. ``/clock`` is published best effort, keep last 1, as rclpy's time source
+Sensor streams are published reliable with a deep history (keep last
+:data:`SENSOR_HISTORY_DEPTH`) and read best effort by the monitors: a best-effort reader
+matches a reliable writer and is never sent a retransmission (a late sample is worth less to a
+monitor than the next one), while a reliable reader, the recorder, is sent again what a process
+the machine held back missed, for as long as the writer's history holds it. Commands and
+diagnostics are reliable. ``/clock`` is published best effort, keep last 1, as rclpy's time source
 subscribes to it.
 """
 
@@ -25,10 +28,17 @@ def _volatile_keep_last(depth: int, reliability: ReliabilityPolicy) -> QoSProfil
     )
 
 
-SENSOR_QOS = _volatile_keep_last(5, ReliabilityPolicy.BEST_EFFORT)
-#: What the graph's subscribers to sensor streams ask for: the same policies (so they match
-#: any sensor-data publisher) with a deeper queue, so that a process the OS holds back for a
-#: few milliseconds (at 10x real time, 5 samples are 10 ms) catches up instead of losing them.
+#: Samples a sensor stream's writer keeps for a reliable reader that is behind: 100 s of a
+#: 50 Hz stream (5 s at 1 kHz). The recorder of ``make demo`` on a machine loaded by a second
+#: graph was up to 22 s of sim time behind (bench/robustness.py); about 0.4 kB a sample.
+SENSOR_HISTORY_DEPTH = 5000
+#: What the graph's sensor-stream publishers offer, and what the recorder asks for (see the
+#: module docstring).
+SENSOR_QOS = _volatile_keep_last(SENSOR_HISTORY_DEPTH, ReliabilityPolicy.RELIABLE)
+#: What the graph's monitors ask of sensor streams: best effort (so they match any
+#: sensor-data publisher, a driver's best-effort one too) with a queue of 200, so that a
+#: process the OS holds back for a moment (200 samples are 0.4 s of a 50 Hz stream at 10x
+#: real time) catches up instead of losing them.
 SENSOR_SUBSCRIBER_QOS = _volatile_keep_last(200, ReliabilityPolicy.BEST_EFFORT)
 COMMAND_QOS = _volatile_keep_last(10, ReliabilityPolicy.RELIABLE)
 DIAGNOSTICS_QOS = _volatile_keep_last(100, ReliabilityPolicy.RELIABLE)

@@ -76,13 +76,16 @@ class GapCounter:
 
 class QueuedWriter:
     """``writer`` fed from a queue by its own thread; the gaps of ``gap_topics`` counted.
-    ``on_error(why)`` is called once, from the writer thread, when a write fails."""
+    ``on_error(why)`` is called once, from the writer thread, when a write fails;
+    ``on_first(topic)`` once per topic, from the writer thread, when its first message is
+    written (what tells a user, or a test, that a topic really flows into the bag)."""
 
     def __init__(
         self,
         writer: BagWriter,
         gap_topics: Iterable[str] = (),
         on_error: Callable[[str], None] | None = None,
+        on_first: Callable[[str], None] | None = None,
     ) -> None:
         self.writer = writer
         self.gaps = {t: GapCounter() for t in gap_topics}
@@ -90,6 +93,8 @@ class QueuedWriter:
         self.failed = ''
         self.dropped = 0
         self._on_error = on_error
+        self._on_first = on_first
+        self._seen: set[str] = set()
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._write_loop, name='bag_writer', daemon=True)
         self._thread.start()
@@ -137,6 +142,10 @@ class QueuedWriter:
             self.writer.write(topic, t_ns, data)
             self.queue.popleft()
             n += 1
+            if topic not in self._seen:
+                self._seen.add(topic)
+                if self._on_first is not None:
+                    self._on_first(topic)
         if n:
             self.writer.custom_data['swift.gaps'] = json.dumps(self.gap_summary())
         return n

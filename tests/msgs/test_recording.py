@@ -44,13 +44,14 @@ def _wait(condition, timeout_s: float = 10.0) -> bool:
 
 
 def test_the_writer_thread_writes_what_was_queued_and_counts_the_gaps(tmp_path):
-    errors = []
-    q = QueuedWriter(BagWriter(tmp_path / 'bag', [IMU]), [IMU], errors.append)
+    errors, firsts = [], []
+    q = QueuedWriter(BagWriter(tmp_path / 'bag', [IMU]), [IMU], errors.append, firsts.append)
     stamps = [i * 20_000_000 for i in range(200) if not 100 <= i < 110]
     for t in stamps:
         q.put(IMU, t, imu_cdr(t, np.zeros(6)))
     q.close()
     assert not errors and not q.failed and q.dropped == 0
+    assert firsts == [IMU]  # said once, when the topic's first message was written
     assert q.writer.count == len(stamps) and q.gap_summary() == {IMU: [1, 10, 0.22]}
     meta = read_metadata(tmp_path / 'bag')
     assert meta['custom_data']['swift.gaps'] == '{"/swift/imu": [1, 10, 0.22]}'

@@ -11,6 +11,7 @@ from pathlib import Path
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import numpy as np
@@ -142,6 +143,127 @@ def test_recorder_killed_mid_flight_leaves_its_closed_pieces(tmp_path, sig):
         meta = (bag / 'metadata.yaml').read_text()
         assert 'swift.gaps' in meta and 'gaps:' in log, log
     assert listed == total  # metadata.yaml counts what the listed pieces hold
+
+
+def _start_recorder(ctx: Context, bag: Path, *topics: str) -> subprocess.Popen:
+    """``swift-fdi record``; its output lines gather in ``rec.lines`` as it runs."""
+    rec = subprocess.Popen(
+        [str(BIN / 'swift-fdi'), 'record', str(bag), '--topics', *topics],
+        env=ctx.env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    rec.lines = []
+    rec.reader = threading.Thread(target=lambda: rec.lines.extend(rec.stdout), daemon=True)
+    rec.reader.start()
+    return rec
+
+
+def _wait_for_subscriber(pub, rec: subprocess.Popen, timeout_s: float = 30.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while pub.get_subscription_count() < 1:
+        assert time.monotonic() < deadline and rec.poll() is None, 'recorder did not subscribe'
+        time.sleep(0.02)
+
+
+def _publish_imu(pub, first: int, n: int, dt_s: float = 0.001) -> list[float]:
+    sent = []
+    for i in range(first, first + n):
+        t = i * dt_s
+        pub.publish(cv.imu_msg(t, np.array([0.5, 0.0, -9.8, 1e-4 * i, 0.0, 0.0])))
+        sent.append(round(t, 6))
+        time.sleep(dt_s)
+    return sent
+
+
+def _prime(pub, rec: subprocess.Popen, timeout_s: float = 30.0) -> list[float]:
+    """Samples at 1 kHz until the recorder says it wrote the first: the publisher sees the
+    recorder's reader before that reader has matched this writer (discovery took up to 2.4 s
+    here), and a volatile reader is not sent again what came before."""
+    deadline, sent = time.monotonic() + timeout_s, []
+    while not any('first message written' in line for line in rec.lines):
+        assert time.monotonic() < deadline and rec.poll() is None, ''.join(rec.lines)
+        sent += _publish_imu(pub, len(sent), 1)
+    return sent
+
+
+def _stop_recorder(rec: subprocess.Popen) -> str:
+    rec.send_signal(signal.SIGINT)
+    rec.wait(timeout=30)
+    rec.reader.join(timeout=10)
+    return ''.join(rec.lines)
+
+
+def test_a_recorder_the_machine_holds_back_loses_nothing(tmp_path):
+    """``swift-fdi record`` stopped (SIGSTOP: what an overloaded machine does to a process)
+    for about 2 s while a graph publisher sends a 1 kHz IMU stream: the writer's reliable
+    history sends it what it missed once it runs again, so the bag holds every sample sent
+    from its first one on and counts no gap. With the sensor streams best effort, it
+    lost most of the stop."""
+    ctx = Context()
+    bag = tmp_path / 'held_back'
+    rec = _start_recorder(ctx, bag, IMU_TOPIC)
+    node = Node('test_imu_source', context=ctx.context)
+    pub = node.create_publisher(Imu, IMU_TOPIC, SENSOR_QOS)
+    try:
+        _wait_for_subscriber(pub, rec)
+        primed = _prime(pub, rec)
+        k = len(primed)
+        sent = _publish_imu(pub, k, 500)
+        rec.send_signal(signal.SIGSTOP)
+        sent += _publish_imu(pub, k + 500, 2000)
+        rec.send_signal(signal.SIGCONT)
+        sent += _publish_imu(pub, k + 2500, 500)
+        time.sleep(2.0)  # the retransmissions, then the last samples
+        log = _stop_recorder(rec)
+    finally:
+        node.destroy_node()
+        ctx.close()
+        if rec.poll() is None:
+            rec.send_signal(signal.SIGCONT)
+            rec.kill()
+    got = [round(t, 6) for t in read_imu(bag).t_s.tolist()]
+    assert rec.returncode == 0, log
+    assert got and got[0] in primed, (got[:3], log)
+    assert got == (primed + sent)[primed.index(got[0]) :], (len(got), len(sent), log)
+    assert 'gaps: none' in log, log
+
+
+@pytest.mark.parametrize('publisher_first', [True, False])
+def test_a_best_effort_sensor_publisher_is_recorded_best_effort(tmp_path, publisher_first):
+    """A sensor driver publishing /swift/imu with ROS's sensor-data profile (best effort),
+    found before the recorder starts or after: the recorder, which asks the graph's sensor
+    streams for reliable delivery, reads it best effort instead, says so, and records it."""
+    from rclpy.qos import qos_profile_sensor_data
+
+    ctx = Context()
+    bag = tmp_path / 'driver'
+    node = Node('test_imu_driver', context=ctx.context)
+    pub = (
+        node.create_publisher(Imu, IMU_TOPIC, qos_profile_sensor_data) if publisher_first else None
+    )
+    if publisher_first:
+        time.sleep(1.0)  # the recorder's participant then finds the publisher as it starts
+    rec = _start_recorder(ctx, bag, IMU_TOPIC)
+    try:
+        if pub is None:
+            time.sleep(2.0)  # the recorder is up, reliable, when the driver appears
+            pub = node.create_publisher(Imu, IMU_TOPIC, qos_profile_sensor_data)
+        _wait_for_subscriber(pub, rec)
+        time.sleep(1.0)  # best effort: what the reader sends before it has matched is lost
+        sent = _publish_imu(pub, 0, 300, dt_s=0.005)
+        time.sleep(1.0)
+        log = _stop_recorder(rec)
+    finally:
+        node.destroy_node()
+        ctx.close()
+        if rec.poll() is None:
+            rec.kill()
+    got = [round(t, 6) for t in read_imu(bag).t_s.tolist()]
+    assert rec.returncode == 0, log
+    assert 'recording it best effort' in log, log
+    assert set(got) <= set(sent) and len(got) >= 0.95 * len(sent), (len(got), log)
 
 
 def test_played_bag_drives_the_live_monitors_to_the_offline_decisions(tmp_path):

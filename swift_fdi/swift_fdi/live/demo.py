@@ -40,6 +40,9 @@ from swift_fdi.live.graph import GraphObserver, LaunchedGraph, StatusRecord, sil
 DEMO_TOPICS = [t for t in GRAPH_TOPICS if t not in ('/swift/odom', '/clock')]
 #: The bag closes a piece every this many sim seconds: a crash loses at most that much.
 DEMO_SPLIT_S = 30.0
+#: The demo stops recording once every sensor stream has reached the flight's end less this
+#: (two 50 Hz samples: the last sample before the end may be stamped that early).
+DEMO_DRAIN_MARGIN_S = 0.04
 
 
 @dataclass
@@ -119,6 +122,9 @@ def run_demo(
                 f'the flight stopped at sim t = {observer.sim_time_s:.1f} s; '
                 f'see {out / "graph.log"}'
             )
+        short = observer.drain_recording(cfg.until_s - DEMO_DRAIN_MARGIN_S)
+        if short:
+            log(f'the recording lacks the end of {", ".join(short)} (it did not arrive in time)')
     finally:
         observer.destroy_node()
         rclpy.try_shutdown()

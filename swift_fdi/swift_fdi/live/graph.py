@@ -40,7 +40,7 @@ from swift_msgs_py.node import relative
 from swift_msgs_py.qos import CLOCK_QOS, DIAGNOSTICS_QOS
 from swift_msgs_py.recording import QueuedWriter
 
-from swift_fdi.nodes.bag_recorder_node import best_effort, subscribe_raw
+from swift_fdi.nodes.bag_recorder_node import RawRecording, sensor_streams
 from swift_msgs_py import conversions as cv
 from swift_msgs_py import inject_fault as inj
 
@@ -166,7 +166,7 @@ class GraphObserver(Node):
         self.statuses: dict[str, list[StatusRecord]] = {}
         #: the recording (a queue and a writer thread, as the bag_recorder node records)
         self.recording = (
-            None if record is None else QueuedWriter(record, best_effort(record.topics))
+            None if record is None else QueuedWriter(record, sensor_streams(record.topics))
         )
         if follow_clock:  # /clock comes with every sample: only when it must be exact
             # a namespaced SIL remaps /clock into its namespace (sil.launch.xml)
@@ -191,7 +191,7 @@ class GraphObserver(Node):
         self._executor.add_node(self)
 
     def _record(self, topic: str):
-        return subscribe_raw(self, topic, self._recorder_for(topic))
+        return RawRecording(self, topic, self._recorder_for(topic))
 
     def _join_imu_callback(self) -> None:
         if self._imu_pending and all(s.get_publisher_count() > 0 for s in self._record_subs):
@@ -206,6 +206,20 @@ class GraphObserver(Node):
             put(topic, int(self.sim_time_s * 1e9), data)
 
         return callback
+
+    def drain_recording(self, t_s: float, timeout_s: float = 60.0) -> list[str]:
+        """Spin until every recorded sensor stream's messages stamped up to ``t_s`` are
+        written (a recorder the machine held back receives them late, from the publishers'
+        reliable history; its gap counters hold the last stamp written); the streams still
+        short of ``t_s`` after ``timeout_s`` wall seconds."""
+        gaps = self.recording.gaps if self.recording else {}
+        t_ns = int(t_s * 1e9)
+
+        def short() -> list[str]:
+            return [t for t, c in gaps.items() if (c.last_ns or 0) < t_ns]
+
+        self.spin_until(lambda: not short(), timeout_s)
+        return short()
 
     def destroy_node(self) -> None:
         """Write what the recording queued (the bag stays open for its owner), then the
