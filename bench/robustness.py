@@ -214,6 +214,14 @@ def _corruptions(t: np.ndarray, imu: np.ndarray) -> dict[str, tuple[np.ndarray, 
     return out
 
 
+def _held(level: np.ndarray) -> np.ndarray:
+    """Per-sample levels with a dropped sample's -1 holding the level before it: a monitor
+    that was in ERROR stays in it over a sample the filter refused (one episode, not one per
+    refused sample)."""
+    idx = np.where(level >= 0, np.arange(len(level)), 0)
+    return level[np.maximum.accumulate(idx)]
+
+
 def offline_bad_data() -> dict:
     """Actuator alarms raised by bad data on fault-free flights (offline graph)."""
     from swift_fdi.core.control_response import PARAMS_FILE, load_params
@@ -231,7 +239,7 @@ def offline_bad_data() -> dict:
         r = run_offline(
             t, imu, detectors, isolator, demand=(f.t_s, f.command), response_params=params
         )
-        return {m: r.level[m] == ERROR for m in monitors}
+        return {m: _held(r.level[m]) == ERROR for m in monitors}
 
     def episodes(on: np.ndarray) -> int:
         return int((on & ~np.r_[False, on[:-1]]).sum())
@@ -330,12 +338,14 @@ def recorder_under_load(runs: int = 2) -> dict:
     import subprocess
     import sys
 
+    from swift_fdi.live.demo import DEMO_DRAIN_MARGIN_S, DemoConfig
     from swift_fdi.live.graph import LaunchedGraph, sil_launch_file
     from swift_fdi.offline.bag_reader import read_imu
     from swift_msgs_py.bags import read_metadata
     from swift_msgs_py.names import IMU_TOPIC
 
     bin_dir = Path(sys.executable).parent
+    DEMO_END_S = DemoConfig().until_s  # noqa: N806
     lost, counted, walls = [], [], []
     for run in range(runs):
         tmp = Path(tempfile.mkdtemp(prefix='robustness_load_'))
@@ -354,8 +364,9 @@ def recorder_under_load(runs: int = 2) -> dict:
         if r.returncode != 0:
             raise RuntimeError(f'swift-fdi demo failed: {r.stderr.strip()[-500:]}')
         t = read_imu(tmp / 'bag').t_s
-        expected = round((t[-1] - t[0]) / 0.02) + 1
-        lost.append(expected - len(t))
+        end_s = DEMO_END_S - DEMO_DRAIN_MARGIN_S  # what the demo waits for before it stops
+        expected = round((end_s - t[0]) / 0.02) + 1
+        lost.append(expected - int(np.sum(t <= end_s + 1e-6)))
         gaps = json.loads(read_metadata(tmp / 'bag')['custom_data'].get('swift.gaps', '{}'))
         counted.append(gaps.get(IMU_TOPIC, [0, 0, 0.0])[1])
     return {

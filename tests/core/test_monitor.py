@@ -86,8 +86,35 @@ def test_gap_warns_and_stale_after_silence():
     assert m.level == OK
 
 
+def test_a_thin_window_gives_no_verdict_and_the_full_stream_decides_again():
+    """Every other sample lost or refused upstream (a 25 Hz stream): the filtered mean is
+    over 13 of its 25 samples, noisier than the models know, so however high p_fault goes
+    the detector says WARN and raises nothing; the full stream confirms again."""
+    m = _detector(threshold=0.7, persistence=25)
+    assert set(_feed(m, 0.0, [0.1] * 5)) == {OK}  # the warm-up is not thin
+    _feed(m, 0.1, [0.1] * 45)
+    levels = []
+    for i in range(100):  # 4 s at 25 Hz, p_fault 0.9 from 0.6 s on
+        m.update(1.0 + 0.04 * i, np.array([0.1 if i < 15 else 0.9, 0, 0, 0, 0, 0.0]))
+        levels.append(m.level)
+    assert ERROR not in levels and levels[-1] == WARN, levels
+    assert 'holds 13 of its 25 samples' in m.message and m.thin > 80
+    assert m.status().values['thin_samples'] == str(m.thin)
+    # at 50 Hz again: the window refills (15 of 25 after 0.12 s), then 25 periods confirm
+    levels = _feed(m, 5.0, [0.9] * 40)
+    assert levels[3] == WARN and ERROR in levels
+    assert 5.5 <= m.fault_detected_at_s <= 5.7, m.fault_detected_at_s
+
+
 def test_detector_refuses_bad_settings():
-    for kw in ({'threshold': 1.5}, {'persistence': 0}, {'stale_after_s': 0.0}):
+    for kw in (
+        {'threshold': 1.5},
+        {'persistence': 0},
+        {'stale_after_s': 0.0},
+        {'window': 2.5},
+        {'window': 0},
+        {'min_window_fill': 1.5},
+    ):
         with pytest.raises(ValueError):
             _detector(**kw)
 

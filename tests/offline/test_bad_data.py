@@ -13,10 +13,16 @@ from swift_msgs_py.levels import ERROR
 
 
 @pytest.fixture(scope='module')
-def nominal():
+def flights():
     from swift_fdi.learn.calibrate_response import simulated_flights
 
-    return simulated_flights([612], duration_s=90.0)[0]  # calm air
+    seeds = (612, 622)  # calm air
+    return dict(zip(seeds, simulated_flights(list(seeds), duration_s=90.0), strict=True))
+
+
+@pytest.fixture(scope='module')
+def nominal(flights):
+    return flights[612]
 
 
 def _run(flight, imu, t_s=None):
@@ -52,11 +58,15 @@ def test_garbage_raises_no_actuator_alarm(nominal, garbage):
     assert dirty.dropped >= seg.sum() - 25  # all of it, but for a frozen run's first samples
 
 
+@pytest.mark.parametrize('seed', [612, 622])
 @pytest.mark.parametrize('shift', ['twice', 'back'])
-def test_bad_stamps_on_every_other_sample_raise_no_actuator_alarm(nominal, shift):
+def test_bad_stamps_on_every_other_sample_raise_no_actuator_alarm(flights, shift, seed):
     """Every other sample of 10 s stamped like the one before, or 0.5 s back: the filter
     refuses them, and the control-response monitor, whose models see the spacing change,
-    restarts instead of reading a changed response (before, it read one: bench/robustness.py)."""
+    restarts instead of reading a changed response (before, it read one: bench/robustness.py).
+    The detectors see a mean over half its window, noisier than their models know, and give
+    no verdict on it (WARN): on flight 622 the elevator SVM confirmed a fault on it before."""
+    nominal = flights[seed]
     t = nominal.t_s.copy()
     seg = np.flatnonzero((t >= 40.0) & (t < 50.0))
     if shift == 'twice':
@@ -68,3 +78,6 @@ def test_bad_stamps_on_every_other_sample_raise_no_actuator_alarm(nominal, shift
     for name in ('elevator', 'aileron', 'isolation', 'control_response'):
         assert not (dirty.level[name] == ERROR).any(), name
     assert dirty.response.restarts == 2
+    thin = [e for e in dirty.events if 'holds 13 of its 25 samples' in e.status.message]
+    assert thin and all(40.0 < e.t_s < 50.5 for e in thin)
+    assert dirty.detectors['elevator'].thin > 0.8 * len(seg[0::2])

@@ -15,6 +15,7 @@ uses the same classes, so both reach the same decisions on the same samples.
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Callable
 import math
 
@@ -40,6 +41,7 @@ from swift_fdi.core.status import (
     check_stale_after,
     fmt_number,
 )
+from swift_fdi.core.stream_filter import MONITOR_WINDOW
 
 #: Alarm threshold on P(fault) and confirmation length (samples; 0.5 s at 50 Hz). Chosen on
 #: validation flights (seeds 300-333, calm air, 50% LOE) that neither training nor the honest
@@ -51,6 +53,13 @@ PERSISTENCE = 25
 STALE_AFTER_S = 1.0
 #: A step between samples longer than this many nominal sample periods is a gap (WARN).
 GAP_PERIODS = 5.0
+#: A filtered sample whose moving mean is over fewer than this share of its window's samples
+#: (the input lost, or refused by the filter for bad stamps) gives no verdict: WARN, and the
+#: persistence starts over. The models know means over a full window; over half of it (every
+#: other sample stamped twice: a 25 Hz stream) the mean is noisier than anything they were
+#: trained on, and in calm air the elevator SVM confirmed a fault on it (bench/robustness.py,
+#: flight 622). 0.6 leaves random losses of up to 20 % (20 +- 2 of 25 samples) deciding.
+MIN_WINDOW_FILL = 0.6
 
 
 #: Actuator commands silent this long (s, the node's clock), once heard, suspend a detector's
@@ -72,7 +81,11 @@ class DetectorMonitor(StreamMonitor):
     ``p_fault`` maps one feature row (ax, ay, az m/s^2, p, q, r rad/s, body FRD) to
     P(fault); ``sample_rate_hz`` is the rate the model was trained for (gap detection, and
     the period the persistence is held in: ``persistence`` periods of the samples' stamps,
-    so a stream that loses samples confirms after the same flight time, not later).
+    so a stream that loses samples confirms after the same flight time, not later), and
+    ``window`` the moving mean's samples it was trained on: once the stream has run for a
+    window, a sample with fewer than ``min_window_fill`` of them in the window before it
+    (counted from the stamps that came; :data:`MIN_WINDOW_FILL`) is a thin one, WARN and no
+    verdict.
 
     The models learnt a closed loop: the aircraft under its controller. Once actuator commands
     have been heard (:meth:`commands_heard`), commands that stop for ``commands_timeout_s``
@@ -95,11 +108,17 @@ class DetectorMonitor(StreamMonitor):
         stale_after_s: float = STALE_AFTER_S,
         commands_timeout_s: float = COMMANDS_TIMEOUT_S,
         latch: bool = LATCH,
+        window: int = MONITOR_WINDOW,
+        min_window_fill: float = MIN_WINDOW_FILL,
     ) -> None:
         if not 0.0 < threshold < 1.0:
             raise ValueError(f'threshold must be in (0, 1), got {threshold}')
         if not sample_rate_hz > 0.0:
             raise ValueError(f'sample_rate_hz must be > 0, got {sample_rate_hz}')
+        if int(window) != window or window < 1:
+            raise ValueError(f'window must be a whole number of samples >= 1, got {window}')
+        if not 0.0 <= min_window_fill <= 1.0:
+            raise ValueError(f'min_window_fill must be in [0, 1], got {min_window_fill}')
         self._p_fault = p_fault
         p_fault(np.zeros(6))  # a posterior that cannot take a sample fails here, not in flight
         self.model_id = model_id
@@ -109,9 +128,16 @@ class DetectorMonitor(StreamMonitor):
         self._watch = StaleWatch(stale_after_s)
         self._commands = _commands_watch(commands_timeout_s)
         self.gap_s = GAP_PERIODS / sample_rate_hz
+        self.window = int(window)
+        self.min_window_fill = float(min_window_fill)
+        # stamps within (t - window + half a period, t]: a full window holds ``window``
+        self._window_s = (self.window - 0.5) / sample_rate_hz
+        self._recent: deque[float] = deque()
+        self._first_t_s: float | None = None
         self.samples = 0
         self.rejected = 0
         self.gaps = 0
+        self.thin = 0
         self.alarms = 0
         self.p_fault = math.nan
         self.fault_detected_at_s: float | None = None
@@ -177,9 +203,17 @@ class DetectorMonitor(StreamMonitor):
         """:meth:`update` with the sample's posterior already computed (the offline replay
         evaluates a whole bag's posteriors at once); the decision is the same."""
         last = self._watch.last_t_s
+        held = self._window_fill(t_s)
         if last is not None and t_s - last > self.gap_s:
             self.gaps += 1
             self._degraded = f'gap of {t_s - last:.3f} s in the input'
+            self._alarm.restart()
+        elif held is not None:
+            self.thin += 1
+            self._degraded = (
+                f'the filtered mean holds {held} of its {self.window} samples (input lost '
+                'or refused): no verdict'
+            )
             self._alarm.restart()
         else:
             self._degraded = ''
@@ -187,12 +221,28 @@ class DetectorMonitor(StreamMonitor):
         self.samples += 1
         self.p_fault = float(p_fault)
         lost = self._commands is not None and self._commands.stale
-        changed = not lost and self._alarm.update(self.p_fault > self.threshold, t_s)
+        deciding = not lost and held is None
+        changed = deciding and self._alarm.update(self.p_fault > self.threshold, t_s)
         if changed and self._alarm.state:
             self.alarms += self._confirm(t_s)
             if self.fault_detected_at_s is None:
                 self.fault_detected_at_s = t_s
         return self._set_level()
+
+    def _window_fill(self, t_s: float) -> int | None:
+        """Take the stamp ``t_s``; the samples in its window when that is a thin one (below
+        ``min_window_fill``, once the stream has run for a window), else None."""
+        recent = self._recent
+        if recent and not 0.0 < t_s - recent[-1] <= self._window_s:
+            recent.clear()  # time went back (a looped bag), or the filter restarted: warm-up
+        if not recent:
+            self._first_t_s = t_s
+        recent.append(t_s)
+        while t_s - recent[0] > self._window_s:
+            recent.popleft()
+        if t_s - self._first_t_s < self._window_s:
+            return None  # the filter's warm-up, as the models were trained on
+        return len(recent) if len(recent) < self.min_window_fill * self.window else None
 
     def reject(self, why: str) -> bool:
         """Count a sample that cannot be classified (NaN/Inf, a wrong shape or frame): WARN
@@ -231,6 +281,7 @@ class DetectorMonitor(StreamMonitor):
                 'alarms': str(self.alarms),
                 'rejected_samples': str(self.rejected),
                 'gaps': str(self.gaps),
+                'thin_samples': str(self.thin),
             },
         )
 

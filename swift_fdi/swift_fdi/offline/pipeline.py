@@ -183,6 +183,7 @@ def run_offline(
             persistence,
             stale_after_s,
             latch=latch,
+            window=int(loaded.manifest['filter']['window']),
         )
         pub = _Publisher(DETECTOR_DIAG[s], s, status_period_s, events)
         p_fault[s] = np.full(n, np.nan)
