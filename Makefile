@@ -81,6 +81,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/fdi_speed.py
 	$(BIN)/python bench/graph_latency.py
 	$(BIN)/python bench/replay_speed.py
+	$(BIN)/python bench/log_throttle.py
 	$(BIN)/python bench/scorecard_speed.py
 	$(if $(wildcard $(ALFA)),$(BIN)/python bench/alfa_eval.py --path $(ALFA))
 

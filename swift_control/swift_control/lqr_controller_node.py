@@ -17,7 +17,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from swift_msgs_py.in_process import InProcessBus, publisher, subscription
 from swift_msgs_py.names import ACTUATOR_COMMAND_TOPIC, ODOM_TOPIC
-from swift_msgs_py.node import relative, spin_node
+from swift_msgs_py.node import ThrottledLog, relative, spin_node
 from swift_msgs_py.params import Param, declare_params, on_set_params
 from swift_msgs_py.qos import COMMAND_QOS, SENSOR_SUBSCRIBER_QOS
 from swift_sim.airframe import SWIFT
@@ -60,6 +60,7 @@ class LqrController(Node):
     def __init__(self, bus: InProcessBus | None = None, **node_kwargs) -> None:
         """``bus``: the SIL container's local topics; None: every topic over DDS."""
         super().__init__('lqr_controller', **node_kwargs)
+        self._warn_odometry = ThrottledLog(self.get_logger().warning)
         v = declare_params(self, PARAMS)
         on_set_params(self, PARAMS)
         design, airspeed, altitude = v['design'], v['airspeed_mps'], v['altitude_m']
@@ -85,7 +86,7 @@ class LqrController(Node):
             t, pos, euler, vel, rates = cv.odometry_to_arrays(msg)
         except ValueError as exc:
             self.rejected += 1
-            self.get_logger().warning(f'odometry ignored: {exc}', throttle_duration_sec=1.0)
+            self._warn_odometry(f'odometry ignored: {exc}')
             return
         if t < self.last_t_s:  # time went back (a new flight, a bag loop): start again
             self.next_tick_s = -math.inf
@@ -99,7 +100,7 @@ class LqrController(Node):
         x[PN : PD + 1], x[PHI : PSI + 1], x[U : W + 1], x[P : R + 1] = pos, euler, vel, rates
         if not np.isfinite(x).all():
             self.rejected += 1
-            self.get_logger().warning('odometry with NaN/Inf ignored', throttle_duration_sec=1.0)
+            self._warn_odometry('odometry with NaN/Inf ignored')
             return
         self.pub.publish(cv.joint_state(t, self.law.command(x, self.lo, self.hi)))
         if not repeated:

@@ -22,6 +22,7 @@ import faulthandler
 import signal
 import sys
 import threading
+import time
 
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException
@@ -37,6 +38,30 @@ from swift_msgs_py.names import HARDWARE_PARTS, hardware_id, status_name
 SHUTDOWN_TIMEOUT_S = 4.5
 #: The longest the spin loop waits for work before it looks at the stop flag again (s).
 SPIN_PERIOD_S = 0.1
+
+
+class ThrottledLog:
+    """A log line said at most once per ``period_s`` (steady clock), for a warning a node may
+    raise on every sample (a frozen sensor, a malformed stream). rclpy's own
+    ``throttle_duration_sec`` finds its caller with :mod:`inspect` on every call, said or not:
+    about 0.5 ms here, so at 1 kHz a node refusing every sample spent half a core on lines it
+    never printed. This checks the clock first. ``log`` is e.g. ``node.get_logger().warning``;
+    :attr:`suppressed` counts the calls not said."""
+
+    def __init__(self, log: Callable[[str], object], period_s: float = 1.0) -> None:
+        self.log, self.period_s = log, period_s
+        self._last_s: float | None = None
+        self.suppressed = 0
+
+    def __call__(self, message: str) -> bool:
+        """Say ``message`` unless a line was said less than ``period_s`` ago; True if said."""
+        now_s = time.monotonic()
+        if self._last_s is not None and now_s - self._last_s < self.period_s:
+            self.suppressed += 1
+            return False
+        self._last_s = now_s
+        self.log(message)
+        return True
 
 
 def spin_node(make_node: Callable[[], Node], args: list[str] | None = None) -> int:

@@ -46,7 +46,7 @@ from swift_msgs_py.names import (
     INJECT_FAULT_SERVICE,
     ODOM_TOPIC,
 )
-from swift_msgs_py.node import relative, spin_node, status_identity
+from swift_msgs_py.node import ThrottledLog, relative, spin_node, status_identity
 from swift_msgs_py.params import Param, declare_params, on_set_params
 from swift_msgs_py.qos import CLOCK_QOS, COMMAND_QOS, DIAGNOSTICS_QOS, SENSOR_QOS
 
@@ -123,6 +123,7 @@ class Simulator(Node):
         """``bus``: the SIL container's local topics (the odometry to the controller, its
         commands back); None: every topic over DDS."""
         super().__init__('simulator', **node_kwargs)
+        self._warn_command = ThrottledLog(self.get_logger().warning)
         v = declare_params(self, PARAMS)
         on_set_params(self, PARAMS)
         self.rtf = v['real_time_factor']
@@ -204,9 +205,7 @@ class Simulator(Node):
             stamp, u = cv.joint_state_to_array(msg)
         except ValueError as exc:
             self.bad_commands += 1
-            self.get_logger().warning(
-                f'actuator command ignored: {exc}', throttle_duration_sec=1.0
-            )
+            self._warn_command(f'actuator command ignored: {exc}')
             return
         self.command = u
         self.command_t_s = self.flight.t_s

@@ -99,3 +99,23 @@ def test_a_native_crash_while_starting_says_where():
     killer.cancel()
     assert proc.returncode == -signal.SIGSEGV, out
     assert 'Segmentation fault' in out and 'in __init__' in out, out
+
+
+def test_a_throttled_log_says_the_first_line_then_one_per_period():
+    """A warning raised on every sample (2,000 calls in about 0.3 s, with a 0.1 s period) is
+    said on the first call and then at most once per period, and the rest are counted."""
+    from swift_msgs_py.node import ThrottledLog
+
+    said: list[str] = []
+    warn = ThrottledLog(said.append, period_s=0.1)
+    t0 = time.monotonic()
+    results = []
+    for i in range(2000):
+        results.append(warn(f'sample {i} dropped'))
+        time.sleep(0.00015)
+    elapsed = time.monotonic() - t0
+    assert said[0] == 'sample 0 dropped' and results[0]
+    assert 2 <= len(said) <= elapsed / 0.1 + 1, (len(said), elapsed)
+    assert warn.suppressed == 2000 - len(said) == results.count(False)
+    time.sleep(0.1)
+    assert warn('after a quiet period') and said[-1] == 'after a quiet period'

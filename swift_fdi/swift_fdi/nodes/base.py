@@ -26,6 +26,7 @@ from std_srvs.srv import Trigger
 from swift_msgs_py.in_process import Handle, InProcessBus, publisher, subscription
 from swift_msgs_py.levels import HEARTBEAT_S
 from swift_msgs_py.names import DIAGNOSTICS_TOPIC, RESET_SERVICE
+from swift_msgs_py.node import ThrottledLog
 from swift_msgs_py.params import Param, Value, declare_params, on_set_params
 from swift_msgs_py.qos import DIAGNOSTICS_QOS
 
@@ -81,12 +82,13 @@ class DemandHistory:
     def __init__(self, maxlen: int) -> None:
         self.items: deque[tuple[float, np.ndarray]] = deque(maxlen=maxlen)
 
-    def take(self, msg, logger) -> bool:
-        """Keep the demand of a JointState; False (and a throttled warning) if malformed."""
+    def take(self, msg, warn: Callable[[str], object]) -> bool:
+        """Keep the demand of a JointState; False (and ``warn(why)``, a
+        :class:`~swift_msgs_py.node.ThrottledLog`) if malformed."""
         try:
             t, demand = cv.joint_state_to_array(msg)
         except ValueError as exc:
-            logger.warning(f'demand ignored: {exc}', throttle_duration_sec=1.0)
+            warn(f'demand ignored: {exc}')
             return False
         if self.items and t < self.items[-1][0]:
             self.items.clear()  # time went back: a new flight
@@ -112,6 +114,9 @@ class MonitorNode(LifecycleNode):
         arguments)."""
         super().__init__(name, **node_kwargs)
         self.bus = bus
+        #: a per-sample warning (a sample or a demand it cannot use), at most once a second
+        self._warn_sample = ThrottledLog(self.get_logger().warning)
+        self._warn_demand = ThrottledLog(self.get_logger().warning)
         self.params_table = tuple(params)
         self.active = False
         declare_params(self, self.params_table)

@@ -101,7 +101,7 @@ class ControlResponse(MonitorNode):
 
     def demand_callback(self, msg: JointState) -> None:
         """The latest surface demand; a malformed one is ignored (and logged)."""
-        self.demands.take(msg, self.get_logger())
+        self.demands.take(msg, self._warn_demand)
 
     def demand_at(self, t_s: float) -> np.ndarray | None:
         """The latest demand stamped at or before ``t_s``, if recent enough."""
@@ -116,7 +116,7 @@ class ControlResponse(MonitorNode):
         try:
             t, row = cv.imu_to_array(msg)
         except ValueError as exc:
-            self.get_logger().warning(f'sample ignored: {exc}', throttle_duration_sec=1.0)
+            self._warn_sample(f'sample ignored: {exc}')
             return
         demand = self.demand_at(t)
         if demand is None:

@@ -181,7 +181,7 @@ class EffectivenessEstimatorNode(MonitorNode):
 
     def demand_callback(self, msg: JointState) -> None:
         """A surface demand; a malformed one is ignored (and logged)."""
-        if self.demands.take(msg, self.get_logger()):
+        if self.demands.take(msg, self._warn_demand):
             self.drain()
 
     def imu_callback(self, msg: Imu) -> None:

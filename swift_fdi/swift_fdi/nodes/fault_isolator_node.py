@@ -163,7 +163,7 @@ class FaultIsolator(MonitorNode):
         try:
             t, row = cv.imu_to_array(msg)
         except ValueError as exc:
-            self.get_logger().warning(f'sample ignored: {exc}', throttle_duration_sec=1.0)
+            self._warn_sample(f'sample ignored: {exc}')
             return
         if self.monitor.update(t, row):
             self.publish(t)

@@ -26,7 +26,7 @@ from swift_msgs_py.names import (
     IMU_FILTERED_TOPIC,
     IMU_TOPIC,
 )
-from swift_msgs_py.node import relative, spin_node, status_identity
+from swift_msgs_py.node import ThrottledLog, relative, spin_node, status_identity
 from swift_msgs_py.params import Param, declare_params, on_set_params
 from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_QOS, SENSOR_SUBSCRIBER_QOS
 
@@ -80,6 +80,7 @@ class ImuFilter(Node):
     def __init__(self, bus: InProcessBus | None = None, **node_kwargs) -> None:
         """``bus``: the composed process's local topics (None: every topic over DDS)."""
         super().__init__('imu_filter', **node_kwargs)
+        self._warn_sample = ThrottledLog(self.get_logger().warning)
         v = declare_params(self, PARAMS)
         window = v['window']
         rate_hz = v['sample_rate_hz']
@@ -115,9 +116,7 @@ class ImuFilter(Node):
             self.dropped += 1
             first = not self.last_problem
             self.last_problem = f'sample dropped: {exc}'
-            self.get_logger().warning(
-                f'{self.last_problem} ({self.dropped} so far)', throttle_duration_sec=1.0
-            )
+            self._warn_sample(f'{self.last_problem} ({self.dropped} so far)')
             if first:
                 self.publish_status(whole_period=False)
             return

@@ -135,6 +135,7 @@ class SvmDetector(MonitorNode):
             stale_after,
             self.param('commands_timeout'),
             self.param('latch'),
+            window=int(loaded.manifest['filter']['window']),
         )
         self.subscribe(Imu, relative(IMU_FILTERED_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS)
         # the controller's output: whether the loop the models learnt is still closed
@@ -160,7 +161,7 @@ class SvmDetector(MonitorNode):
         try:
             t, row = cv.imu_to_array(msg)
         except ValueError as exc:  # a frame it cannot convert: counted like a NaN sample
-            self.get_logger().warning(f'sample rejected: {exc}', throttle_duration_sec=1.0)
+            self._warn_sample(f'sample rejected: {exc}')
             t = cv.from_stamp(msg.header.stamp)
             changed = self.monitor.reject(str(exc))
         else:
