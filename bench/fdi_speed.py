@@ -15,6 +15,8 @@ Prints a few readable lines, then, as its last line, one JSON object:
 * ``estimator_us_per_sample`` (p99 ``estimator_p99_us``): the effectiveness estimator's
   monitor for one (demand, IMU) pair, as its node runs it; ``monitor_us_per_sample``: the
   whole online stack, the SVM path plus the estimator (target <= 200);
+  ``estimator_detecting_only_us_per_sample`` and ``naming_set_cost_ratio``: the same monitor
+  without its naming set (``identify=False``), measured in the same run, and the ratio;
 * ``reproduce_s``: wall time of ``swift-fdi reproduce`` (full, 30 BO evaluations per tuned
   case, the flight-level evaluation included; target <= 300 on 2 cores); skipped with
   ``--no-reproduce``.
@@ -125,30 +127,44 @@ def main() -> None:
 
     # the effectiveness estimator (the bank of model filters), one (demand, IMU) pair at a
     # time as its node runs it, on a closed-loop flight in light turbulence
-    from swift_fdi.estimation.bank import EffectivenessEstimator
+    from swift_fdi.estimation.bank import EffectivenessEstimator, hypotheses
     from swift_fdi.estimation.monitor import EstimatorMonitor
     from swift_fdi.scorecard.protocol import Condition, FlightSpec
 
     spec = FlightSpec(0, Condition('light', 'pilot', 15.0), None, 603000, 60.0, 1.0, 120.0)
     fl = simulate(spec.scenario())
     noise = spec.scenario().imu.noise_std
-    mon = EstimatorMonitor(EffectivenessEstimator.for_flight(15.0, 'light', noise, 50.0))
     n = min(args.samples, len(fl.t_s))
-    mon.update(fl.t_s[0], fl.command[0], fl.imu[0])  # compile/load once, outside the timing
-    est_t = np.empty(n - 1)
-    for i in range(1, n):
-        t = time.perf_counter()
-        mon.update(fl.t_s[i], fl.command[i], fl.imu[i])
-        est_t[i - 1] = time.perf_counter() - t
+
+    def estimator_times(identify: bool) -> np.ndarray:
+        est = EffectivenessEstimator.for_flight(15.0, 'light', noise, 50.0, identify=identify)
+        mon = EstimatorMonitor(est)
+        mon.update(fl.t_s[0], fl.command[0], fl.imu[0])  # compile/load once, untimed
+        times = np.empty(n - 1)
+        for i in range(1, n):
+            t = time.perf_counter()
+            mon.update(fl.t_s[i], fl.command[i], fl.imu[i])
+            times[i - 1] = time.perf_counter() - t
+        return times
+
+    # the baseline in the same run: the detecting set alone (no naming set)
+    est_t, alone_t = estimator_times(True), estimator_times(False)
     figures['estimator_us_per_sample'] = float(np.median(est_t) * 1e6)
     figures['estimator_p99_us'] = float(np.quantile(est_t, 0.99) * 1e6)
+    figures['estimator_detecting_only_us_per_sample'] = float(np.median(alone_t) * 1e6)
+    figures['naming_set_cost_ratio'] = (
+        figures['estimator_us_per_sample'] / figures['estimator_detecting_only_us_per_sample']
+    )
     figures['monitor_us_per_sample'] = (
         figures['stack_us_per_sample'] + figures['estimator_us_per_sample']
     )
     print(
-        f'effectiveness estimator ({len(mon.est.hyps)} hypotheses, {n - 1} samples): '
+        f'effectiveness estimator ({len(hypotheses())} detecting and as many naming '
+        f'hypotheses, {n - 1} samples): '
         f'{figures["estimator_us_per_sample"]:.1f} us/sample (p99 '
-        f'{figures["estimator_p99_us"]:.1f}); whole online stack '
+        f'{figures["estimator_p99_us"]:.1f}); the detecting set alone '
+        f'{figures["estimator_detecting_only_us_per_sample"]:.1f} us/sample '
+        f'(x{figures["naming_set_cost_ratio"]:.2f} with the naming set); whole online stack '
         f'{figures["monitor_us_per_sample"]:.1f} us/sample (target <= 200)'
     )
 

@@ -138,7 +138,7 @@ def _one(group: str, spec: FlightSpec, variants: tuple[str, ...]) -> dict:
             c.airspeed_mps, c.turbulence, sc.imu.noise_std, RATE_HZ, **change
         )
         g, _ = est.update(fl.command, fl.imu)
-        a = est.assess(g)
+        a = est.assess(g, est.parameters, est.parameter_var)
         rise = np.flatnonzero(a.alarm & ~np.r_[False, a.alarm[:-1]])
         t_f = spec.fault_time_s if spec.cell else math.inf
         after = rise[fl.t_s[rise] >= t_f]

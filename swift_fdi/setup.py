@@ -38,6 +38,7 @@ setup(
         'swift_control',
         'swift_msgs_py',
         'swift_sim',
+        'threadpoolctl',
         'tqdm',
     ],
     extras_require={'test': ['pytest']},

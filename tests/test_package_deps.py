@@ -24,6 +24,7 @@ ROSDEP_KEY = {
     'joblib': 'python3-joblib',
     'matplotlib': 'python3-matplotlib',
     'tqdm': 'python3-tqdm',
+    'threadpoolctl': 'python3-threadpoolctl',
     'control': 'python3-control',
     'ruamel': 'python3-ruamel.yaml',
     'distributed': 'python3-distributed',

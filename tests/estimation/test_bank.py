@@ -12,7 +12,6 @@ from swift_fdi.estimation.bank import (
     EffectivenessEstimator,
     alarm_threshold,
     hypotheses,
-    loe_vertex,
 )
 from swift_fdi.scorecard.oracle import Oracle
 from swift_fdi.scorecard.protocol import Condition, FaultCell, FlightSpec
@@ -36,7 +35,7 @@ def _estimator(turbulence='light', airspeed_mps=15.0, **choices):
 
 def _first_alarm(est, f):
     g, _ = est.update(f.command, f.imu)
-    a = est.assess(g)
+    a = est.assess(g, est.parameters, est.parameter_var)
     k = int(np.argmax(a.alarm)) if a.alarm.any() else None
     return g, a, k
 
@@ -53,10 +52,18 @@ def test_its_no_fault_filter_is_the_oracles():
 
 def test_sample_by_sample_is_the_whole_flight():
     f = _flight(cell=FaultCell('aileron', 'loe', 0.5))
-    whole, _ = _estimator().update(f.command, f.imu)
     est = _estimator()
-    rows = [est.update(f.command[k], f.imu[k])[0][0] for k in range(len(f.imu))]
+    whole, _ = est.update(f.command, f.imu)
+    par, var = est.parameters, est.parameter_var
+    est = _estimator()
+    rows, par_rows, var_rows = [], [], []
+    for k in range(len(f.imu)):
+        rows.append(est.update(f.command[k], f.imu[k])[0][0])
+        par_rows.append(est.parameters[0])
+        var_rows.append(est.parameter_var[0])
     np.testing.assert_allclose(np.array(rows), whole, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(np.array(par_rows), par, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.array(var_rows), var, rtol=0, atol=1e-15)
 
 
 @pytest.mark.parametrize(
@@ -79,6 +86,30 @@ def test_finds_isolates_and_sizes_an_loe(turbulence, cell, within_s):
     assert abs(eff - (1 - cell.level)) <= 0.1 and a.effectiveness_std[cell.surface][later] < 0.1
     other = 'aileron' if cell.surface == 'elevator' else 'elevator'
     assert a.effectiveness[other][later] > 0.99 and a.p_surface[cell.surface][later] > 0.99
+
+
+@pytest.mark.parametrize(
+    ('turbulence', 'level', 'seed', 'before'),
+    [('none', 0.2, 660, ('bias', math.nan)), ('light', 0.75, 661, ('loe', 0.3))],
+)
+def test_sizes_an_loe_between_the_grid_points(turbulence, level, seed, before):
+    """An elevator LOE of 20 % (between the grid's 10 and 30 %) or 75 % at 17 m/s, named and
+    sized 5 s after the alarm by the naming set. Without it (the detecting set, each
+    hypothesis at its grid value and re-started whenever its CUSUM reaches 0, names the kind)
+    these are named a bias, or an LOE of 30 %."""
+    cell = FaultCell('elevator', 'loe', level)
+    f = _flight(turbulence, cell, seed=seed, airspeed_mps=17.0)
+    for choices, (kind, loe) in (
+        ({'identify': False}, before),
+        ({}, ('loe', level)),
+    ):
+        est = _estimator(turbulence, 17.0, **choices)
+        g, a, k = _first_alarm(est, f)
+        assert k is not None and T_F <= f.t_s[k] <= T_F + 0.5
+        later = min(k + 250, len(g) - 1)
+        assert est.hyps[a.leader[later]].kind == kind
+        np.testing.assert_allclose(a.loe[later], loe, atol=0.05)
+    assert abs(a.effectiveness['elevator'][later] - (1 - level)) < 0.05
 
 
 def test_names_a_stuck_surface_stuck():
@@ -105,43 +136,76 @@ def test_threshold_is_the_budget_shared_by_the_hypotheses():
     assert _estimator().threshold == pytest.approx(alarm_threshold(n, 0.1, 50.0))
 
 
-def test_vertex_of_a_parabola_is_exact():
-    levels = np.array([0.1, 0.3, 0.5, 0.7, 0.9])
-    for k, curv in ((0.37, 400.0), (0.62, 50.0)):
-        g = 30.0 - curv * (levels - k) ** 2
-        g0 = 30.0 - curv * k**2  # the grid's LOE 0 is 0 nats: shift the curve to pass there
-        k_hat, var = loe_vertex(levels, (g - g0)[None, :])
-        assert k_hat[0] == pytest.approx(k) and var[0] == pytest.approx(1 / (2 * curv))
-
-
 def test_the_compiled_assessment_is_the_numpy_one():
-    """The node's per-sample reading (a numba kernel) against loe_vertex and the posterior
-    algebra written with numpy, on CUSUMs of every shape the bank meets."""
+    """The node's per-sample reading (a numba kernel) against the posterior algebra written
+    with numpy, on CUSUMs of every shape the bank meets and estimated parameters: the alarm
+    and the posteriors from the detecting set, the kind and the LOE from the naming set."""
     est = _estimator()
     rng = np.random.default_rng(0)
-    g = np.maximum(0.0, rng.normal(5.0, 15.0, (400, len(est.hyps))))
+    nh, nd = len(est.hyps), est.n_detect
+    assert nh == 2 * nd and est.hyps[:nd] == est.hyps[nd:] == hypotheses()
+    g = np.maximum(0.0, rng.normal(5.0, 15.0, (400, nh)))
     g[:50] = 0.0
     g[50:100] *= 30.0  # far past the threshold
-    a = est.assess(g)
-    log_odds = g - est.threshold
+    par = rng.uniform(0.0, 1.0, g.shape)
+    pvar = rng.uniform(0.0, 0.01, g.shape)
+    a = est.assess(g, par, pvar)
+    log_odds = g[:, :nd] - est.threshold
+    np.testing.assert_array_equal(a.margin_nats, log_odds.max(axis=1))
     top0 = np.maximum(log_odds.max(axis=1), 0.0)
     w = np.exp(log_odds - top0[:, None])
     total = np.exp(-top0) + w.sum(axis=1)
     np.testing.assert_allclose(a.p_fault, 1 - np.exp(-top0) / total, atol=1e-12)
+    hs = est.hyps
+    lead_surface = [hs[j].surface for j in log_odds.argmax(axis=1)]
     for s in est.surfaces:
-        idx = [j for j, h in enumerate(est.hyps) if (h.surface, h.kind) == (s, 'loe')]
-        k, var = loe_vertex(np.array([est.hyps[j].value for j in idx]), g[:, idx])
-        on = np.array([h.surface == s for h in est.hyps])
-        np.testing.assert_allclose(a.p_surface[s], w[:, on].sum(axis=1) / total, atol=1e-12)
-        lead_here = np.array(
-            [(est.hyps[j].surface, est.hyps[j].kind) == (s, 'loe') for j in a.leader]
-        )
-        np.testing.assert_allclose(a.loe[lead_here], k[lead_here], atol=1e-12)
-        stuck = [j for j, h in enumerate(est.hyps) if (h.surface, h.kind) == (s, 'stuck')]
-        w_loe, w_st = w[:, idx].sum(axis=1), w[:, stuck].sum(axis=1)
-        mean = (total - w_loe - w_st + w_loe * (1 - k)) / total
+        on = np.array([hs[j].surface == s for j in range(nd)])
+        p_s = w[:, on].sum(axis=1) / total
+        np.testing.assert_allclose(a.p_surface[s], p_s, atol=1e-12)
+        # given a fault on the surface: its kinds' shares and its LOE from the naming set
+        named = [j for j in range(nd, nh) if hs[j].surface == s]
+        loe_n = [j for j in named if hs[j].kind == 'loe']
+        stuck_n = [j for j in named if hs[j].kind == 'stuck']
+        u = np.zeros(g.shape)
+        u[:, named] = np.exp(g[:, named] - g[:, named].max(axis=1, keepdims=True))
+        v = np.exp(g[:, loe_n] - g[:, loe_n].max(axis=1, keepdims=True))
+        k = (v * par[:, loe_n]).sum(axis=1) / v.sum(axis=1)
+        k2 = (v * (par[:, loe_n] ** 2 + pvar[:, loe_n])).sum(axis=1) / v.sum(axis=1)
+        q_loe = u[:, loe_n].sum(axis=1) / u[:, named].sum(axis=1)
+        q_stuck = u[:, stuck_n].sum(axis=1) / u[:, named].sum(axis=1)
+        mean = 1 - p_s + p_s * (1 - q_stuck - q_loe * k)
+        second = 1 - p_s + p_s * (1 - q_loe - q_stuck + q_loe * (1 - 2 * k + k2))
         np.testing.assert_allclose(a.effectiveness[s], mean, atol=1e-12)
-    assert np.isnan(a.loe[~np.array([est.hyps[j].kind == 'loe' for j in a.leader])]).all()
+        np.testing.assert_allclose(
+            a.effectiveness_std[s] ** 2, np.maximum(second - mean**2, 0), atol=1e-12
+        )
+        # the leader: the naming set's best on the surface the detecting set leads on
+        here = np.array([ls == s for ls in lead_surface])
+        np.testing.assert_array_equal(
+            a.leader[here], np.array(named)[g[here][:, named].argmax(axis=1)]
+        )
+        lead_loe = here & np.array([hs[j].kind == 'loe' for j in a.leader])
+        assert lead_loe.any()
+        np.testing.assert_allclose(a.loe[lead_loe], k[lead_loe], atol=1e-12)
+    assert np.isnan(a.loe[~np.array([hs[j].kind == 'loe' for j in a.leader])]).all()
+    with pytest.raises(ValueError, match='parameters'):
+        est.assess(g, par[:10], pvar[:10])
+
+
+@pytest.mark.parametrize('cell', [FaultCell('elevator', 'stuck'), None])
+def test_the_naming_set_never_moves_the_alarm(cell):
+    """The naming set's sizes and re-starts do not reach the detecting set: its CUSUMs, and
+    so every alarm and posterior, are those of the bank without a naming set, bit for bit."""
+    f = _flight('moderate', cell, seed=662)
+    named, alone = _estimator('moderate'), _estimator('moderate', identify=False)
+    g, _ = named.update(f.command, f.imu)
+    g_alone, _ = alone.update(f.command, f.imu)
+    np.testing.assert_array_equal(g[:, : named.n_detect], g_alone)
+    a = named.assess(g, named.parameters, named.parameter_var)
+    b = alone.assess(g_alone, alone.parameters, alone.parameter_var)
+    np.testing.assert_array_equal(a.alarm, b.alarm)
+    np.testing.assert_array_equal(a.p_fault, b.p_fault)
+    assert a.alarm.any() == (cell is not None)
 
 
 def test_refuses_an_unknown_surface_and_bad_shapes():

@@ -1,30 +1,44 @@
 """The effectiveness estimator: a bank of model filters under fault hypotheses.
 
 What an onboard computer knows: its surface demands, its IMU and its aircraft. The no-fault
-filter (:mod:`swift_fdi.estimation.model_filter`) runs beside one filter per hypothesis of a
-grid (each surface at several losses of effectiveness, stuck, biased), all correcting with
-the no-fault filter's gains. Each hypothesis keeps Page's CUSUM ``g_j`` of its log-likelihood
-ratio against no fault; while ``g_j`` is 0 its filter is re-started from the no-fault
-filter's state (the fault would start now; a stuck hypothesis takes the surface position of
-that moment), so ``g_j`` is the generalised likelihood ratio of "hypothesis j since some
+filter (:mod:`swift_fdi.estimation.model_filter`) runs beside one filter per hypothesis, all
+correcting with the no-fault filter's gains, in two sets over the same grid (each surface at
+several losses of effectiveness, stuck, biased): one raises the alarm, the other names the
+kind and the size. Each hypothesis keeps a CUSUM ``g_j`` of its log-likelihood ratio against
+no fault since its filter was last (re)started from the no-fault filter's state (the fault
+would start then; a stuck hypothesis takes the surface position of that moment), and
+``max(g_j, 0)`` is the statistic: the generalised likelihood ratio of "hypothesis j since some
 onset" (a multiple-model, GLR bank).
 
+- **The detecting set** is Page's CUSUM: a hypothesis re-starts whenever its sum reaches 0,
+  each LOE and bias at its grid value; only a stuck surface's position is estimated (a
+  two-stage filter: the sensitivity of its state to the position rides along), its
+  likelihood the marginal one over a prior of :data:`STUCK_PRIOR_STD_RAD`.
+- **The naming set** estimates each hypothesis' parameter within it: a stuck position as
+  above, an LOE's size (:data:`LOE_PRIOR_STD` about its grid value), a bias
+  (:data:`BIAS_PRIOR_STD_RAD`), and re-starts only :data:`CUSUM_FLOOR_NATS` below 0. That
+  names the kind and the LOE far better (a 20 % LOE is not out-fitted by a bias, a 75 % one by
+  the stuck position), but its sums are not Page's: a free bias hovering at the threshold in
+  moderate turbulence raised seven times the false alarms. So it never raises an alarm; it
+  reads the evidence the detecting set alarms on (``identify=False`` leaves it out).
 - **Likelihoods**: the innovations' density is a Student-t (:data:`INNOVATION_DOF`) with the
-  no-fault filter's covariance, so one burst of model error buys bounded evidence; a stuck
-  surface's position is estimated within its hypothesis (a two-stage filter) and its
-  likelihood is the marginal one over a prior of :data:`STUCK_PRIOR_STD_RAD`. No evidence is
-  gathered for :data:`WARMUP_S` after a (re)start, nor near the stall (the no-fault filter's
+  no-fault filter's covariance, so one burst of model error buys bounded evidence. No evidence
+  is gathered for :data:`WARMUP_S` after a (re)start, nor near the stall (the no-fault filter's
   angle of attack where the lift curve has left its linear part by :data:`STALL_LIFT_LOSS`,
   :func:`lift_linear_limit_alpha_rad`, 9.7 degrees for the SWIFT, whose peak is at 11.9) and
   for :data:`STALL_SETTLE_S` after: the model's stall is a blend fitted to no data.
-- **Detection**: ``max_j g_j >= h`` with ``h`` from the false-alarm budget: Lorden's bound per
-  CUSUM and a union bound over the hypotheses (:func:`alarm_threshold`), not from data.
-- **Posteriors**: hypothesis ``j``'s posterior odds against no fault are ``exp(g_j - h)`` (a
-  prior that makes the alarm the point where a fault becomes as likely as none); the surface
-  posteriors and each surface's effectiveness (mean and standard deviation) follow.
-- **Isolation, kind, magnitude**: the leading hypothesis names the surface and kind; the LOE is
-  the vertex of the log-likelihood's parabola through that surface's LOE grid
-  (:func:`loe_vertex`), its variance the inverse curvature.
+- **Detection**: ``max_j g_j >= h`` over the detecting set, with ``h`` from the false-alarm
+  budget: Lorden's bound per CUSUM and a union bound over its hypotheses
+  (:func:`alarm_threshold`), not from data.
+- **Posteriors**: a detecting hypothesis' posterior odds against no fault are
+  ``exp(g_j - h)`` (a prior that makes the alarm the point where a fault becomes as likely as
+  none), which give P(fault) and P(fault on each surface); given a fault on a surface, the
+  naming set's sums share it among the kinds, and each surface's effectiveness (mean and
+  standard deviation) follows.
+- **Isolation, kind, magnitude**: the detecting set's leading hypothesis names the surface,
+  the naming set's best hypothesis on that surface the kind; the LOE is the mixture of that
+  surface's naming LOE hypotheses' estimates, weighted by their likelihoods, its variance the
+  mixture's.
 
 The grid is fixed here, before any campaign was scored (docs/estimator.md): LOE 10-90 % in
 steps of 20 %, stuck, and a bias of +-1.5 degrees, on the elevator and the aileron.
@@ -39,16 +53,18 @@ import math
 import numba
 import numpy as np
 from scipy import optimize
-from swift_sim.actuators import NO_FAULT, STUCK
+from swift_sim.actuators import BIAS, LOE, NO_FAULT, STUCK
 from swift_sim.aerodynamics import lift_coefficient
 from swift_sim.airframe import SURFACES, SWIFT, Airframe
-from swift_sim.dynamics import U as U_MPS  # (U: a stuck filter's sensitivity)
+from swift_sim.dynamics import U as U_MPS  # (U: a hypothesis' sensitivity)
 from swift_sim.dynamics import W as W_MPS
 from swift_sim.jit import JIT
 
 from swift_fdi.estimation.model_filter import (
     FAULT_CODES,
+    RELINEARISE_EVERY,
     RIGID_STATES,
+    SEEN_AFTER_S,
     SUBSTEPS,
     FilterModel,
     Hypothesis,
@@ -68,6 +84,11 @@ BIAS_GRID_RAD: tuple[float, ...] = (math.radians(1.5), -math.radians(1.5))
 #: The prior spread of where a stuck surface stopped, about the no-fault filter's estimate
 #: of its position at the candidate onset (rad).
 STUCK_PRIOR_STD_RAD = math.radians(3.0)
+#: In the naming set, the prior spread of an LOE hypothesis' size about its grid value, and of
+#: a bias hypothesis' about its own: each is estimated within its hypothesis as a stuck
+#: position is (the detecting set holds them at their grid values).
+LOE_PRIOR_STD = 0.1
+BIAS_PRIOR_STD_RAD = math.radians(1.0)
 #: After a (re)start from trim the no-fault filter settles (its first innovations carry the
 #: gusts and the state it did not know): no evidence is gathered for this long (s).
 WARMUP_S = 2.0
@@ -86,8 +107,24 @@ STALL_SETTLE_S = 0.5
 #: NIS 36-58) let the stuck hypothesis' free position buy 20-40 nats, 3 false alarms in 46
 #: flights; with 10, 1; with 5, none, the 30 % aileron LOE delays unchanged (median 0.43 s).
 INNOVATION_DOF = 5.0
-#: The variance of an LOE spread evenly over [0, 1]: no estimate is less certain than that.
-MAX_LOE_VAR = 1.0 / 12.0
+#: How far below 0 (nats) a naming hypothesis' running log-likelihood ratio may fall before
+#: its filter is re-started from the no-fault filter (a negative number; the detecting set
+#: re-starts at 0, Page's CUSUM, whose false-alarm bound it keeps). Page's CUSUM re-starts
+#: at 0; with a filter per hypothesis that discards a fault hypothesis whose first steps
+#: after the onset say little (its servo starts where the no-fault filter has it), and once
+#: the no-fault filter has drifted with the fault a hypothesis re-started from it never gets
+#: going: a 75 % elevator LOE was then named stuck, its LOE hypotheses at 0 nats. The CUSUMs
+#: reported stay ``max(g, 0)``. Chosen with the priors above
+#: on development flights (studies/estimator_kinds.py, studies/estimator_choices.py).
+CUSUM_FLOOR_NATS = -5.0
+#: ... and how long (s) it may stay at or below 0 before it is (inf: as long as it stays above
+#: the floor). Without a limit a naming hypothesis lingers below 0 through the fault-free
+#: flight and its parameter's variance shrinks about a fault-free fit, so once a fault comes
+#: its size cannot follow: on development flights (studies/estimator_kinds.py) a 2 degree
+#: bias was named a bias in 5 of 24 flights; with 0.2 s, in 23 (1 s: 16), the targeted kinds
+#: 0.98 against 0.99 (one more stuck aileron named an LOE), the LOE error unchanged. The
+#: detecting set (floor 0) re-starts at 0 whatever this is.
+RESTART_GRACE_S = 0.2
 #: The false-alarm budget the alarm threshold is set from (per flight-hour).
 FA_BUDGET_PER_HOUR = 0.1
 
@@ -174,8 +211,9 @@ def _shift(x, pos, g, rigid, u, dv) -> None:
 @numba.njit(**JIT)
 def _bank(
     command, imu, measured, evidence, k0, X, POS, G, values, U, PV, kinds, surfaces, frozen,
-    cus, Pm, A, H, F, K, Si, Qd, Rn, rigid, Ag, Fg, Cg, lo, hi, a, dt_s, n_sub, warmup, nu, pv0,
-    alpha_max, stall_settle, stall_hold, g_out, stalled_out, rec_e0, rec_gains, rec_sinv,
+    cus, Pm, A, H, F, K, Si, B, Qd, Rn, rigid, Ag, Fg, Cg, lo, hi, a, dt_s, n_sub, warmup, nu, pv0,
+    values0, alpha_max, stall_settle, floor, grace, below, stall_hold, g_out, par_out, pv_out,
+    stalled_out, rec_e0, rec_gains, rec_sinv,
 ):  # fmt: skip
     """Step the bank over ``n`` samples from sample ``k0``; row 0 of ``X``, ``POS``, ``G`` is
     the no-fault filter, row ``j + 1`` hypothesis ``j``. Writes each sample's CUSUMs to
@@ -206,14 +244,24 @@ def _bank(
     h = dt_s / n_sub
     record = rec_gains.shape[0] == n
     no_dz = np.zeros(Pm.shape[0])
+    seen_in = np.empty(4)  # what the IMU sees of a change of a servo's target at once
+    for i in range(4):
+        seen_in[i] = 1.0 - math.exp(-SEEN_AFTER_S / tau[i])
+    dT = np.zeros(nh)  # each hypothesis' servo target's sensitivity to its parameter
+    free = pv0 > 0.0
     for k in range(n):
         fault_targets(command[k], NO_FAULT, -1, 0.0, lo, hi, targets[0])
+        for j in range(nh):
+            dT[j] = _target_sensitivity(kinds[j], command[k, surfaces[j]])
         stalled_out[k] = stall_hold[0] > 0
         if not measured[k]:
             _predict_through(
                 k, command, X, POS, G, values, U, PV, kinds, surfaces, frozen, cus, Pm, F, Qd,
                 rigid, Fg, Cg, lo, hi, a, tau, h, n_sub, wind, work, targets, no_dz, g_out, pv0,
+                values0, B, dT, below,
             )  # fmt: skip
+            par_out[k] = values
+            pv_out[k] = PV
             continue
         ok0 = innovation(
             X[0], POS[0], G[0], targets[0], frozen[0], tau, lo, hi, Cg, a, imu[k], wind, seen0,
@@ -231,6 +279,8 @@ def _bank(
             Rn, dt_s, K, Si,
         ):  # fmt: skip
             return k
+        if (k0 + k) % RELINEARISE_EVERY == 0:  # the Jacobians were renewed
+            _input_response(A, tau, dt_s, nr, B)
         q0 = e0 @ Si @ e0
         for j in range(nh):
             fault_targets(command[k], kinds[j], surfaces[j], values[j], lo, hi, targets[j + 1])
@@ -240,14 +290,26 @@ def _bank(
             )  # fmt: skip
             if not ok[j]:
                 llr = -np.inf
-            elif kinds[j] == STUCK:
-                # where it stopped is unknown: estimated with the innovations (a two-stage
-                # filter, the position's error moves the innovation by -M dv), and the
-                # likelihood is the marginal one over the position's prior
-                M[j] = H @ U[j]
-                am = Si @ M[j]
-                c = M[j] @ am
-                ae = am @ e[j]
+            elif free[j]:
+                # its parameter (where a stuck surface stopped, an LOE's size, a bias) is
+                # estimated with the innovations (a two-stage filter: an error dv of the
+                # parameter moves the innovation by -M dv), and the likelihood is the
+                # marginal one over the parameter's prior
+                col = nr + surfaces[j]
+                direct = seen_in[surfaces[j]] * dT[j]
+                for r in range(6):
+                    acc = H[r, col] * direct
+                    for q in range(U.shape[1]):
+                        acc += H[r, q] * U[j, q]
+                    M[j, r] = acc
+                c = 0.0
+                ae = 0.0
+                for r in range(6):
+                    acc = 0.0
+                    for q in range(6):
+                        acc += Si[r, q] * M[j, q]
+                    c += M[j, r] * acc
+                    ae += acc * e[j, r]
                 d = 1.0 + PV[j] * c
                 q = e[j] @ Si @ e[j] - PV[j] * ae * ae / d
                 llr = _log_density_ratio(q, q0, nu) - 0.5 * np.log(d)
@@ -256,10 +318,12 @@ def _bank(
             else:
                 llr = _log_density_ratio(e[j] @ Si @ e[j], q0, nu)
             if k0 + k < warmup:
-                cus[j] = 0.0
+                cus[j] = floor[j]
             elif (evidence[k] and not stalled) or not ok[j]:
-                cus[j] = max(0.0, cus[j] + llr)
-            g_out[k, j] = cus[j]
+                cus[j] = max(floor[j], cus[j] + llr)
+            elif cus[j] <= 0.0:
+                cus[j] = floor[j]  # no evidence for it, none to be had now: it starts again
+            g_out[k, j] = max(cus[j], 0.0)
         if record:
             rec_e0[k] = e0
             rec_gains[k] = K
@@ -270,44 +334,114 @@ def _bank(
         )  # fmt: skip
         for j in range(nh):
             i = surfaces[j]
-            if cus[j] > 0.0 and ok[j]:
-                if kinds[j] == STUCK:
-                    values[j] = min(max(values[j] + dv[j], lo[i]), hi[i])
+            # kept while its sum is above 0, or has been for less than ``grace`` samples
+            # and is above the floor
+            below[j] = 0 if cus[j] > 0.0 else below[j] + 1
+            if ok[j] and cus[j] > floor[j] and below[j] <= grace:
+                if free[j]:
+                    values[j] = _clamp_parameter(kinds[j], values[j] + dv[j], lo[i], hi[i])
                     _shift(X[j + 1], POS[j + 1], G[j + 1], rigid, U[j], dv[j])
                     e[j] -= M[j] * dv[j]
-                    U[j] -= K @ M[j]
+                    for q in range(U.shape[1]):
+                        acc = 0.0
+                        for r in range(6):
+                            acc += K[q, r] * M[j, r]
+                        U[j, q] -= acc
+                    fault_targets(
+                        command[k], kinds[j], surfaces[j], values[j], lo, hi, targets[j + 1]
+                    )
                 correct_predict(
                     X[j + 1], POS[j + 1], G[j + 1], K @ e[j], rigid, targets[j + 1],
                     frozen[j + 1], values[j], tau, lo, hi, Cg, Fg, a, h, n_sub, wind, work,
                 )  # fmt: skip
-                if kinds[j] == STUCK:
-                    un = F @ U[j]
-                    U[j] = un
-                    U[j, nr + i] = 1.0  # the frozen position is the estimate itself
+                if free[j]:
+                    _propagate_sensitivity(j, kinds, U, F, B, i, nr, dT)
             else:  # no evidence for this fault yet: were it to start now, it starts here
-                _start_here(j, X, POS, G, values, U, PV, kinds, surfaces, nr, pv0)
+                _start_here(j, X, POS, G, values, U, PV, kinds, surfaces, nr, pv0, values0)
+                cus[j] = 0.0
+                below[j] = 0
+        par_out[k] = values
+        pv_out[k] = PV
     return n
 
 
 @numba.njit(**JIT)
-def _start_here(j, X, POS, G, values, U, PV, kinds, surfaces, nr, pv0) -> None:
+def _target_sensitivity(kind: int, command: float) -> float:
+    """d(servo target)/d(parameter) of a fault hypothesis at this command: an LOE ``k``
+    drives the servo to ``(1 - k) command``, a bias ``b`` to ``command + b``; a stuck
+    surface has no target (its position is the parameter)."""
+    if kind == LOE:
+        return -command
+    if kind == BIAS:
+        return 1.0
+    return 0.0
+
+
+@numba.njit(**JIT)
+def _clamp_parameter(kind: int, value: float, lo: float, hi: float) -> float:
+    """A hypothesis' parameter kept physical: a stuck position within the travel, an LOE
+    within [0, 1], a bias within the travel's span."""
+    if kind == STUCK:
+        return min(max(value, lo), hi)
+    if kind == LOE:
+        return min(max(value, 0.0), 1.0)
+    return min(max(value, lo - hi), hi - lo)
+
+
+@numba.njit(**JIT)
+def _input_response(A, tau, dt_s, nr, B) -> None:
+    """``B[:, i]``: the change of the state over one sample for a unit change of servo
+    ``i``'s target held over it, ``integral_0^dt exp(A s) ds b_i`` with the continuous input
+    ``b_i = e_servo_i / tau_i``, to the same third order as the filter's transition."""
+    nz = A.shape[0]
+    Ad = A * dt_s
+    for i in range(4):
+        v = np.zeros(nz)
+        v[nr + i] = 1.0 / tau[i]
+        av = Ad @ v
+        B[:, i] = dt_s * (v + av / 2.0 + (Ad @ av) / 6.0)
+
+
+@numba.njit(**JIT)
+def _propagate_sensitivity(j, kinds, U, F, B, i, nr, dT) -> None:
+    """Hypothesis ``j``'s state sensitivity to its parameter one sample on: through the
+    transition, plus the parameter's effect on its servo's target (a stuck surface's
+    position is the parameter itself)."""
+    nz = U.shape[1]
+    un = np.empty(nz)
+    for q in range(nz):
+        acc = 0.0
+        for r in range(nz):
+            acc += F[q, r] * U[j, r]
+        un[q] = acc
+    U[j] = un
+    if kinds[j] == STUCK:
+        U[j, nr + i] = 1.0
+    else:
+        U[j] += B[:, i] * dT[j]
+
+
+@numba.njit(**JIT)
+def _start_here(j, X, POS, G, values, U, PV, kinds, surfaces, nr, pv0, values0) -> None:
     """Hypothesis ``j`` re-started from the no-fault filter (its fault would start now; a
-    stuck surface where the no-fault filter has it, with the prior spread ``pv0``)."""
+    stuck surface where the no-fault filter has it), its parameter at its prior (``values0``,
+    variance ``pv0``)."""
     X[j + 1] = X[0]
     POS[j + 1] = POS[0]
     G[j + 1] = G[0]
+    U[j] = 0.0
+    PV[j] = pv0[j]
+    values[j] = values0[j]
     if kinds[j] == STUCK:
         i = surfaces[j]
         values[j] = POS[0, i]
-        U[j] = 0.0
         U[j, nr + i] = 1.0
-        PV[j] = pv0
 
 
 @numba.njit(**JIT)
 def _predict_through(
     k, command, X, POS, G, values, U, PV, kinds, surfaces, frozen, cus, Pm, F, Qd, rigid, Fg,
-    Cg, lo, hi, a, tau, h, n_sub, wind, work, targets, no_dz, g_out, pv0,
+    Cg, lo, hi, a, tau, h, n_sub, wind, work, targets, no_dz, g_out, pv0, values0, B, dT, below,
 ):  # fmt: skip
     """:func:`_bank` over a hole at row ``k``: the Kalman filter's time update alone (a
     missing measurement), the CUSUMs held."""
@@ -319,7 +453,7 @@ def _predict_through(
     )  # fmt: skip
     nr = rigid.shape[0]
     for j in range(kinds.shape[0]):
-        g_out[k, j] = cus[j]
+        g_out[k, j] = max(cus[j], 0.0)
         i = surfaces[j]
         if cus[j] > 0.0:
             fault_targets(command[k], kinds[j], surfaces[j], values[j], lo, hi, targets[j + 1])
@@ -327,20 +461,25 @@ def _predict_through(
                 X[j + 1], POS[j + 1], G[j + 1], no_dz, rigid, targets[j + 1], frozen[j + 1],
                 values[j], tau, lo, hi, Cg, Fg, a, h, n_sub, wind, work,
             )  # fmt: skip
-            if kinds[j] == STUCK:
-                un = F @ U[j]
-                U[j] = un
-                U[j, nr + i] = 1.0
+            if pv0[j] > 0.0:
+                _propagate_sensitivity(j, kinds, U, F, B, i, nr, dT)
         else:
-            _start_here(j, X, POS, G, values, U, PV, kinds, surfaces, nr, pv0)
+            _start_here(j, X, POS, G, values, U, PV, kinds, surfaces, nr, pv0, values0)
+            cus[j] = 0.0
+            below[j] = 0
 
 
 @numba.njit(**JIT)
-def _assess(g, threshold, on, loe_idx, levels, stuck_idx, lead_loe, lead_surface):
-    """:meth:`EffectivenessEstimator.assess` over the rows of ``g`` (n, hypotheses): per row
-    the margin over the threshold, P(fault), per surface P(fault on it), its effectiveness
-    and standard deviation, the leader and its LOE (see the module docstring)."""
-    n, nh = g.shape
+def _assess(g, par, pvar, threshold, nd, on, loe_i, named, is_loe, is_stuck, surface_of):
+    """:meth:`EffectivenessEstimator.assess` over the rows of ``g`` (n, hypotheses) and the
+    hypotheses' parameters ``par`` and their variances ``pvar``. The first ``nd`` columns
+    are the detecting set: per row its margin over the threshold, P(fault) and per surface
+    P(fault on it) (``on``: its hypotheses). The naming set (``named[s]``: the hypotheses
+    that name surface ``s``'s kind; ``loe_i[s]``: its LOE ones) gives, given a fault on the
+    surface, how likely each kind is and the LOE (the mixture of its LOE estimates), hence
+    the effectiveness and its standard deviation, and the leader: its best hypothesis on the
+    detecting set's leading surface (see the module docstring)."""
+    n = g.shape[0]
     ns = on.shape[0]
     margin = np.empty(n)
     p_fault = np.empty(n)
@@ -349,75 +488,79 @@ def _assess(g, threshold, on, loe_idx, levels, stuck_idx, lead_loe, lead_surface
     eff_sd = np.empty((n, ns))
     leader = np.empty(n, dtype=np.int64)
     loe = np.full(n, np.nan)
-    w = np.empty(nh)
-    x = np.empty(levels.shape[0] + 1)
-    y = np.empty(levels.shape[0] + 1)
-    x[0] = 0.0
-    x[1:] = levels
+    w = np.empty(nd)
     k_of = np.empty(ns)
+    nl = loe_i.shape[1]
     for r in range(n):
         top = -np.inf
         lead = 0
-        for j in range(nh):
+        for j in range(nd):
             if g[r, j] - threshold > top:
                 top = g[r, j] - threshold
                 lead = j
         top0 = max(top, 0.0)
         total = np.exp(-top0)
         w0 = total
-        for j in range(nh):
+        for j in range(nd):
             w[j] = np.exp(g[r, j] - threshold - top0)
             total += w[j]
         for s in range(ns):
             ws = 0.0
-            for j in range(nh):
+            for j in range(nd):
                 if on[s, j]:
                     ws += w[j]
-            p_surf[r, s] = ws / total
-            y[0] = 0.0
-            w_loe = 0.0
-            for m in range(levels.shape[0]):
-                y[m + 1] = g[r, loe_idx[s, m]]
-                w_loe += w[loe_idx[s, m]]
-            k_hat, k_var = _vertex(x, y)
-            k_of[s] = k_hat
-            w_stuck = w[stuck_idx[s]]
-            w_one = total - w_loe - w_stuck
-            e_loe = 1.0 - k_hat
-            mean = (w_one + w_loe * e_loe) / total
-            second = (w_one + w_loe * (e_loe * e_loe + k_var)) / total
+            p_s = ws / total
+            p_surf[r, s] = p_s
+            # given a fault on this surface, its kinds' shares by the naming set's sums,
+            # weighted among themselves (no underflow when all are unlikely)
+            g_top = -np.inf
+            for m in range(named.shape[1]):
+                g_top = max(g_top, g[r, named[s, m]])
+            u_all = 0.0
+            u_loe = 0.0
+            u_stuck = 0.0
+            for m in range(named.shape[1]):
+                j = named[s, m]
+                v = np.exp(g[r, j] - g_top)
+                u_all += v
+                if is_loe[j]:
+                    u_loe += v
+                elif is_stuck[j]:
+                    u_stuck += v
+            # the LOE given "an LOE of this surface": the mixture of its LOE estimates,
+            # weighted among themselves
+            l_top = -np.inf
+            for m in range(nl):
+                l_top = max(l_top, g[r, loe_i[s, m]])
+            v_all = 0.0
+            k1 = 0.0
+            k2 = 0.0
+            for m in range(nl):
+                j = loe_i[s, m]
+                v = np.exp(g[r, j] - l_top)
+                v_all += v
+                k1 += v * par[r, j]
+                k2 += v * (par[r, j] * par[r, j] + pvar[r, j])
+            k_mean = k1 / v_all
+            k_second = k2 / v_all
+            k_of[s] = k_mean
+            q_loe = u_loe / u_all
+            q_one = 1.0 - q_loe - u_stuck / u_all  # a bias leaves the surface effective
+            mean = 1.0 - p_s + p_s * (q_one + q_loe * (1.0 - k_mean))
+            second = 1.0 - p_s + p_s * (q_one + q_loe * (1.0 - 2.0 * k_mean + k_second))
             eff[r, s] = mean
             eff_sd[r, s] = np.sqrt(max(second - mean * mean, 0.0))
         margin[r] = top
         p_fault[r] = 1.0 - w0 / total
-        leader[r] = lead
-        if lead_loe[lead]:
-            loe[r] = k_of[lead_surface[lead]]
+        s = surface_of[lead]
+        best = named[s, 0]
+        for m in range(1, named.shape[1]):
+            if g[r, named[s, m]] > g[r, best]:
+                best = named[s, m]
+        leader[r] = best
+        if is_loe[best]:
+            loe[r] = k_of[s]
     return margin, p_fault, p_surf, eff, eff_sd, leader, loe
-
-
-@numba.njit(**JIT)
-def _vertex(x, y):
-    """:func:`loe_vertex` of one row: ``x`` the grid with 0 first, ``y`` its values."""
-    best = 0
-    for i in range(1, x.shape[0]):
-        if y[i] > y[best]:
-            best = i
-    i = min(max(best, 1), x.shape[0] - 2)
-    x0, x1, x2 = x[i - 1], x[i], x[i + 1]
-    y0, y1, y2 = y[i - 1], y[i], y[i + 1]
-    a = ((y2 - y1) / (x2 - x1) - (y1 - y0) / (x1 - x0)) / (x2 - x0)
-    b = (y1 - y0) / (x1 - x0) - a * (x0 + x1)
-    if a < 0.0:
-        v = min(max(-b / (2.0 * a), x0), x2)
-        var = min(-1.0 / (2.0 * a), MAX_LOE_VAR)
-    else:
-        v = x[best]
-        step = 0.0
-        for m in range(1, x.shape[0]):
-            step = max(step, x[m] - x[m - 1])
-        var = step * step / 12.0
-    return min(max(v, 0.0), 1.0), var
 
 
 @dataclass
@@ -429,8 +572,8 @@ class BankState:
     POS: np.ndarray
     G: np.ndarray
     values: np.ndarray
-    U: np.ndarray  # a stuck hypothesis' state sensitivity to its position
-    PV: np.ndarray  # ... and its position's variance
+    U: np.ndarray  # a hypothesis' state sensitivity to its parameter (a stuck position, a size)
+    PV: np.ndarray  # ... and its parameter's variance (0: fixed at its grid value)
     cusum: np.ndarray
     Pm: np.ndarray
     A: np.ndarray
@@ -438,7 +581,9 @@ class BankState:
     F: np.ndarray
     K: np.ndarray
     Si: np.ndarray
+    B: np.ndarray  # a sample's response of the state to each servo's target (nz, 4)
     stall_hold: np.ndarray  # samples left without evidence after the stall (1,)
+    below: np.ndarray  # per hypothesis: samples its sum has not been above 0
     samples: int = 0
     lost: bool = False
 
@@ -471,53 +616,77 @@ class EffectivenessEstimator:
     innovation_dof: float = INNOVATION_DOF
     warmup_s: float = WARMUP_S
     stuck_prior_std_rad: float = STUCK_PRIOR_STD_RAD
+    #: the naming set (False: the detecting set names the kind, its LOE the mixture of
+    #: its grid values)
+    identify: bool = True
+    #: in the naming set, the prior spread of an LOE hypothesis' size about its grid value,
+    #: and of a bias hypothesis' about its own (0: the grid value itself)
+    loe_prior_std: float = LOE_PRIOR_STD
+    bias_prior_std_rad: float = BIAS_PRIOR_STD_RAD
     #: evidence is held beyond this angle of attack (rad; None: where the airframe's lift
     #: leaves its linear part, :func:`lift_linear_limit_alpha_rad`; inf: never) and for
     #: ``stall_settle_s`` after
     stall_alpha_rad: float | None = None
     stall_settle_s: float = STALL_SETTLE_S
+    cusum_floor_nats: float = CUSUM_FLOOR_NATS
+    restart_grace_s: float = RESTART_GRACE_S
     hyps: tuple[Hypothesis, ...] = field(init=False)
     threshold: float = field(init=False)
     state: BankState = field(init=False)
 
     def __post_init__(self) -> None:
-        self.hyps = hypotheses(tuple(self.surfaces))
+        grid = hypotheses(tuple(self.surfaces))
+        #: every hypothesis: the detecting set (its first :attr:`n_detect`), then the naming
+        #: set (the same grid again, when :attr:`identify`)
+        self.hyps = grid + (grid if self.identify else ())
+        self.n_detect = len(grid)
+        nh, nd = len(self.hyps), self.n_detect
         if self.stall_alpha_rad is None:
             self.stall_alpha_rad = lift_linear_limit_alpha_rad(self.airframe)
-        #: per row of the last :meth:`update`: its evidence held for the stall
+        #: per row of the last :meth:`update`: its evidence held for the stall, and each
+        #: hypothesis' parameter (a stuck position, an LOE, a bias) and its variance after it
         self.stalled = np.zeros(0, dtype=np.bool_)
+        self.parameters = np.zeros((0, nh))
+        self.parameter_var = np.zeros((0, nh))
         self.lo, self.hi = (np.asarray(v, dtype=float) for v in self.limits)
         self._kinds = np.array([FAULT_CODES[h.kind] for h in self.hyps], dtype=np.int64)
         self._surf = np.array([SURFACES.index(h.surface) for h in self.hyps], dtype=np.int64)
-        self._frozen = np.zeros((len(self.hyps) + 1, 4), dtype=np.bool_)
+        self._frozen = np.zeros((nh + 1, 4), dtype=np.bool_)
         for j, h in enumerate(self.hyps):
             self._frozen[j + 1, self._surf[j]] = h.kind == 'stuck'
-        self.threshold = alarm_threshold(
-            len(self.hyps), self.fa_budget_per_hour, 1.0 / self.model.dt_s
+        # each hypothesis' parameter at a (re)start, the variance of its prior (0: fixed at
+        # its grid value) and the floor its sum may fall to before its filter re-starts:
+        # the detecting set as Page's CUSUM (floor 0), only its stuck position free
+        detect_std = {'loe': 0.0, 'stuck': self.stuck_prior_std_rad, 'bias': 0.0}
+        name_std = {
+            'loe': self.loe_prior_std,
+            'stuck': self.stuck_prior_std_rad,
+            'bias': self.bias_prior_std_rad,
+        }
+        self._values0 = np.array([h.value for h in self.hyps])
+        self._pv0 = np.array(
+            [(detect_std if j < nd else name_std)[h.kind] ** 2 for j, h in enumerate(self.hyps)]
         )
+        self._floor = np.array([0.0 if j < nd else self.cusum_floor_nats for j in range(nh)])
+        self.threshold = alarm_threshold(nd, self.fa_budget_per_hour, 1.0 / self.model.dt_s)
         nz = self.model.P0.shape[0]
         self._rigid = np.array(RIGID_STATES)
         self._no_record = (np.zeros((0, 6)), np.zeros((0, nz, 6)), np.zeros((0, 6, 6)))
-        # per surface: its hypotheses, its LOE ones (and the levels), its stuck one; per
-        # hypothesis: whether it is an LOE, and its surface
-        hs = self.hyps
-        loe_idx = [
-            [j for j, h in enumerate(hs) if (h.surface, h.kind) == (s, 'loe')]
-            for s in self.surfaces
-        ]
+        naming = range(nd, nh) if self.identify else range(nd)
+
+        def of(s: str, kind: str | None, among) -> list[int]:
+            hs = self.hyps
+            return [j for j in among if hs[j].surface == s and kind in (None, hs[j].kind)]
+
+        surfaces = self.surfaces
         self._groups = (
-            np.array([[h.surface == s for h in hs] for s in self.surfaces]),
-            np.array(loe_idx, dtype=np.int64),
-            np.array(LOE_GRID, dtype=float),
-            np.array(
-                [
-                    next(j for j, h in enumerate(hs) if (h.surface, h.kind) == (s, 'stuck'))
-                    for s in self.surfaces
-                ],
-                dtype=np.int64,
-            ),
-            np.array([h.kind == 'loe' for h in hs]),
-            np.array([self.surfaces.index(h.surface) for h in hs], dtype=np.int64),
+            nd,
+            np.array([[self.hyps[j].surface == s for j in range(nd)] for s in surfaces]),
+            np.array([of(s, 'loe', naming) for s in surfaces], dtype=np.int64),
+            np.array([of(s, None, naming) for s in surfaces], dtype=np.int64),
+            np.array([h.kind == 'loe' for h in self.hyps]),
+            np.array([h.kind == 'stuck' for h in self.hyps]),
+            np.array([surfaces.index(h.surface) for h in self.hyps], dtype=np.int64),
         )
         self.reset()
 
@@ -540,7 +709,7 @@ class EffectivenessEstimator:
         m, nh = self.model, len(self.hyps)
         nz = m.P0.shape[0]
         ng = m.Fg.shape[0]
-        values = np.array([h.value for h in self.hyps])
+        values = self._values0.copy()
         stuck = self._kinds == STUCK
         values[stuck] = m.u0[self._surf[stuck]]
         U = np.zeros((nh, nz))
@@ -551,7 +720,7 @@ class EffectivenessEstimator:
             G=np.zeros((nh + 1, ng)),
             values=values,
             U=U,
-            PV=np.full(nh, self.stuck_prior_std_rad**2),
+            PV=self._pv0.copy(),
             cusum=np.zeros(nh),
             Pm=m.P0.copy(),
             A=np.zeros((nz, nz)),
@@ -559,7 +728,9 @@ class EffectivenessEstimator:
             F=np.eye(nz),
             K=np.zeros((nz, 6)),
             Si=np.zeros((6, 6)),
+            B=np.zeros((nz, 4)),
             stall_hold=np.zeros(1, dtype=np.int64),
+            below=np.zeros(nh, dtype=np.int64),
         )
 
     def update(
@@ -601,6 +772,8 @@ class EffectivenessEstimator:
         n, nh, nz = len(command), len(self.hyps), m.P0.shape[0]
         g = np.empty((n, nh))
         self.stalled = np.zeros(n, dtype=np.bool_)
+        self.parameters = np.empty((n, nh))
+        self.parameter_var = np.empty((n, nh))
         if record:
             rec = (np.full((n, 6), np.nan), np.zeros((n, nz, 6)), np.zeros((n, 6, 6)))
         else:
@@ -610,21 +783,36 @@ class EffectivenessEstimator:
             done = _bank(
                 command, imu, measured, evidence, st.samples, st.X, st.POS, st.G, st.values,
                 st.U, st.PV, self._kinds, self._surf, self._frozen, st.cusum, st.Pm, st.A, st.H,
-                st.F, st.K, st.Si,
+                st.F, st.K, st.Si, st.B,
                 m.Qd, m.Rn, self._rigid, m.Ag, m.Fg, m.Cg, self.lo, self.hi,
                 self.airframe, m.dt_s, SUBSTEPS, round(self.warmup_s / m.dt_s),
-                self.innovation_dof, self.stuck_prior_std_rad**2, self.stall_alpha_rad,
-                round(self.stall_settle_s / m.dt_s), st.stall_hold, g, self.stalled, *rec,
+                self.innovation_dof, self._pv0, self._values0, self.stall_alpha_rad,
+                round(self.stall_settle_s / m.dt_s), self._floor,
+                round(min(self.restart_grace_s / m.dt_s, 2.0**62)), st.below, st.stall_hold, g,
+                self.parameters, self.parameter_var, self.stalled, *rec,
             )  # fmt: skip
             st.samples += done
             st.lost = done < n
-        g[done:] = st.cusum
+        g[done:] = np.maximum(st.cusum, 0.0)
+        self.parameters[done:] = st.values
+        self.parameter_var[done:] = st.PV
         return g, (rec if record else None)
 
-    def assess(self, g: np.ndarray) -> Estimate:
-        """The bank's reading from CUSUMs ``g`` (hypotheses,) or (n, hypotheses)."""
+    def assess(self, g: np.ndarray, parameters: np.ndarray, parameter_var: np.ndarray) -> Estimate:
+        """The bank's reading from CUSUMs ``g`` (hypotheses,) or (n, hypotheses) and the
+        hypotheses' parameters and their variances of the same rows (:attr:`parameters`,
+        :attr:`parameter_var` after :meth:`update`: the naming set's LOE is read from them)."""
         g = np.ascontiguousarray(np.atleast_2d(g), dtype=float)
-        margin, p_fault, p_surf, eff, sd, leader, loe = _assess(g, self.threshold, *self._groups)
+        par = np.ascontiguousarray(np.atleast_2d(parameters), dtype=float)
+        pvar = np.ascontiguousarray(np.atleast_2d(parameter_var), dtype=float)
+        if par.shape != g.shape or pvar.shape != g.shape:
+            raise ValueError(
+                f'estimator: parameters {par.shape} and variances {pvar.shape} are not the '
+                f"CUSUMs' {g.shape}"
+            )
+        margin, p_fault, p_surf, eff, sd, leader, loe = _assess(
+            g, par, pvar, self.threshold, *self._groups
+        )
         names = self.surfaces
         return Estimate(
             alarm=margin >= 0.0,
@@ -636,28 +824,3 @@ class EffectivenessEstimator:
             loe=loe,
             margin_nats=margin,
         )
-
-
-def loe_vertex(levels: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The LOE that maximises the log-likelihood ratio, and its variance, from its values
-    ``g`` (n, levels) on the grid ``levels`` (with 0 nats at LOE 0, no fault): the vertex of
-    the parabola through the best grid point and its neighbours, and the inverse of its
-    curvature (the Laplace approximation, at most :data:`MAX_LOE_VAR`: a curve almost flat says
-    little, not that the LOE is anywhere); where the curve is not concave, the grid point and
-    the variance of a uniform spread over the grid step."""
-    x = np.concatenate([[0.0], levels])
-    y = np.column_stack([np.zeros(len(g)), g])
-    best = y.argmax(axis=1)
-    i = np.clip(best, 1, len(x) - 2)
-    rows = np.arange(len(g))
-    x0, x1, x2 = x[i - 1], x[i], x[i + 1]
-    y0, y1, y2 = y[rows, i - 1], y[rows, i], y[rows, i + 1]
-    a = ((y2 - y1) / (x2 - x1) - (y1 - y0) / (x1 - x0)) / (x2 - x0)
-    b = (y1 - y0) / (x1 - x0) - a * (x0 + x1)
-    concave = a < 0.0
-    with np.errstate(divide='ignore', invalid='ignore'):
-        vertex = np.where(concave, -b / (2.0 * a), x[best])
-        var = np.where(
-            concave, np.minimum(-1.0 / (2.0 * a), MAX_LOE_VAR), np.diff(x).max() ** 2 / 12.0
-        )
-    return np.clip(vertex, x0, x2).clip(0.0, 1.0), var

@@ -73,8 +73,13 @@ class EstimatorMonitor(StreamMonitor):
         self._finding: tuple[str, str, float, float, float] | None = None
         self._watch = StaleWatch(stale_after_s)
         self.model_id = (
-            f'glr-bank: {len(estimator.hyps)} hypotheses, threshold '
+            f'glr-bank: {estimator.n_detect} hypotheses detect, threshold '
             f'{estimator.threshold:.1f} nats ({estimator.fa_budget_per_hour:g} false alarms/h)'
+            + (
+                f'; {len(estimator.hyps) - estimator.n_detect} name the kind'
+                if estimator.identify
+                else ''
+            )
         )
         self.reading: Estimate | None = None
         self.samples = 0
@@ -163,7 +168,9 @@ class EstimatorMonitor(StreamMonitor):
         self.missing += plan.missing
         if plan.why:
             return self.reject(t_s, plan.why)
-        reading, stalled = self.est.assess(g[-1]), bool(self.est.stalled[-1])
+        est = self.est
+        reading = est.assess(g[-1], est.parameters[-1], est.parameter_var[-1])
+        stalled = bool(est.stalled[-1])
         return self._take(t_s, reading, self.est.state.lost, plan.missing, stalled)
 
     def run(
@@ -198,7 +205,9 @@ class EstimatorMonitor(StreamMonitor):
                 if rec is not None:
                     self.recorded.append(rec)
                 done = self.est.state.samples - before
-                readings, stalled = self.est.assess(g), self.est.stalled
+                est = self.est
+                readings = est.assess(g, est.parameters, est.parameter_var)
+                stalled = est.stalled
             for k in range(a, b):
                 t, p = float(t_s[k]), plan[k]
                 self.missing += p.missing

@@ -30,6 +30,7 @@ from swift_msgs_py.names import (
 from swift_sim.airframe import SURFACES, SWIFT
 from swift_sim.flight import simulate
 from swift_sim.scenario import OUTPUT_RATE_HZ
+from threadpoolctl import threadpool_limits
 from tqdm.auto import tqdm
 
 from swift_fdi.core.control_response import PAIRS, PARAMS_FILE, load_params
@@ -199,7 +200,14 @@ def hypotheses(protocol_cells, stuck_at: dict[str, float]) -> list[tuple[object,
 
 
 def score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
-    """Fly one campaign flight and score every monitor and the oracle on it."""
+    """Fly one campaign flight and score every monitor and the oracle on it, on one BLAS
+    thread: Dask's and loky's workers run one, and a BLAS on two threads sums in another
+    order (the estimator's LOE 1e-10 apart), so every engine gives the same figures."""
+    with threadpool_limits(limits=1):
+        return _score_flight(spec, model_dir, cells)
+
+
+def _score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
     scenario = spec.scenario()  # designs the flight's LQR: once
     flight = simulate(scenario)
     out: dict = {'index': spec.index, 'status': flight.status, 'end_time_s': flight.end_time_s}
@@ -269,7 +277,7 @@ def score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
             kind=tr['kind'][k] or None, loe=float(loe) if np.isfinite(loe) else None
         )
     g_max = np.nan_to_num(tr['margin_nats'], nan=-np.inf) + est.threshold
-    budgets = [alarm_threshold(len(est.hyps), b, rate) for b in ORACLE_BUDGETS]
+    budgets = [alarm_threshold(est.n_detect, b, rate) for b in ORACLE_BUDGETS]
     sweep[ESTIMATOR] = [
         (_rises_before(g_max >= h, t, t_f), _first_at_or_after(t, g_max >= h, t_f))
         for h in budgets
