@@ -18,6 +18,7 @@ from sensor_msgs.msg import Imu, JointState
 
 from swift_msgs_py.frames import (
     BODY_FRAME_FLU,
+    BODY_FRAME_FRD,
     IMU_FRAMES,
     euler_frd_ned_to_quaternion_flu_enu,
     flu_to_frd,
@@ -87,6 +88,27 @@ def imu_to_array(msg: Imu) -> tuple[float, np.ndarray]:
     a, w = msg.linear_acceleration, msg.angular_velocity
     row = np.array([a.x, a.y, a.z, w.x, w.y, w.z], dtype=float)
     return from_stamp(msg.header.stamp), imu_flu_to_frd(row) if IMU_FRAMES[frame] else row
+
+
+def innovation_msg(t_s: float, nu_frd: np.ndarray, var_frd: np.ndarray) -> Imu:
+    """The estimator's innovation as sensor_msgs/Imu in ``base_link_frd``: the IMU sample less
+    the model's prediction (m/s^2, rad/s) with its variances on the diagonals of
+    ``linear_acceleration_covariance`` and ``angular_velocity_covariance`` (the rest 0)."""
+    msg = imu_msg(t_s, nu_frd, BODY_FRAME_FRD)
+    var = np.asarray(var_frd, dtype=float)
+    for k in range(3):
+        msg.linear_acceleration_covariance[4 * k] = float(var[k])
+        msg.angular_velocity_covariance[4 * k] = float(var[3 + k])
+    return msg
+
+
+def innovation_to_arrays(msg: Imu) -> tuple[float, np.ndarray, np.ndarray]:
+    """(stamp s, innovation (6,) in body FRD, its variances (6,)) from :func:`innovation_msg`
+    (or an Imu in FLU: the diagonal of a covariance is the same in both frames)."""
+    t, nu = imu_to_array(msg)
+    c_a, c_w = msg.linear_acceleration_covariance, msg.angular_velocity_covariance
+    var = np.array([c_a[0], c_a[4], c_a[8], c_w[0], c_w[4], c_w[8]], dtype=float)
+    return t, nu, var
 
 
 def imu_like(template: Imu, imu_frd: np.ndarray) -> Imu:

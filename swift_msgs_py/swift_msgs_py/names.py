@@ -20,6 +20,10 @@ INJECT_FAULT_SERVICE = '/swift/inject_fault'
 #: The effectiveness estimator's per-surface estimates and standard deviations
 #: (std_msgs/Float64MultiArray, layout in docs/design.md).
 EFFECTIVENESS_TOPIC = '/swift/fdi/effectiveness'
+#: The estimator's no-fault filter innovations (sensor_msgs/Imu, body FRD: the IMU sample less
+#: the model's prediction, with the innovation covariance's diagonal blocks as covariances):
+#: what the residual SVMs classify (docs/design.md).
+INNOVATION_TOPIC = '/swift/fdi/innovation'
 
 #: JointState names of the actuators, in the order of swift_sim.airframe.SURFACES.
 ACTUATOR_NAMES = ('elevator', 'aileron', 'rudder', 'throttle')
@@ -129,6 +133,13 @@ IMU_FEATURE_FRAME = 'body FRD (x forward, y right, z down)'
 IMU_FEATURE_UNITS: dict[str, str] = {
     name: ('m/s^2' if name.endswith('mps2') else 'rad/s') for name in IMU_CHANNELS
 }
+#: The residual SVMs' features: each IMU channel's innovation over its standard deviation
+#: (dimensionless; swift_fdi.estimation.residuals), body FRD, in the IMU channels' order.
+INNOVATION_CHANNELS: tuple[str, ...] = ('z_ax', 'z_ay', 'z_az', 'z_p', 'z_q', 'z_r')
+#: Each feature set a model may take, by the name its manifest records (``feature_set``):
+#: ``imu``, the paper's (the filtered IMU), and ``innovation`` (the filtered normalised
+#: innovations).
+FEATURE_SETS: dict[str, tuple[str, ...]] = {'imu': IMU_CHANNELS, 'innovation': INNOVATION_CHANNELS}
 
 #: Frames: the odometry's world frame (ENU) and the IMU/body frames (see frames.py).
 ODOM_FRAME = 'odom'

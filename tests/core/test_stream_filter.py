@@ -5,6 +5,7 @@ import pytest
 from swift_fdi.core.stream_filter import (
     MONITOR_RATE_HZ,
     CausalMovingMean,
+    InnovationFilter,
     StreamFilter,
     TimeWindowMean,
 )
@@ -70,3 +71,35 @@ def test_lost_samples_are_counted_from_the_stamps():
     with pytest.raises(ValueError, match='out of order'):
         f.update(0.3, rng.normal(0.0, 0.1, 6))
     assert f.missing == 54 and f.samples == len(stamps)
+
+
+def test_the_innovation_filter_is_the_batch_mean_of_the_normalised_innovations():
+    """Online (the residual SVM node) equals offline (stream_filter_batch of nu / sd, the
+    replay), across a gap; an innovation it cannot use is refused by reason, state kept."""
+    from swift_fdi.core.stream_filter import normalised_innovation
+    from swift_fdi.offline.batch import stream_filter_batch
+
+    rng = np.random.default_rng(4)
+    n = 800
+    t = np.arange(n) / 50.0
+    t[500:] += 1.0  # a gap: both restart
+    var = rng.uniform(0.01, 4.0, (n, 6))
+    nu = rng.normal(size=(n, 6)) * np.sqrt(var) + 0.3
+    f = InnovationFilter()
+    online = np.array([f.update(tk, a, b) for tk, a, b in zip(t, nu, var, strict=True)])
+    batch, resets = stream_filter_batch(t, normalised_innovation(nu, var))
+    np.testing.assert_allclose(online, batch, rtol=0, atol=1e-12)
+    assert f.resets == resets == 1
+    before = (f.samples, f.last_t_s, len(f.mean))
+    bad_var = var[0].copy()
+    bad_var[2] = 0.0
+    for args, why in (
+        ((t[-1] + 0.02, np.full(6, np.nan), var[0]), 'not finite'),
+        ((t[-1] + 0.02, nu[0], bad_var), 'positive'),
+        ((t[-1], nu[0], var[0]), 'twice'),
+        ((t[-1] + 0.02, nu[0, :5], var[0, :5]), 'channels'),
+    ):
+        with pytest.raises(ValueError, match=why):
+            f.update(*args)
+    assert (f.samples, f.last_t_s, len(f.mean)) == before
+    assert np.isnan(normalised_innovation(np.ones(2), np.array([0.0, -1.0]))).all()

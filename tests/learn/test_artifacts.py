@@ -76,6 +76,8 @@ def test_a_damaged_posterior_file_is_refused_by_digest(tmp_path, models, damage)
         (lambda m: m.update({'features': ['ax_mps2']}), 'models use features'),
         (lambda m: m['models'].pop('elevator'), "lists no model 'elevator'"),
         (lambda m: m.update({'format_version': 99}), 'not a format-1 manifest'),
+        (lambda m: m.update({'feature_set': 'lidar'}), "feature set 'lidar'"),
+        (lambda m: m.update({'feature_set': 'innovation'}), "for feature set 'innovation'"),
     ],
 )
 def test_an_incompatible_manifest_is_refused(tmp_path, models, change, msg):
@@ -104,3 +106,22 @@ def test_a_failed_save_leaves_the_old_artifacts(tmp_path, models):
     assert sorted(p.name for p in out.iterdir()) == before
     assert load_manifest(out)['run'] == 1
     assert [p.name for p in tmp_path.iterdir()] == ['m']  # no scratch folder left behind
+
+
+def test_the_manifest_records_the_feature_set_and_the_loaded_model_says_it(tmp_path, models):
+    """Residual models name their features (the normalised innovations), a model loaded
+    from them says so, and a feature set the code does not know is never written."""
+    from swift_fdi.core.posterior import load_posterior
+    from swift_msgs_py.names import INNOVATION_CHANNELS
+
+    out = save_models(models[0], tmp_path / 'r', {}, feature_set='innovation')
+    manifest = load_manifest(out)
+    assert manifest['feature_set'] == 'innovation'
+    assert manifest['features'] == list(INNOVATION_CHANNELS)
+    assert load_posterior(out, 'elevator').feature_set == 'innovation'
+    assert load_posterior(save_models(models[0], tmp_path / 'i', {}), 'elevator').feature_set == (
+        'imu'
+    )
+    with pytest.raises(ArtifactError, match="unknown feature set 'lidar'"):
+        save_models(models[0], tmp_path / 'x', {}, feature_set='lidar')
+    assert not (tmp_path / 'x').exists()

@@ -72,3 +72,15 @@ def test_joint_state_needs_all_four_actuators_finite():
     msg.name = ['elevator']
     with pytest.raises(ValueError):
         cv.joint_state_to_array(msg)
+
+
+def test_an_innovation_round_trips_with_its_variances_in_body_frd():
+    nu = np.array([0.5, -0.2, 1.5, 0.01, -0.03, 0.02])
+    var = np.array([0.04, 0.05, 0.06, 1e-4, 2e-4, 3e-4])
+    msg = cv.innovation_msg(3.5, nu, var)
+    assert msg.header.frame_id == BODY_FRAME_FRD
+    assert msg.linear_acceleration_covariance[1] == 0.0  # only the diagonal
+    t, nu_back, var_back = cv.innovation_to_arrays(msg)
+    assert t == pytest.approx(3.5)
+    np.testing.assert_allclose(nu_back, nu, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(var_back, var)

@@ -18,14 +18,21 @@ import json
 from pathlib import Path
 
 import numpy as np
-from swift_msgs_py.names import IMU_CHANNELS
+from swift_msgs_py.names import FEATURE_SETS, IMU_CHANNELS
 
 #: The models shipped with the package (written by ``make models``), what the nodes load by
 #: default.
 SHIPPED_MODEL_DIR = Path(__file__).resolve().parents[1] / 'models'
+#: The shipped models of each feature set (``swift-fdi train --features innovation`` writes
+#: the residual ones; ``make models`` both).
+SHIPPED_MODEL_DIRS: dict[str, Path] = {
+    'imu': SHIPPED_MODEL_DIR,
+    'innovation': SHIPPED_MODEL_DIR.parent / 'residual_models',
+}
 MANIFEST = 'manifest.json'
 FORMAT_VERSION = 1
-#: The features every model takes, in order (the IMU channels, body FRD, SI units).
+#: The features of the paper's models, in order (the IMU channels, body FRD, SI units); a
+#: manifest's ``feature_set`` may name another of :data:`FEATURE_SETS` (as many features).
 FEATURES: tuple[str, ...] = IMU_CHANNELS
 _ARRAYS = ('mean', 'scale', 'support_vectors', 'dual_coef', 'classes')
 _SCALARS = ('intercept', 'gamma', 'platt_a', 'platt_b')
@@ -55,9 +62,16 @@ def load_manifest(model_dir: str | Path) -> dict:
         raise ArtifactError(f'{path}: unreadable manifest ({e})') from None
     if not isinstance(manifest, dict) or manifest.get('format_version') != FORMAT_VERSION:
         raise ArtifactError(f'{path}: not a format-{FORMAT_VERSION} manifest')
-    if manifest.get('features') != list(FEATURES):
+    feature_set = manifest.get('feature_set', 'imu')  # manifests before feature sets: imu
+    if feature_set not in FEATURE_SETS:
         raise ArtifactError(
-            f'{path}: models use features {manifest.get("features")}, this code {list(FEATURES)}'
+            f'{path}: models take feature set {feature_set!r}, this code knows '
+            f'{", ".join(FEATURE_SETS)}'
+        )
+    if manifest.get('features') != list(FEATURE_SETS[feature_set]):
+        raise ArtifactError(
+            f'{path}: models use features {manifest.get("features")}, this code '
+            f'{list(FEATURE_SETS[feature_set])} for feature set {feature_set!r}'
         )
     return manifest
 
@@ -192,6 +206,11 @@ class LoadedPosterior:
     def artifact_id(self) -> str:
         """The id of the model it was cut from (:func:`artifact_id`)."""
         return artifact_id(self.name, self.entry)
+
+    @property
+    def feature_set(self) -> str:
+        """What the model classifies: ``imu`` (the filtered IMU) or ``innovation``."""
+        return self.manifest.get('feature_set', 'imu')
 
 
 def load_posterior(model_dir: str | Path, name: str) -> LoadedPosterior:

@@ -169,3 +169,56 @@ class StreamFilter:
         self.last_t_s = t_s
         self.samples += 1
         return mean
+
+
+def normalised_innovation(nu: np.ndarray, var: np.ndarray) -> np.ndarray:
+    """Each innovation over its standard deviation, ``nu / sqrt(var)`` (the residual models'
+    sample before filtering; :mod:`swift_fdi.estimation.residuals`); NaN where the variance
+    is not positive."""
+    nu, var = np.asarray(nu, dtype=float), np.asarray(var, dtype=float)
+    with np.errstate(invalid='ignore', divide='ignore'):
+        return np.where(var > 0.0, nu / np.sqrt(np.where(var > 0.0, var, 1.0)), np.nan)
+
+
+class InnovationFilter:
+    """The residual models' input stage, what :class:`StreamFilter` is to the IMU models:
+    the effectiveness estimator's innovation (six channels, body FRD) over its standard
+    deviation (:func:`normalised_innovation`), then the causal mean over the last ``window``
+    periods, restarted after a gap longer than ``reset_after_s`` or when time goes back.
+    The offline replay filters alike (``stream_filter_batch`` of the same values)."""
+
+    def __init__(
+        self,
+        window: int = MONITOR_WINDOW,
+        reset_after_s: float = RESET_AFTER_S,
+        sample_rate_hz: float = MONITOR_RATE_HZ,
+    ) -> None:
+        if not reset_after_s > 0.0:
+            raise ValueError(f'reset_after must be > 0 s, got {reset_after_s}')
+        self.mean = TimeWindowMean(window, sample_rate_hz)
+        self.reset_after_s = float(reset_after_s)
+        self.last_t_s: float | None = None
+        self.samples = 0
+        self.resets = 0
+
+    def update(self, t_s: float, nu: np.ndarray, var: np.ndarray) -> np.ndarray:
+        """The filtered normalised innovation at ``t_s``; ValueError (saying why) for an
+        innovation that cannot be used (not finite, no positive variance, a stamp not after
+        the last one), which changes nothing."""
+        z = normalised_innovation(nu, var)
+        if z.shape != (len(IMU_CHANNELS),):
+            raise ValueError(f'innovation must have {len(IMU_CHANNELS)} channels, got {z.shape}')
+        if not np.isfinite(t_s):
+            raise ValueError(f'innovation stamped {t_s}')
+        if not np.isfinite(z).all():
+            raise ValueError('innovation or its variance is not finite and positive')
+        last = self.last_t_s
+        if last is not None and t_s == last:
+            raise ValueError(f'innovation stamped {t_s:.3f} s twice')
+        if last is not None and not 0.0 < t_s - last <= self.reset_after_s:
+            self.resets += 1
+            self.mean.reset()
+        mean = self.mean.update(t_s, z)
+        self.last_t_s = t_s
+        self.samples += 1
+        return mean

@@ -40,6 +40,7 @@ from swift_msgs_py.names import (
 from swift_fdi.core.hysteresis import LATCH, Hysteresis, Latch
 from swift_fdi.core.status import StaleWatch, Status, StreamMonitor, fmt_number
 from swift_fdi.estimation.bank import EffectivenessEstimator, Estimate
+from swift_fdi.estimation.residuals import innovation_variances
 
 #: A step between samples this far from the model's (relative) is refused: the filters step
 #: the aircraft at a fixed rate.
@@ -82,6 +83,11 @@ class EstimatorMonitor(StreamMonitor):
             )
         )
         self.reading: Estimate | None = None
+        #: the no-fault filter's innovation at the last sample :meth:`update` took (six
+        #: channels, body FRD, SI) and its variances (the diagonal of its covariance); None
+        #: after a sample it refused, near the stall (where the bank holds its evidence: the
+        #: model is no evidence there) and once the filter lost the aircraft
+        self.innovation: tuple[np.ndarray, np.ndarray] | None = None
         self.samples = 0
         self.alarms = 0
         self.rejected = 0
@@ -164,10 +170,13 @@ class EstimatorMonitor(StreamMonitor):
         rows = _bank_rows(plan.missing + 1)
         plan.fill(imu, rows, 0)
         d, y, measured, evidence = rows
-        g, _ = self.est.update(d, y, measured=measured, evidence=evidence)
+        g, rec = self.est.update(d, y, True, measured, evidence)
         self.missing += plan.missing
+        self.innovation = None
         if plan.why:
             return self.reject(t_s, plan.why)
+        if not (self.est.state.lost or self.est.stalled[-1]):  # near the stall: no evidence
+            self.innovation = (rec[0][-1].copy(), innovation_variances(rec[2][-1:])[0])
         est = self.est
         reading = est.assess(g[-1], est.parameters[-1], est.parameter_var[-1])
         stalled = bool(est.stalled[-1])
@@ -244,6 +253,7 @@ class EstimatorMonitor(StreamMonitor):
 
     def reject(self, t_s: float, why: str) -> bool:
         """A sample that cannot be used: WARN, the bank untouched; True on a level change."""
+        self.innovation = None
         self._watch.seen(t_s)
         self.rejected += 1
         self._rejected_why = why

@@ -21,6 +21,7 @@ import joblib
 import numpy as np
 import scipy
 import sklearn
+from swift_msgs_py.names import FEATURE_SETS, INNOVATION_CHANNELS
 
 from swift_fdi.core.posterior import (  # noqa: F401 - the artifact API, re-exported
     FORMAT_VERSION,
@@ -35,6 +36,9 @@ from swift_fdi.core.posterior import (  # noqa: F401 - the artifact API, re-expo
 )
 from swift_fdi.learn.features import FEATURE_FRAME, FEATURE_UNITS, FEATURES
 from swift_fdi.learn.svm import SVMClassifier
+
+#: The innovation features' unit: standard deviations of the innovation.
+INNOVATION_UNITS: dict[str, str] = dict.fromkeys(INNOVATION_CHANNELS, '1 (innovation sd)')
 
 #: What label 1 means for each model (label 0 is nominal, or the elevator for the isolator).
 CLASS_MEANING: dict[str, list[str]] = {
@@ -55,9 +59,14 @@ def library_versions() -> dict[str, str]:
     }
 
 
-def save_models(models: dict[str, SVMClassifier], out_dir: str | Path, info: dict) -> Path:
+def save_models(
+    models: dict[str, SVMClassifier], out_dir: str | Path, info: dict, feature_set: str = 'imu'
+) -> Path:
     """Write ``<name>.joblib`` for each model and the manifest (``info`` adds the filter,
-    sample rate, training data and evaluation) into ``out_dir``, replacing it whole."""
+    sample rate, training data and evaluation) into ``out_dir``, replacing it whole; the
+    models take ``feature_set`` (a key of :data:`swift_msgs_py.names.FEATURE_SETS`)."""
+    if feature_set not in FEATURE_SETS:
+        raise ArtifactError(f'unknown feature set {feature_set!r}, expected {list(FEATURE_SETS)}')
     out = Path(out_dir)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f'.{out.name}.', dir=out.parent))
@@ -84,8 +93,9 @@ def save_models(models: dict[str, SVMClassifier], out_dir: str | Path, info: dic
         manifest = {
             'format_version': FORMAT_VERSION,
             'models': entries,
-            'features': list(FEATURES),
-            'feature_units': FEATURE_UNITS,
+            'feature_set': feature_set,
+            'features': list(FEATURE_SETS[feature_set]),
+            'feature_units': FEATURE_UNITS if feature_set == 'imu' else INNOVATION_UNITS,
             'frame': FEATURE_FRAME,
             'versions': library_versions(),
             **info,
