@@ -57,10 +57,12 @@ scorecard: $(STAMP)
 	$(BIN)/swift-fdi scorecard --out scorecard_out
 
 # The three models the monitor nodes load, shipped in swift_fdi/swift_fdi/models (joblib files
-# + manifest.json with their sha256); the same command writes the same model files.
+# + manifest.json with their sha256), and the residual models (features:=innovation) in
+# swift_fdi/swift_fdi/residual_models; the same command writes the same model files.
 models: $(STAMP)
 	$(BIN)/swift-fdi train --out swift_fdi/swift_fdi/models
 	$(BIN)/swift-fdi calibrate-response --out swift_fdi/swift_fdi/models/control_response.json
+	$(BIN)/swift-fdi train --features innovation --out swift_fdi/swift_fdi/residual_models
 
 # The sample bags under bags/: four SIL flights recorded from the graph, and three real ALFA
 # flights converted (ALFA=path/to/alfa; the default is the development copy beside the repo).

@@ -23,6 +23,9 @@ setup(
             'models/*.npz',
             'models/manifest.json',
             'models/control_response.json',
+            'residual_models/*.joblib',
+            'residual_models/*.npz',
+            'residual_models/manifest.json',
         ]
     },
     install_requires=[

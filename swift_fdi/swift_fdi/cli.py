@@ -32,7 +32,7 @@ import sys
 
 from swift_msgs_py.discovery import discovery_defaults
 from swift_msgs_py.faults import FAULT_KINDS
-from swift_msgs_py.names import FAULTABLE_SURFACES
+from swift_msgs_py.names import FAULTABLE_SURFACES, FEATURE_SETS
 from swift_sim.airframe import SURFACES
 from swift_sim.scenario import PAPER_DURATION_S, PAPER_FAULT_TIME_S
 from swift_sim.turbulence import TURBULENCE_LEVELS
@@ -103,6 +103,13 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     train.add_argument('--out', required=True, help='model folder (replaced whole)')
     train.add_argument('--quick', action='store_true', help='60 s flights, 4 BO evaluations')
+    train.add_argument(
+        '--features',
+        choices=tuple(FEATURE_SETS),
+        default='imu',
+        help="what the models classify: imu, the paper's (the filtered IMU), or innovation "
+        "(the effectiveness estimator's normalised innovations: the residual SVMs)",
+    )
     _common(train)
 
     tune = sub.add_parser('tune', help='Bayesian optimisation of sigma and C on one flight')

@@ -118,6 +118,9 @@ def do_figures(args: argparse.Namespace) -> int:
 
 def do_train(args: argparse.Namespace) -> int:
     from swift_fdi.learn.artifacts import save_models
+
+    if getattr(args, 'features', 'imu') == 'innovation':
+        return _train_residual(args, save_models)
     from swift_fdi.learn.evaluation import run_flight_level
     from swift_fdi.paper.reproduce import ReproduceConfig
 
@@ -142,6 +145,45 @@ def do_train(args: argparse.Namespace) -> int:
             f'{e["missed_detection_rate"]:.3f}, missed flights {e[f"missed_flights_k{k}"]}, '
             f'false alarms {e[f"false_alarms_per_hour_k{k}"]:.1f}/h, delay median '
             f'{e[f"delay_median_s_k{k}"] or float("nan"):.2f} s'
+        )
+    print(f'isolator: unseen-flight accuracy {ev["isolator"]["accuracy"]:.3f}')
+    print(f'wrote {path}/manifest.json')
+    return 0
+
+
+def _train_residual(args: argparse.Namespace, save_models) -> int:
+    """``swift-fdi train --features innovation``: the residual SVMs
+    (:mod:`swift_fdi.learn.residual_training`), evaluated on unseen development flights."""
+    from swift_fdi.learn import residual_training as rt
+
+    n_eval = args.evaluations or (4 if args.quick else rt.N_EVALUATIONS)
+    specs = rt.residual_plan(rt.TRAINING_SEED)
+    tests = rt.residual_plan(rt.EVALUATION_SEED)
+    if args.quick:  # one condition's flights each
+        specs, tests = specs[: len(rt.CELLS)], tests[len(rt.CELLS) * 3 : len(rt.CELLS) * 4]
+    print(f'flying {len(specs)} training and {len(tests)} evaluation flights', flush=True)
+    flights = rt.fly_innovations(specs, args.jobs)
+    unseen = rt.fly_innovations(tests, args.jobs)
+    trained = rt.train_residual_monitors(flights, n_eval, args.seed, args.jobs)
+    ev = rt.evaluate_residual(trained.models, unseen)
+    info = {
+        **trained.settings,
+        'training': {'flights': trained.flights, 'command': ' '.join(sys.argv[1:])},
+        'tuning': {
+            k: {'sigma': r.sigma, 'C': r.C, 'cv_loss': r.loss, 'grouped': r.grouped}
+            for k, r in trained.tuning.items()
+        },
+        'evaluation': ev,
+    }
+    path = save_models(trained.models, args.out, info, feature_set='innovation')
+    for name in ('elevator', 'aileron'):
+        e = ev[name]
+        delay = e['delay_median_s']
+        print(
+            f'{name}: {e["found"]} of {e["faults"]} unseen {name} faults found, median delay '
+            f'{float("nan") if delay is None else delay:.2f} s, {e["false_alarms"]} false '
+            f'alarms in {e["nominal_hours"]:.2f} h, alarms on {e["other_surface_alarms"]} '
+            'other-surface faults'
         )
     print(f'isolator: unseen-flight accuracy {ev["isolator"]["accuracy"]:.3f}')
     print(f'wrote {path}/manifest.json')

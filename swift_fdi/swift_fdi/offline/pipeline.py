@@ -54,6 +54,7 @@ from swift_fdi.core.status import Status, status_due
 from swift_fdi.core.stream_filter import MONITOR_WINDOW, RESET_AFTER_S
 from swift_fdi.estimation.bank import EffectivenessEstimator
 from swift_fdi.estimation.monitor import SAME_STAMP_S, EstimatorMonitor
+from swift_fdi.estimation.residuals import normalised_innovations
 from swift_fdi.offline.batch import stream_filter_batch
 
 
@@ -174,7 +175,35 @@ def run_offline(
 
     events: list[StatusEvent] = []
     p_fault, level, mons = {}, {}, {}
+    residual = [d.feature_set == 'innovation' for d in (*detectors.values(), isolator)]
+    est_mon = est_trace = None
+    est_events: list[StatusEvent] = []  # after the detectors', as before they fed them
+    if any(residual) and (estimator is None or demand is None):
+        raise ValueError(
+            "the residual models classify the effectiveness estimator's innovations: "
+            'give the estimator and the surface demands'
+        )
+    if estimator is not None:
+        if demand is None:
+            raise ValueError('the effectiveness estimator needs the surface demands')
+        est_mon, level['estimator'], est_trace = _estimator(
+            t_s, idx, imu_frd, demand, estimator, stale_after_s, status_period_s, est_events,
+            record_no_fault_run, latch, innovations=any(residual),
+        )  # fmt: skip
+    # what each model classifies: the filtered IMU, or the filtered normalised innovations
+    # (what a residual node computes: swift_fdi.core.stream_filter.InnovationFilter)
+    features = {'imu': (idx, filtered)}
+    if any(residual):
+        z = est_trace['innovation_z']
+        rows_z = np.flatnonzero(np.isfinite(z).all(axis=1))
+        innovation = np.full((n, 6), np.nan)
+        if len(rows_z):
+            innovation[rows_z], _ = stream_filter_batch(
+                t_s[rows_z], z[rows_z], window, reset_after_s
+            )
+        features['innovation'] = (rows_z, innovation)
     for s, loaded in detectors.items():  # each detector node on its own
+        rows, X = features[loaded.feature_set]
         mon = DetectorMonitor(
             loaded.posterior.p1,
             loaded.artifact_id,
@@ -187,9 +216,9 @@ def run_offline(
         )
         pub = _Publisher(DETECTOR_DIAG[s], s, status_period_s, events)
         p_fault[s] = np.full(n, np.nan)
-        p_fault[s][idx] = loaded.posterior.p1_batch(filtered[idx])
+        p_fault[s][rows] = loaded.posterior.p1_batch(X[rows])
         levels, last_t = [], None
-        for t, p in zip(times, p_fault[s][idx].tolist(), strict=True):
+        for t, p in zip(t_s[rows].tolist(), p_fault[s][rows].tolist(), strict=True):
             if last_t is not None and t - last_t > stale_after_s and mon.check_stale(t):
                 pub(last_t + stale_after_s, mon.status())
             if mon.update_posterior(t, p) or pub.due(t):
@@ -197,35 +226,29 @@ def run_offline(
             levels.append(mon.level)
             last_t = t
         level[s] = np.full(n, -1, dtype=int)
-        level[s][idx] = levels
+        level[s][rows] = levels
         mons[s] = mon
-
-    est_mon = est_trace = None
-    if estimator is not None:
-        if demand is None:
-            raise ValueError('the effectiveness estimator needs the surface demands')
-        est_mon, level['estimator'], est_trace = _estimator(
-            t_s, idx, imu_frd, demand, estimator, stale_after_s, status_period_s, events,
-            record_no_fault_run, latch,
-        )  # fmt: skip
+    events.extend(est_events)
 
     # the isolator, with the detectors' levels before each sample (see the module docstring)
     iso = IsolatorMonitor(isolator.posterior.p1, isolator.artifact_id, latch)
     iso_pub = _Publisher(DIAG_ISOLATION, 'isolator', status_period_s, events)
     names = sorted(mons)
-    alarm = np.column_stack([level[s][idx] == ERROR for s in names])
+    alarm = np.column_stack([_held(level[s])[idx] == ERROR for s in names])
     before = np.vstack([np.zeros((1, len(names)), dtype=bool), alarm[:-1]])
+    iso_X = features[isolator.feature_set][1][idx]
+    has_x = np.isfinite(iso_X).all(axis=1)
     p_iso = np.full(len(idx), np.nan)
     if before.any():
-        rows = before.any(axis=1)
-        p_iso[rows] = isolator.posterior.p1_batch(filtered[idx[rows]])
+        rows = before.any(axis=1) & has_x
+        p_iso[rows] = isolator.posterior.p1_batch(iso_X[rows])
     est_on = np.zeros(len(idx), dtype=bool)
     if est_trace is not None:
         est_on = level['estimator'][idx] == ERROR
         before = before | np.r_[False, est_on[:-1]][:, None]
-        rows = before.any(axis=1) & np.isnan(p_iso)
+        rows = before.any(axis=1) & np.isnan(p_iso) & has_x
         if rows.any():
-            p_iso[rows] = isolator.posterior.p1_batch(filtered[idx[rows]])
+            p_iso[rows] = isolator.posterior.p1_batch(iso_X[rows])
     iso_level, p_aileron = [], []
     for j, t in enumerate(times):
         if iso.update_posterior(t, p_iso[j]) or iso_pub.due(t):
@@ -275,12 +298,21 @@ def run_offline(
     )
 
 
+def _held(level: np.ndarray) -> np.ndarray:
+    """A level trace (-1 where the monitor had no sample) with each level held until the
+    monitor's next sample (-1 before its first)."""
+    k = np.maximum.accumulate(np.where(level >= 0, np.arange(len(level)), -1))
+    return np.where(k >= 0, level[np.maximum(k, 0)], -1)
+
+
 def _estimator(
     t_s, idx, imu_frd, demand, estimator, stale_after_s, status_period_s, events, record=False,
-    latch=LATCH,
+    latch=LATCH, innovations=False,
 ):  # fmt: skip
     """The effectiveness_estimator node over the plausible raw samples, each with the demand
-    stamped alike (a sample without one is refused, as the node refuses it)."""
+    stamped alike (a sample without one is refused, as the node refuses it). ``innovations``:
+    its trace keeps each sample's normalised no-fault innovation, ``innovation_z`` (n, 6; NaN
+    where the node publishes none), what the residual models classify."""
     t_d, d = np.asarray(demand[0], dtype=float), np.asarray(demand[1], dtype=float)
     t = t_s[idx]
     dem = np.full((len(t), 4), np.nan)  # no demand stamped alike: the monitor refuses it
@@ -299,13 +331,17 @@ def _estimator(
         for key in ('p', 'effectiveness', 'effectiveness_std'):
             trace[f'{key}_{s}'] = np.full(n, np.nan)
     hyps = estimator.hyps
-    steps = mon.run(t, dem, imu_frd[idx], record=record)
+    nu, s_inv = np.full((n, 6), np.nan), np.zeros((n, 6, 6))
+    steps = mon.run(t, dem, imu_frd[idx], record=record or innovations)
     for i, tk, (changed, r, m) in zip(idx, t.tolist(), steps, strict=True):
         if changed or pub.due(tk):
             pub(tk, mon.status())
         level[i] = mon.level
         if r is None:
             continue
+        if innovations and not estimator.stalled[m]:  # as the node: none near the stall
+            rec = mon.recorded[-1]  # this stretch's no-fault run
+            nu[i], s_inv[i] = rec[0][m], rec[2][m]
         lead = hyps[int(r.leader[m])]
         trace['surface'][i], trace['kind'][i], trace['loe'][i] = lead.surface, lead.kind, r.loe[m]
         trace['margin_nats'][i] = r.margin_nats[m]
@@ -313,6 +349,8 @@ def _estimator(
             trace[f'p_{s}'][i] = r.p_surface[s][m]
             trace[f'effectiveness_{s}'][i] = r.effectiveness[s][m]
             trace[f'effectiveness_std_{s}'][i] = r.effectiveness_std[s][m]
+    if innovations:
+        trace['innovation_z'] = normalised_innovations(nu, s_inv)
     if record and len(mon.recorded) == 1 and len(mon.recorded[0][0]) == n:
         trace['no_fault_run'] = mon.recorded[0]  # one stretch over every sample
     return mon, level, trace

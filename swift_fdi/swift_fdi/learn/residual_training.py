@@ -1,0 +1,246 @@
+"""The residual SVMs: the paper's three models (elevator, aileron, isolator) on residual features.
+
+The paper's SVMs classify the moving mean of the IMU. With both loops closed the controller
+hides a fault from that within a second, and turbulence moves the IMU more than a fault does
+(their false alarms, docs/scorecard.md). The residual models classify what the aircraft did
+against what its model says it should have done under the same surface demands: the
+effectiveness estimator's no-fault innovations over their standard deviations
+(:mod:`swift_fdi.estimation.residuals`), filtered as the IMU is (the causal mean over
+:data:`~swift_fdi.core.stream_filter.MONITOR_WINDOW` samples). Same SVM, same Bayesian tuning
+(by grouped, whole-flight cross-validation), same Platt posteriors, same node rule.
+
+Flights (:func:`residual_plan`): the scorecard's conditions with the pilot's excitation (calm,
+light and moderate turbulence at 15 and 17 m/s), per condition two nominal flights and, on the
+elevator and the aileron, LOE 30 and 60 %, stuck and hard-over; the fault at a time drawn in
+[40, 80] s, the flight 40 s longer. Training seeds from :data:`TRAINING_SEED`, evaluation seeds
+from :data:`EVALUATION_SEED`: development seeds, apart from the scorecard's (>= 1,000,000).
+The plan and the features were chosen on development flights of seeds 606,000-606,999 before
+any scoring flight was flown with these models.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+import math
+
+import numpy as np
+from swift_sim.flight import simulate
+from threadpoolctl import threadpool_limits
+
+from swift_fdi.core.hysteresis import set_indices
+from swift_fdi.core.monitor import PERSISTENCE, THRESHOLD
+from swift_fdi.core.stream_filter import MONITOR_RATE_HZ, MONITOR_WINDOW, RESET_AFTER_S
+from swift_fdi.learn.features import Dataset, concatenate
+from swift_fdi.learn.svm import SVMClassifier
+from swift_fdi.learn.training import AILERON, ELEVATOR, MODEL_NAMES, TrainedMonitors
+from swift_fdi.learn.tuning import N_EVALUATIONS, tune
+from swift_fdi.scorecard.protocol import Condition, FaultCell, FlightSpec
+
+#: First seed of the training and of the evaluation flights (development seeds).
+TRAINING_SEED = 606000
+EVALUATION_SEED = 606500
+CONDITIONS: tuple[Condition, ...] = tuple(
+    Condition(turbulence, 'pilot', v)
+    for turbulence in ('none', 'light', 'moderate')
+    for v in (15.0, 17.0)
+)
+CELLS: tuple[FaultCell | None, ...] = (
+    None,
+    None,
+    *(
+        FaultCell(s, kind, level)
+        for s in ('elevator', 'aileron')
+        for kind, level in (('loe', 0.3), ('loe', 0.6), ('stuck', None), ('hard_over', None))
+    ),
+)
+#: The fault's time is drawn in this range (s); the flight goes on this long after it.
+FAULT_TIME_RANGE_S = (40.0, 80.0)
+AFTER_FAULT_S = 40.0
+#: Every STRIDE-th filtered sample trains (1 Hz): 60 flights give some 7,000 per detector.
+RESIDUAL_STRIDE = 50
+#: Folds of the grouped cross-validation (whole flights).
+N_SPLITS = 5
+
+
+def residual_plan(seed: int = TRAINING_SEED, repeats: int = 1) -> list[FlightSpec]:
+    """Every condition x cell, ``repeats`` times, seeds from ``seed`` on."""
+    out = []
+    for _ in range(repeats):
+        for cond in CONDITIONS:
+            for cell in CELLS:
+                s = seed + len(out)
+                rng = np.random.default_rng(s)
+                t_f = float(rng.uniform(*FAULT_TIME_RANGE_S))
+                sign = 1.0 if rng.random() < 0.5 else -1.0
+                out.append(FlightSpec(len(out), cond, cell, s, t_f, sign, t_f + AFTER_FAULT_S))
+    return out
+
+
+def flight_innovations(spec: FlightSpec) -> dict | None:
+    """Fly ``spec`` and return its filtered normalised innovations (``X`` (n, 6), NaN rows
+    where there is none), stamps, the faulty surface (or None) and the fault time; None for
+    a flight that ended early (its last samples are a crash)."""
+    from swift_fdi.estimation.bank import EffectivenessEstimator
+    from swift_fdi.estimation.residuals import normalised_innovations
+    from swift_fdi.offline.batch import stream_filter_batch
+
+    with threadpool_limits(limits=1):  # the same sums on every engine (campaign.score_flight)
+        scenario = spec.scenario()
+        flight = simulate(scenario)
+        if not flight.ok:
+            return None
+        cond = spec.condition
+        est = EffectivenessEstimator.for_flight(
+            cond.airspeed_mps,
+            cond.turbulence,
+            scenario.imu.noise_std,
+            scenario.output_rate_hz,
+            identify=False,  # the no-fault filter's innovations do not depend on it
+        )
+        _, rec = est.update(flight.command, flight.imu, record=True)
+        z = normalised_innovations(rec[0], rec[2])
+        z[est.stalled] = np.nan  # near the stall the model is no evidence (the node's rule)
+    ok = np.isfinite(z).all(axis=1)
+    X = np.full(z.shape, np.nan)
+    if ok.any():
+        X[ok], _ = stream_filter_batch(
+            flight.t_s[ok], z[ok], MONITOR_WINDOW, RESET_AFTER_S, MONITOR_RATE_HZ
+        )
+    cell = spec.cell
+    return {
+        'name': scenario.name,
+        'seed': spec.seed,
+        'condition': cond.name,
+        'cell': None if cell is None else cell.name,
+        'surface': None if cell is None else cell.surface,
+        'fault_time_s': spec.fault_time_s if cell is not None else math.inf,
+        't_s': np.asarray(flight.t_s, dtype=float),
+        'X': X,
+    }
+
+
+def fly_innovations(specs: list[FlightSpec], n_jobs: int = 2, progress: bool = True) -> list[dict]:
+    """:func:`flight_innovations` of every spec in parallel (joblib), the flights that ended
+    early left out."""
+    from joblib import Parallel, delayed
+    from tqdm.auto import tqdm
+
+    jobs = (delayed(flight_innovations)(s) for s in specs)
+    out = Parallel(n_jobs=n_jobs, return_as='generator')(jobs)
+    bar = tqdm(out, total=len(specs), desc='flights', disable=not progress, leave=False)
+    return [f for f in bar if f is not None]
+
+
+def residual_datasets(flights: list[dict], stride: int = RESIDUAL_STRIDE) -> dict[str, Dataset]:
+    """The three training sets: each detector learns every flight, label 1 where its own
+    surface's fault is active (the other surface's fault is a 0: what it must not call its
+    own); the isolator the faulty samples (0 = elevator, 1 = aileron). Groups = flight."""
+    per = []
+    for g, f in enumerate(flights):
+        rows = np.flatnonzero(np.isfinite(f['X']).all(axis=1))[::stride]
+        faulty = f['t_s'][rows] >= f['fault_time_s']
+        per.append((f, rows, faulty, g))
+    out: dict[str, Dataset] = {}
+    for surface in ('elevator', 'aileron'):
+        parts = []
+        for f, rows, faulty, g in per:
+            y = (faulty & (f['surface'] == surface)).astype(int)
+            parts.append(Dataset(f['X'][rows], y, f['t_s'][rows], np.full(len(rows), g)))
+        out[surface] = concatenate(parts)
+    parts = []
+    for f, rows, faulty, g in per:
+        if f['surface'] is None or not faulty.any():
+            continue
+        r = rows[faulty]
+        label = ELEVATOR if f['surface'] == 'elevator' else AILERON
+        parts.append(Dataset(f['X'][r], np.full(len(r), label), f['t_s'][r], np.full(len(r), g)))
+    out['isolator'] = concatenate(parts)
+    return out
+
+
+def train_residual_monitors(
+    flights: list[dict],
+    n_evaluations: int = N_EVALUATIONS,
+    seed: int = 0,
+    n_jobs: int = 2,
+    progress: bool = True,
+    log: Callable[[str], None] = print,
+) -> TrainedMonitors:
+    """Tune each model by grouped CV on the training flights, then fit it on all of them."""
+    data = residual_datasets(flights)
+    models, tuning = {}, {}
+    for name in MODEL_NAMES:
+        d = data[name]
+        result = tune(
+            d.X, d.y, d.groups, n_evaluations, n_splits=N_SPLITS, seed=seed, n_jobs=n_jobs,
+            progress=progress, label=f'tune {name}',
+        )  # fmt: skip
+        models[name] = SVMClassifier(result.sigma, result.C, random_state=seed).fit(d.X, d.y)
+        tuning[name] = result
+        log(
+            f'{name}: {len(d)} samples from {len(np.unique(d.groups))} flights, sigma '
+            f'{result.sigma:.4g}, C {result.C:.4g}, grouped CV loss {result.loss:.4f}, '
+            f'{models[name].n_support_} support vectors'
+        )
+    return TrainedMonitors(
+        models,
+        tuning,
+        data,
+        [{k: f[k] for k in ('name', 'seed', 'condition', 'cell')} for f in flights],
+        {
+            'sample_rate_hz': MONITOR_RATE_HZ,
+            'filter': {'kind': 'causal', 'window': MONITOR_WINDOW, 'of': 'innovation'},
+            'train_stride': RESIDUAL_STRIDE,
+            'n_evaluations': n_evaluations,
+            'seed': seed,
+        },
+    )
+
+
+def evaluate_residual(models: dict[str, SVMClassifier], flights: list[dict]) -> dict:
+    """The node's rule (P(fault) > :data:`THRESHOLD` for :data:`PERSISTENCE` samples) on
+    unseen flights: per detector its own surface's faults found, their median delay, false
+    alarms per flight-hour before any fault, and alarms on the other surface's faults; the
+    isolator's accuracy on the faulty samples."""
+    out: dict = {'threshold': THRESHOLD, 'persistence_samples': PERSISTENCE}
+    iso_right = iso_n = 0
+    for surface in ('elevator', 'aileron'):
+        found, delays, other, own, nominal_s, fa = 0, [], 0, 0, 0.0, 0
+        for f in flights:
+            ok = np.isfinite(f['X']).all(axis=1)
+            p = np.zeros(len(ok))
+            p[ok] = models[surface].predict_proba(f['X'][ok])[:, 1]
+            t = f['t_s']
+            on = t[set_indices(p > THRESHOLD, PERSISTENCE)]
+            t_f = f['fault_time_s']
+            fa += int((on < t_f).sum())
+            nominal_s += min(t_f, t[-1]) - t[0]
+            after = on[on >= t_f]
+            if f['surface'] == surface:
+                own += 1
+                if len(after):
+                    found += 1
+                    delays.append(float(after[0] - t_f))
+            elif f['surface'] is not None:
+                other += bool(len(after))
+        out[surface] = {
+            'faults': own,
+            'found': found,
+            'delay_median_s': float(np.median(delays)) if delays else None,
+            'false_alarms': fa,
+            'nominal_hours': nominal_s / 3600.0,
+            'false_alarms_per_hour': fa / (nominal_s / 3600.0),
+            'other_surface_alarms': other,
+        }
+    for f in flights:
+        if f['surface'] is None:
+            continue
+        rows = np.flatnonzero(np.isfinite(f['X']).all(axis=1) & (f['t_s'] >= f['fault_time_s']))
+        if not len(rows):
+            continue
+        pred = models['isolator'].predict(f['X'][rows])
+        iso_right += int((pred == (AILERON if f['surface'] == 'aileron' else ELEVATOR)).sum())
+        iso_n += len(rows)
+    out['isolator'] = {'accuracy': iso_right / iso_n if iso_n else None, 'samples': iso_n}
+    out['flights'] = len(flights)
+    return out
