@@ -20,6 +20,8 @@
     surface: elevator
     # folder of the models and manifest.json; empty = the shipped models (next configure)
     model_dir: ''
+    # what the SVM classifies: imu (the filtered IMU, the paper's models) or innovation (the effectiveness estimator's normalised innovations, the residual models: the estimator must run); with model_dir empty, the shipped models of that kind [one of imu, innovation] (next configure)
+    features: imu
     # the model's name in the manifest; empty = the surface (next configure)
     model: ''
     # the status's task (its name after '<node>: '); empty = <surface> actuator (next configure)
@@ -49,6 +51,8 @@
     surface: aileron
     # folder of the models and manifest.json; empty = the shipped models (next configure)
     model_dir: ''
+    # what the SVM classifies: imu (the filtered IMU, the paper's models) or innovation (the effectiveness estimator's normalised innovations, the residual models: the estimator must run); with model_dir empty, the shipped models of that kind [one of imu, innovation] (next configure)
+    features: imu
     # the model's name in the manifest; empty = the surface (next configure)
     model: ''
     # the status's task (its name after '<node>: '); empty = <surface> actuator (next configure)
@@ -89,6 +93,8 @@
   ros__parameters:
     # folder of the models and manifest.json; empty = the shipped models (next configure)
     model_dir: ''
+    # what the SVM classifies: imu (the filtered IMU, the paper's models) or innovation (the effectiveness estimator's normalised innovations, the residual models: the estimator must run); with model_dir empty, the shipped models of that kind [one of imu, innovation] (next configure)
+    features: imu
     # the isolator model's name in the manifest (next configure)
     model: isolator
     # wall seconds without a status from a reporter in ERROR before its alarm lapses (a dead detector: the isolator then says STALE; reporters publish twice a second) [> 0] (run time)

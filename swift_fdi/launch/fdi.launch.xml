@@ -9,6 +9,7 @@
 <launch>
   <arg name="namespace" default="" description="namespace of the monitor nodes and their topics, /clock included (the vehicle's sim time); their statuses carry it, hardware_id names it as the vehicle"/>
   <arg name="model_dir" default="" description="folder with the models and manifest.json; empty = the models shipped with swift_fdi"/>
+  <arg name="svm_features" default="imu" description="what the SVM detectors and the isolator classify: imu (the filtered IMU, the paper's models) or innovation (the effectiveness estimator's normalised innovations: the residual models; needs estimator:=true)"/>
   <arg name="use_sim_time" default="true" description="follow /clock (the simulator, or a bag played with its clock)"/>
   <arg name="params_file" default="$(find-pkg-share swift_fdi)/config/fdi.yaml" description="ROS 2 parameter file for the monitor nodes"/>
   <arg name="estimator" default="true" description="run the effectiveness_estimator (the model-based monitor: needs /swift/imu and /swift/actuators/demand)"/>
@@ -28,6 +29,7 @@
       <param from="$(var params_file)"/>
       <param name="surface" value="elevator"/>
       <param name="model_dir" value="$(var model_dir)"/>
+      <param name="features" value="$(var svm_features)"/>
       <param name="use_sim_time" value="$(var use_sim_time)"/>
     </node>
     <node pkg="swift_fdi" exec="svm_detector" name="aileron_detector" namespace="$(var namespace)" output="screen">
@@ -35,6 +37,7 @@
       <param from="$(var params_file)"/>
       <param name="surface" value="aileron"/>
       <param name="model_dir" value="$(var model_dir)"/>
+      <param name="features" value="$(var svm_features)"/>
       <param name="use_sim_time" value="$(var use_sim_time)"/>
     </node>
     <node pkg="swift_fdi" exec="control_response" name="control_response" namespace="$(var namespace)" output="screen">
@@ -53,6 +56,7 @@
       <remap from="/clock" to="clock"/>
       <param from="$(var params_file)"/>
       <param name="model_dir" value="$(var model_dir)"/>
+      <param name="features" value="$(var svm_features)"/>
       <param name="use_sim_time" value="$(var use_sim_time)"/>
     </node>
   </group>
@@ -62,6 +66,7 @@
       <remap from="/clock" to="clock"/>
       <param from="$(var params_file)"/>
       <param name="model_dir" value="$(var model_dir)"/>
+      <param name="features" value="$(var svm_features)"/>
       <param name="turbulence" value="$(var turbulence)"/>
       <param name="use_sim_time" value="$(var use_sim_time)"/>
     </node>
@@ -69,6 +74,7 @@
       <remap from="/clock" to="clock"/>
       <param from="$(var params_file)"/>
       <param name="model_dir" value="$(var model_dir)"/>
+      <param name="features" value="$(var svm_features)"/>
       <param name="turbulence" value="$(var turbulence)"/>
       <param name="use_sim_time" value="$(var use_sim_time)"/>
       <param name="monitors" value="[imu_filter, elevator_detector, aileron_detector, control_response, fault_isolator]"/>

@@ -14,6 +14,7 @@
   <arg name="seed" default="0" description="seed of turbulence and IMU noise"/>
   <arg name="duration_s" default="3600.0" description="the flight ends after this many sim seconds"/>
   <arg name="model_dir" default="" description="models for the monitors; empty = shipped models"/>
+  <arg name="svm_features" default="imu" description="what the SVM monitors classify: imu (the paper's models) or innovation (the residual models, on the effectiveness estimator's innovations)"/>
   <arg name="open_loop" default="false" description="no controller: the surfaces hold trim plus the excitation (use excitation:=elevator; the spiral mode is unstable)"/>
   <arg name="fdi" default="true" description="start the health monitor too"/>
   <arg name="controller_in_simulator" default="false" description="true: the simulator and the LQR controller in one process (sil_container; for pure simulation runs, the lockstep loop without DDS); false: a process each"/>
@@ -66,6 +67,7 @@
   <include file="$(find-pkg-share swift_fdi)/launch/fdi.launch.xml" if="$(var fdi)">
     <arg name="namespace" value="$(var namespace)"/>
     <arg name="model_dir" value="$(var model_dir)"/>
+    <arg name="svm_features" value="$(var svm_features)"/>
     <arg name="aggregate" value="$(var aggregate)"/>
     <arg name="composed" value="$(var composed)"/>
     <arg name="turbulence" value="$(var turbulence)"/>

@@ -25,15 +25,26 @@ from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackRet
 from std_srvs.srv import Trigger
 from swift_msgs_py.in_process import Handle, InProcessBus, publisher, subscription
 from swift_msgs_py.levels import HEARTBEAT_S
-from swift_msgs_py.names import DIAGNOSTICS_TOPIC, RESET_SERVICE
+from swift_msgs_py.names import (
+    DIAGNOSTICS_TOPIC,
+    IMU_FILTERED_TOPIC,
+    INNOVATION_TOPIC,
+    RESET_SERVICE,
+)
 from swift_msgs_py.node import ThrottledLog
 from swift_msgs_py.params import Param, Value, declare_params, on_set_params
 from swift_msgs_py.qos import DIAGNOSTICS_QOS
 
 from swift_fdi.core.hysteresis import LATCH
 from swift_fdi.core.monitor import STALE_AFTER_S
-from swift_fdi.core.posterior import SHIPPED_MODEL_DIR
+from swift_fdi.core.posterior import (
+    SHIPPED_MODEL_DIR,
+    SHIPPED_MODEL_DIRS,
+    LoadedPosterior,
+    load_posterior,
+)
 from swift_fdi.core.status import Status, status_due
+from swift_fdi.core.stream_filter import InnovationFilter
 from swift_msgs_py import conversions as cv
 
 #: How often (node time, s) the timer checks for a stale input and a periodic status due.
@@ -51,6 +62,16 @@ MODEL_DIR = Param(
     'model_dir',
     '',
     'folder of the models and manifest.json; empty = the shipped models',
+    at_configure=True,
+)
+#: The SVM nodes': which models, and so which input.
+FEATURES = Param(
+    'features',
+    'imu',
+    "what the SVM classifies: imu (the filtered IMU, the paper's models) or innovation (the "
+    "effectiveness estimator's normalised innovations, the residual models: the estimator "
+    'must run); with model_dir empty, the shipped models of that kind',
+    choices=tuple(SHIPPED_MODEL_DIRS),
     at_configure=True,
 )
 STALE_AFTER = Param(
@@ -72,6 +93,32 @@ LATCH_PARAM = Param(
     'hold a confirmed fault in ERROR until ~/reset (false: it clears when the evidence does)',
     at_configure=True,
 )
+
+
+class ModelInput:
+    """What a model's node reads, by the feature set its manifest names: the paper's models
+    the filtered IMU (``/swift/imu/filtered``, as it comes); the residual models the
+    effectiveness estimator's innovations (``/swift/fdi/innovation``), normalised and filtered
+    here (:class:`~swift_fdi.core.stream_filter.InnovationFilter`, over the model's window)."""
+
+    def __init__(self, loaded: LoadedPosterior) -> None:
+        self.feature_set = loaded.feature_set
+        self.filter: InnovationFilter | None = None
+        self.topic = IMU_FILTERED_TOPIC
+        if self.feature_set == 'innovation':
+            self.topic = INNOVATION_TOPIC
+            self.filter = InnovationFilter(
+                int(loaded.manifest['filter']['window']),
+                sample_rate_hz=float(loaded.manifest['sample_rate_hz']),
+            )
+
+    def row(self, msg) -> tuple[float, np.ndarray]:
+        """(stamp s, the model's feature row) from one message; ValueError saying why a
+        message cannot be used (its frame; for an innovation also its values or stamp)."""
+        if self.filter is None:
+            return cv.imu_to_array(msg)
+        t, nu, var = cv.innovation_to_arrays(msg)
+        return t, self.filter.update(t, nu, var)
 
 
 class DemandHistory:
@@ -152,8 +199,27 @@ class MonitorNode(LifecycleNode):
         return float(value) if isinstance(spec.default, float) else value
 
     def model_dir(self) -> str:
-        """The ``model_dir`` parameter, the shipped models when it is empty."""
-        return self.param('model_dir') or str(SHIPPED_MODEL_DIR)
+        """The ``model_dir`` parameter, the shipped models when it is empty (those of the
+        ``features`` parameter's kind, on a node that has one)."""
+        if self.param('model_dir'):
+            return self.param('model_dir')
+        if any(p.name == 'features' for p in self.params_table):
+            return str(SHIPPED_MODEL_DIRS[self.param('features')])
+        return str(SHIPPED_MODEL_DIR)
+
+    def load_model(self, name: str) -> LoadedPosterior:
+        """Model ``name`` of :meth:`model_dir` (digest checked), and its input; ValueError
+        when it classifies other features than the ``features`` parameter says."""
+        loaded = load_posterior(self.model_dir(), name)
+        want = self.param('features')
+        if loaded.feature_set != want:
+            raise ValueError(
+                f'{self.model_dir()}: its models classify {loaded.feature_set}, but this node '
+                f'has features:={want} (set features:={loaded.feature_set}, or another '
+                'model_dir)'
+            )
+        self.input = ModelInput(loaded)
+        return loaded
 
     def on_monitor(self, apply: Callable[[Any], None]) -> None:
         """Apply a change to the monitor if it exists (configured); the parameter keeps the

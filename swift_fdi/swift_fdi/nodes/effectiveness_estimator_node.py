@@ -22,13 +22,14 @@ from collections import deque
 import numpy as np
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
-from swift_msgs_py.in_process import InProcessBus
+from swift_msgs_py.in_process import InProcessBus, publisher
 from swift_msgs_py.names import (
     ACTUATOR_DEMAND_TOPIC,
     DETECTOR_STATUS_TOPIC,
     DIAG_EFFECTIVENESS,
     EFFECTIVENESS_TOPIC,
     IMU_TOPIC,
+    INNOVATION_TOPIC,
 )
 from swift_msgs_py.node import relative, spin_node, status_identity
 from swift_msgs_py.params import Param
@@ -161,6 +162,10 @@ class EffectivenessEstimatorNode(MonitorNode):
         self.estimate_pub = self.create_publisher(
             Float64MultiArray, relative(EFFECTIVENESS_TOPIC), SENSOR_QOS
         )
+        # the no-fault filter's innovation of every sample it took: the residual SVMs' input
+        self.innovation_pub = publisher(
+            self, self.bus, Imu, relative(INNOVATION_TOPIC), SENSOR_QOS
+        )
         self.subscribe(
             JointState,
             relative(ACTUATOR_DEMAND_TOPIC),
@@ -178,6 +183,9 @@ class EffectivenessEstimatorNode(MonitorNode):
         if getattr(self, 'estimate_pub', None) is not None:
             self.destroy_publisher(self.estimate_pub)
             self.estimate_pub = None
+        if getattr(self, 'innovation_pub', None) is not None:
+            self.destroy_publisher(getattr(self.innovation_pub, 'publisher', self.innovation_pub))
+            self.innovation_pub = None
 
     def demand_callback(self, msg: JointState) -> None:
         """A surface demand; a malformed one is ignored (and logged)."""
@@ -216,6 +224,7 @@ class EffectivenessEstimatorNode(MonitorNode):
                 demand = np.full(4, np.nan)
             changed = self.monitor.update(t, demand, row)
             self.publish_estimate()
+            self.publish_innovation(t)
             if changed:
                 self.publish(t)
 
@@ -227,6 +236,14 @@ class EffectivenessEstimatorNode(MonitorNode):
             if t < t_s:
                 return None
         return None
+
+    def publish_innovation(self, t_s: float) -> None:
+        """The no-fault filter's innovation of the sample stamped ``t_s`` with its variances
+        (sensor_msgs/Imu, base_link_frd), when it took the sample as evidence."""
+        inn = self.monitor.innovation
+        if inn is None or not self.active or self.innovation_pub is None:
+            return
+        self.innovation_pub.publish(cv.innovation_msg(t_s, *inn))
 
     def publish_estimate(self) -> None:
         """Each surface's effectiveness and standard deviation (Float64MultiArray)."""

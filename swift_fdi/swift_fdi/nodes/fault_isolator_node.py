@@ -21,7 +21,6 @@ from swift_msgs_py.names import (
     DETECTOR_STATUS_TOPIC,
     DIAG_EFFECTIVENESS,
     DIAG_ISOLATION,
-    IMU_FILTERED_TOPIC,
     KEY_ISOLATED_SURFACE,
     status_task,
 )
@@ -30,9 +29,9 @@ from swift_msgs_py.params import Param
 from swift_msgs_py.qos import DIAGNOSTICS_QOS, SENSOR_SUBSCRIBER_QOS
 
 from swift_fdi.core.monitor import IsolatorMonitor
-from swift_fdi.core.posterior import load_posterior
 from swift_fdi.nodes.base import (
     AUTOSTART,
+    FEATURES,
     LATCH_PARAM,
     MODEL_DIR,
     STATUS_PERIOD,
@@ -43,6 +42,7 @@ from swift_msgs_py import conversions as cv
 #: The node's parameters (docs/design.md "Parameters"; config/fdi.yaml holds each default).
 PARAMS = (
     MODEL_DIR,
+    FEATURES,
     Param('model', 'isolator', "the isolator model's name in the manifest", at_configure=True),
     Param(
         'reporter_timeout',
@@ -71,7 +71,7 @@ class FaultIsolator(MonitorNode):
 
     def configure(self) -> None:
         """Load the isolator model (digest checked), build the monitor, subscribe."""
-        loaded = load_posterior(self.model_dir(), self.param('model'))
+        loaded = self.load_model(self.param('model'))
         self.monitor = IsolatorMonitor(
             loaded.posterior.p1, loaded.artifact_id, self.param('latch')
         )
@@ -86,8 +86,8 @@ class FaultIsolator(MonitorNode):
             self.diagnostics_callback,
             DIAGNOSTICS_QOS,
         )
-        self.subscribe(Imu, relative(IMU_FILTERED_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS)
-        self.get_logger().info(f'model {loaded.artifact_id}')
+        self.subscribe(Imu, relative(self.input.topic), self.imu_callback, SENSOR_SUBSCRIBER_QOS)
+        self.get_logger().info(f'model {loaded.artifact_id}, reading {self.input.topic}')
 
     def appliers(self) -> dict:
         return {**super().appliers(), 'reporter_timeout': lambda x: None}  # read each check
@@ -161,7 +161,7 @@ class FaultIsolator(MonitorNode):
     def imu_callback(self, msg: Imu) -> None:
         """Classify one filtered sample while a fault is reported."""
         try:
-            t, row = cv.imu_to_array(msg)
+            t, row = self.input.row(msg)
         except ValueError as exc:
             self._warn_sample(f'sample ignored: {exc}')
             return

@@ -23,7 +23,7 @@ import sys
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from swift_msgs_py.in_process import InProcessBus, component_options
-from swift_msgs_py.names import DETECTOR_STATUS_TOPIC, IMU_FILTERED_TOPIC
+from swift_msgs_py.names import DETECTOR_STATUS_TOPIC, IMU_FILTERED_TOPIC, INNOVATION_TOPIC
 from swift_msgs_py.node import relative, spin_node
 from swift_msgs_py.params import Param, declare_params
 
@@ -50,6 +50,7 @@ MONITORS: dict[str, tuple[str, str, list[Parameter]]] = {
 #: Who publishes each topic that can stay inside the process (all of them, in the graph).
 LOCAL_TOPIC_PRODUCERS = {
     IMU_FILTERED_TOPIC: ('imu_filter',),
+    INNOVATION_TOPIC: ('effectiveness_estimator',),
     DETECTOR_STATUS_TOPIC: ('elevator_detector', 'aileron_detector', 'effectiveness_estimator'),
 }
 

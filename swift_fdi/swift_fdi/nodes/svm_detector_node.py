@@ -15,16 +15,15 @@ from swift_msgs_py.names import (
     ACTUATOR_COMMAND_TOPIC,
     DETECTOR_DIAG,
     DETECTOR_STATUS_TOPIC,
-    IMU_FILTERED_TOPIC,
 )
 from swift_msgs_py.node import relative, spin_node, status_identity
 from swift_msgs_py.params import Param
 from swift_msgs_py.qos import COMMAND_QOS, SENSOR_SUBSCRIBER_QOS
 
 from swift_fdi.core.monitor import COMMANDS_TIMEOUT_S, PERSISTENCE, THRESHOLD, DetectorMonitor
-from swift_fdi.core.posterior import load_posterior
 from swift_fdi.nodes.base import (
     AUTOSTART,
+    FEATURES,
     LATCH_PARAM,
     MODEL_DIR,
     STALE_AFTER,
@@ -43,6 +42,7 @@ PARAMS = (
         at_configure=True,
     ),
     MODEL_DIR,
+    FEATURES,
     Param('model', '', "the model's name in the manifest; empty = the surface", at_configure=True),
     Param(
         'monitor_name',
@@ -123,7 +123,7 @@ class SvmDetector(MonitorNode):
         self.hardware_id = self.param('hardware_id') or hw
         self.also_publish_on = relative(DETECTOR_STATUS_TOPIC)  # the isolator's feed
         self.status_every_sample = self.param('status_every_sample')
-        loaded = load_posterior(self.model_dir(), self.param('model') or surface)
+        loaded = self.load_model(self.param('model') or surface)
         threshold, persistence = self.param('threshold'), self.param('persistence')
         stale_after = self.param('stale_after')
         self.monitor = DetectorMonitor(
@@ -137,7 +137,9 @@ class SvmDetector(MonitorNode):
             self.param('latch'),
             window=int(loaded.manifest['filter']['window']),
         )
-        self.subscribe(Imu, relative(IMU_FILTERED_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS)
+        # the paper's models read the filtered IMU, the residual ones the estimator's
+        # innovations (self.input, a ModelInput)
+        self.subscribe(Imu, relative(self.input.topic), self.imu_callback, SENSOR_SUBSCRIBER_QOS)
         # the controller's output: whether the loop the models learnt is still closed
         self.subscribe(
             JointState, relative(ACTUATOR_COMMAND_TOPIC), self.command_callback, COMMAND_QOS
@@ -145,7 +147,8 @@ class SvmDetector(MonitorNode):
         f = loaded.manifest.get('filter', {})
         self.get_logger().info(
             f'{self.status_name}: model {loaded.artifact_id} (trained on a {f.get("kind")} mean '
-            f'over {f.get("window")} samples at {loaded.manifest["sample_rate_hz"]:g} Hz), '
+            f'of the {loaded.feature_set} over {f.get("window")} samples at '
+            f'{loaded.manifest["sample_rate_hz"]:g} Hz, read from {self.input.topic}), '
             f'threshold {threshold:g}, persistence {persistence}, stale after '
             f'{stale_after:g} s'
         )
@@ -156,10 +159,11 @@ class SvmDetector(MonitorNode):
             self.publish(self.now_s())
 
     def imu_callback(self, msg: Imu) -> None:
-        """Classify one filtered sample; publish at once if the level changed."""
+        """Classify one filtered sample (or innovation); publish at once if the level
+        changed."""
         self.monitor.received(self.now_s())  # the stale rule runs on receipt times
         try:
-            t, row = cv.imu_to_array(msg)
+            t, row = self.input.row(msg)
         except ValueError as exc:  # a frame it cannot convert: counted like a NaN sample
             self._warn_sample(f'sample rejected: {exc}')
             t = cv.from_stamp(msg.header.stamp)
