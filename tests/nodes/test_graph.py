@@ -59,7 +59,7 @@ STALL_S = 30.0
 FAULT_AT_S = 40.0
 #: How long the estimator's flight goes on after the fault (sim s): its alarm comes 0.2-1.1 s
 #: after it offline, its LOE estimate is within 0.1 of the truth some seconds later.
-ESTIMATOR_AFTER_S = 10.0
+ESTIMATOR_AFTER_S = 15.0
 #: The elevator flight's: the control-response monitor sees a 50 % elevator LOE at 80 s offline
 #: (0.3-0.6 s), not yet at 40 or 60 s (its response model still converging after its 30 s
 #: warm-up); in the full suite it missed one at 80 s once (at 100 s offline 0.34 s): at 100 s
@@ -68,6 +68,10 @@ ELEVATOR_FAULT_AT_S = 100.0
 #: The estimator's alarm after a 30 % aileron LOE in light turbulence (s): measured offline on
 #: development flights at 0.2-1.1 s; the bound leaves room for a graph under load.
 ESTIMATOR_DELAY_BOUND_S = 5.0
+#: The residual aileron SVM's alarm in that flight (s): 8.5 s after the fault in the first
+#: run (2026-12-21; median 0.81 s on development flights, docs/estimator.md "Residual SVMs"):
+#: it needs the aileron to move; the bound is that, with room, not a target.
+RESIDUAL_SVM_DELAY_BOUND_S = 12.0
 
 
 class Graph:
@@ -452,13 +456,16 @@ def test_the_launch_ends_when_the_flight_does():
 
 # --- SIL: the effectiveness estimator ------------------------------------------------------
 def test_estimator_finds_isolates_and_sizes_an_aileron_loe_in_turbulence(tmp_path_factory):
-    """30 % aileron LOE at FAULT_AT_S in light turbulence, through the service: the estimator's
-    ERROR names the aileron and an LOE, sizes it, and publishes the estimates; nothing
-    before the fault."""
+    """30 % aileron LOE at FAULT_AT_S in light turbulence, through the service, the SVMs on
+    the residual models (svm_features:=innovation): the estimator's ERROR names the aileron
+    and an LOE, sizes it, and publishes the estimates; the aileron SVM, reading the
+    estimator's innovations, raises its ERROR too, the elevator SVM none; nothing before the
+    fault."""
     # the flight starts when the imu_filter and the estimator listen to /swift/imu
     g = _sil(
-        tmp_path_factory, 'sil_estimator', seed=3, turbulence='light', wait_for_imu_subscribers=2
-    )
+        tmp_path_factory, 'sil_estimator', seed=3, turbulence='light', wait_for_imu_subscribers=2,
+        svm_features='innovation',
+    )  # fmt: skip
     try:
         g.wait_for((DIAG_EFFECTIVENESS,))
         estimates = []
@@ -486,10 +493,19 @@ def test_estimator_finds_isolates_and_sizes_an_aileron_loe_in_turbulence(tmp_pat
         before = [d for t, d in estimates if t < FAULT_AT_S - 1.0]
         assert before and min(d[2] for d in before) > 0.95
         assert abs(estimates[-1][1][2] - 0.7) <= 0.1
+        # the residual SVMs: the aileron's alarm after the fault, the elevator's none
+        svm = g.first_error(DIAG_AILERON)
+        assert svm is not None, [(r.t_s, r.level, r.message) for r in g.records(DIAG_AILERON)][-9:]
+        assert FAULT_AT_S <= svm.t_s <= FAULT_AT_S + RESIDUAL_SVM_DELAY_BOUND_S, svm
+        assert g.first_error(DIAG_ELEVATOR) is None, g.first_error(DIAG_ELEVATOR)
+        assert 'innovation' in g.launched.log()  # the detectors read /swift/fdi/innovation
         # the isolator hears the estimator and names what it found
         iso = g.observer.latest(DIAG_ISOLATION)
         assert iso.values['isolated_surface'] == 'aileron', iso
         assert iso.values['isolated_by'] == 'estimator' and iso.values['fault_kind'] == 'loe'
-        print(f'estimator alarm {hit.t_s - FAULT_AT_S:.2f} s after the fault')
+        print(
+            f'estimator alarm {hit.t_s - FAULT_AT_S:.2f} s, aileron residual SVM '
+            f'{svm.t_s - FAULT_AT_S:.2f} s after the fault'
+        )
     finally:
         assert g.close() == 0
