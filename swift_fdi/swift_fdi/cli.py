@@ -276,6 +276,11 @@ def _build_parser() -> argparse.ArgumentParser:
     card.add_argument('--hours', type=float, default=None, help='nominal flight-hours (21)')
     card.add_argument('--seed', type=int, default=None, help='seed base (1000000 and up)')
     card.add_argument('--model-dir', default='', help='model folder (default: the shipped models)')
+    card.add_argument(
+        '--residual-model-dir',
+        default='',
+        help='the residual models, features innovation (default: the shipped ones)',
+    )
     card.add_argument('--turbulence', nargs='+', default=None, help='none light moderate')
     card.add_argument('--excitation', nargs='+', default=None, help='none pilot')
     card.add_argument('--kinds', nargs='+', default=None, help='loe stuck hard_over bias')

@@ -520,7 +520,13 @@ def do_scorecard(args: argparse.Namespace) -> int:
     protocol = (QUICK if args.quick else STANDARD).with_(**changes)
     out = check_out_folder(args.out)  # before the campaign, not after it
     start = time.perf_counter()
-    results = run_campaign(protocol, args.model_dir or None, args.workers, args.dask)
+    results = run_campaign(
+        protocol,
+        args.model_dir or None,
+        args.workers,
+        args.dask,
+        residual_dir=args.residual_model_dir or None,
+    )
     card = scorecard(protocol, results)
     card['protocol']['campaign_s'] = time.perf_counter() - start
     write_scorecard(card, out)

@@ -88,7 +88,12 @@ def test_quick_campaign_writes_the_documented_files(quick_card):
         'aileron_svm',
         'isolator',
         'estimator',
+        'elevator_residual_svm',
+        'aileron_residual_svm',
+        'residual_isolator',
     }
+    # the residual SVMs (features:=innovation) are rows and curves of their own
+    assert {c['monitor'] for c in card['curves']} >= {'elevator_residual_svm', 'aileron_svm'}
 
 
 def test_quick_figures_follow_from_its_flights(quick_card):

@@ -24,7 +24,7 @@ from swift_msgs_py.names import (
     DIAG_CONTROL_RESPONSE,
     DIAG_EFFECTIVENESS,
     DIAG_ISOLATION,
-    IMU_CHANNELS,
+    FEATURE_SETS,
     KEY_ISOLATED_SURFACE,
 )
 from swift_sim.airframe import SURFACES, SWIFT
@@ -36,7 +36,7 @@ from tqdm.auto import tqdm
 from swift_fdi.core.control_response import PAIRS, PARAMS_FILE, load_params
 from swift_fdi.core.hysteresis import set_indices
 from swift_fdi.core.monitor import PERSISTENCE
-from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, load_posterior
+from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, SHIPPED_MODEL_DIRS, load_posterior
 from swift_fdi.core.residual import cusum_scores
 from swift_fdi.core.stream_filter import MONITOR_WINDOW
 from swift_fdi.estimation.bank import EffectivenessEstimator, alarm_threshold
@@ -45,13 +45,24 @@ from swift_fdi.offline.pipeline import run_offline
 from swift_fdi.scorecard.oracle import Oracle, lost_at
 from swift_fdi.scorecard.protocol import FlightSpec, Protocol
 
-#: The monitors scored, with the diagnostic status each publishes.
+#: The monitors scored, with the diagnostic status each publishes. The residual rows are the
+#: same three SVM nodes with ``features:=innovation`` (the residual models, beside the
+#: estimator), replayed as a second graph on the same flight.
 MONITORS: dict[str, str] = {
     'elevator_svm': DETECTOR_DIAG['elevator'],
     'aileron_svm': DETECTOR_DIAG['aileron'],
     'isolator': DIAG_ISOLATION,
     'control_response': DIAG_CONTROL_RESPONSE,
     'estimator': DIAG_EFFECTIVENESS,
+    'elevator_residual_svm': DETECTOR_DIAG['elevator'],
+    'aileron_residual_svm': DETECTOR_DIAG['aileron'],
+    'residual_isolator': DIAG_ISOLATION,
+}
+#: The monitors of the residual graph, and the SVM monitors of each graph by surface.
+RESIDUAL_MONITORS = ('elevator_residual_svm', 'aileron_residual_svm', 'residual_isolator')
+SVM_MONITORS: dict[str, dict[str, str]] = {
+    'imu': {s: f'{s}_svm' for s in DETECTOR_DIAG},
+    'innovation': {s: f'{s}_residual_svm' for s in DETECTOR_DIAG},
 }
 ESTIMATOR = 'estimator'
 ORACLE = 'oracle'
@@ -82,16 +93,18 @@ class Models:
         return detectors, isolator, params
 
 
-def check_models(model_dir: str | Path, sample_rate_hz: float) -> str:
-    """The model folder, checked to fit the campaign (digests, rate); ValueError if not."""
-    d = Path(model_dir) if model_dir else SHIPPED_MODEL_DIR
+def check_models(model_dir: str | Path, sample_rate_hz: float, feature_set: str = 'imu') -> str:
+    """The model folder of ``feature_set``'s models, checked to fit the campaign (digests,
+    features, rate); ValueError if not."""
+    d = Path(model_dir) if model_dir else SHIPPED_MODEL_DIRS[feature_set]
     detectors, isolator, _ = Models(str(d)).load()
+    want = list(FEATURE_SETS[feature_set])
     for name, loaded in (*detectors.items(), ('isolator', isolator)):
         features = loaded.manifest.get('features')
-        if features is not None and list(features) != list(IMU_CHANNELS):
+        if features is not None and list(features) != want:
             raise ValueError(
-                f'model {name} in {d} reads features {features}, the monitors give '
-                f'{list(IMU_CHANNELS)}'
+                f'model {name} in {d} reads features {features}, the {feature_set} monitors '
+                f'give {want}'
             )
         rate = float(loaded.manifest['sample_rate_hz'])
         if abs(rate - sample_rate_hz) > 1e-9:
@@ -125,8 +138,8 @@ def _onsets(events, task: str) -> list[tuple[float, dict]]:
 
 def _named_surface(monitor: str, values: dict) -> str:
     if monitor.endswith('_svm'):
-        return monitor.removesuffix('_svm')
-    if monitor in ('isolator', ESTIMATOR):
+        return monitor.split('_')[0]
+    if monitor in ('isolator', 'residual_isolator', ESTIMATOR):
         return values.get(KEY_ISOLATED_SURFACE, '')
     channel = values.get('worst_channel', '')
     return SURFACES[PAIRS[channel][0]] if channel in PAIRS else ''
@@ -199,15 +212,18 @@ def hypotheses(protocol_cells, stuck_at: dict[str, float]) -> list[tuple[object,
     return out
 
 
-def score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
+def score_flight(
+    spec: FlightSpec, model_dir: str, cells: Sequence, residual_dir: str | None = None
+) -> dict:
     """Fly one campaign flight and score every monitor and the oracle on it, on one BLAS
     thread: Dask's and loky's workers run one, and a BLAS on two threads sums in another
-    order (the estimator's LOE 1e-10 apart), so every engine gives the same figures."""
+    order (the estimator's LOE 1e-10 apart), so every engine gives the same figures.
+    ``residual_dir``: the residual models (default: the shipped ones)."""
     with threadpool_limits(limits=1):
-        return _score_flight(spec, model_dir, cells)
+        return _score_flight(spec, model_dir, cells, residual_dir)
 
 
-def _score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
+def _score_flight(spec: FlightSpec, model_dir: str, cells: Sequence, residual_dir=None) -> dict:
     scenario = spec.scenario()  # designs the flight's LQR: once
     flight = simulate(scenario)
     out: dict = {'index': spec.index, 'status': flight.status, 'end_time_s': flight.end_time_s}
@@ -233,11 +249,26 @@ def _score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
         record_no_fault_run=True,
         latch=False,  # every confirmation counts as an alarm (an operator resets each)
     )
+    # the residual graph: the SVM nodes with features:=innovation beside the estimator (a
+    # fresh one: the replay steps its own)
+    res_det, res_iso, _ = _models(residual_dir or str(SHIPPED_MODEL_DIRS['innovation']))
+    residual = run_offline(
+        flight.t_s,
+        flight.imu,
+        res_det,
+        res_iso,
+        window=window,
+        demand=(flight.t_s, flight.command),
+        estimator=EffectivenessEstimator.for_flight(
+            cond.airspeed_mps, cond.turbulence, scenario.imu.noise_std, rate
+        ),
+        latch=False,
+    )
     t = flight.t_s
     t_f = spec.fault_time_s if spec.cell is not None else math.inf
     monitors = {}
     for mon, diag in MONITORS.items():
-        onsets = _onsets(result.events, diag)
+        onsets = _onsets((residual if mon in RESIDUAL_MONITORS else result).events, diag)
         after = [(ts, v) for ts, v in onsets if ts >= t_f - 1e-9]
         monitors[mon] = {
             'alarms_before_fault': sum(ts < t_f - 1e-9 for ts, _ in onsets),
@@ -246,8 +277,11 @@ def _score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
         }
     # threshold sweeps of the detectors (the node's hysteresis rule at each threshold)
     sweep = {}
-    for s in DETECTOR_DIAG:
-        p = result.p_fault[s]
+    for (s, mon), res in (
+        *((x, result) for x in SVM_MONITORS['imu'].items()),
+        *((x, residual) for x in SVM_MONITORS['innovation'].items()),
+    ):
+        p = res.p_fault[s]
         rows = []
         for thr in SVM_THRESHOLDS:
             on = set_indices(p > thr, PERSISTENCE)
@@ -260,7 +294,7 @@ def _score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
                     else None,
                 )
             )
-        sweep[f'{s}_svm'] = rows
+        sweep[mon] = rows
     if result.response_stats is not None and params is not None:
         sweep['control_response'] = _response_sweep(result.response_stats, params, t, t_f)
     # the effectiveness estimator: the kind and LOE it names 5 s after its alarm, and its
@@ -311,6 +345,11 @@ def _score_flight(spec: FlightSpec, model_dir: str, cells: Sequence) -> dict:
         for s in DETECTOR_DIAG
     }
     calib['isolator'] = _reliability(result.p_aileron, active[:, SURFACES.index('aileron')])
+    for s, mon in SVM_MONITORS['innovation'].items():
+        calib[mon] = _reliability(residual.p_fault[s], active[:, SURFACES.index(s)])
+    calib['residual_isolator'] = _reliability(
+        residual.p_aileron, active[:, SURFACES.index('aileron')]
+    )
     calib[ESTIMATOR] = np.sum(
         [_reliability(tr[f'p_{s}'], active[:, SURFACES.index(s)]) for s in est.surfaces],
         axis=0,
@@ -332,23 +371,28 @@ def run_campaign(
     workers: int = 1,
     dask: str | None = None,
     progress: bool = True,
+    residual_dir: str | Path | None = None,
 ) -> list[dict]:
     """Score every flight of ``protocol``; in index order whatever the engine. ``dask`` is
-    a scheduler address (or ``'local'`` for a LocalCluster of ``workers`` processes)."""
+    a scheduler address (or ``'local'`` for a LocalCluster of ``workers`` processes);
+    ``residual_dir`` the residual models (default: the shipped ones)."""
     model_dir = check_models(model_dir or SHIPPED_MODEL_DIR, OUTPUT_RATE_HZ)
+    residual_dir = check_models(residual_dir or '', OUTPUT_RATE_HZ, 'innovation')
     specs = protocol.flights()
     cells = protocol.cells()
-    jobs = (joblib.delayed(score_flight)(s, model_dir, cells) for s in specs)
+    jobs = (joblib.delayed(score_flight)(s, model_dir, cells, residual_dir) for s in specs)
     bar = dict(total=len(specs), desc='scorecard flights', unit='flight', disable=not progress)
     if dask is None:
         parallel = joblib.Parallel(n_jobs=workers, return_as='generator', batch_size=4)
         results = list(tqdm(parallel(jobs), **bar))
     else:
-        results = _run_dask(dask, workers, specs, model_dir, cells, bar)
+        results = _run_dask(dask, workers, specs, model_dir, cells, bar, residual_dir)
     return sorted(results, key=lambda r: r['index'])
 
 
-def _run_dask(address: str, workers: int, specs, model_dir, cells, bar) -> list[dict]:
+def _run_dask(
+    address: str, workers: int, specs, model_dir, cells, bar, residual_dir=None
+) -> list[dict]:
     """The same flights on a Dask distributed cluster (client.map, results as they come)."""
     from distributed import Client, LocalCluster, as_completed
 
@@ -369,7 +413,14 @@ def _run_dask(address: str, workers: int, specs, model_dir, cells, bar) -> list[
             cluster.close()
         raise ConnectionError(f'no Dask scheduler answers at {address!r} ({exc})') from exc
     try:
-        futures = client.map(score_flight, specs, model_dir=model_dir, cells=cells, pure=False)
+        futures = client.map(
+            score_flight,
+            specs,
+            model_dir=model_dir,
+            cells=cells,
+            residual_dir=residual_dir,
+            pure=False,
+        )
         results = []
         for fut in tqdm(as_completed(futures), **bar):
             results.append(fut.result())

@@ -261,7 +261,10 @@ def curves(protocol: Protocol, specs, results: list[dict]) -> list[dict]:
             if r['status'] == 'ok' and s.cell is None
         ]
         fault_results = [r for _, r in faults]
-        swept = [(f'{surface}_svm', 'threshold', SVM_THRESHOLDS)]
+        swept = [
+            (f'{surface}_svm', 'threshold', SVM_THRESHOLDS),
+            (f'{surface}_residual_svm', 'threshold', SVM_THRESHOLDS),
+        ]
         swept += [
             (mon, parameter, values)
             for mon, parameter, values in (
