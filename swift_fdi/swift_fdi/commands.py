@@ -127,15 +127,7 @@ def do_train(args: argparse.Namespace) -> int:
     config = ReproduceConfig.quick() if args.quick else ReproduceConfig()
     n_eval = args.evaluations or (4 if args.quick else config.n_evaluations)
     trained, ev = run_flight_level(config.duration_s, n_eval, args.seed, args.jobs)
-    info = {
-        **trained.settings,
-        'training': {'flights': trained.flights, 'command': ' '.join(sys.argv[1:])},
-        'tuning': {
-            k: {'sigma': r.sigma, 'C': r.C, 'cv_loss': r.loss, 'grouped': r.grouped}
-            for k, r in trained.tuning.items()
-        },
-        'evaluation': ev,
-    }
+    info = _manifest_info(trained, ev)
     path = save_models(trained.models, args.out, info)
     k = ev['persistence_samples']
     for name in ('elevator', 'aileron'):
@@ -149,6 +141,20 @@ def do_train(args: argparse.Namespace) -> int:
     print(f'isolator: unseen-flight accuracy {ev["isolator"]["accuracy"]:.3f}')
     print(f'wrote {path}/manifest.json')
     return 0
+
+
+def _manifest_info(trained, ev: dict) -> dict:
+    """What a trained set's manifest records beside its models: settings, training flights
+    and command, tuning results, the evaluation ``ev``."""
+    return {
+        **trained.settings,
+        'training': {'flights': trained.flights, 'command': ' '.join(sys.argv[1:])},
+        'tuning': {
+            k: {'sigma': r.sigma, 'C': r.C, 'cv_loss': r.loss, 'grouped': r.grouped}
+            for k, r in trained.tuning.items()
+        },
+        'evaluation': ev,
+    }
 
 
 def _train_residual(args: argparse.Namespace, save_models) -> int:
@@ -166,15 +172,7 @@ def _train_residual(args: argparse.Namespace, save_models) -> int:
     unseen = rt.fly_innovations(tests, args.jobs)
     trained = rt.train_residual_monitors(flights, n_eval, args.seed, args.jobs)
     ev = rt.evaluate_residual(trained.models, unseen)
-    info = {
-        **trained.settings,
-        'training': {'flights': trained.flights, 'command': ' '.join(sys.argv[1:])},
-        'tuning': {
-            k: {'sigma': r.sigma, 'C': r.C, 'cv_loss': r.loss, 'grouped': r.grouped}
-            for k, r in trained.tuning.items()
-        },
-        'evaluation': ev,
-    }
+    info = _manifest_info(trained, ev)
     path = save_models(trained.models, args.out, info, feature_set='innovation')
     for name in ('elevator', 'aileron'):
         e = ev[name]

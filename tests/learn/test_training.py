@@ -31,3 +31,23 @@ def test_train_quick_is_deterministic_and_loadable(tmp_path):
     assert a['sample_rate_hz'] == 50.0
     assert len(a['training']['flights']) == 8
     assert a['evaluation']['elevator']['cm']
+
+
+def test_train_the_residual_models_quick(tmp_path):
+    """``--features innovation``: the residual models, their manifest naming the feature set
+    and the channels, the node's rule evaluated on unseen flights, every flight recorded."""
+    from swift_fdi.core.posterior import load_posterior
+    from swift_msgs_py.names import INNOVATION_CHANNELS
+
+    out = tmp_path / 'r'
+    r = _run('train', '--features', 'innovation', '--quick', '--evaluations', '3', '--out', out)
+    assert r.returncode == 0, r.stderr[-2000:]
+    m = load_manifest(out)
+    assert m['feature_set'] == 'innovation' and m['features'] == list(INNOVATION_CHANNELS)
+    assert m['filter'] == {'kind': 'causal', 'window': 25, 'of': 'innovation'}
+    assert {f['seed'] for f in m['training']['flights']} <= set(range(606000, 606500))
+    for name in ('elevator', 'aileron'):
+        e = m['evaluation'][name]
+        assert e['faults'] >= 1 and 0 <= e['found'] <= e['faults'] and e['nominal_hours'] > 0
+        assert f'{name}: {e["found"]} of {e["faults"]} unseen' in r.stdout
+    assert load_posterior(out, 'isolator').feature_set == 'innovation'

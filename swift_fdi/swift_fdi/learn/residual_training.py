@@ -32,8 +32,8 @@ from swift_fdi.core.monitor import PERSISTENCE, THRESHOLD
 from swift_fdi.core.stream_filter import MONITOR_RATE_HZ, MONITOR_WINDOW, RESET_AFTER_S
 from swift_fdi.learn.features import Dataset, concatenate
 from swift_fdi.learn.svm import SVMClassifier
-from swift_fdi.learn.training import AILERON, ELEVATOR, MODEL_NAMES, TrainedMonitors
-from swift_fdi.learn.tuning import N_EVALUATIONS, tune
+from swift_fdi.learn.training import AILERON, ELEVATOR, TrainedMonitors, tune_and_fit
+from swift_fdi.learn.tuning import N_EVALUATIONS
 from swift_fdi.scorecard.protocol import Condition, FaultCell, FlightSpec
 
 #: First seed of the training and of the evaluation flights (development seeds).
@@ -168,20 +168,7 @@ def train_residual_monitors(
 ) -> TrainedMonitors:
     """Tune each model by grouped CV on the training flights, then fit it on all of them."""
     data = residual_datasets(flights)
-    models, tuning = {}, {}
-    for name in MODEL_NAMES:
-        d = data[name]
-        result = tune(
-            d.X, d.y, d.groups, n_evaluations, n_splits=N_SPLITS, seed=seed, n_jobs=n_jobs,
-            progress=progress, label=f'tune {name}',
-        )  # fmt: skip
-        models[name] = SVMClassifier(result.sigma, result.C, random_state=seed).fit(d.X, d.y)
-        tuning[name] = result
-        log(
-            f'{name}: {len(d)} samples from {len(np.unique(d.groups))} flights, sigma '
-            f'{result.sigma:.4g}, C {result.C:.4g}, grouped CV loss {result.loss:.4f}, '
-            f'{models[name].n_support_} support vectors'
-        )
+    models, tuning = tune_and_fit(data, n_evaluations, N_SPLITS, seed, n_jobs, progress, log)
     return TrainedMonitors(
         models,
         tuning,

@@ -156,17 +156,17 @@ class TrainedMonitors:
     settings: dict = field(default_factory=dict)
 
 
-def train_monitors(
-    flights: list[Flight],
-    n_evaluations: int = N_EVALUATIONS,
-    seed: int = 0,
-    n_jobs: int = 2,
-    progress: bool = True,
-    log: Callable[[str], None] = print,
-) -> TrainedMonitors:
-    """Tune each model by grouped (leave-flights-out) CV on the training flights, then fit it
-    on all of them."""
-    data = monitor_datasets(flights)
+def tune_and_fit(
+    data: dict[str, Dataset],
+    n_evaluations: int,
+    n_splits: int,
+    seed: int,
+    n_jobs: int,
+    progress: bool,
+    log: Callable[[str], None],
+) -> tuple[dict[str, SVMClassifier], dict[str, TuneResult]]:
+    """Each of :data:`MODEL_NAMES` tuned by grouped CV (``n_splits`` folds of whole flights)
+    on its dataset, then fitted on all of it; one line logged per model."""
     models, tuning = {}, {}
     for name in MODEL_NAMES:
         d = data[name]
@@ -175,7 +175,7 @@ def train_monitors(
             d.y,
             d.groups,
             n_evaluations,
-            n_splits=10,
+            n_splits=n_splits,
             seed=seed,
             n_jobs=n_jobs,
             progress=progress,
@@ -188,6 +188,21 @@ def train_monitors(
             f'{result.sigma:.4g}, C {result.C:.4g}, grouped CV loss {result.loss:.4f}, '
             f'{models[name].n_support_} support vectors'
         )
+    return models, tuning
+
+
+def train_monitors(
+    flights: list[Flight],
+    n_evaluations: int = N_EVALUATIONS,
+    seed: int = 0,
+    n_jobs: int = 2,
+    progress: bool = True,
+    log: Callable[[str], None] = print,
+) -> TrainedMonitors:
+    """Tune each model by grouped (leave-flights-out) CV on the training flights, then fit it
+    on all of them."""
+    data = monitor_datasets(flights)
+    models, tuning = tune_and_fit(data, n_evaluations, 10, seed, n_jobs, progress, log)
     return TrainedMonitors(
         models,
         tuning,
