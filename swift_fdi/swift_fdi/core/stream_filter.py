@@ -125,7 +125,34 @@ class TimeWindowMean:
 RESET_AFTER_S = 0.5
 
 
-class StreamFilter:
+class _RestartingMean:
+    """The causal mean over the last ``window`` periods of ``sample_rate_hz``, restarted after
+    a step longer than ``reset_after_s`` or when time goes back: the one restart rule of
+    :class:`StreamFilter` and :class:`InnovationFilter`."""
+
+    def __init__(self, window: int, reset_after_s: float, sample_rate_hz: float) -> None:
+        if not reset_after_s > 0.0:
+            raise ValueError(f'reset_after must be > 0 s, got {reset_after_s}')
+        self.mean = TimeWindowMean(window, sample_rate_hz)
+        self.reset_after_s = float(reset_after_s)
+        self.sample_rate_hz = float(sample_rate_hz)
+        self.last_t_s: float | None = None
+        self.samples = 0
+        self.resets = 0
+
+    def _advance(self, t_s: float, x: np.ndarray) -> np.ndarray:
+        """Take the checked sample ``x`` stamped ``t_s``: restart after a gap, then the mean."""
+        last = self.last_t_s
+        if last is not None and not 0.0 < t_s - last <= self.reset_after_s:
+            self.resets += 1
+            self.mean.reset()
+        mean = self.mean.update(t_s, x)
+        self.last_t_s = t_s
+        self.samples += 1
+        return mean
+
+
+class StreamFilter(_RestartingMean):
     """The imu_filter stage on a stream: the causal moving mean, restarted after a gap longer
     than ``reset_after_s`` or when time goes back (a new flight, a looped bag), so samples
     from before are not mixed with those after. The node and the offline replay share it.
@@ -140,15 +167,8 @@ class StreamFilter:
         reset_after_s: float = RESET_AFTER_S,
         sample_rate_hz: float = MONITOR_RATE_HZ,
     ):
-        if not reset_after_s > 0.0:
-            raise ValueError(f'reset_after must be > 0 s, got {reset_after_s}')
-        self.mean = TimeWindowMean(window, sample_rate_hz)
+        super().__init__(window, reset_after_s, sample_rate_hz)
         self.plausibility = ImuPlausibility()
-        self.reset_after_s = float(reset_after_s)
-        self.sample_rate_hz = float(sample_rate_hz)
-        self.last_t_s: float | None = None
-        self.samples = 0
-        self.resets = 0
         self.missing = 0
 
     def update(self, t_s: float, sample: np.ndarray, now_s: float | None = None) -> np.ndarray:
@@ -162,13 +182,7 @@ class StreamFilter:
         last = self.last_t_s
         if last is not None and t_s > last:
             self.missing += max(round((t_s - last) * self.sample_rate_hz) - 1, 0)
-        if last is not None and not 0.0 < t_s - last <= self.reset_after_s:
-            self.resets += 1
-            self.mean.reset()
-        mean = self.mean.update(t_s, sample)
-        self.last_t_s = t_s
-        self.samples += 1
-        return mean
+        return self._advance(t_s, sample)
 
 
 def normalised_innovation(nu: np.ndarray, var: np.ndarray) -> np.ndarray:
@@ -180,7 +194,7 @@ def normalised_innovation(nu: np.ndarray, var: np.ndarray) -> np.ndarray:
         return np.where(var > 0.0, nu / np.sqrt(np.where(var > 0.0, var, 1.0)), np.nan)
 
 
-class InnovationFilter:
+class InnovationFilter(_RestartingMean):
     """The residual models' input stage, what :class:`StreamFilter` is to the IMU models:
     the effectiveness estimator's innovation (six channels, body FRD) over its standard
     deviation (:func:`normalised_innovation`), then the causal mean over the last ``window``
@@ -193,13 +207,7 @@ class InnovationFilter:
         reset_after_s: float = RESET_AFTER_S,
         sample_rate_hz: float = MONITOR_RATE_HZ,
     ) -> None:
-        if not reset_after_s > 0.0:
-            raise ValueError(f'reset_after must be > 0 s, got {reset_after_s}')
-        self.mean = TimeWindowMean(window, sample_rate_hz)
-        self.reset_after_s = float(reset_after_s)
-        self.last_t_s: float | None = None
-        self.samples = 0
-        self.resets = 0
+        super().__init__(window, reset_after_s, sample_rate_hz)
 
     def update(self, t_s: float, nu: np.ndarray, var: np.ndarray) -> np.ndarray:
         """The filtered normalised innovation at ``t_s``; ValueError (saying why) for an
@@ -212,13 +220,6 @@ class InnovationFilter:
             raise ValueError(f'innovation stamped {t_s}')
         if not np.isfinite(z).all():
             raise ValueError('innovation or its variance is not finite and positive')
-        last = self.last_t_s
-        if last is not None and t_s == last:
+        if t_s == self.last_t_s:
             raise ValueError(f'innovation stamped {t_s:.3f} s twice')
-        if last is not None and not 0.0 < t_s - last <= self.reset_after_s:
-            self.resets += 1
-            self.mean.reset()
-        mean = self.mean.update(t_s, z)
-        self.last_t_s = t_s
-        self.samples += 1
-        return mean
+        return self._advance(t_s, z)

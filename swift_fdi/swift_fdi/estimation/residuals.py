@@ -32,6 +32,15 @@ def normalised_innovations(nu: np.ndarray, s_inv: np.ndarray) -> np.ndarray:
     return z
 
 
+def evidence_innovations(nu: np.ndarray, s_inv: np.ndarray, stalled: np.ndarray) -> np.ndarray:
+    """:func:`normalised_innovations`, NaN where the estimator was near the stall
+    (``stalled`` (n,)): there the model is no evidence, and the estimator node publishes no
+    innovation (:attr:`EstimatorMonitor.innovation`). The replay's and the training's rule."""
+    z = normalised_innovations(nu, s_inv)
+    z[np.asarray(stalled, dtype=bool)] = np.nan
+    return z
+
+
 def innovation_variances(s_inv: np.ndarray) -> np.ndarray:
     """The diagonal of ``S`` (n, 6) from inverse innovation covariances (n, 6, 6); NaN rows
     where there is none (a zero matrix)."""

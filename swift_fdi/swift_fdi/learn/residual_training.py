@@ -81,7 +81,7 @@ def flight_innovations(spec: FlightSpec) -> dict | None:
     where there is none), stamps, the faulty surface (or None) and the fault time; None for
     a flight that ended early (its last samples are a crash)."""
     from swift_fdi.estimation.bank import EffectivenessEstimator
-    from swift_fdi.estimation.residuals import normalised_innovations
+    from swift_fdi.estimation.residuals import evidence_innovations
     from swift_fdi.offline.batch import stream_filter_batch
 
     with threadpool_limits(limits=1):  # the same sums on every engine (campaign.score_flight)
@@ -98,8 +98,7 @@ def flight_innovations(spec: FlightSpec) -> dict | None:
             identify=False,  # the no-fault filter's innovations do not depend on it
         )
         _, rec = est.update(flight.command, flight.imu, record=True)
-        z = normalised_innovations(rec[0], rec[2])
-        z[est.stalled] = np.nan  # near the stall the model is no evidence (the node's rule)
+        z = evidence_innovations(rec[0], rec[2], est.stalled)
     ok = np.isfinite(z).all(axis=1)
     X = np.full(z.shape, np.nan)
     if ok.any():

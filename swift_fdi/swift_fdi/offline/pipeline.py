@@ -54,7 +54,7 @@ from swift_fdi.core.status import Status, status_due
 from swift_fdi.core.stream_filter import MONITOR_WINDOW, RESET_AFTER_S
 from swift_fdi.estimation.bank import EffectivenessEstimator
 from swift_fdi.estimation.monitor import SAME_STAMP_S, EstimatorMonitor
-from swift_fdi.estimation.residuals import normalised_innovations
+from swift_fdi.estimation.residuals import evidence_innovations
 from swift_fdi.offline.batch import stream_filter_batch
 
 
@@ -332,6 +332,7 @@ def _estimator(
             trace[f'{key}_{s}'] = np.full(n, np.nan)
     hyps = estimator.hyps
     nu, s_inv = np.full((n, 6), np.nan), np.zeros((n, 6, 6))
+    stalled = np.zeros(n, dtype=bool)
     steps = mon.run(t, dem, imu_frd[idx], record=record or innovations)
     for i, tk, (changed, r, m) in zip(idx, t.tolist(), steps, strict=True):
         if changed or pub.due(tk):
@@ -339,9 +340,9 @@ def _estimator(
         level[i] = mon.level
         if r is None:
             continue
-        if innovations and not estimator.stalled[m]:  # as the node: none near the stall
+        if innovations:
             rec = mon.recorded[-1]  # this stretch's no-fault run
-            nu[i], s_inv[i] = rec[0][m], rec[2][m]
+            nu[i], s_inv[i], stalled[i] = rec[0][m], rec[2][m], estimator.stalled[m]
         lead = hyps[int(r.leader[m])]
         trace['surface'][i], trace['kind'][i], trace['loe'][i] = lead.surface, lead.kind, r.loe[m]
         trace['margin_nats'][i] = r.margin_nats[m]
@@ -350,7 +351,7 @@ def _estimator(
             trace[f'effectiveness_{s}'][i] = r.effectiveness[s][m]
             trace[f'effectiveness_std_{s}'][i] = r.effectiveness_std[s][m]
     if innovations:
-        trace['innovation_z'] = normalised_innovations(nu, s_inv)
+        trace['innovation_z'] = evidence_innovations(nu, s_inv, stalled)
     if record and len(mon.recorded) == 1 and len(mon.recorded[0][0]) == n:
         trace['no_fault_run'] = mon.recorded[0]  # one stretch over every sample
     return mon, level, trace
