@@ -28,10 +28,12 @@
     monitor_name: ''
     # the status's hardware_id; empty = <vehicle>/<surface> (next configure)
     hardware_id: ''
-    # P(fault) above which a sample counts towards an alarm [> 0, <= 1] (run time)
-    threshold: 0.7
-    # samples above (below) the threshold for this many periods of the model rate raise (clear) the alarm [>= 1, <= 100000] (run time)
-    persistence: 25
+    # turbulence level the flight expects (the effectiveness estimator's): which of the model's alarm rules runs (residual models carry one per level) [one of none, light, moderate] (next configure)
+    turbulence: light
+    # P(fault) above which a sample counts towards an alarm; 0 = the model's own (its manifest's alarm rule, set from the false-alarm budget; 0.7 without one) [>= 0, <= 1] (run time)
+    threshold: 0.0
+    # samples above (below) the threshold for this many periods of the model rate raise (clear) the alarm; 0 = the model's own (25 without one) [>= 0, <= 100000] (run time)
+    persistence: 0
     # seconds without a sample before the status says STALE [> 0] (run time)
     stale_after: 1.0
     # seconds without an actuator command, once commands were heard, before the detector says WARN no actuator commands and withholds its verdict (its model is of the closed loop: a dead controller is not an actuator fault); 0 = never [>= 0] (run time)
@@ -59,10 +61,12 @@
     monitor_name: ''
     # the status's hardware_id; empty = <vehicle>/<surface> (next configure)
     hardware_id: ''
-    # P(fault) above which a sample counts towards an alarm [> 0, <= 1] (run time)
-    threshold: 0.7
-    # samples above (below) the threshold for this many periods of the model rate raise (clear) the alarm [>= 1, <= 100000] (run time)
-    persistence: 25
+    # turbulence level the flight expects (the effectiveness estimator's): which of the model's alarm rules runs (residual models carry one per level) [one of none, light, moderate] (next configure)
+    turbulence: light
+    # P(fault) above which a sample counts towards an alarm; 0 = the model's own (its manifest's alarm rule, set from the false-alarm budget; 0.7 without one) [>= 0, <= 1] (run time)
+    threshold: 0.0
+    # samples above (below) the threshold for this many periods of the model rate raise (clear) the alarm; 0 = the model's own (25 without one) [>= 0, <= 100000] (run time)
+    persistence: 0
     # seconds without a sample before the status says STALE [> 0] (run time)
     stale_after: 1.0
     # seconds without an actuator command, once commands were heard, before the detector says WARN no actuator commands and withholds its verdict (its model is of the closed loop: a dead controller is not an actuator fault); 0 = never [>= 0] (run time)

@@ -13,7 +13,7 @@
   <arg name="use_sim_time" default="true" description="follow /clock (the simulator, or a bag played with its clock)"/>
   <arg name="params_file" default="$(find-pkg-share swift_fdi)/config/fdi.yaml" description="ROS 2 parameter file for the monitor nodes"/>
   <arg name="estimator" default="true" description="run the effectiveness_estimator (the model-based monitor: needs /swift/imu and /swift/actuators/demand)"/>
-  <arg name="turbulence" default="light" description="turbulence level the effectiveness estimator expects: none, light, moderate"/>
+  <arg name="turbulence" default="light" description="turbulence level the flight expects (the effectiveness estimator's model, the SVM detectors' alarm rule): none, light, moderate"/>
   <arg name="composed" default="false" description="true: the monitors as nodes of one process (monitor_container, same names, topics and statuses); false: a process each"/>
   <arg name="aggregate" default="true" description="run the diagnostic_aggregator (/diagnostics_agg, the tree rqt_robot_monitor reads)"/>
 
@@ -30,6 +30,7 @@
       <param name="surface" value="elevator"/>
       <param name="model_dir" value="$(var model_dir)"/>
       <param name="features" value="$(var svm_features)"/>
+      <param name="turbulence" value="$(var turbulence)"/>
       <param name="use_sim_time" value="$(var use_sim_time)"/>
     </node>
     <node pkg="swift_fdi" exec="svm_detector" name="aileron_detector" namespace="$(var namespace)" output="screen">
@@ -38,6 +39,7 @@
       <param name="surface" value="aileron"/>
       <param name="model_dir" value="$(var model_dir)"/>
       <param name="features" value="$(var svm_features)"/>
+      <param name="turbulence" value="$(var turbulence)"/>
       <param name="use_sim_time" value="$(var use_sim_time)"/>
     </node>
     <node pkg="swift_fdi" exec="control_response" name="control_response" namespace="$(var namespace)" output="screen">

@@ -7,6 +7,7 @@
 * ``tune``: Bayesian optimisation of sigma and C on one flight
 * ``reproduce``: the paper's five tests, side by side with its tables
 * ``calibrate-response``: the control_response node's thresholds (``make models``)
+* ``calibrate-alarm``: the residual detectors' alarm rule, from the false-alarm budget
 * ``demo``: the SIL graph over DDS, a fault injected through the service, a summary
 * ``inject``: inject (or clear) a fault in a running graph through the service
 * ``reset``: release the monitors' latched alarms in a running graph
@@ -110,7 +111,28 @@ def _build_parser() -> argparse.ArgumentParser:
         help="what the models classify: imu, the paper's (the filtered IMU), or innovation "
         "(the effectiveness estimator's normalised innovations: the residual SVMs)",
     )
+    train.add_argument(
+        '--budget',
+        type=float,
+        default=None,
+        help='residual models: false alarms per flight-hour their alarm rule is set for (0.1)',
+    )
     _common(train)
+
+    cal = sub.add_parser(
+        'calibrate-alarm',
+        help="set the residual detectors' alarm rule (threshold, persistence) from a "
+        'false-alarm budget on calibration flights, in their manifest',
+    )
+    cal.add_argument('--model-dir', required=True, help='residual model folder')
+    cal.add_argument(
+        '--hours',
+        type=float,
+        default=None,
+        help='calibration flight-hours per turbulence level (36)',
+    )
+    cal.add_argument('--budget', type=float, default=None, help='false alarms per hour (0.1)')
+    cal.add_argument('--jobs', type=int, default=2, help='parallel workers')
 
     tune = sub.add_parser('tune', help='Bayesian optimisation of sigma and C on one flight')
     tune.add_argument('--flight', required=True, help='flight .npz (swift-fdi simulate)')
@@ -315,6 +337,7 @@ COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     'sample-bags': commands.do_sample_bags,
     'alfa-eval': commands.do_alfa_eval,
     'calibrate-response': commands.do_calibrate_response,
+    'calibrate-alarm': commands.do_calibrate_alarm,
     'scorecard': commands.do_scorecard,
     'diagnostics': commands.do_diagnostics,
 }

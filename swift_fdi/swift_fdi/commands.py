@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 from pathlib import Path
 import sys
 import time
@@ -171,21 +172,82 @@ def _train_residual(args: argparse.Namespace, save_models) -> int:
     flights = rt.fly_innovations(specs, args.jobs)
     unseen = rt.fly_innovations(tests, args.jobs)
     trained = rt.train_residual_monitors(flights, n_eval, args.seed, args.jobs)
-    ev = rt.evaluate_residual(trained.models, unseen)
+    p1 = {s: trained.models[s].fast_posterior().p1_batch for s in ('elevator', 'aileron')}
+    hours = 0.2 if args.quick else None
+    rules = _calibrate_alarm(p1, unseen, hours, args.budget, args.jobs)
+    ev = rt.evaluate_residual(trained.models, unseen, rules)
     info = _manifest_info(trained, ev)
-    path = save_models(trained.models, args.out, info, feature_set='innovation')
+    path = save_models(trained.models, args.out, info, 'innovation', rules)
     for name in ('elevator', 'aileron'):
         e = ev[name]
         delay = e['delay_median_s']
         print(
-            f'{name}: {e["found"]} of {e["faults"]} unseen {name} faults found, median delay '
+            f'{e["found"]} of {e["faults"]} unseen {name} faults found, median delay '
             f'{float("nan") if delay is None else delay:.2f} s, {e["false_alarms"]} false '
             f'alarms in {e["nominal_hours"]:.2f} h, alarms on {e["other_surface_alarms"]} '
-            'other-surface faults'
+            f'other-surface faults (threshold, persistence by turbulence: {e["alarm_rule"]})'
         )
     print(f'isolator: unseen-flight accuracy {ev["isolator"]["accuracy"]:.3f}')
     print(f'wrote {path}/manifest.json')
     return 0
+
+
+def _calibrate_alarm(
+    p1: dict, evaluation: list[dict], hours: float | None, budget: float | None, jobs: int
+) -> dict[str, dict]:
+    """Each residual detector's alarm rule from the false-alarm budget
+    (:mod:`swift_fdi.learn.alarm_rule`): calibration flights flown here, the delays judged on
+    ``evaluation`` (the training's unseen development flights)."""
+    from swift_fdi.learn import alarm_rule as ar
+    from swift_fdi.learn import residual_training as rt
+
+    hours = ar.CALIBRATION_HOURS_PER_LEVEL if hours is None else hours
+    budget = ar.FA_BUDGET_PER_HOUR if budget is None else budget
+    if not (math.isfinite(budget) and budget > 0):
+        raise ValueError(f'--budget must be > 0 false alarms per flight-hour, got {budget}')
+    specs = ar.calibration_plan(hours)
+    print(f'flying {len(specs)} nominal calibration flights ({hours:g} h a turbulence level)',
+          flush=True)  # fmt: skip
+    calibration = rt.fly_innovations(specs, jobs)
+    return ar.calibrate_detectors(p1, calibration, evaluation, budget)
+
+
+def do_calibrate_alarm(args: argparse.Namespace) -> int:
+    """``swift-fdi calibrate-alarm``: the residual detectors' alarm rule from the false-alarm
+    budget, written into their manifest (the models unchanged)."""
+    from swift_fdi.core.posterior import load_posterior
+    from swift_fdi.learn import residual_training as rt
+    from swift_fdi.learn.artifacts import write_alarm_rules
+
+    if args.hours is not None and not (math.isfinite(args.hours) and args.hours > 0):
+        raise ValueError(f'--hours must be > 0, got {args.hours}')
+    loaded = {s: load_posterior(args.model_dir, s) for s in ('elevator', 'aileron')}
+    other = {s: d.feature_set for s, d in loaded.items() if d.feature_set != 'innovation'}
+    if other:
+        raise ValueError(
+            f'{args.model_dir}: its models classify {sorted(set(other.values()))}; the alarm '
+            'rule is calibrated for residual models (swift-fdi train --features innovation)'
+        )
+    tests = rt.residual_plan(rt.EVALUATION_SEED)
+    print(f'flying {len(tests)} evaluation flights', flush=True)
+    unseen = rt.fly_innovations(tests, args.jobs)
+    p1 = {s: d.posterior.p1_batch for s, d in loaded.items()}
+    rules = _calibrate_alarm(p1, unseen, args.hours, args.budget, args.jobs)
+    print(f'wrote {write_alarm_rules(args.model_dir, rules)}')
+    return 0
+
+
+def _alarm_rules(model_dir: str | None, residual_dir: str | None, levels) -> dict:
+    """Each SVM detector's (threshold, persistence) by turbulence level, as scored."""
+    from swift_fdi.core.posterior import SHIPPED_MODEL_DIRS, load_posterior
+    from swift_fdi.scorecard.campaign import SVM_MONITORS
+
+    out = {}
+    for features, folder in (('imu', model_dir), ('innovation', residual_dir)):
+        for surface, mon in SVM_MONITORS[features].items():
+            d = load_posterior(folder or SHIPPED_MODEL_DIRS[features], surface)
+            out[mon] = {t: list(d.alarm_rule(t)) for t in levels}
+    return out
 
 
 def do_tune(args: argparse.Namespace) -> int:
@@ -527,6 +589,9 @@ def do_scorecard(args: argparse.Namespace) -> int:
     )
     card = scorecard(protocol, results)
     card['protocol']['campaign_s'] = time.perf_counter() - start
+    card['protocol']['detector_alarm_rules'] = _alarm_rules(
+        args.model_dir, args.residual_model_dir, protocol.turbulence
+    )
     write_scorecard(card, out)
     print('\n'.join(summary_table(card)))
     took_s = card['protocol']['campaign_s']

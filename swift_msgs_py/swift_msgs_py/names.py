@@ -126,6 +126,11 @@ KEY_P_ELEVATOR = 'p_elevator'
 KEY_P_AILERON = 'p_aileron'
 KEY_ISOLATED_SURFACE = 'isolated_surface'
 
+#: The turbulence levels a flight may expect (the launch argument ``turbulence``: the
+#: effectiveness estimator's model and the SVM detectors' alarm rule; the simulator's Dryden
+#: levels, swift_sim.turbulence).
+TURBULENCE_LEVELS: tuple[str, ...] = ('none', 'light', 'moderate')
+
 #: The monitors' features, in order: the IMU channels in body FRD, SI units (the paper's ax, ay,
 #: az, p, q, r). The order is a contract: every feature matrix, model and manifest uses it.
 IMU_CHANNELS: tuple[str, ...] = ('ax_mps2', 'ay_mps2', 'az_mps2', 'p_radps', 'q_radps', 'r_radps')

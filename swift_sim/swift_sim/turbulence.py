@@ -17,6 +17,7 @@ from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
+from swift_msgs_py.names import TURBULENCE_LEVELS
 
 
 class DrydenParameters(NamedTuple):
@@ -35,7 +36,8 @@ DRYDEN: dict[str, DrydenParameters] = {
     'light': DrydenParameters(200.0, 200.0, 50.0, 1.06, 1.06, 0.7),
     'moderate': DrydenParameters(200.0, 200.0, 50.0, 2.12, 2.12, 1.4),
 }
-TURBULENCE_LEVELS: tuple[str, ...] = ('none', *DRYDEN)
+if TURBULENCE_LEVELS != ('none', *DRYDEN):  # the contract's names are the levels here
+    raise ImportError(f'swift_msgs_py.names.TURBULENCE_LEVELS {TURBULENCE_LEVELS} != {DRYDEN}')
 
 
 def dryden_filters(

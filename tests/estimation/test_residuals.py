@@ -16,6 +16,7 @@ from swift_fdi.offline.pipeline import run_offline
 from swift_fdi.scorecard.campaign import _models
 from swift_fdi.scorecard.protocol import Condition, FaultCell, FlightSpec
 from swift_msgs_py.levels import ERROR
+from swift_msgs_py.names import DIAG_EFFECTIVENESS
 from swift_sim.flight import simulate
 from swift_sim.imu import SMALL_UAV_NOISE_STD
 
@@ -82,3 +83,38 @@ def test_residual_models_need_the_estimator():
         run_offline(f.t_s, f.imu, det, iso)
     with pytest.raises(ValueError, match="estimator's innovations"):
         run_offline(f.t_s, f.imu, det, iso, demand=(f.t_s, f.command))
+
+
+def test_a_second_graph_reusing_the_estimator_hears_what_a_fresh_one_would():
+    """The scorecard's residual graph reuses the first graph's estimator (estimator_of):
+    the same statuses, levels and posteriors as with an estimator of its own."""
+    spec = FlightSpec(0, Condition('light', 'pilot', 15.0), FaultCell('aileron', 'loe', 0.5),
+                      664, T_F, 1.0, T_F + 8.0)  # fmt: skip
+    f = simulate(spec.scenario())
+    imu_det, imu_iso, _ = _models(str(SHIPPED_MODEL_DIRS['imu']))
+    det, iso, _ = _models(str(SHIPPED_MODEL_DIRS['innovation']))
+    demand = (f.t_s, f.command)
+    first = run_offline(
+        f.t_s, f.imu, imu_det, imu_iso, demand=demand, estimator=_estimator(), latch=False,
+        estimator_innovations=True,
+    )  # fmt: skip
+    fresh = run_offline(f.t_s, f.imu, det, iso, demand=demand, estimator=_estimator(), latch=False)
+    reused = run_offline(f.t_s, f.imu, det, iso, demand=demand, latch=False, estimator_of=first)
+
+    def key(r):
+        return [
+            (e.t_s, e.name, e.status.level, e.status.message, e.status.values) for e in r.events
+        ]
+
+    assert key(reused) == key(fresh)
+    assert any(e.task == DIAG_EFFECTIVENESS for e in reused.events)
+    for s in ('elevator', 'aileron'):
+        np.testing.assert_array_equal(reused.p_fault[s], fresh.p_fault[s])
+    for k in ('isolation', 'estimator', 'aileron'):
+        np.testing.assert_array_equal(reused.level[k], fresh.level[k])
+    # a replay of other samples, or one without the innovations, cannot lend its estimator
+    with pytest.raises(ValueError, match='other samples'):
+        run_offline(f.t_s[:-1], f.imu[:-1], det, iso, demand=demand, estimator_of=first)
+    bare = run_offline(f.t_s, f.imu, imu_det, imu_iso, demand=demand, estimator=_estimator())
+    with pytest.raises(ValueError, match='no innovations'):
+        run_offline(f.t_s, f.imu, det, iso, demand=demand, estimator_of=bare)

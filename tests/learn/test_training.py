@@ -35,7 +35,8 @@ def test_train_quick_is_deterministic_and_loadable(tmp_path):
 
 def test_train_the_residual_models_quick(tmp_path):
     """``--features innovation``: the residual models, their manifest naming the feature set
-    and the channels, the node's rule evaluated on unseen flights, every flight recorded."""
+    and the channels and each detector's alarm rule from the budget, that rule evaluated on
+    unseen flights, every flight recorded."""
     from swift_fdi.core.posterior import load_posterior
     from swift_msgs_py.names import INNOVATION_CHANNELS
 
@@ -49,5 +50,11 @@ def test_train_the_residual_models_quick(tmp_path):
     for name in ('elevator', 'aileron'):
         e = m['evaluation'][name]
         assert e['faults'] >= 1 and 0 <= e['found'] <= e['faults'] and e['nominal_hours'] > 0
-        assert f'{name}: {e["found"]} of {e["faults"]} unseen' in r.stdout
+        assert f'{e["found"]} of {e["faults"]} unseen {name}' in r.stdout
+        # the alarm rule from the budget on calibration flights, and evaluated with it
+        alarm = m['models'][name]['alarm']
+        assert alarm['seed_first'] == 607000
+        assert set(alarm['by_turbulence']) == {'none', 'light', 'moderate'}
+        assert alarm['by_turbulence']['light']['calibration']['hours'] > 0
+        assert e['alarm_rule'] == {'light': list(load_posterior(out, name).alarm_rule('light'))}
     assert load_posterior(out, 'isolator').feature_set == 'innovation'

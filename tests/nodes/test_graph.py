@@ -21,6 +21,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64MultiArray
+from swift_fdi.core.posterior import SHIPPED_MODEL_DIRS, load_posterior
 from swift_fdi.live.demo import first_error
 from swift_fdi.live.graph import GraphObserver, LaunchedGraph, fdi_launch_file, sil_launch_file
 from swift_msgs_py.levels import OK, STALE, WARN
@@ -499,6 +500,11 @@ def test_estimator_finds_isolates_and_sizes_an_aileron_loe_in_turbulence(tmp_pat
         assert FAULT_AT_S <= svm.t_s <= FAULT_AT_S + RESIDUAL_SVM_DELAY_BOUND_S, svm
         assert g.first_error(DIAG_ELEVATOR) is None, g.first_error(DIAG_ELEVATOR)
         assert 'innovation' in g.launched.log()  # the detectors read /swift/fdi/innovation
+        # each runs the alarm rule its model's manifest was calibrated to (parameters at 0)
+        for diag, surface in ((DIAG_AILERON, 'aileron'), (DIAG_ELEVATOR, 'elevator')):
+            v = g.observer.latest(diag).values
+            rule = load_posterior(SHIPPED_MODEL_DIRS['innovation'], surface).alarm_rule('light')
+            assert (float(v['threshold']), int(v['persistence'])) == rule, v
         # the isolator hears the estimator and names what it found
         iso = g.observer.latest(DIAG_ISOLATION)
         assert iso.values['isolated_surface'] == 'aileron', iso

@@ -20,6 +20,8 @@ from pathlib import Path
 import numpy as np
 from swift_msgs_py.names import FEATURE_SETS, IMU_CHANNELS
 
+from swift_fdi.core.monitor import PERSISTENCE, THRESHOLD
+
 #: The models shipped with the package (written by ``make models``), what the nodes load by
 #: default.
 SHIPPED_MODEL_DIR = Path(__file__).resolve().parents[1] / 'models'
@@ -212,9 +214,77 @@ class LoadedPosterior:
         """What the model classifies: ``imu`` (the filtered IMU) or ``innovation``."""
         return self.manifest.get('feature_set', 'imu')
 
+    def alarm_rule(self, turbulence: str) -> tuple[float, int]:
+        """(threshold on P(fault), persistence in samples) of a detector in flights of the
+        expected ``turbulence`` level: the rule its manifest's ``alarm`` entry was calibrated
+        to for that level (``swift-fdi calibrate-alarm``), the paper's 0.7 and 25 samples
+        for a model without one."""
+        return alarm_rule_of(self.entry, turbulence)
+
+    def alarm_rule_shortfall(self, turbulence: str) -> str | None:
+        """Why the model's alarm rule for ``turbulence`` does not meet its false-alarm
+        budget, as its manifest records (None: it does, or the model has no such record)."""
+        alarm = self.entry.get('alarm') or {}
+        rule = alarm.get('by_turbulence', {}).get(turbulence, {})
+        if rule.get('meets_budget', True):
+            return None
+        c = rule.get('calibration', {})
+        return (
+            f'its alarm rule for {turbulence!r} turbulence does not meet the false-alarm budget '
+            f'of {alarm.get("budget_per_hour")}/h: {c.get("false_alarms")} false alarms in '
+            f'{c.get("hours")} calibration flight-hours (95 % upper '
+            f'{c.get("fa_per_hour_upper95", float("nan")):.2f}/h)'
+        )
+
+
+def alarm_rule_of(entry: dict, turbulence: str) -> tuple[float, int]:
+    """The ``alarm`` rule of a manifest entry for ``turbulence`` (see
+    :meth:`LoadedPosterior.alarm_rule`); ArtifactError naming what is wrong."""
+    rules = alarm_rules_of(entry)
+    if rules is None:
+        return THRESHOLD, PERSISTENCE
+    if turbulence not in rules:
+        raise ArtifactError(
+            f'manifest alarm rule: none for {turbulence!r} turbulence (it has {sorted(rules)})'
+        )
+    return rules[turbulence]
+
+
+def alarm_rules_of(entry: dict) -> dict[str, tuple[float, int]] | None:
+    """Every turbulence level's (threshold, persistence) of a manifest entry's ``alarm``
+    (None: it has none); ArtifactError naming what is wrong with one no detector can run."""
+    alarm = entry.get('alarm')
+    if alarm is None:
+        return None
+    levels = alarm.get('by_turbulence') if isinstance(alarm, dict) else None
+    if not isinstance(levels, dict) or not levels:
+        raise ArtifactError(
+            f'manifest alarm rule {alarm!r}: needs by_turbulence, a rule per level'
+        )
+    rules = {}
+    for level, rule in levels.items():
+        try:
+            thr, n = rule['threshold'], rule['persistence_samples']
+        except (TypeError, KeyError):
+            raise ArtifactError(
+                f'manifest alarm rule for {level!r} turbulence {rule!r}: needs threshold and '
+                'persistence_samples'
+            ) from None
+        ok_thr = isinstance(thr, float | int) and not isinstance(thr, bool) and 0.0 < thr < 1.0
+        ok_n = isinstance(n, int) and not isinstance(n, bool) and n >= 1
+        if not (ok_thr and ok_n):
+            raise ArtifactError(
+                f'manifest alarm rule for {level!r} turbulence: threshold {thr!r} must be in '
+                f'(0, 1) and persistence_samples {n!r} a whole number >= 1'
+            )
+        rules[level] = (float(thr), int(n))
+    return rules
+
 
 def load_posterior(model_dir: str | Path, name: str) -> LoadedPosterior:
-    """Model ``name``'s posterior from ``model_dir`` after checking manifest and digest."""
+    """Model ``name``'s posterior from ``model_dir`` after checking manifest and digest (and
+    its alarm rule, if it has one)."""
     manifest, entry = model_entry(model_dir, name)
     path = verified_file(model_dir, entry, 'posterior_file', 'posterior_sha256')
+    alarm_rules_of(entry)
     return LoadedPosterior(name, FastPosterior.load(path), entry, manifest)

@@ -28,6 +28,7 @@ from swift_fdi.core.posterior import (  # noqa: F401 - the artifact API, re-expo
     MANIFEST,
     SHIPPED_MODEL_DIR,
     ArtifactError,
+    alarm_rules_of,
     artifact_id,
     load_manifest,
     model_entry,
@@ -60,11 +61,17 @@ def library_versions() -> dict[str, str]:
 
 
 def save_models(
-    models: dict[str, SVMClassifier], out_dir: str | Path, info: dict, feature_set: str = 'imu'
+    models: dict[str, SVMClassifier],
+    out_dir: str | Path,
+    info: dict,
+    feature_set: str = 'imu',
+    alarm_rules: dict[str, dict] | None = None,
 ) -> Path:
     """Write ``<name>.joblib`` for each model and the manifest (``info`` adds the filter,
     sample rate, training data and evaluation) into ``out_dir``, replacing it whole; the
-    models take ``feature_set`` (a key of :data:`swift_msgs_py.names.FEATURE_SETS`)."""
+    models take ``feature_set`` (a key of :data:`swift_msgs_py.names.FEATURE_SETS`), the
+    detectors named in ``alarm_rules`` that alarm rule
+    (:func:`swift_fdi.learn.alarm_rule.calibrate_detectors`)."""
     if feature_set not in FEATURE_SETS:
         raise ArtifactError(f'unknown feature set {feature_set!r}, expected {list(FEATURE_SETS)}')
     out = Path(out_dir)
@@ -90,6 +97,9 @@ def save_models(
                 'n_support': model.n_support_,
                 'converged': model.converged_,
             }
+            if alarm_rules and name in alarm_rules:
+                entries[name]['alarm'] = alarm_rules[name]
+                alarm_rules_of(entries[name])
         manifest = {
             'format_version': FORMAT_VERSION,
             'models': entries,
@@ -114,6 +124,23 @@ def save_models(
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return out
+
+
+def write_alarm_rules(model_dir: str | Path, rules: dict[str, dict]) -> Path:
+    """Set the ``alarm`` entry of each detector in ``rules`` in ``model_dir``'s manifest
+    (the models and their digests unchanged); the manifest is replaced whole or not at all."""
+    path = Path(model_dir) / MANIFEST
+    manifest = load_manifest(model_dir)
+    for name, rule in rules.items():
+        entry = manifest.get('models', {}).get(name)
+        if not isinstance(entry, dict):
+            raise ArtifactError(f'{model_dir}: the manifest lists no model {name!r}')
+        alarm_rules_of({'alarm': rule})
+        entry['alarm'] = rule
+    tmp = path.with_name(f'.{MANIFEST}.tmp')
+    tmp.write_text(json.dumps(manifest, indent=1, sort_keys=True) + '\n')
+    os.replace(tmp, path)
+    return path
 
 
 @dataclass

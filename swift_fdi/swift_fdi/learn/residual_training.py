@@ -28,7 +28,7 @@ from swift_sim.flight import simulate
 from threadpoolctl import threadpool_limits
 
 from swift_fdi.core.hysteresis import set_indices
-from swift_fdi.core.monitor import PERSISTENCE, THRESHOLD
+from swift_fdi.core.posterior import alarm_rule_of
 from swift_fdi.core.stream_filter import MONITOR_RATE_HZ, MONITOR_WINDOW, RESET_AFTER_S
 from swift_fdi.learn.features import Dataset, concatenate
 from swift_fdi.learn.svm import SVMClassifier
@@ -110,6 +110,7 @@ def flight_innovations(spec: FlightSpec) -> dict | None:
         'name': scenario.name,
         'seed': spec.seed,
         'condition': cond.name,
+        'turbulence': cond.turbulence,
         'cell': None if cell is None else cell.name,
         'surface': None if cell is None else cell.surface,
         'fault_time_s': spec.fault_time_s if cell is not None else math.inf,
@@ -183,21 +184,31 @@ def train_residual_monitors(
     )
 
 
-def evaluate_residual(models: dict[str, SVMClassifier], flights: list[dict]) -> dict:
-    """The node's rule (P(fault) > :data:`THRESHOLD` for :data:`PERSISTENCE` samples) on
-    unseen flights: per detector its own surface's faults found, their median delay, false
-    alarms per flight-hour before any fault, and alarms on the other surface's faults; the
-    isolator's accuracy on the faulty samples."""
-    out: dict = {'threshold': THRESHOLD, 'persistence_samples': PERSISTENCE}
+def evaluate_residual(
+    models: dict[str, SVMClassifier],
+    flights: list[dict],
+    rules: dict[str, dict] | None = None,
+) -> dict:
+    """The node's rule (P(fault) above the threshold for the persistence: each detector's
+    ``alarm`` entry in ``rules``, for the flight's turbulence level; the paper's 0.7 and
+    25 samples for one without) on unseen flights: per
+    detector its own surface's faults found, their median delay, false alarms per
+    flight-hour before any fault, and alarms on the other surface's faults; the isolator's
+    accuracy on the faulty samples."""
+    out: dict = {}
     iso_right = iso_n = 0
     for surface in ('elevator', 'aileron'):
+        entry = {'alarm': (rules or {}).get(surface)} if (rules or {}).get(surface) else {}
+        used: dict[str, list] = {}
         found, delays, other, own, nominal_s, fa = 0, [], 0, 0, 0.0, 0
         for f in flights:
+            thr, k = alarm_rule_of(entry, f['turbulence'])
+            used[f['turbulence']] = [thr, k]
             ok = np.isfinite(f['X']).all(axis=1)
             p = np.zeros(len(ok))
             p[ok] = models[surface].predict_proba(f['X'][ok])[:, 1]
             t = f['t_s']
-            on = t[set_indices(p > THRESHOLD, PERSISTENCE)]
+            on = t[set_indices(p > thr, k)]
             t_f = f['fault_time_s']
             fa += int((on < t_f).sum())
             nominal_s += min(t_f, t[-1]) - t[0]
@@ -210,6 +221,7 @@ def evaluate_residual(models: dict[str, SVMClassifier], flights: list[dict]) -> 
             elif f['surface'] is not None:
                 other += bool(len(after))
         out[surface] = {
+            'alarm_rule': used,  # turbulence level -> [threshold, persistence samples]
             'faults': own,
             'found': found,
             'delay_median_s': float(np.median(delays)) if delays else None,

@@ -235,7 +235,6 @@ def plot_demo(bag: Path, obs: GraphObserver, cfg: DemoConfig, path: Path) -> Pat
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
-    from swift_fdi.core.monitor import THRESHOLD
     from swift_fdi.offline.replay import break_at_gaps, replay_bag, shade_gaps
 
     offline = replay_bag(bag, IMU_TOPIC, cfg.model_dir or None, turbulence=cfg.turbulence).result
@@ -265,7 +264,8 @@ def plot_demo(bag: Path, obs: GraphObserver, cfg: DemoConfig, path: Path) -> Pat
     axes[0].legend(loc='upper left')
     for surface in DETECTOR_DIAG:
         axes[1].plot(t, p_fault[surface], lw=0.8, label=f'P({surface} fault), SVM')
-    axes[1].axhline(THRESHOLD, ls='--', color='grey', lw=0.8, label='SVM threshold')
+    for thr in sorted({offline.detectors[s].threshold for s in DETECTOR_DIAG}):  # the models'
+        axes[1].axhline(thr, ls='--', color='grey', lw=0.8, label=f'SVM threshold {thr:g}')
     axes[1].set_ylabel('posterior')
     axes[1].legend(loc='upper left')
     # each surface's effectiveness as the estimator saw it (the same bag, offline), its 2-sigma

@@ -15,6 +15,7 @@ from swift_msgs_py.names import (
     ACTUATOR_COMMAND_TOPIC,
     DETECTOR_DIAG,
     DETECTOR_STATUS_TOPIC,
+    TURBULENCE_LEVELS,
 )
 from swift_msgs_py.node import relative, spin_node, status_identity
 from swift_msgs_py.params import Param
@@ -57,21 +58,29 @@ PARAMS = (
         at_configure=True,
     ),
     Param(
+        'turbulence',
+        'light',
+        "turbulence level the flight expects (the effectiveness estimator's): which of the "
+        "model's alarm rules runs (residual models carry one per level)",
+        choices=TURBULENCE_LEVELS,
+        at_configure=True,
+    ),
+    Param(
         'threshold',
-        THRESHOLD,
-        'P(fault) above which a sample counts towards an alarm',
+        0.0,
+        "P(fault) above which a sample counts towards an alarm; 0 = the model's own (its "
+        f"manifest's alarm rule, set from the false-alarm budget; {THRESHOLD:g} without one)",
         read_only=False,
         minimum=0.0,
         maximum=1.0,
-        exclusive_minimum=True,
     ),
     Param(
         'persistence',
-        PERSISTENCE,
+        0,
         'samples above (below) the threshold for this many periods of the model rate raise '
-        '(clear) the alarm',
+        f"(clear) the alarm; 0 = the model's own ({PERSISTENCE} without one)",
         read_only=False,
-        minimum=1,
+        minimum=0,
         maximum=100000,
     ),
     STALE_AFTER,
@@ -101,13 +110,19 @@ class SvmDetector(MonitorNode):
     """Classifies every filtered sample; publishes the detector's status."""
 
     def __init__(self, bus: InProcessBus | None = None, **node_kwargs) -> None:
+        #: (threshold, persistence) of the loaded model's manifest, what 0 stands for
+        self.model_rule: tuple[float, int] = (THRESHOLD, PERSISTENCE)
         super().__init__('svm_detector', PARAMS, bus, **node_kwargs)
 
     def appliers(self) -> dict:
         return {
             **super().appliers(),
-            'threshold': lambda x: self.on_monitor(lambda m: m.configure(threshold=x)),
-            'persistence': lambda x: self.on_monitor(lambda m: m.configure(persistence=x)),
+            'threshold': lambda x: self.on_monitor(
+                lambda m: m.configure(threshold=x or self.model_rule[0])
+            ),
+            'persistence': lambda x: self.on_monitor(
+                lambda m: m.configure(persistence=x or self.model_rule[1])
+            ),
             'stale_after': lambda x: self.on_monitor(lambda m: m.configure(stale_after_s=x)),
             'commands_timeout': lambda x: self.on_monitor(
                 lambda m: m.configure(commands_timeout_s=x)
@@ -124,7 +139,14 @@ class SvmDetector(MonitorNode):
         self.also_publish_on = relative(DETECTOR_STATUS_TOPIC)  # the isolator's feed
         self.status_every_sample = self.param('status_every_sample')
         loaded = self.load_model(self.param('model') or surface)
-        threshold, persistence = self.param('threshold'), self.param('persistence')
+        # the alarm rule: the parameters where set, else the one the model was calibrated to
+        turbulence = self.param('turbulence')
+        self.model_rule = loaded.alarm_rule(turbulence)
+        shortfall = loaded.alarm_rule_shortfall(turbulence)
+        if shortfall:
+            self.get_logger().warning(f'{loaded.artifact_id}: {shortfall}')
+        threshold = self.param('threshold') or self.model_rule[0]
+        persistence = self.param('persistence') or self.model_rule[1]
         stale_after = self.param('stale_after')
         self.monitor = DetectorMonitor(
             loaded.posterior.p1,
@@ -149,8 +171,8 @@ class SvmDetector(MonitorNode):
             f'{self.status_name}: model {loaded.artifact_id} (trained on a {f.get("kind")} mean '
             f'of the {loaded.feature_set} over {f.get("window")} samples at '
             f'{loaded.manifest["sample_rate_hz"]:g} Hz, read from {self.input.topic}), '
-            f'threshold {threshold:g}, persistence {persistence}, stale after '
-            f'{stale_after:g} s'
+            f'threshold {threshold:g}, persistence {persistence} (turbulence {turbulence}), '
+            f'stale after {stale_after:g} s'
         )
 
     def command_callback(self, msg: JointState) -> None:

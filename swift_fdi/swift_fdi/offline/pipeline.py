@@ -35,9 +35,7 @@ from swift_msgs_py.names import (
 from swift_fdi.core.control_response import DEMAND_MAX_AGE_S, PAIRS, SIL_CHANNELS
 from swift_fdi.core.hysteresis import LATCH
 from swift_fdi.core.monitor import (
-    PERSISTENCE,
     STALE_AFTER_S,
-    THRESHOLD,
     DetectorMonitor,
     IsolatorMonitor,
 )
@@ -130,8 +128,8 @@ def run_offline(
     isolator: LoadedPosterior,
     window: int = MONITOR_WINDOW,
     reset_after_s: float = RESET_AFTER_S,
-    threshold: float = THRESHOLD,
-    persistence: int = PERSISTENCE,
+    threshold: float | None = None,
+    persistence: int | None = None,
     stale_after_s: float = STALE_AFTER_S,
     status_period_s: float = HEARTBEAT_S,
     demand: tuple[np.ndarray, np.ndarray] | None = None,
@@ -139,6 +137,9 @@ def run_offline(
     estimator: EffectivenessEstimator | None = None,
     record_no_fault_run: bool = False,
     latch: bool = LATCH,
+    estimator_innovations: bool = False,
+    estimator_of: OfflineResult | None = None,
+    turbulence: str = 'light',
 ) -> OfflineResult:
     """Replay samples ``imu_frd`` (n, 6; a NaN row is a sample the filter drops) stamped
     ``t_s`` (n,) through the monitor graph; ``detectors`` maps surface -> its posterior.
@@ -149,7 +150,16 @@ def run_offline(
     (``record_no_fault_run``: its trace keeps the no-fault filter's run, ``no_fault_run``,
     when that covered every sample in one stretch). ``latch``: the monitors hold a
     confirmed alarm, as the nodes do by default (off: every confirmation is an alarm onset
-    of its own, what the evaluations count)."""
+    of its own, what the evaluations count). ``threshold`` and ``persistence``: every
+    detector's alarm rule; None, each model's own for the ``turbulence`` the flight expects
+    (as the nodes' default 0 with their ``turbulence``:
+    :meth:`~swift_fdi.core.posterior.LoadedPosterior.alarm_rule`).
+    ``estimator_innovations``: the estimator's trace keeps its innovations (``innovation_z``)
+    even without residual models, so that ``estimator_of`` can reuse it: the estimator of an
+    earlier replay of the same samples (same stamps, IMU and demands, same ``latch`` and
+    periods) instead of stepping a new one. The estimator is deterministic, so a second
+    graph over the same flight hears the same estimator (the scorecard's residual graph;
+    tested equal to a fresh one)."""
     t_s = np.asarray(t_s, dtype=float)
     imu_frd = np.asarray(imu_frd, dtype=float)
     n = len(t_s)
@@ -178,7 +188,21 @@ def run_offline(
     residual = [d.feature_set == 'innovation' for d in (*detectors.values(), isolator)]
     est_mon = est_trace = None
     est_events: list[StatusEvent] = []  # after the detectors', as before they fed them
-    if any(residual) and (estimator is None or demand is None):
+    if estimator_of is not None:
+        if estimator is not None or estimator_of.estimator is None:
+            raise ValueError(
+                "estimator_of reuses an earlier replay's estimator: give a replay that ran "
+                'one, and no estimator'
+            )
+        if not np.array_equal(estimator_of.t_s, t_s):
+            raise ValueError('estimator_of is a replay of other samples (its stamps differ)')
+        tr = estimator_of.estimator_trace
+        if any(residual) and 'innovation_z' not in tr:
+            raise ValueError('estimator_of kept no innovations (estimator_innovations=True)')
+        est_mon, est_trace = estimator_of.estimator, tr
+        level['estimator'] = estimator_of.level['estimator']
+        est_events = [e for e in estimator_of.events if e.task == DIAG_EFFECTIVENESS]
+    elif any(residual) and (estimator is None or demand is None):
         raise ValueError(
             "the residual models classify the effectiveness estimator's innovations: "
             'give the estimator and the surface demands'
@@ -188,7 +212,7 @@ def run_offline(
             raise ValueError('the effectiveness estimator needs the surface demands')
         est_mon, level['estimator'], est_trace = _estimator(
             t_s, idx, imu_frd, demand, estimator, stale_after_s, status_period_s, est_events,
-            record_no_fault_run, latch, innovations=any(residual),
+            record_no_fault_run, latch, innovations=any(residual) or estimator_innovations,
         )  # fmt: skip
     # what each model classifies: the filtered IMU, or the filtered normalised innovations
     # (what a residual node computes: swift_fdi.core.stream_filter.InnovationFilter)
@@ -204,12 +228,13 @@ def run_offline(
         features['innovation'] = (rows_z, innovation)
     for s, loaded in detectors.items():  # each detector node on its own
         rows, X = features[loaded.feature_set]
+        own_threshold, own_persistence = loaded.alarm_rule(turbulence)
         mon = DetectorMonitor(
             loaded.posterior.p1,
             loaded.artifact_id,
             float(loaded.manifest['sample_rate_hz']),
-            threshold,
-            persistence,
+            own_threshold if threshold is None else threshold,
+            own_persistence if persistence is None else persistence,
             stale_after_s,
             latch=latch,
             window=int(loaded.manifest['filter']['window']),

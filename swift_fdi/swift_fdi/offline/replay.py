@@ -180,6 +180,7 @@ def replay_bag(
         response_params=params,
         estimator=estimator,
         latch=latch,
+        turbulence=turbulence,
     )
     return Replay(stream, t, X, result, from_hz)
 

@@ -35,7 +35,6 @@ from tqdm.auto import tqdm
 
 from swift_fdi.core.control_response import PAIRS, PARAMS_FILE, load_params
 from swift_fdi.core.hysteresis import set_indices
-from swift_fdi.core.monitor import PERSISTENCE
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR, SHIPPED_MODEL_DIRS, load_posterior
 from swift_fdi.core.residual import cusum_scores
 from swift_fdi.core.stream_filter import MONITOR_WINDOW
@@ -248,9 +247,12 @@ def _score_flight(spec: FlightSpec, model_dir: str, cells: Sequence, residual_di
         estimator=est,
         record_no_fault_run=True,
         latch=False,  # every confirmation counts as an alarm (an operator resets each)
+        estimator_innovations=True,  # for the residual graph
+        turbulence=cond.turbulence,
     )
-    # the residual graph: the SVM nodes with features:=innovation beside the estimator (a
-    # fresh one: the replay steps its own)
+    # the residual graph: the SVM nodes with features:=innovation beside the estimator, whose
+    # statuses and innovations are the first graph's (the same samples through the same
+    # deterministic estimator; replaying it again gave the same, at twice the time)
     res_det, res_iso, _ = _models(residual_dir or str(SHIPPED_MODEL_DIRS['innovation']))
     residual = run_offline(
         flight.t_s,
@@ -259,10 +261,9 @@ def _score_flight(spec: FlightSpec, model_dir: str, cells: Sequence, residual_di
         res_iso,
         window=window,
         demand=(flight.t_s, flight.command),
-        estimator=EffectivenessEstimator.for_flight(
-            cond.airspeed_mps, cond.turbulence, scenario.imu.noise_std, rate
-        ),
         latch=False,
+        estimator_of=result,
+        turbulence=cond.turbulence,  # the detectors' alarm rule, as the launch gives it
     )
     t = flight.t_s
     t_f = spec.fault_time_s if spec.cell is not None else math.inf
@@ -275,16 +276,18 @@ def _score_flight(spec: FlightSpec, model_dir: str, cells: Sequence, residual_di
             'delay_s': after[0][0] - t_f if after else None,
             'named': _named_surface(mon, after[0][1]) if after else None,
         }
-    # threshold sweeps of the detectors (the node's hysteresis rule at each threshold)
+    # threshold sweeps of the detectors (the node's hysteresis rule at each threshold, with
+    # each model's own persistence)
     sweep = {}
-    for (s, mon), res in (
-        *((x, result) for x in SVM_MONITORS['imu'].items()),
-        *((x, residual) for x in SVM_MONITORS['innovation'].items()),
+    for (s, mon), res, dets in (
+        *((x, result, detectors) for x in SVM_MONITORS['imu'].items()),
+        *((x, residual, res_det) for x in SVM_MONITORS['innovation'].items()),
     ):
         p = res.p_fault[s]
+        persistence = dets[s].alarm_rule(cond.turbulence)[1]
         rows = []
         for thr in SVM_THRESHOLDS:
-            on = set_indices(p > thr, PERSISTENCE)
+            on = set_indices(p > thr, persistence)
             on_t = t[on]
             rows.append(
                 (

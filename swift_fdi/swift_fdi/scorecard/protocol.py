@@ -234,11 +234,15 @@ QUICK = Protocol(
 
 def reserved_seeds() -> set[int]:
     """The seeds the project trains, calibrates and sets thresholds with."""
+    from swift_fdi.learn.alarm_rule import calibration_plan
     from swift_fdi.learn.calibrate_response import CALIBRATION_SEEDS
     from swift_fdi.learn.evaluation import EVALUATION_PLAN
+    from swift_fdi.learn.residual_training import EVALUATION_SEED, TRAINING_SEED, residual_plan
     from swift_fdi.learn.training import TRAINING_PLAN
 
     seeds = {f[2] for f in TRAINING_PLAN.flights} | {f[2] for f in EVALUATION_PLAN.flights}
     seeds |= set(CALIBRATION_SEEDS) | set(range(300, 334))  # the aileron validation flights
     seeds |= {0}  # the simulator node's default and the paper's reproduction
+    for plan in (residual_plan(TRAINING_SEED), residual_plan(EVALUATION_SEED), calibration_plan()):
+        seeds |= {s.seed for s in plan}  # the residual models' training, evaluation, alarm rule
     return seeds
