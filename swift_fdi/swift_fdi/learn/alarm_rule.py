@@ -44,10 +44,9 @@ import numpy as np
 
 from swift_fdi.core.hysteresis import set_indices
 from swift_fdi.scorecard.protocol import (
-    EXCITATIONS,
     FA_BUDGET_PER_HOUR,
+    STANDARD,
     TURBULENCE_LEVELS,
-    Condition,
     FlightSpec,
 )
 from swift_fdi.scorecard.scoring import HOUR_S, poisson_upper95
@@ -70,17 +69,16 @@ def calibration_plan(
     level, seeds from ``seed`` on."""
     if not (math.isfinite(hours_per_level) and hours_per_level > 0):
         raise ValueError(f'calibration hours must be > 0, got {hours_per_level}')
-    per_level = [(e, v) for e in EXCITATIONS for v in (15.0, 17.0)]
-    per = max(1, math.ceil(hours_per_level * HOUR_S / CALIBRATION_FLIGHT_S / len(per_level)))
     specs = []
     for t in TURBULENCE_LEVELS:
-        for e, v in per_level:
+        level = [c for c in STANDARD.conditions() if c.turbulence == t]
+        per = max(1, math.ceil(hours_per_level * HOUR_S / CALIBRATION_FLIGHT_S / len(level)))
+        for cond in level:
             for _ in range(per):
                 i = len(specs)
                 specs.append(
-                    FlightSpec(i, Condition(t, e, v), None, seed + i, math.inf, 1.0,
-                               CALIBRATION_FLIGHT_S)
-                )  # fmt: skip
+                    FlightSpec(i, cond, None, seed + i, math.inf, 1.0, CALIBRATION_FLIGHT_S)
+                )
     return specs
 
 
