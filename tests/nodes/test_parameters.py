@@ -75,11 +75,14 @@ def test_a_running_detector_refuses_bad_parameters_and_applies_good_ones():
         assert good.successful, good.reason
         names = ['threshold', 'persistence', 'surface']
         values = call(ex, get_cli, GetParameters.Request(names=names)).values
-        assert values[0].double_value == 0.8 and values[1].integer_value == 25
+        # persistence left at 0: the model's own, the paper's 25 for the shipped IMU model
+        assert values[0].double_value == 0.8 and values[1].integer_value == 0
         assert values[2].string_value == 'elevator'
         statuses.clear()
         for _ in range(50):
-            if ('threshold', '0.8') in [(kv.key, kv.value) for s in statuses for kv in s.values]:
+            said = [(kv.key, kv.value) for s in statuses for kv in s.values]
+            if ('threshold', '0.8') in said:
+                assert ('persistence', '25') in said, said
                 break
             ex.spin_once(timeout_sec=0.1)
         else:

@@ -251,8 +251,10 @@ def test_a_best_effort_sensor_publisher_is_recorded_best_effort(tmp_path, publis
             time.sleep(2.0)  # the recorder is up, reliable, when the driver appears
             pub = node.create_publisher(Imu, IMU_TOPIC, qos_profile_sensor_data)
         _wait_for_subscriber(pub, rec)
-        time.sleep(1.0)  # best effort: what the reader sends before it has matched is lost
-        sent = _publish_imu(pub, 0, 300, dt_s=0.005)
+        # best effort: what the reader is sent before it has matched is lost, and a fixed
+        # wait of 1 s lost the first 27 samples once (CI, 2026-12-21): prime until it writes
+        primed = _prime(pub, rec)
+        sent = _publish_imu(pub, len(primed), 300, dt_s=0.005)
         time.sleep(1.0)
         log = _stop_recorder(rec)
     finally:
@@ -263,7 +265,8 @@ def test_a_best_effort_sensor_publisher_is_recorded_best_effort(tmp_path, publis
     got = [round(t, 6) for t in read_imu(bag).t_s.tolist()]
     assert rec.returncode == 0, log
     assert 'recording it best effort' in log, log
-    assert set(got) <= set(sent) and len(got) >= 0.95 * len(sent), (len(got), log)
+    kept = set(got) & set(sent)
+    assert set(got) <= set(primed + sent) and len(kept) >= 0.95 * len(sent), (len(kept), log)
 
 
 def test_played_bag_drives_the_live_monitors_to_the_offline_decisions(tmp_path):
