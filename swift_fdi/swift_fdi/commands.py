@@ -163,6 +163,7 @@ def _train_residual(args: argparse.Namespace, save_models) -> int:
     (:mod:`swift_fdi.learn.residual_training`), evaluated on unseen development flights."""
     from swift_fdi.learn import residual_training as rt
 
+    _check_budget(args.budget)  # before hours of work, not after
     n_eval = args.evaluations or (4 if args.quick else rt.N_EVALUATIONS)
     specs = rt.residual_plan(rt.TRAINING_SEED)
     tests = rt.residual_plan(rt.EVALUATION_SEED)
@@ -202,14 +203,23 @@ def _calibrate_alarm(
     from swift_fdi.learn import residual_training as rt
 
     hours = ar.CALIBRATION_HOURS_PER_LEVEL if hours is None else hours
-    budget = ar.FA_BUDGET_PER_HOUR if budget is None else budget
-    if not (math.isfinite(budget) and budget > 0):
-        raise ValueError(f'--budget must be > 0 false alarms per flight-hour, got {budget}')
+    budget = _check_budget(budget)
     specs = ar.calibration_plan(hours)
     print(f'flying {len(specs)} nominal calibration flights ({hours:g} h a turbulence level)',
           flush=True)  # fmt: skip
     calibration = rt.fly_innovations(specs, jobs)
     return ar.calibrate_detectors(p1, calibration, evaluation, budget)
+
+
+def _check_budget(budget: float | None) -> float:
+    """The false-alarm budget asked for (None: the project's 0.1 per flight-hour), or a
+    ValueError naming it before any flight is flown."""
+    from swift_fdi.learn.alarm_rule import FA_BUDGET_PER_HOUR
+
+    budget = FA_BUDGET_PER_HOUR if budget is None else budget
+    if not (math.isfinite(budget) and budget > 0):
+        raise ValueError(f'--budget must be > 0 false alarms per flight-hour, got {budget}')
+    return budget
 
 
 def do_calibrate_alarm(args: argparse.Namespace) -> int:
@@ -221,6 +231,7 @@ def do_calibrate_alarm(args: argparse.Namespace) -> int:
 
     if args.hours is not None and not (math.isfinite(args.hours) and args.hours > 0):
         raise ValueError(f'--hours must be > 0, got {args.hours}')
+    _check_budget(args.budget)
     loaded = {s: load_posterior(args.model_dir, s) for s in ('elevator', 'aileron')}
     other = {s: d.feature_set for s, d in loaded.items() if d.feature_set != 'innovation'}
     if other:

@@ -147,6 +147,7 @@ def test_writing_a_rule_changes_the_manifest_only(tmp_path):
         (['--model-dir', str(SHIPPED_MODEL_DIRS['imu'])], ['classify', 'imu', 'innovation']),
         (['--model-dir', str(SHIPPED_MODEL_DIRS['innovation']), '--hours', '0'], ['--hours']),
         (['--model-dir', '/nonexistent/models'], ['/nonexistent/models']),
+        (['--model-dir', str(SHIPPED_MODEL_DIRS['innovation']), '--budget', '-1'], ['--budget']),
     ],
 )
 def test_calibrate_alarm_refuses_in_one_line_and_writes_nothing(capsys, args, words):
