@@ -109,8 +109,15 @@ class RuleScores:
     evaluation_hours: float
 
 
-def _onsets(p: np.ndarray, thr: float, n: int) -> np.ndarray:
-    return set_indices(p > thr, n)
+def alarm_outcome(
+    t_s: np.ndarray, p: np.ndarray, fault_time_s: float, threshold: float, persistence: int
+) -> tuple[int, float | None]:
+    """The node's hysteresis over a P(fault) trace ``p`` stamped ``t_s``: the alarms it
+    raises before ``fault_time_s`` (inf: a nominal flight), and the delay of its first at
+    or after it (None: none)."""
+    on_t = t_s[set_indices(p > threshold, persistence)]
+    after = on_t[on_t >= fault_time_s]
+    return int((on_t < fault_time_s).sum()), float(after[0] - fault_time_s) if len(after) else None
 
 
 def score_rules(
@@ -135,14 +142,13 @@ def score_rules(
     for i, thr in enumerate(thresholds):
         above = [p for p, top in zip(calibration, peak, strict=True) if top > thr]
         for j, n in enumerate(persistences):
-            cal[i, j] = sum(len(_onsets(p, thr, n)) for p in above)
+            cal[i, j] = sum(len(set_indices(p > thr, n)) for p in above)
             delays = []
             for t, p, t_f, own in evaluation:
-                on_t = t[_onsets(p, thr, n)]
-                fa[i, j] += int((on_t < t_f).sum())
-                after = on_t[on_t >= t_f]
-                if own and len(after):
-                    delays.append(float(after[0] - t_f))
+                before, d = alarm_outcome(t, p, t_f, thr, n)
+                fa[i, j] += before
+                if own and d is not None:
+                    delays.append(d)
             found[i, j] = len(delays)
             if delays:
                 delay[i, j] = float(np.median(delays))

@@ -27,9 +27,9 @@ import numpy as np
 from swift_sim.flight import simulate
 from threadpoolctl import threadpool_limits
 
-from swift_fdi.core.hysteresis import set_indices
 from swift_fdi.core.posterior import alarm_rule_of
 from swift_fdi.core.stream_filter import MONITOR_RATE_HZ, MONITOR_WINDOW, RESET_AFTER_S
+from swift_fdi.learn.alarm_rule import alarm_outcome, posterior_trace
 from swift_fdi.learn.features import Dataset, concatenate
 from swift_fdi.learn.svm import SVMClassifier
 from swift_fdi.learn.training import AILERON, ELEVATOR, TrainedMonitors, tune_and_fit
@@ -198,28 +198,25 @@ def evaluate_residual(
     out: dict = {}
     iso_right = iso_n = 0
     for surface in ('elevator', 'aileron'):
-        entry = {'alarm': (rules or {}).get(surface)} if (rules or {}).get(surface) else {}
+        entry = {'alarm': rules[surface]} if rules and surface in rules else {}
+        model = models[surface]
         used: dict[str, list] = {}
         found, delays, other, own, nominal_s, fa = 0, [], 0, 0, 0.0, 0
         for f in flights:
             thr, k = alarm_rule_of(entry, f['turbulence'])
             used[f['turbulence']] = [thr, k]
-            ok = np.isfinite(f['X']).all(axis=1)
-            p = np.zeros(len(ok))
-            p[ok] = models[surface].predict_proba(f['X'][ok])[:, 1]
-            t = f['t_s']
-            on = t[set_indices(p > thr, k)]
-            t_f = f['fault_time_s']
-            fa += int((on < t_f).sum())
+            p = posterior_trace(lambda X, m=model: m.predict_proba(X)[:, 1], f)
+            t, t_f = f['t_s'], f['fault_time_s']
+            before, delay = alarm_outcome(t, p, t_f, thr, k)
+            fa += before
             nominal_s += min(t_f, t[-1]) - t[0]
-            after = on[on >= t_f]
             if f['surface'] == surface:
                 own += 1
-                if len(after):
+                if delay is not None:
                     found += 1
-                    delays.append(float(after[0] - t_f))
+                    delays.append(delay)
             elif f['surface'] is not None:
-                other += bool(len(after))
+                other += delay is not None
         out[surface] = {
             'alarm_rule': used,  # turbulence level -> [threshold, persistence samples]
             'faults': own,
