@@ -38,10 +38,16 @@ FAULT_AT_S = 40.0
 DELAY_BOUND_S = 5.0
 
 
-def _file_levels(tree: dict[str, set[int]], msg: DiagnosticArray) -> None:
-    """Add each path's level in one /diagnostics_agg array to ``tree``."""
-    for s in msg.status:
-        tree.setdefault(s.name, set()).add(cv.status_level(s))
+def _file_levels(
+    tree: dict[str, set[int]], rolled: list[tuple[int, int]], msg: DiagnosticArray
+) -> None:
+    """Add each path's level in one /diagnostics_agg array to ``tree``, and to ``rolled`` the
+    pair (uav1's effectiveness level, uav1's root level) of that array."""
+    levels = {s.name: cv.status_level(s) for s in msg.status}
+    for name, level in levels.items():
+        tree.setdefault(name, set()).add(level)
+    if '/uav1/actuators/effectiveness' in levels and '/uav1' in levels:
+        rolled.append((levels['/uav1/actuators/effectiveness'], levels['/uav1']))
 
 
 def test_two_namespaced_aircraft_never_collide(tmp_path):
@@ -55,6 +61,7 @@ def test_two_namespaced_aircraft_never_collide(tmp_path):
     }
     heard: dict[str, str] = {}  # status name -> hardware_id, as on /diagnostics
     tree: dict[str, set[int]] = {}  # every level /diagnostics_agg gave each path
+    rolled: list[tuple[int, int]] = []  # (uav1 effectiveness, uav1 root) per aggregated array
     listener = obs['/uav1']
     listener.create_subscription(
         DiagnosticArray,
@@ -65,7 +72,7 @@ def test_two_namespaced_aircraft_never_collide(tmp_path):
     listener.create_subscription(
         DiagnosticArray,
         DIAGNOSTICS_AGG_TOPIC,
-        lambda m: _file_levels(tree, m),
+        lambda m: _file_levels(tree, rolled, m),
         DIAGNOSTICS_QOS,
     )
     graphs = {}
@@ -126,9 +133,12 @@ def test_two_namespaced_aircraft_never_collide(tmp_path):
         # one aggregated tree with both vehicles, each at its own level: uav1's fault is not
         # uav2's. On a loaded machine a status may come late and the tree say STALE for a
         # while (not heard for 1.5 s; seen in fresh-clone CI runs even at 5 s), and uav2's
-        # estimator WARN (samples that never came); what uav2 must never show is ERROR
+        # estimator WARN (samples that never came); what uav2 must never show is ERROR.
+        # The aggregator rolls up the worst child, and STALE (3) outranks ERROR (2): while a
+        # late sibling is stale, uav1's root says STALE, so the roll-up asks for >= ERROR
         assert ERROR in tree.get('/uav1/actuators/effectiveness', ()), tree
-        assert ERROR in tree.get('/uav1', ()), tree
+        at_error = [root for eff, root in rolled if eff == ERROR]
+        assert at_error and all(root >= ERROR for root in at_error), rolled
         assert tree.get('/uav2/actuators/effectiveness'), tree
         assert ERROR not in tree['/uav2/actuators/effectiveness'], tree
     finally:
