@@ -1,6 +1,7 @@
 """Two aircraft on one DDS domain: two SIL graphs in the namespaces uav1 and uav2 (monitors
 composed) share /diagnostics and /diagnostics_agg, and a fault injected into one is found in
-that one only.
+that one only. uav1's SVMs classify the estimator's innovations (svm_features:=innovation, the
+residual models), uav2's the filtered IMU: both feature sets run in the composed process.
 Each status names its node with the namespace, and its hardware_id names the vehicle
 (docs/design.md, "Diagnostics")."""
 
@@ -12,6 +13,7 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray
 import pytest
 import rclpy
+from swift_fdi.core.posterior import SHIPPED_MODEL_DIRS, artifact_id, load_manifest
 from swift_fdi.live.demo import first_error
 from swift_fdi.live.graph import GraphObserver, LaunchedGraph, sil_launch_file
 from swift_msgs_py.levels import ERROR
@@ -34,8 +36,17 @@ pytestmark = pytest.mark.slow
 #: raised a false alarm, the estimator weakness the closing note of this change names).
 RTF = 2.0
 FAULT_AT_S = 40.0
-#: The estimator's alarm after a 50 % elevator LOE in calm air, with room for a loaded machine.
+#: The estimator's alarm after a 50 % elevator LOE in calm air, with room for a loaded machine
+#: (and the elevator residual SVM's: 0.68 s median on development flights, docs/estimator.md).
 DELAY_BOUND_S = 5.0
+#: What each aircraft's SVMs classify.
+FEATURES = {'/uav1': 'innovation', '/uav2': 'imu'}
+
+
+def _model_id(features: str, name: str) -> str:
+    """The id the shipped model ``name`` of a feature set gives in its detector's status."""
+    manifest = load_manifest(SHIPPED_MODEL_DIRS[features])
+    return artifact_id(name, manifest['models'][name])
 
 
 def _file_levels(
@@ -88,6 +99,7 @@ def test_two_namespaced_aircraft_never_collide(tmp_path):
                 'wait_for_imu_subscribers': 1,
                 # one aggregator per /diagnostics bus: it files every vehicle's statuses
                 'aggregate': 'true' if ns == '/uav1' else 'false',
+                'svm_features': FEATURES[ns],
             }
             log = tmp_path / f'{ns.strip("/")}.log'
             graphs[ns] = LaunchedGraph(sil_launch_file(), args, log_path=log, env=env).start()
@@ -117,6 +129,13 @@ def test_two_namespaced_aircraft_never_collide(tmp_path):
         assert hit is not None and FAULT_AT_S <= hit.t_s <= FAULT_AT_S + DELAY_BOUND_S, hit
         assert hit.values['isolated_surface'] == 'elevator', hit
         assert one.latest(DIAG_ISOLATION).values['isolated_surface'] == 'elevator'
+        # each aircraft's detectors run the models of its feature set; uav1's residual elevator
+        # SVM, composed beside the estimator whose innovations it classifies, finds the fault
+        for ns, o in obs.items():
+            model = o.latest(DIAG_ELEVATOR).values['model']
+            assert model == _model_id(FEATURES[ns], 'elevator'), (ns, model)
+        hit = first_error(one.statuses[DIAG_ELEVATOR])
+        assert hit is not None and FAULT_AT_S <= hit.t_s <= FAULT_AT_S + DELAY_BOUND_S, hit
         # the other aircraft: its model-based monitors saw nothing, and nothing was isolated
         # from them (the SVMs' own false alarms are issue 16's, not cross-talk)
         for task in (DIAG_EFFECTIVENESS, DIAG_CONTROL_RESPONSE):
