@@ -214,7 +214,7 @@ def _calibrate_alarm(
 def _check_budget(budget: float | None) -> float:
     """The false-alarm budget asked for (None: the project's 0.1 per flight-hour), or a
     ValueError naming it before any flight is flown."""
-    from swift_fdi.learn.alarm_rule import FA_BUDGET_PER_HOUR
+    from swift_fdi.core.budget import FA_BUDGET_PER_HOUR
 
     budget = FA_BUDGET_PER_HOUR if budget is None else budget
     if not (math.isfinite(budget) and budget > 0):

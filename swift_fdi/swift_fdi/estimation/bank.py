@@ -60,6 +60,7 @@ from swift_sim.dynamics import U as U_MPS  # (U: a hypothesis' sensitivity)
 from swift_sim.dynamics import W as W_MPS
 from swift_sim.jit import JIT
 
+from swift_fdi.core.budget import FA_BUDGET_PER_HOUR
 from swift_fdi.estimation.model_filter import (
     FAULT_CODES,
     RELINEARISE_EVERY,
@@ -125,8 +126,6 @@ CUSUM_FLOOR_NATS = -5.0
 #: 0.98 against 0.99 (one more stuck aileron named an LOE), the LOE error unchanged. The
 #: detecting set (floor 0) re-starts at 0 whatever this is.
 RESTART_GRACE_S = 0.2
-#: The false-alarm budget the alarm threshold is set from (per flight-hour).
-FA_BUDGET_PER_HOUR = 0.1
 
 
 def hypotheses(surfaces: tuple[str, ...] = BANK_SURFACES) -> tuple[Hypothesis, ...]:

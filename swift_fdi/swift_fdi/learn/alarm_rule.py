@@ -42,13 +42,9 @@ import math
 
 import numpy as np
 
+from swift_fdi.core.budget import FA_BUDGET_PER_HOUR
 from swift_fdi.core.hysteresis import set_indices
-from swift_fdi.scorecard.protocol import (
-    FA_BUDGET_PER_HOUR,
-    STANDARD,
-    TURBULENCE_LEVELS,
-    FlightSpec,
-)
+from swift_fdi.scorecard.protocol import STANDARD, TURBULENCE_LEVELS, FlightSpec
 from swift_fdi.scorecard.scoring import HOUR_S, poisson_upper95
 
 #: First seed of the calibration flights (development seeds).

@@ -37,8 +37,9 @@ from swift_msgs_py.qos import SENSOR_QOS, SENSOR_SUBSCRIBER_QOS
 from swift_sim.imu import SMALL_UAV_NOISE_STD
 from swift_sim.turbulence import DRYDEN
 
+from swift_fdi.core.budget import FA_BUDGET_PER_HOUR
 from swift_fdi.core.plausibility import ImuPlausibility
-from swift_fdi.estimation.bank import BANK_SURFACES, FA_BUDGET_PER_HOUR, EffectivenessEstimator
+from swift_fdi.estimation.bank import BANK_SURFACES, EffectivenessEstimator
 from swift_fdi.estimation.monitor import SAME_STAMP_S, EstimatorMonitor
 from swift_fdi.nodes.base import (
     AUTOSTART,

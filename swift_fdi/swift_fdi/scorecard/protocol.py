@@ -19,14 +19,14 @@ from swift_sim.imu import SMALL_UAV_NOISE_STD, ImuModel
 from swift_sim.scenario import OUTPUT_RATE_HZ, Scenario
 from swift_sim.turbulence import TURBULENCE_LEVELS
 
+from swift_fdi.core.budget import FA_BUDGET_PER_HOUR
+
 #: Campaign seeds start here; every seed below is for training, calibration and thresholds.
 SCORING_SEED_MIN = 1_000_000
 DEFAULT_SEED_BASE = SCORING_SEED_MIN
 EXCITATIONS: tuple[str, ...] = ('none', 'pilot')
 FAULT_SURFACES: tuple[str, ...] = ('elevator', 'aileron')
 FAULT_KINDS: tuple[str, ...] = ('loe', 'stuck', 'hard_over', 'bias')
-#: The false-alarm budget (per flight-hour) the oracle's threshold is set for, and a target.
-FA_BUDGET_PER_HOUR = 0.1
 #: What the monitors must reach (issue 16), in every cell with LOE >= 20 %, stuck or
 #: hard-over, and the pilot's excitation on.
 TARGETS = {
