@@ -9,6 +9,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 BAGS = Path(__file__).resolve().parents[2] / 'bags'
 
@@ -102,6 +103,24 @@ def test_alfa_eval_a_flight_without_servo_outputs_is_judged_by_what_it_has():
     t = totals([out['output_hold']])
     assert t['flights'] == 0 and t['unmonitored'] == 1 and math.isnan(t['accuracy'])
     assert totals([out['response']])['flights'] == 1
+
+
+def test_a_flight_with_no_command_response_pair_is_refused_naming_it():
+    """Without any nav_info pair (or with dead measurements only) the headline monitor has
+    nothing to judge: the flight is refused by name, never scored as a quiet one."""
+    from swift_fdi.alfa.flights import AlfaError, load_flight
+    from swift_fdi.alfa.signals import CHANNELS, flight_signals
+
+    name = 'carbonZ_2018-09-11-14-41-51_elevator_failure'
+    held = load_flight(BAGS / name)
+    for ch in CHANNELS[:-1]:
+        del held.topics[f'/mavros/nav_info/{ch.name}']
+    assert np.isfinite(flight_signals(held).pairs[CHANNELS[-1].name][1]).any()  # one is enough
+    last = held.topics[f'/mavros/nav_info/{CHANNELS[-1].name}']
+    for column in last.columns.values():
+        column[:] = 0.0  # a dead sensor: the pair is there, its measurement never moves
+    with pytest.raises(AlfaError, match=f'{name}: no command/response pair'):
+        flight_signals(held)
 
 
 def test_alfa_eval_the_throttle_has_its_own_margin():

@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from swift_fdi.alfa.flights import AlfaFlight
+from swift_fdi.alfa.flights import AlfaError, AlfaFlight
 from swift_fdi.core.residual import ResponseChannel
 from swift_fdi.core.servo_output import ServoChannel
 
@@ -136,6 +136,13 @@ def flight_signals(flight: AlfaFlight) -> FlightSignals:
             y = np.full(len(y), np.nan)
         pairs[ch.name] = (zoh(t, u, grid), zoh(t, y, grid))
         errors[f'{ch.name}_error_rad'] = (t, u - y)
+    if not any(np.isfinite(y).any() for _, y in pairs.values()):
+        # the headline monitor would have nothing to judge: refused, never scored as quiet
+        topics = ', '.join(f'/mavros/nav_info/{ch.name}' for ch in CHANNELS)
+        raise AlfaError(
+            f'{flight.name}: no command/response pair (none of {topics} with a live '
+            'measurement); the response monitor cannot judge this flight'
+        )
     failures = flight.failures
     kind = next(iter(failures), UNLABELLED if is_unlabelled(flight.name) else 'none')
     onset = failures[kind] - t0 if failures else None
