@@ -256,7 +256,7 @@ def simulate(scenario: Scenario, airframe: Airframe = SWIFT) -> Flight:
     rec_cmd = np.empty((n_out, 4))
     rec_act = np.empty((n_out, 4))
     status, n_rec, k_end = run_kernel(
-        tp.x.copy(),
+        tp.state_in_gust(gusts[0]),
         tp.u.copy(),
         airframe,
         dt,

@@ -113,7 +113,7 @@ class FlightStepper:
         self._kind, self._start, self._value = fault_arrays(sc.faults)
         self._held = np.full(len(SURFACES), np.nan)
         self._lo, self._hi = airframe.limits()
-        self.x = self.trim.x.copy()
+        self.x = self.trim.state_in_gust(gusts[0])
         self.pos = self.trim.u.copy()
         self._k = 0
         self._exc_k0 = -1

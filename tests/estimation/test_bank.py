@@ -90,25 +90,33 @@ def test_finds_isolates_and_sizes_an_loe(turbulence, cell, within_s):
 
 @pytest.mark.parametrize(
     ('turbulence', 'level', 'seed', 'before'),
-    [('none', 0.2, 660, ('bias', math.nan)), ('light', 0.75, 661, ('loe', 0.3))],
+    [('none', 0.2, 660, 'bias'), ('light', 0.75, 661, 'loe')],
 )
 def test_sizes_an_loe_between_the_grid_points(turbulence, level, seed, before):
     """An elevator LOE of 20 % (between the grid's 10 and 30 %) or 75 % at 17 m/s, named and
     sized 5 s after the alarm by the naming set. Without it (the detecting set, each
     hypothesis at its grid value and re-started whenever its CUSUM reaches 0, names the kind)
-    these are named a bias, or an LOE of 30 %."""
+    these are named a bias, or an LOE at a grid value at least 0.2 off (30 % or 50 % in our
+    runs)."""
+    from swift_fdi.estimation.bank import LOE_GRID
+
     cell = FaultCell('elevator', 'loe', level)
     f = _flight(turbulence, cell, seed=seed, airspeed_mps=17.0)
-    for choices, (kind, loe) in (
-        ({'identify': False}, before),
-        ({}, ('loe', level)),
-    ):
+    for choices in ({'identify': False}, {}):
         est = _estimator(turbulence, 17.0, **choices)
         g, a, k = _first_alarm(est, f)
         assert k is not None and T_F <= f.t_s[k] <= T_F + 0.5
         later = min(k + 250, len(g) - 1)
-        assert est.hyps[a.leader[later]].kind == kind
-        np.testing.assert_allclose(a.loe[later], loe, atol=0.05)
+        kind, loe = est.hyps[a.leader[later]].kind, float(a.loe[later])
+        if choices:  # the detecting set: the kind wrong, or the size a grid value, far off
+            assert kind == before
+            assert (
+                math.isnan(loe)
+                if kind == 'bias'
+                else (min(abs(loe - v) for v in LOE_GRID) < 0.01 and abs(loe - level) >= 0.2)
+            ), loe
+        else:
+            assert kind == 'loe' and abs(loe - level) <= 0.05, (kind, loe)
     assert abs(a.effectiveness['elevator'][later] - (1 - level)) < 0.05
 
 

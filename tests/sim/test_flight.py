@@ -99,6 +99,33 @@ def test_corrupt_flight_file_is_refused(tmp_path):
         Flight.load(bad)
 
 
+def test_a_turbulent_flight_starts_in_trim_relative_to_the_air(lqr):
+    """The gust field is stationary from t = 0, so the aircraft starts trimmed in it: the
+    airspeed and angle of attack of trim at t = 0, not still-air trim meeting the gust as a
+    step. This seed's first gust is a 3.5 m/s tailwind: from still-air trim the aircraft
+    started at 10.4 m/s airspeed, below the stall, and flew into the ground at 15.6 s."""
+    from swift_sim.aerodynamics import air_data
+    from swift_sim.dynamics import U, W
+    from swift_sim.trim import trim
+
+    sc = Scenario(
+        duration_s=180.0,
+        physics_rate_hz=200.0,
+        airspeed_mps=14.0,
+        controller=lqr,
+        turbulence='light',
+        seed=161,
+    )
+    f = simulate(sc)
+    gust = f.wind[0]
+    assert gust[0] > 3.0  # the case: a large tailwind gust at t = 0
+    tp = trim(sc.airspeed_mps, sc.altitude_m)
+    va, alpha, _ = air_data(*(f.state[0, U : W + 1] - gust))
+    assert va == pytest.approx(tp.airspeed_mps, abs=1e-9)
+    assert alpha == pytest.approx(tp.alpha_rad, abs=1e-9)
+    assert f.ok, (f.status, f.end_time_s)
+
+
 def test_a_crash_ends_the_flight_with_status_and_time_and_no_nan():
     sc = Scenario(
         duration_s=120.0, maneuvers=(), faults=(Fault('elevator', 'hard_over', 5.0, 1.0),)

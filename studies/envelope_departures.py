@@ -1,0 +1,80 @@
+"""How many healthy closed-loop flights leave the envelope, per airspeed and turbulence level?
+
+Flies ``--flights`` nominal 180 s flights (seeds 0 ... n-1, development seeds; the LQR of each
+airspeed, 200 Hz physics, the default pilot inputs) per condition through ``simulate_batch``
+and counts those whose status is not ``ok``, with the time each ended. A flight that ends
+within 20 s from 300 m (the time a stalled fall takes) left the envelope in its first seconds.
+
+It measured the initial-condition fix of 2026-12-21 (a turbulent flight starts trimmed in its
+gust field, ``TrimPoint.state_in_gust``): run at the commit before it and after it.
+
+Prints one line per condition, then, as its last line, one JSON object: per condition
+``flights``, ``left_envelope`` and ``within_20_s``.
+
+Run: ``.venv/bin/python studies/envelope_departures.py [--flights 200]`` (about 30 s on 2 cores).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+
+#: (airspeed m/s, turbulence): the paper's closed-loop speed in light turbulence (the speed
+#: benchmark's flights) and the scorecard's two speeds in moderate turbulence.
+CONDITIONS = ((14.0, 'light'), (15.0, 'moderate'), (17.0, 'moderate'))
+DURATION_S = 180.0
+EARLY_S = 20.0
+
+
+def count(airspeed_mps: float, turbulence: str, n_flights: int) -> dict:
+    """The flights of one condition that did not fly their whole duration."""
+    from swift_control.lqr import design_controller
+    from swift_sim.batch import simulate_batch
+    from swift_sim.scenario import Scenario
+
+    ctl = design_controller('lqr', airspeed_mps)
+    scenarios = [
+        Scenario(
+            duration_s=DURATION_S,
+            physics_rate_hz=200.0,
+            airspeed_mps=airspeed_mps,
+            controller=ctl,
+            turbulence=turbulence,
+            seed=seed,
+            name=f'{turbulence}_{airspeed_mps:g}_{seed}',
+        )
+        for seed in range(n_flights)
+    ]
+    with tempfile.TemporaryDirectory() as tmp:
+        index = simulate_batch(scenarios, out_dir=tmp, n_jobs=-1, progress=False)
+    ended = [e for e in index if e['status'] != 'ok']
+    return {
+        'flights': n_flights,
+        'left_envelope': len(ended),
+        'within_20_s': sum(e['end_time_s'] < EARLY_S for e in ended),
+        'ended': {e['name']: (e['status'], round(e['end_time_s'], 1)) for e in ended},
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--flights', type=int, default=200, help='flights per condition')
+    args = parser.parse_args()
+    if args.flights < 1:
+        parser.error('--flights must be at least 1')
+    out = {}
+    for airspeed, turbulence in CONDITIONS:
+        got = count(airspeed, turbulence, args.flights)
+        key = f'{turbulence}_{airspeed:g}mps'
+        print(
+            f'{key}: {got["left_envelope"]} of {got["flights"]} left the envelope '
+            f'({got["within_20_s"]} within {EARLY_S:g} s)',
+            flush=True,
+        )
+        out[key] = {k: got[k] for k in ('flights', 'left_envelope', 'within_20_s')}
+    print(json.dumps(out))
+
+
+if __name__ == '__main__':
+    main()
