@@ -46,7 +46,7 @@ class TrimPoint:
         trim, so its airspeed, angle of attack and sideslip, with the inertial velocity moved
         by the gust. A flight starts so in its stationary gust field: still-air trim there
         meets the gust as a step at t = 0 (a 3.5 m/s tailwind gust of light turbulence takes
-        14 m/s trim to 10.4 m/s airspeed, below the 12.4 m/s stall)."""
+        14 m/s trim to 10.9 m/s airspeed, below the 12.4 m/s stall)."""
         x = self.x.copy()
         x[U : W + 1] += np.asarray(gust_body_mps, dtype=float)
         return x

@@ -103,7 +103,7 @@ def test_a_turbulent_flight_starts_in_trim_relative_to_the_air(lqr):
     """The gust field is stationary from t = 0, so the aircraft starts trimmed in it: the
     airspeed and angle of attack of trim at t = 0, not still-air trim meeting the gust as a
     step. This seed's first gust is a 3.5 m/s tailwind: from still-air trim the aircraft
-    started at 10.4 m/s airspeed, below the stall, and flew into the ground at 15.6 s."""
+    started at 10.9 m/s airspeed, below the stall, and flew into the ground at 15.6 s."""
     from swift_sim.aerodynamics import air_data
     from swift_sim.dynamics import U, W
     from swift_sim.trim import trim
