@@ -1,41 +1,43 @@
 rosbag2_bagfile_information:
   compression_format: ''
   compression_mode: ''
-  custom_data: null
+  custom_data:
+    swift.gaps: '{"/swift/imu": [0, 0, 0.0], "/swift/actuators/demand": [0, 0, 0.0],
+      "/swift/actuators/state": [0, 0, 0.0]}'
   duration:
     nanoseconds: 149980000000
   files:
   - duration:
       nanoseconds: 29980000000
-    message_count: 5852
+    message_count: 6251
     path: sil_aileron_loe15_0.mcap
     starting_time:
       nanoseconds_since_epoch: 0
   - duration:
       nanoseconds: 29980000000
-    message_count: 6152
+    message_count: 6321
     path: sil_aileron_loe15_1.mcap
     starting_time:
       nanoseconds_since_epoch: 30000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 6122
+    message_count: 6322
     path: sil_aileron_loe15_2.mcap
     starting_time:
       nanoseconds_since_epoch: 60000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 6152
+    message_count: 6320
     path: sil_aileron_loe15_3.mcap
     starting_time:
       nanoseconds_since_epoch: 90000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 6151
+    message_count: 6319
     path: sil_aileron_loe15_4.mcap
     starting_time:
       nanoseconds_since_epoch: 120000000000
-  message_count: 30429
+  message_count: 31533
   relative_file_paths:
   - sil_aileron_loe15_0.mcap
   - sil_aileron_loe15_1.mcap
@@ -47,7 +49,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 7406
+  - message_count: 7500
     topic_metadata:
       name: /swift/imu
       offered_qos_profiles:
@@ -55,7 +57,7 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 0
           sec: 0
-        depth: 5
+        depth: 5000
         durability: volatile
         history: keep_last
         lifespan:
@@ -65,12 +67,12 @@ rosbag2_bagfile_information:
         liveliness_lease_duration:
           nsec: 0
           sec: 0
-        reliability: best_effort
+        reliability: reliable
       serialization_format: cdr
       type: sensor_msgs/msg/Imu
       type_description_hash: 
         RIHS01_7d9a00ff131080897a5ec7e26e315954b8eae3353c3f995c55faf71574000b5b
-  - message_count: 7471
+  - message_count: 7444
     topic_metadata:
       name: /swift/actuators/command
       offered_qos_profiles:
@@ -93,7 +95,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 7406
+  - message_count: 7500
     topic_metadata:
       name: /swift/actuators/demand
       offered_qos_profiles:
@@ -101,7 +103,7 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 0
           sec: 0
-        depth: 5
+        depth: 5000
         durability: volatile
         history: keep_last
         lifespan:
@@ -111,12 +113,12 @@ rosbag2_bagfile_information:
         liveliness_lease_duration:
           nsec: 0
           sec: 0
-        reliability: best_effort
+        reliability: reliable
       serialization_format: cdr
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 7406
+  - message_count: 7500
     topic_metadata:
       name: /swift/actuators/state
       offered_qos_profiles:
@@ -124,7 +126,7 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 0
           sec: 0
-        depth: 5
+        depth: 5000
         durability: volatile
         history: keep_last
         lifespan:
@@ -134,12 +136,12 @@ rosbag2_bagfile_information:
         liveliness_lease_duration:
           nsec: 0
           sec: 0
-        reliability: best_effort
+        reliability: reliable
       serialization_format: cdr
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 740
+  - message_count: 1589
     topic_metadata:
       name: /diagnostics
       offered_qos_profiles:

@@ -1,41 +1,43 @@
 rosbag2_bagfile_information:
   compression_format: ''
   compression_mode: ''
-  custom_data: null
+  custom_data:
+    swift.gaps: '{"/swift/imu": [0, 0, 0.0], "/swift/actuators/demand": [0, 0, 0.0],
+      "/swift/actuators/state": [0, 0, 0.0]}'
   duration:
     nanoseconds: 149980000000
   files:
   - duration:
       nanoseconds: 29980000000
-    message_count: 4580
+    message_count: 4767
     path: sil_elevator_loe50_open_loop_0.mcap
     starting_time:
       nanoseconds_since_epoch: 0
   - duration:
       nanoseconds: 29980000000
-    message_count: 4658
+    message_count: 4779
     path: sil_elevator_loe50_open_loop_1.mcap
     starting_time:
       nanoseconds_since_epoch: 30000000000
   - duration:
-      nanoseconds: 29980000000
-    message_count: 4656
+      nanoseconds: 29860000000
+    message_count: 4770
     path: sil_elevator_loe50_open_loop_2.mcap
     starting_time:
       nanoseconds_since_epoch: 60000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 4654
+    message_count: 4799
     path: sil_elevator_loe50_open_loop_3.mcap
     starting_time:
-      nanoseconds_since_epoch: 90000000000
+      nanoseconds_since_epoch: 90040000000
   - duration:
-      nanoseconds: 29980000000
-    message_count: 4654
+      nanoseconds: 29940000000
+    message_count: 4757
     path: sil_elevator_loe50_open_loop_4.mcap
     starting_time:
-      nanoseconds_since_epoch: 120000000000
-  message_count: 23202
+      nanoseconds_since_epoch: 120040000000
+  message_count: 23872
   relative_file_paths:
   - sil_elevator_loe50_open_loop_0.mcap
   - sil_elevator_loe50_open_loop_1.mcap
@@ -55,7 +57,7 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 0
           sec: 0
-        depth: 5
+        depth: 5000
         durability: volatile
         history: keep_last
         lifespan:
@@ -65,7 +67,7 @@ rosbag2_bagfile_information:
         liveliness_lease_duration:
           nsec: 0
           sec: 0
-        reliability: best_effort
+        reliability: reliable
       serialization_format: cdr
       type: sensor_msgs/msg/Imu
       type_description_hash: 
@@ -78,7 +80,7 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 0
           sec: 0
-        depth: 5
+        depth: 5000
         durability: volatile
         history: keep_last
         lifespan:
@@ -88,7 +90,7 @@ rosbag2_bagfile_information:
         liveliness_lease_duration:
           nsec: 0
           sec: 0
-        reliability: best_effort
+        reliability: reliable
       serialization_format: cdr
       type: sensor_msgs/msg/JointState
       type_description_hash: 
@@ -101,7 +103,7 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 0
           sec: 0
-        depth: 5
+        depth: 5000
         durability: volatile
         history: keep_last
         lifespan:
@@ -111,12 +113,12 @@ rosbag2_bagfile_information:
         liveliness_lease_duration:
           nsec: 0
           sec: 0
-        reliability: best_effort
+        reliability: reliable
       serialization_format: cdr
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 702
+  - message_count: 1372
     topic_metadata:
       name: /diagnostics
       offered_qos_profiles:

@@ -87,28 +87,32 @@ def _bad_bags(tmp: Path) -> dict[str, tuple[Path, list[str], str]]:
 def test_replay_reaches_the_live_nodes_decisions_on_the_recorded_flight():
     """The bag holds the SIL graph's /swift/imu and the /diagnostics its live nodes sent: the
     offline replay changes level at the same sample times as the live detectors. (The bag's
-    nodes did not latch their alarms: the replay runs with the latch off too.)"""
-    rp = replay_bag(SIL_ELEVATOR, IMU_TOPIC, latch=False)
+    nodes latch their alarms, the nodes' default: the replay runs with the latch on too.)"""
+    rp = replay_bag(SIL_ELEVATOR, IMU_TOPIC, latch=True)
     live = live_transitions(SIL_ELEVATOR)
     for surface in rp.result.detectors:
         changes = live[DETECTOR_DIAG[surface]]
         # the detector processes subscribed a few seconds into the flight (the simulator waits
-        # for the filter and the recorder only) and worked off a backlog at first (a status
+        # for the filter and the recorder only) and may work off a backlog at first (a status
         # stamped by the clock said STALE while older samples were still queued): compare
-        # from a second after the last start-up STALE on
-        last_stale = max(i for i, (t, level) in enumerate(changes) if level == STALE and t < 60)
-        start = changes[last_stale + 1][0] + 1.0
+        # from a second after the last start-up STALE, if any, on
+        stale = [i for i, (t, level) in enumerate(changes) if level == STALE and t < 60]
+        first = stale[-1] + 1 if stale else 0
+        start = changes[first][0] + 1.0
         lv = rp.result.level[surface]
         idx = np.flatnonzero(np.diff(lv)) + 1
         offline = [(round(rp.t_s[i], 6), int(lv[i])) for i in idx if rp.t_s[i] > start]
-        assert [c for c in changes[last_stale + 1 :] if c[0] > start] == offline, surface
-    assert len(live[DETECTOR_DIAG['elevator']]) > 5  # the fault raised (and the episode flickers)
+        assert [c for c in changes[first:] if c[0] > start] == offline, surface
+    assert ERROR in {level for _, level in live[DETECTOR_DIAG['elevator']]}  # the fault raised
     # the control-response monitor (its RLS models start when the node does, a few seconds
     # into the flight, so its state differs a little from the replay's): the same alarm
     first_live = next(t for t, level in live[DIAG_CONTROL_RESPONSE] if level == ERROR)
     assert rp.result.response.fault_detected_at_s == pytest.approx(first_live, abs=0.2)
     assert 120.0 < first_live < 121.0
-    assert rp.result.detectors['elevator'].fault_detected_at_s == pytest.approx(122.86)
+    # the elevator SVM: its first alarm where the live detector's was, after the fault at 120 s
+    first_svm = next(t for t, level in live[DETECTOR_DIAG['elevator']] if level == ERROR)
+    assert 120.0 < first_svm < 130.0
+    assert rp.result.detectors['elevator'].fault_detected_at_s == pytest.approx(first_svm)
     assert rp.result.isolator.surface == 'elevator'
     # the bag has the demands, so the effectiveness estimator ran: the elevator, an LOE near
     # the injected 50 %, within a second of the fault at 120 s
@@ -119,11 +123,12 @@ def test_replay_reaches_the_live_nodes_decisions_on_the_recorded_flight():
 
 
 def test_with_the_latch_a_fault_is_one_alarm_to_the_end_of_the_flight():
-    """The recorded elevator LOE flickered in the live (unlatched) detector; with the
-    nodes' default latch, every monitor that confirms it stays ERROR from then on."""
+    """The recorded elevator LOE flickers in an unlatched detector; with the nodes' default
+    latch, every monitor that confirms it stays ERROR from then on."""
     rp = replay_bag(SIL_ELEVATOR)
     live = live_transitions(SIL_ELEVATOR)
-    assert sum(level == ERROR for _, level in live[DETECTOR_DIAG['elevator']]) > 1
+    unlatched = replay_bag(SIL_ELEVATOR, latch=False).result.detectors['elevator']
+    assert unlatched.alarms > 1
     r = rp.result
     monitors = [*r.detectors.items(), ('control_response', r.response), ('estimator', r.estimator)]
     for name, mon in monitors:
@@ -132,7 +137,9 @@ def test_with_the_latch_a_fault_is_one_alarm_to_the_end_of_the_flight():
         lv = r.level[name]
         after = lv[(rp.t_s >= mon.fault_detected_at_s) & (lv >= 0)]
         assert (after == ERROR).all() and mon.alarms == 1, name
-    assert r.detectors['elevator'].fault_detected_at_s == pytest.approx(122.86)
+    # the latch keeps the alarm, it does not move it: the live (unlatched) detector's first
+    first_svm = next(t for t, level in live[DETECTOR_DIAG['elevator']] if level == ERROR)
+    assert r.detectors['elevator'].fault_detected_at_s == pytest.approx(first_svm)
 
 
 def test_replay_of_a_nominal_flight_raises_nothing():
