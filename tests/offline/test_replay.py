@@ -137,8 +137,10 @@ def test_with_the_latch_a_fault_is_one_alarm_to_the_end_of_the_flight():
         lv = r.level[name]
         after = lv[(rp.t_s >= mon.fault_detected_at_s) & (lv >= 0)]
         assert (after == ERROR).all() and mon.alarms == 1, name
-    # the latch keeps the alarm, it does not move it: the live (unlatched) detector's first
+    # the latch keeps the alarm, it does not move it: the unlatched detector's first, and the
+    # live (latched) node's
     first_svm = next(t for t, level in live[DETECTOR_DIAG['elevator']] if level == ERROR)
+    assert unlatched.fault_detected_at_s == pytest.approx(first_svm)
     assert r.detectors['elevator'].fault_detected_at_s == pytest.approx(first_svm)
 
 
