@@ -16,7 +16,7 @@ one line, as before; without it a lifecycle manager drives it.
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -121,13 +121,26 @@ class ModelInput:
         return t, self.filter.update(t, nu, var)
 
 
+#: How long (sim s, by the samples' own stamps) a sample waits for the demand it was measured
+#: under before it goes on without it. The demand comes on its own topic and may trail the
+#: sample under load (in the SIL at 10x real time 0.2 s is 20 ms of wall time).
+PAIR_WAIT_S = 0.2
+#: Demands kept to pair samples with (1 s at 50 Hz).
+DEMAND_HISTORY = 50
+
+
 class DemandHistory:
     """The surface demands a node has received (``/swift/actuators/demand``), the latest
     ``maxlen``: a malformed one is ignored and logged, time going back (a new flight) starts
     the history again."""
 
-    def __init__(self, maxlen: int) -> None:
+    def __init__(self, maxlen: int = DEMAND_HISTORY) -> None:
         self.items: deque[tuple[float, np.ndarray]] = deque(maxlen=maxlen)
+
+    @property
+    def newest_s(self) -> float:
+        """The stamp of the newest demand (-inf before the first)."""
+        return self.items[-1][0] if self.items else -np.inf
 
     def take(self, msg, warn: Callable[[str], object]) -> bool:
         """Keep the demand of a JointState; False (and ``warn(why)``, a
@@ -141,6 +154,35 @@ class DemandHistory:
             self.items.clear()  # time went back: a new flight
         self.items.append((t, demand))
         return True
+
+
+class DemandPairing:
+    """Samples waiting for the demand they were measured under: the one rule both nodes that
+    compare the aircraft with its demands (the estimator, the control-response monitor) pair
+    by. A sample is ready once a demand stamped at or after it has come (the demand in force
+    is then known, as the replay knows it from the whole bag), once a sample ``wait_s``
+    newer has come (its demand is not coming: the node goes on without it and says so), or
+    when time went back behind it (a new flight: its demands are gone)."""
+
+    def __init__(self, demands: DemandHistory, wait_s: float = PAIR_WAIT_S) -> None:
+        self.demands = demands
+        self.wait_s = float(wait_s)
+        self.pending: deque[tuple[float, np.ndarray]] = deque()
+
+    def push(self, t_s: float, row: np.ndarray) -> None:
+        """A sample to pair (stamp s, its row)."""
+        self.pending.append((t_s, row))
+
+    def ready(self, same_stamp_s: float = 1e-6) -> Iterator[tuple[float, np.ndarray]]:
+        """Take the waiting samples that are ready, oldest first."""
+        while self.pending:
+            t, row = self.pending[0]
+            last = self.pending[-1][0]
+            waiting = self.demands.newest_s < t - same_stamp_s
+            if waiting and t <= last <= t + self.wait_s:
+                return  # its demand may still come
+            self.pending.popleft()
+            yield t, row
 
 
 class MonitorNode(LifecycleNode):

@@ -1,7 +1,8 @@
 """The ``control_response`` node: the fourth monitor, how the aircraft answers its surfaces.
 
-Pairs every filtered IMU sample with the latest surface demand (``/swift/actuators/demand``:
-the controller's command plus the pilot's inputs) and runs
+Pairs every filtered IMU sample with the latest surface demand stamped at or before it
+(``/swift/actuators/demand``: the controller's command plus the pilot's inputs; a sample waits
+for it up to :data:`~swift_fdi.nodes.base.PAIR_WAIT_S`, as the estimator does) and runs
 :class:`swift_fdi.core.residual.ResponseMonitor` on elevator -> pitch rate and aileron -> roll
 rate (:mod:`swift_fdi.core.control_response`), publishing ``swift_fdi: control response`` on
 ``/diagnostics``: at once when the level changes, every 0.5 s otherwise. Without demands
@@ -38,13 +39,10 @@ from swift_fdi.nodes.base import (
     STALE_AFTER,
     STATUS_PERIOD,
     DemandHistory,
+    DemandPairing,
     MonitorNode,
 )
 from swift_msgs_py import conversions as cv
-
-#: Demands kept to pair samples with (1 s at 50 Hz).
-DEMAND_HISTORY = 50
-
 
 #: The node's parameters (docs/design.md "Parameters"; config/fdi.yaml holds each default).
 PARAMS = (
@@ -82,8 +80,10 @@ class ControlResponse(MonitorNode):
             self.param('latch'),
         )
         # recent demands: the filtered sample comes through one more node than its demand,
-        # so the demand for the next sample may already be here
-        self.demands = DemandHistory(DEMAND_HISTORY)
+        # so the demand for the next sample may already be here; one that trails its sample
+        # (a loaded machine, the composed process's in-process filtered stream) is waited for
+        self.demands = DemandHistory()
+        self.pairing = DemandPairing(self.demands)
         self.status_name, self.hardware_id = status_identity(
             self, DIAG_CONTROL_RESPONSE, 'response'
         )
@@ -101,7 +101,8 @@ class ControlResponse(MonitorNode):
 
     def demand_callback(self, msg: JointState) -> None:
         """The latest surface demand; a malformed one is ignored (and logged)."""
-        self.demands.take(msg, self._warn_demand)
+        if self.demands.take(msg, self._warn_demand):
+            self.drain()
 
     def demand_at(self, t_s: float) -> np.ndarray | None:
         """The latest demand stamped at or before ``t_s``, if recent enough."""
@@ -111,21 +112,27 @@ class ControlResponse(MonitorNode):
         return None
 
     def imu_callback(self, msg: Imu) -> None:
-        """One filtered sample against the demand in force."""
+        """A filtered sample, queued for the demand in force when it was measured."""
         self.monitor.received(self.now_s())  # the stale rule runs on receipt times
         try:
             t, row = cv.imu_to_array(msg)
         except ValueError as exc:
             self._warn_sample(f'sample ignored: {exc}')
             return
-        demand = self.demand_at(t)
-        if demand is None:
-            if self.monitor.reject(t, f'no surface demand on {ACTUATOR_DEMAND_TOPIC}'):
+        self.pairing.push(t, row)
+        self.drain()
+
+    def drain(self) -> None:
+        """Each sample whose demand came (or will not) against the demand in force."""
+        for t, row in self.pairing.ready():
+            demand = self.demand_at(t)
+            if demand is None:
+                if self.monitor.reject(t, f'no surface demand on {ACTUATOR_DEMAND_TOPIC}'):
+                    self.publish(t)
+                continue
+            pairs = {n: (demand[d], row[i]) for n, (d, i) in PAIRS.items()}
+            if self.monitor.update(t, pairs):
                 self.publish(t)
-            return
-        pairs = {n: (demand[d], row[i]) for n, (d, i) in PAIRS.items()}
-        if self.monitor.update(t, pairs):
-            self.publish(t)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -1,7 +1,8 @@
 """The ``effectiveness_estimator`` node: each surface's effectiveness from its demands and the IMU.
 
 Pairs every raw IMU sample (``/swift/imu``) with the surface demand stamped alike
-(``/swift/actuators/demand``; a sample waits for its demand up to :data:`PAIR_WAIT_S`) and
+(``/swift/actuators/demand``; a sample waits for its demand up to
+:data:`~swift_fdi.nodes.base.PAIR_WAIT_S`) and
 runs :class:`swift_fdi.estimation.monitor.EstimatorMonitor`: a bank of model filters under
 fault hypotheses (:mod:`swift_fdi.estimation.bank`). Publishes ``swift_fdi: control
 effectiveness`` on ``/diagnostics`` (at once on a level change, every 0.5 s otherwise) and
@@ -16,8 +17,6 @@ parameters read at configure.
 """
 
 from __future__ import annotations
-
-from collections import deque
 
 import numpy as np
 from sensor_msgs.msg import Imu, JointState
@@ -47,14 +46,10 @@ from swift_fdi.nodes.base import (
     STALE_AFTER,
     STATUS_PERIOD,
     DemandHistory,
+    DemandPairing,
     MonitorNode,
 )
 from swift_msgs_py import conversions as cv
-
-#: How long an IMU sample waits for the demand stamped alike before it is refused (s).
-PAIR_WAIT_S = 0.2
-#: Demands kept to pair samples with (1 s at 50 Hz).
-DEMAND_HISTORY = 50
 
 #: The node's parameters (docs/design.md "Parameters"; config/fdi.yaml holds each default).
 PARAMS = (
@@ -156,8 +151,8 @@ class EffectivenessEstimatorNode(MonitorNode):
         )
         self.monitor = EstimatorMonitor(est, self.param('stale_after'), self.param('latch'))
         self.plausibility = ImuPlausibility()
-        self.demands = DemandHistory(DEMAND_HISTORY)
-        self.pending: deque[tuple[float, np.ndarray]] = deque()
+        self.demands = DemandHistory()
+        self.pairing = DemandPairing(self.demands)
         self.status_name, self.hardware_id = status_identity(self, DIAG_EFFECTIVENESS, 'estimator')
         self.also_publish_on = relative(DETECTOR_STATUS_TOPIC)  # the isolator's feed
         self.estimate_pub = self.create_publisher(
@@ -208,19 +203,13 @@ class EffectivenessEstimatorNode(MonitorNode):
             if self.monitor.reject(t, f'IMU implausible: {why}'):
                 self.publish(t)
             return
-        self.pending.append((t, row))
+        self.pairing.push(t, row)
         self.drain()
 
     def drain(self) -> None:
         """Pair the waiting samples with their demands; refuse those that waited too long."""
-        while self.pending:
-            t, row = self.pending[0]
+        for t, row in self.pairing.ready(SAME_STAMP_S):
             demand = self.demand_at(t)
-            if demand is None:
-                newest = self.demands.items[-1][0] if self.demands.items else -np.inf
-                if newest < t - SAME_STAMP_S and self.pending[-1][0] - t <= PAIR_WAIT_S:
-                    return  # its demand may still come
-            self.pending.popleft()
             if demand is None:  # a hole the bank is predicted through
                 demand = np.full(4, np.nan)
             changed = self.monitor.update(t, demand, row)
