@@ -144,14 +144,12 @@ def _gust_model(airspeed_mps: float, turbulence: str) -> tuple[np.ndarray, ...]:
     level's standard deviation for unit-intensity white noise."""
     if turbulence == 'none':
         return np.zeros((0, 0)), np.zeros((0, 3)), np.zeros((3, 0))
-    from scipy import signal  # here: 1.2 s to import, which a CLI's refusal should not wait
-
     blocks = []
     sigmas = DRYDEN[turbulence][3:]
     for (num, den), sigma in zip(
         dryden_filters(airspeed_mps, DRYDEN[turbulence]), sigmas, strict=True
     ):
-        a, b, c, _ = signal.tf2ss(num, den)
+        a, b, c = _tf2ss(num, den)
         var = (c @ linalg.solve_continuous_lyapunov(a, -b @ b.T) @ c.T).item()
         blocks.append((a, b * sigma / math.sqrt(var), c))
     A = linalg.block_diag(*(b[0] for b in blocks))
@@ -199,10 +197,8 @@ def filter_model(
         Lc[nr + nd :, :3] = Bg
     Lc[:nr, 3:] = np.diag([MODEL_NOISE_STD[i] for i in rs])
     Hc = np.hstack([C_x, C_d, C_w @ Cg if ng else np.zeros((6, 0))])
-    from scipy import signal
-
     dt = 1.0 / sample_rate_hz
-    F, G, *_ = signal.cont2discrete((Fc, Gc, Hc, np.zeros((6, nd))), dt, method='zoh')
+    F, G = _zoh(Fc, Gc, dt)
     Qd = _van_loan(Fc, Lc @ Lc.T, dt)
     # the servo has taken one physics step towards the new command when the IMU samples
     alpha = 1.0 - np.exp(-(1.0 / 200.0) / tau)
@@ -231,6 +227,34 @@ def filter_model(
         np.ascontiguousarray(Cg),
         dt,
     )
+
+
+def _tf2ss(num, den) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(A, B, C) of a strictly proper transfer function in controller canonical form, as
+    ``scipy.signal.tf2ss`` gives them (tests/estimation/test_model_filter.py). Written out
+    because scipy.signal costs the onboard process 25 MB and 1.2 s to import for two calls."""
+    num, den = np.atleast_1d(np.asarray(num, dtype=float)), np.asarray(den, dtype=float)
+    num, den = num / den[0], den / den[0]
+    n = len(den) - 1
+    num = np.concatenate([np.zeros(n + 1 - len(num)), num])
+    if num[0] != 0.0:
+        raise ValueError('the transfer function must be strictly proper')
+    A = np.zeros((n, n))
+    A[0] = -den[1:]
+    A[1:, :-1] = np.eye(n - 1)
+    B = np.zeros((n, 1))
+    B[0, 0] = 1.0
+    return A, B, num[1:].reshape(1, n)
+
+
+def _zoh(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Zero-order-hold discretisation of ``x' = A x + B u`` over ``dt``: the exponential of
+    the augmented matrix, the computation of ``scipy.signal.cont2discrete(method='zoh')``."""
+    n, m = B.shape
+    M = np.zeros((n + m, n + m))
+    M[:n, :n], M[:n, n:] = A, B
+    E = linalg.expm(M * dt)
+    return E[:n, :n], E[:n, n:]
 
 
 def _van_loan(A: np.ndarray, Qc: np.ndarray, dt: float) -> np.ndarray:
