@@ -304,9 +304,19 @@ def _build_parser() -> argparse.ArgumentParser:
         help='the residual models, features innovation (default: the shipped ones)',
     )
     card.add_argument('--turbulence', nargs='+', default=None, help='none light moderate')
-    card.add_argument('--excitation', nargs='+', default=None, help='none pilot')
+    card.add_argument(
+        '--excitation',
+        nargs='+',
+        default=None,
+        help='none pilot (the standard run), active (the pilot flights again with the '
+        "active mode's multisine; needs pilot)",
+    )
     card.add_argument('--kinds', nargs='+', default=None, help='loe stuck hard_over bias')
     card.add_argument('--surfaces', nargs='+', default=None, help='elevator aileron')
+    card.add_argument(
+        '--loe', nargs='+', type=float, default=None, help='LOE levels (0.1 0.2 ... 0.9)'
+    )
+    card.add_argument('--airspeeds', nargs='+', type=float, default=None, help='m/s (15 17)')
 
     diag = sub.add_parser('diagnostics', help="the running graph's /diagnostics_agg tree, as text")
     diag.add_argument('--timeout', type=float, default=10.0, help='wait this long (s) for it')

@@ -585,6 +585,8 @@ def do_scorecard(args: argparse.Namespace) -> int:
             'excitation': args.excitation and tuple(args.excitation),
             'kinds': args.kinds and tuple(args.kinds),
             'surfaces': args.surfaces and tuple(args.surfaces),
+            'loe_levels': args.loe and tuple(args.loe),
+            'airspeeds_mps': args.airspeeds and tuple(args.airspeeds),
         }.items()
         if v is not None
     }
@@ -606,7 +608,8 @@ def do_scorecard(args: argparse.Namespace) -> int:
     write_scorecard(card, out)
     print('\n'.join(summary_table(card)))
     took_s = card['protocol']['campaign_s']
-    print(f'wrote {out}/scorecard.json, report.md and 3 plots in {took_s:.0f} s')
+    plots = sorted(p.name for p in out.glob('*.png'))
+    print(f'wrote {out}/scorecard.json, report.md and {", ".join(plots)} in {took_s:.0f} s')
     return 0
 
 

@@ -10,7 +10,7 @@
   <arg name="control_rate_hz" default="50.0" description="rate of the LQR controller's commands"/>
   <arg name="design" default="lqr" description="controller: lqr (elevator + lateral loops), elevator, lateral"/>
   <arg name="turbulence" default="none" description="Dryden turbulence: none, light, moderate"/>
-  <arg name="excitation" default="default" description="pilot inputs: default (elevator 3-2-1-1s, aileron doublets), elevator (3-2-1-1s only, for design:=elevator) or none"/>
+  <arg name="excitation" default="default" description="pilot inputs: default (elevator 3-2-1-1s, aileron doublets), elevator (3-2-1-1s only, for design:=elevator), none, or active (default and a 1 degree multisine on elevator and aileron)"/>
   <arg name="seed" default="0" description="seed of turbulence and IMU noise"/>
   <arg name="duration_s" default="3600.0" description="the flight ends after this many sim seconds"/>
   <arg name="model_dir" default="" description="models for the monitors; empty = shipped models"/>

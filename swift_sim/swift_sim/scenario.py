@@ -15,7 +15,7 @@ from swift_msgs_py.faults import travel_error
 
 from swift_sim.actuators import Fault, fault_arrays
 from swift_sim.airframe import SURFACES, SWIFT
-from swift_sim.excitation import Maneuver, default_maneuvers
+from swift_sim.excitation import Maneuver, Multisine, default_maneuvers, maneuver_from_dict
 from swift_sim.feedback import StateFeedback
 from swift_sim.imu import ImuModel
 from swift_sim.turbulence import TURBULENCE_LEVELS
@@ -48,7 +48,7 @@ class Scenario:
     airspeed_mps: float = CRUISE_SPEED_MPS
     altitude_m: float = ALTITUDE_M
     faults: tuple[Fault, ...] = ()
-    maneuvers: tuple[Maneuver, ...] | None = None
+    maneuvers: tuple[Maneuver | Multisine, ...] | None = None
     turbulence: str = 'none'
     imu: ImuModel = field(default_factory=ImuModel)
     seed: int = 0
@@ -107,8 +107,10 @@ class Scenario:
                 )
         fault_arrays(self.faults)  # refuses a second fault on one surface
         for m in self.maneuvers:
-            if not isinstance(m, Maneuver):
-                raise ValueError(f'scenario maneuvers must be Maneuver objects, got {m!r}')
+            if not isinstance(m, Maneuver | Multisine):
+                raise ValueError(
+                    f'scenario maneuvers must be Maneuver or Multisine objects, got {m!r}'
+                )
 
     @property
     def n_steps(self) -> int:
@@ -153,7 +155,7 @@ class Scenario:
             airspeed_mps=d['airspeed_mps'],
             altitude_m=d['altitude_m'],
             faults=tuple(Fault.from_dict(f) for f in d.get('faults', [])),
-            maneuvers=tuple(Maneuver(**m) for m in d.get('maneuvers', [])),
+            maneuvers=tuple(maneuver_from_dict(m) for m in d.get('maneuvers', [])),
             turbulence=d.get('turbulence', 'none'),
             imu=ImuModel(
                 snr_db=imu.get('snr_db'),

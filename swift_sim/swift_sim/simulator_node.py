@@ -54,7 +54,7 @@ from swift_msgs_py import conversions as cv
 from swift_msgs_py import inject_fault as inj
 from swift_sim.airframe import SURFACES
 from swift_sim.dynamics import PD, PHI, PN, PSI, P, R, U, W
-from swift_sim.excitation import default_maneuvers
+from swift_sim.excitation import active_maneuvers, default_maneuvers
 from swift_sim.feedback import CONTROL_RATE_HZ
 from swift_sim.imu import SMALL_UAV_NOISE_STD, ImuModel
 from swift_sim.scenario import (
@@ -72,11 +72,14 @@ TICK_S = 0.002
 #: At most this many samples per tick, so service calls and commands are never starved.
 MAX_SAMPLES_PER_TICK = 50
 #: Pilot excitation: both surfaces (the graph's controller closes both loops), the elevator
-#: alone (the paper's elevator-only loop; an aileron input would let the spiral diverge), none.
+#: alone (the paper's elevator-only loop; an aileron input would let the spiral diverge), none;
+#: or both surfaces and the active mode's multisine on elevator and aileron
+#: (:func:`swift_sim.excitation.active_maneuvers`).
 EXCITATIONS = {
     'default': lambda d: default_maneuvers(d, lateral=True),
     'elevator': lambda d: default_maneuvers(d, lateral=False),
     'none': lambda d: (),
+    'active': active_maneuvers,
 }
 #: Before the flight starts, the initial state is published this often (wall s).
 REST_PERIOD_S = 0.1

@@ -235,3 +235,42 @@ def test_a_cell_whose_every_flight_left_the_envelope_keeps_its_row():
     gone = [r for r in card['rows'] if r['kind'] == 'hard_over']
     assert gone and all(r['flights'] == 0 and r['left_envelope'] > 0 for r in gone)
     assert any('every flight leave the envelope' in line for line in report_lines(card))
+
+
+def test_the_active_mode_is_compared_with_the_pilot_inputs_on_the_same_seeds(tmp_path):
+    from swift_fdi.scorecard.campaign import check_models, score_flight
+    from swift_fdi.scorecard.report import report_lines, write_scorecard
+
+    protocol = TINY.with_(turbulence=('none',), excitation=('pilot', 'active'), loe_levels=(0.2,))
+    model_dir = check_models(None, 50.0)
+    residual_dir = check_models('', 50.0, 'innovation')
+    specs = protocol.flights()
+    results = [score_flight(s, model_dir, protocol.cells(), residual_dir) for s in specs]
+    card = scorecard(protocol, results)
+    (act,) = card['active']
+    assert act['nominal_pairs'] == 1
+    for surface in ('elevator', 'aileron'):  # the multisine moves both surfaces more
+        assert act['cost'][f'{surface}_rate_rms_radps']['ratio'] > 1.0
+    assert {(c['surface'], c['level']) for c in act['cells']} == {
+        ('elevator', 0.2),
+        ('aileron', 0.2),
+    }
+    for c in act['cells']:
+        assert set(c['oracle']) == {'pilot', 'active'}
+    # the budget's hours are the passive flights' alone; the active ones have their own rows
+    every = [r for r in card['nominal'] if r['turbulence'] == 'all']
+    passive_h = sum(
+        r['flight_s']
+        for s, r in zip(specs, results, strict=True)
+        if s.cell is None and s.condition.excitation != 'active'
+    )
+    assert every and all(r['flight_hours'] == pytest.approx(passive_h / 3600) for r in every)
+    assert any(r['excitation'] == 'active' for r in card['nominal'])
+    for r in card['nominal']:
+        if r['monitor'] != 'oracle':  # how the false alarms spread over the flights
+            assert r['most_alarms_in_a_flight'] <= r['false_alarms']
+            assert (r['false_alarms'] == 0) == (r['flights_with_alarms'] == 0)
+    assert not any(r['targeted'] for r in card['rows'] if r['excitation'] == 'active')
+    assert any(line.startswith('## Active mode') for line in report_lines(card))
+    out = write_scorecard(card, tmp_path / 'card')
+    assert (out / 'active.png').stat().st_size > 0

@@ -53,3 +53,37 @@ def test_standard_campaign_covers_the_grid_and_twenty_hours():
         (s.cell.kind, s.fault().value > 0) for s in flights if s.cell and s.cell.kind == 'bias'
     }
     assert kinds == {('bias', True), ('bias', False)}  # both signs drawn
+
+
+def test_active_flights_are_the_pilot_flights_again_with_the_multisine():
+    from swift_sim.excitation import Multisine
+
+    both = QUICK.with_(excitation=('pilot', 'active'))
+    specs = both.flights()
+    passive = [s for s in specs if s.condition.excitation != 'active']
+    active = [s for s in specs if s.condition.excitation == 'active']
+    assert passive == QUICK.flights()  # adding the active mode changes no other flight
+    assert [s.index for s in specs] == list(range(len(specs)))
+    assert len(active) == len(passive)
+    for p, a in zip(passive, active, strict=True):
+        assert (p.seed, p.cell, p.fault_time_s, p.sign) == (a.seed, a.cell, a.fault_time_s, a.sign)
+        assert a.condition.turbulence == p.condition.turbulence
+    pilot_m, active_m = passive[0].scenario().maneuvers, active[0].scenario().maneuvers
+    extra = [m for m in active_m if m not in pilot_m]
+    assert {m.surface for m in extra} == {'elevator', 'aileron'}
+    assert all(isinstance(m, Multisine) for m in extra)
+    # the standard run's flights stay what they were when the active mode is added
+    std = STANDARD.flights()
+    assert STANDARD.with_(excitation=('none', 'pilot', 'active')).flights()[: len(std)] == std
+
+
+@pytest.mark.parametrize(
+    'change, word',
+    [
+        ({'excitation': ('none', 'active')}, 'needs pilot'),
+        ({'airspeeds_mps': (0.0,)}, 'airspeeds'),
+    ],
+)
+def test_active_without_pilot_and_a_bad_airspeed_are_refused(change, word):
+    with pytest.raises(ValueError, match=word):
+        Protocol(**change)

@@ -28,6 +28,7 @@ from swift_msgs_py.names import (
     KEY_ISOLATED_SURFACE,
 )
 from swift_sim.airframe import SURFACES, SWIFT
+from swift_sim.dynamics import PD, PE, PHI, THETA
 from swift_sim.flight import simulate
 from swift_sim.scenario import OUTPUT_RATE_HZ
 from threadpoolctl import threadpool_limits
@@ -222,6 +223,29 @@ def score_flight(
         return _score_flight(spec, model_dir, cells, residual_dir)
 
 
+def flight_cost(flight, before_s: float = math.inf) -> dict[str, float]:
+    """What the surfaces' motion costs a flight, before ``before_s`` (a fault): RMS of the
+    pitch and roll attitude off their start (rad), of the altitude off its start and of the
+    cross-track position (east of the start: the trim heads north) (m), and the servo
+    activity, the RMS rate of the elevator's and the aileron's actual deflection (rad/s)."""
+    keep = flight.t_s < before_s
+    x, act = flight.state[keep], flight.actual[keep]
+    dt = float(flight.t_s[1] - flight.t_s[0])
+
+    def rms(v) -> float:
+        return float(np.sqrt(np.mean(np.square(v)))) if len(v) else math.nan
+
+    cost = {
+        'pitch_rms_rad': rms(x[:, THETA] - x[0, THETA]),
+        'roll_rms_rad': rms(x[:, PHI] - x[0, PHI]),
+        'altitude_rms_m': rms(x[:, PD] - x[0, PD]),
+        'cross_track_rms_m': rms(x[:, PE] - x[0, PE]),
+    }
+    for s in ('elevator', 'aileron'):
+        cost[f'{s}_rate_rms_radps'] = rms(np.diff(act[:, SURFACES.index(s)]) / dt)
+    return cost
+
+
 def _score_flight(spec: FlightSpec, model_dir: str, cells: Sequence, residual_dir=None) -> dict:
     scenario = spec.scenario()  # designs the flight's LQR: once
     flight = simulate(scenario)
@@ -364,6 +388,7 @@ def _score_flight(spec: FlightSpec, model_dir: str, cells: Sequence, residual_di
         calibration={k: v.tolist() for k, v in calib.items()},
         flight_s=float(t[-1] - t[0] + 1.0 / rate),
         samples=len(t),
+        cost=flight_cost(flight, t_f),
     )
     return out
 

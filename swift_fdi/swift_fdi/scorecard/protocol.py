@@ -14,7 +14,7 @@ import math
 import numpy as np
 from swift_control.lqr import design_controller
 from swift_sim.actuators import Fault
-from swift_sim.excitation import default_maneuvers
+from swift_sim.excitation import active_maneuvers, default_maneuvers
 from swift_sim.imu import SMALL_UAV_NOISE_STD, ImuModel
 from swift_sim.scenario import OUTPUT_RATE_HZ, Scenario
 from swift_sim.turbulence import TURBULENCE_LEVELS
@@ -24,7 +24,12 @@ from swift_fdi.core.budget import FA_BUDGET_PER_HOUR
 #: Campaign seeds start here; every seed below is for training, calibration and thresholds.
 SCORING_SEED_MIN = 1_000_000
 DEFAULT_SEED_BASE = SCORING_SEED_MIN
-EXCITATIONS: tuple[str, ...] = ('none', 'pilot')
+#: What moves the surfaces besides the controller: nothing, the pilot's inputs (doublets and
+#: 3-2-1-1s every 20 s), or those and the active mode's multisine (swift_sim.excitation).
+EXCITATIONS: tuple[str, ...] = ('none', 'pilot', 'active')
+#: The excitations of the standard run; ``active`` flights are the pilot flights flown again
+#: with the multisine added (same seeds), reported beside them without targets.
+PASSIVE_EXCITATIONS: tuple[str, ...] = ('none', 'pilot')
 FAULT_SURFACES: tuple[str, ...] = ('elevator', 'aileron')
 FAULT_KINDS: tuple[str, ...] = ('loe', 'stuck', 'hard_over', 'bias')
 #: What the monitors must reach (issue 16), in every cell with LOE >= 20 %, stuck or
@@ -110,9 +115,11 @@ class FlightSpec:
             output_rate_hz=OUTPUT_RATE_HZ,
             airspeed_mps=cond.airspeed_mps,
             faults=() if fault is None else (fault,),
-            maneuvers=default_maneuvers(self.duration_s, lateral=True)
-            if cond.excitation == 'pilot'
-            else (),
+            maneuvers={
+                'none': (),
+                'pilot': default_maneuvers(self.duration_s, lateral=True),
+                'active': active_maneuvers(self.duration_s),
+            }[cond.excitation],
             turbulence=cond.turbulence,
             imu=ImuModel(noise_std=SMALL_UAV_NOISE_STD),
             seed=self.seed,
@@ -130,7 +137,7 @@ class Protocol:
     is a small one for tests."""
 
     turbulence: tuple[str, ...] = TURBULENCE_LEVELS
-    excitation: tuple[str, ...] = EXCITATIONS
+    excitation: tuple[str, ...] = PASSIVE_EXCITATIONS
     airspeeds_mps: tuple[float, ...] = (15.0, 17.0)
     surfaces: tuple[str, ...] = FAULT_SURFACES
     kinds: tuple[str, ...] = FAULT_KINDS
@@ -152,6 +159,11 @@ class Protocol:
             bad = [v for v in getattr(self, name) if v not in allowed]
             if bad or not getattr(self, name):
                 raise ValueError(f'scorecard {name}: {bad or "none"} not in {list(allowed)}')
+        if 'active' in self.excitation and 'pilot' not in self.excitation:
+            raise ValueError(
+                'scorecard excitation active needs pilot too: its flights are the pilot '
+                'flights flown again with the multisine'
+            )
         if not self.nominal_hours > 0 or not math.isfinite(self.nominal_hours):
             raise ValueError(f'scorecard --hours must be > 0, got {self.nominal_hours}')
         if self.seed_base < SCORING_SEED_MIN:
@@ -159,6 +171,10 @@ class Protocol:
                 f'scorecard seed base {self.seed_base} is below {SCORING_SEED_MIN}: seeds '
                 'there are for training, calibration and thresholds'
             )
+        if not self.airspeeds_mps or any(
+            not (math.isfinite(v) and v > 0) for v in self.airspeeds_mps
+        ):
+            raise ValueError(f'scorecard airspeeds must be > 0 m/s, got {self.airspeeds_mps}')
         if any(not 0 < lv < 1 for lv in self.loe_levels):
             raise ValueError(f'scorecard LOE levels must be in (0, 1), got {self.loe_levels}')
         lo, hi = self.fault_window_s
@@ -176,6 +192,10 @@ class Protocol:
             for v in self.airspeeds_mps
         ]
 
+    def passive_conditions(self) -> list[Condition]:
+        """The conditions flown on seeds of their own (all but ``active``)."""
+        return [c for c in self.conditions() if c.excitation != 'active']
+
     def cells(self) -> list[FaultCell]:
         out = []
         for s in self.surfaces:
@@ -187,14 +207,19 @@ class Protocol:
         return out
 
     def nominal_flights_per_condition(self) -> int:
-        n = len(self.conditions())
+        """Nominal flights per passive condition (``nominal_hours`` is theirs; the active
+        condition repeats the pilot flights on top)."""
+        n = len(self.passive_conditions())
         return max(1, math.ceil(self.nominal_hours * 3600.0 / self.duration_s / n))
 
     def flights(self) -> list[FlightSpec]:
-        """Every flight of the campaign, in a fixed order; flight ``i`` has seed
-        ``seed_base + i`` and draws its fault time and sign from that seed."""
+        """Every flight of the campaign, in a fixed order; flight ``i`` of the passive
+        conditions has seed ``seed_base + i`` and draws its fault time and sign from that
+        seed. The active condition's flights follow: each pilot flight again (its seed, fault
+        time and sign: the same gusts and noise), with the multisine, so that the two
+        compare flight by flight. Without ``active`` the plan is the one it always was."""
         plan = []
-        for cond in self.conditions():
+        for cond in self.passive_conditions():
             plan += [(cond, None)] * self.nominal_flights_per_condition()
             for cell in self.cells():
                 plan += [(cond, cell)] * self.fault_flights_per_cell
@@ -205,6 +230,14 @@ class Protocol:
             rng = np.random.default_rng([seed, 7])
             t_f, sign = float(rng.uniform(lo, hi)), float(rng.choice([-1.0, 1.0]))
             specs.append(FlightSpec(i, cond, cell, seed, round(t_f, 2), sign, self.duration_s))
+        if 'active' in self.excitation:
+            pilot = [s for s in specs if s.condition.excitation == 'pilot']
+            specs += [
+                replace(
+                    s, index=len(specs) + j, condition=replace(s.condition, excitation='active')
+                )
+                for j, s in enumerate(pilot)
+            ]
         return specs
 
     def to_dict(self) -> dict:

@@ -134,6 +134,79 @@ def _left_lines(card: dict) -> list[str]:
     ]
 
 
+#: The costs of the active mode as the report shows them: (key, label, scale, unit).
+COST_COLUMNS = (
+    ('pitch_rms_rad', 'pitch RMS', 180 / math.pi, 'deg'),
+    ('roll_rms_rad', 'roll RMS', 180 / math.pi, 'deg'),
+    ('altitude_rms_m', 'altitude RMS', 1.0, 'm'),
+    ('cross_track_rms_m', 'cross-track RMS', 1.0, 'm'),
+    ('elevator_rate_rms_radps', 'elevator rate RMS', 180 / math.pi, 'deg/s'),
+    ('aileron_rate_rms_radps', 'aileron rate RMS', 180 / math.pi, 'deg/s'),
+)
+
+
+def active_lines(card: dict) -> list[str]:
+    """The active mode against the pilot's inputs alone on the same seeds: delays per
+    monitor and fault cell, and the costs on the nominal flights ([] without it)."""
+    act = card.get('active') or []
+    if not act:
+        return []
+    lines = [
+        '',
+        '## Active mode (multisine on elevator and aileron) against the pilot inputs alone',
+        '',
+        'The same seeds flown twice: the pilot inputs, then the pilot inputs and the '
+        'multisine. Median delay in s (detected share), pilot -> active; no targets.',
+        '',
+    ]
+    mons = [m for m in (*MONITORS, ORACLE) if any(m in c for a in act for c in a['cells'])]
+    lines += [
+        '| condition | fault | ' + ' | '.join(mons) + ' |',
+        '|---|---|' + '---|' * len(mons),
+    ]
+
+    def cell_text(got: dict) -> str:
+        p, a = got.get('pilot'), got.get('active')
+        if not p or not a:
+            return '-'
+        return (
+            f'{_f(p["delay_median_s"], 1)} ({_f(p["detection_rate"])}) -> '
+            f'{_f(a["delay_median_s"], 1)} ({_f(a["detection_rate"])})'
+        )
+
+    for a in act:
+        cond = f'{a["turbulence"]}, {a["airspeed_mps"]:g} m/s'
+        for c in a['cells']:
+            lines.append(
+                f'| {cond} | {cell_label(c)} | '
+                + ' | '.join(cell_text(c.get(m, {})) for m in mons)
+                + ' |'
+            )
+    lines += [
+        '',
+        'What it costs, nominal flights (median over the flight pairs: pilot -> active, and '
+        'the median ratio):',
+        '',
+        '| condition | pairs | '
+        + ' | '.join(f'{lab} ({u})' for _, lab, _, u in COST_COLUMNS)
+        + ' |',
+        '|---|---|' + '---|' * len(COST_COLUMNS),
+    ]
+    for a in act:
+        cells = []
+        for key, _, scale, _ in COST_COLUMNS:
+            c = a['cost'][key]
+            p = None if c['pilot'] is None else c['pilot'] * scale
+            q = None if c['active'] is None else c['active'] * scale
+            cells.append(f'{_f(p)} -> {_f(q)} (x{_f(c["ratio"])})')
+        lines.append(
+            f'| {a["turbulence"]}, {a["airspeed_mps"]:g} m/s | {a["nominal_pairs"]} | '
+            + ' | '.join(cells)
+            + ' |'
+        )
+    return lines
+
+
 def report_lines(card: dict) -> list[str]:
     p = card['protocol']
     lines = [
@@ -152,14 +225,20 @@ def report_lines(card: dict) -> list[str]:
         '',
         '## False alarms on nominal flights',
         '',
-        '| monitor | condition | flight-hours | false alarms | per hour | 95 % upper |',
-        '|---|---|---|---|---|---|',
+        '| monitor | condition | flight-hours | false alarms | per hour | 95 % upper '
+        '| flights with one (most in one) |',
+        '|---|---|---|---|---|---|---|',
     ]
     for r in card['nominal']:
         cond = 'all' if r['turbulence'] == 'all' else condition_label(r)
+        spread = (
+            f'{r["flights_with_alarms"]} ({r["most_alarms_in_a_flight"]})'
+            if 'flights_with_alarms' in r
+            else '-'
+        )
         lines.append(
             f'| {r["monitor"]} | {cond} | {r["flight_hours"]:.2f} | {r["false_alarms"]} | '
-            f'{r["fa_per_hour"]:.2f} | {r["fa_per_hour_upper95"]:.2f} |'
+            f'{r["fa_per_hour"]:.2f} | {r["fa_per_hour_upper95"]:.2f} | {spread} |'
         )
     lines += ['', '## Posterior calibration', '', '| posterior | ECE | samples |', '|---|---|---|']
     lines += [
@@ -190,10 +269,17 @@ def report_lines(card: dict) -> list[str]:
         '',
     ]
     lines += [f'- {miss_sentence(r)}' for r in missing]
+    lines += active_lines(card)
     lines += [
         '',
         'Plots: `curves.png` (delay against false-alarm rate), `heatmap.png` (detection per '
-        'condition and fault), `reliability.png` (posterior calibration).',
+        'condition and fault), `reliability.png` (posterior calibration)'
+        + (
+            '; `active.png` (the active mode against the pilot inputs)'
+            if card.get('active')
+            else ''
+        )
+        + '.',
     ]
     return lines
 
@@ -291,6 +377,55 @@ def plot_reliability(card: dict, path: Path) -> None:
     plt.close(fig)
 
 
+def plot_active(card: dict, path: Path) -> None:
+    """Median delay, pilot inputs alone against the active mode, per condition, for each
+    LOE cell of the comparison (a panel each): the oracle, the estimator and the residual SVM
+    of the cell's surface (the SVMs on the raw IMU read the multisine itself as a fault: the
+    nominal rows); a monitor that detected under half a cell's flights has no bar there."""
+    import matplotlib.pyplot as plt
+
+    act = card['active']
+    cells = [c for c in act[0]['cells'] if c['kind'] == 'loe']
+    if not cells:
+        return
+    conds = [f'{a["turbulence"]}\n{a["airspeed_mps"]:g} m/s' for a in act]
+    ncol = min(2, len(cells))
+    nrow = math.ceil(len(cells) / ncol)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(6.5 * ncol, 3.4 * nrow + 0.6), squeeze=False)
+    x = np.arange(len(act))
+    for ax, cell in zip(axes.flat, cells, strict=False):
+        mons = (ORACLE, 'estimator', f'{cell["surface"]}_residual_svm')
+        width = 0.8 / (2 * len(mons))
+        for j, mon in enumerate(mons):
+            for k, e in enumerate(('pilot', 'active')):
+                vals = []
+                for a in act:
+                    c = next(c for c in a['cells'] if cell_label(c) == cell_label(cell))
+                    got = c.get(mon, {}).get(e) or {}
+                    d = got.get('delay_median_s')
+                    few = (got.get('detection_rate') or 0.0) < 0.5
+                    vals.append(np.nan if d is None or few else d)
+                ax.bar(
+                    x + (2 * j + k - len(mons) + 0.5) * width,
+                    vals,
+                    width,
+                    color=f'C{j}',
+                    alpha=0.4 if e == 'pilot' else 1.0,
+                    label=f'{mon.replace(cell["surface"] + "_", "")}, {e}',
+                )
+        ax.set_xticks(x, conds, fontsize=7)
+        ax.set_yscale('log')
+        ax.set_ylim(bottom=0.1)
+        ax.set_ylabel('median delay after the fault (s)', fontsize=8)
+        ax.set_title(f'{cell_label(cell)}: pilot inputs (pale), active mode (full)', fontsize=9)
+        ax.legend(fontsize=6, ncol=3)
+    for ax in list(axes.flat)[len(cells) :]:
+        ax.set_visible(False)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def check_out_folder(out: str | Path) -> Path:
     """``out`` as a Path; ValueError when it exists and is not an empty folder (checked
     before a campaign, and again before writing)."""
@@ -314,6 +449,8 @@ def write_scorecard(card: dict, out: str | Path) -> Path:
         plot_curves(card, tmp / 'curves.png')
         plot_heatmap(card, tmp / 'heatmap.png')
         plot_reliability(card, tmp / 'reliability.png')
+        if card.get('active'):
+            plot_active(card, tmp / 'active.png')
         if out.exists():
             out.rmdir()
         tmp.replace(out)

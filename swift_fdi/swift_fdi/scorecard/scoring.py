@@ -114,9 +114,10 @@ def scorecard(protocol: Protocol, results: list[dict]) -> dict:
         row['misses'] = misses(row)
 
     nominal_rows = []
-    for scope, lists in [('all', [r for v in nominal.values() for r in v])] + [
-        (key, v) for key, v in sorted(nominal.items())
-    ]:
+    # 'all' is the passive conditions' (the budget's hours); the active ones have rows of
+    # their own, and the comparison below
+    passive = [r for k, v in nominal.items() if k[1] != 'active' for r in v]
+    for scope, lists in [('all', passive)] + [(key, v) for key, v in sorted(nominal.items())]:
         hours = sum(r['flight_s'] for r in lists) / HOUR_S
         if not hours:
             continue
@@ -126,8 +127,12 @@ def scorecard(protocol: Protocol, results: list[dict]) -> dict:
             else {'turbulence': scope[0], 'excitation': scope[1], 'airspeed_mps': scope[2]}
         )
         for mon in MONITORS:
-            n = sum(r['monitors'][mon]['alarms_before_fault'] for r in lists)
-            nominal_rows.append(_nominal_row(mon, cond, n, hours))
+            per = [r['monitors'][mon]['alarms_before_fault'] for r in lists]
+            row = _nominal_row(mon, cond, sum(per), hours)
+            # whether the alarms are spread or come from a few flights
+            row['flights_with_alarms'] = sum(n > 0 for n in per)
+            row['most_alarms_in_a_flight'] = max(per, default=0)
+            nominal_rows.append(row)
         per_hyp = defaultdict(int)
         for r in lists:
             for name, counts in r['oracle'].items():
@@ -163,9 +168,94 @@ def scorecard(protocol: Protocol, results: list[dict]) -> dict:
         },
         'rows': rows,
         'nominal': nominal_rows,
-        'calibration': calibration(results),
+        'calibration': calibration(
+            [r for s, r in zip(specs, results, strict=True) if s.condition.excitation != 'active']
+        ),
         'curves': curves(protocol, specs, results),
+        'active': active_comparison(protocol, specs, results, rows),
     }
+
+
+#: The flight costs the active comparison reports (campaign.flight_cost).
+COSTS = (
+    'pitch_rms_rad',
+    'roll_rms_rad',
+    'altitude_rms_m',
+    'cross_track_rms_m',
+    'elevator_rate_rms_radps',
+    'aileron_rate_rms_radps',
+)
+
+
+def active_comparison(protocol: Protocol, specs, results: list[dict], rows: list[dict]) -> list:
+    """Per turbulence level and airspeed, the active mode against the pilot's inputs alone on
+    the same seeds: each monitor's and the oracle's detection and median delay per fault cell
+    (from the rows), and what the multisine costs on the nominal flights (the median over
+    flight pairs of each cost, pilot and active, and of their ratio). Empty without
+    ``active``."""
+    if 'active' not in protocol.excitation:
+        return []
+    ok = {
+        (s.seed, s.condition.excitation): (s, r)
+        for s, r in zip(specs, results, strict=True)
+        if r['status'] == 'ok'
+    }
+    by_row = {
+        (r['monitor'], r['turbulence'], r['excitation'], r['airspeed_mps'], r['surface'],
+         r['kind'], r['level']): r
+        for r in rows
+    }  # fmt: skip
+    out = []
+    for t in protocol.turbulence:
+        for v in protocol.airspeeds_mps:
+            pairs = [
+                (ok[(s.seed, 'pilot')][1], ok[(s.seed, 'active')][1])
+                for s in specs
+                if s.condition == Condition(t, 'pilot', v)
+                and s.cell is None
+                and (s.seed, 'pilot') in ok
+                and (s.seed, 'active') in ok
+            ]
+            cost = {}
+            for name in COSTS:
+                a = np.array([p['cost'][name] for p, _ in pairs])
+                b = np.array([q['cost'][name] for _, q in pairs])
+                cost[name] = {
+                    'pilot': _q(a.tolist(), 0.5),
+                    'active': _q(b.tolist(), 0.5),
+                    'ratio': _q((b / a).tolist(), 0.5) if len(a) and (a > 0).all() else None,
+                }
+            cells = []
+            for cell in protocol.cells():
+                entry = {'surface': cell.surface, 'kind': cell.kind, 'level': cell.level}
+                for mon in (*MONITORS, ORACLE):
+                    got = {}
+                    for e in ('pilot', 'active'):
+                        row = by_row.get(
+                            (mon if mon != ORACLE else ESTIMATOR, t, e, v, cell.surface,
+                             cell.kind, cell.level)
+                        )  # fmt: skip
+                        if row is None:
+                            continue
+                        pre = 'oracle_' if mon == ORACLE else ''
+                        got[e] = {
+                            'flights': row['flights'],
+                            'detection_rate': row[f'{pre}detection_rate'],
+                            'delay_median_s': row[f'{pre}delay_median_s'],
+                            'delay_p95_s': row[f'{pre}delay_p95_s'],
+                        }
+                    entry[mon] = got
+                cells.append(entry)
+            out.append(
+                {
+                    'turbulence': t,
+                    'airspeed_mps': v,
+                    'nominal_pairs': len(pairs),
+                    'cost': cost,
+                    'cells': cells,
+                }
+            )
+    return out
 
 
 def _nominal_row(monitor: str, cond: dict, n: int, hours: float) -> dict:
@@ -236,6 +326,10 @@ def curves(protocol: Protocol, specs, results: list[dict]) -> list[dict]:
     """Delay against false-alarm rate, swept over each detector's threshold and the oracle's
     budget, over the targeted fault flights of that detector's surface (an undetected flight
     counts as an infinite delay, so the median is None once half are missed)."""
+    passive = [
+        (s, r) for s, r in zip(specs, results, strict=True) if s.condition.excitation != 'active'
+    ]
+    specs, results = [s for s, _ in passive], [r for _, r in passive]
     nominal_s = sum(
         r['flight_s']
         for s, r in zip(specs, results, strict=True)
