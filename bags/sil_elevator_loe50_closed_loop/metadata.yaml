@@ -5,58 +5,51 @@ rosbag2_bagfile_information:
     swift.gaps: '{"/swift/imu": [0, 0, 0.0], "/swift/actuators/demand": [0, 0, 0.0],
       "/swift/actuators/state": [0, 0, 0.0]}'
   duration:
-    nanoseconds: 150000000000
+    nanoseconds: 149980000000
   files:
   - duration:
       nanoseconds: 29980000000
-    message_count: 6222
+    message_count: 6316
     path: sil_elevator_loe50_closed_loop_0.mcap
     starting_time:
       nanoseconds_since_epoch: 0
   - duration:
       nanoseconds: 29980000000
-    message_count: 6305
+    message_count: 6315
     path: sil_elevator_loe50_closed_loop_1.mcap
     starting_time:
       nanoseconds_since_epoch: 30000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 6315
+    message_count: 6312
     path: sil_elevator_loe50_closed_loop_2.mcap
     starting_time:
       nanoseconds_since_epoch: 60000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 6303
+    message_count: 6314
     path: sil_elevator_loe50_closed_loop_3.mcap
     starting_time:
       nanoseconds_since_epoch: 90000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 6316
+    message_count: 6318
     path: sil_elevator_loe50_closed_loop_4.mcap
     starting_time:
       nanoseconds_since_epoch: 120000000000
-  - duration:
-      nanoseconds: 0
-    message_count: 3
-    path: sil_elevator_loe50_closed_loop_5.mcap
-    starting_time:
-      nanoseconds_since_epoch: 150000000000
-  message_count: 31464
+  message_count: 31575
   relative_file_paths:
   - sil_elevator_loe50_closed_loop_0.mcap
   - sil_elevator_loe50_closed_loop_1.mcap
   - sil_elevator_loe50_closed_loop_2.mcap
   - sil_elevator_loe50_closed_loop_3.mcap
   - sil_elevator_loe50_closed_loop_4.mcap
-  - sil_elevator_loe50_closed_loop_5.mcap
   ros_distro: rosbags
   starting_time:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 7501
+  - message_count: 7500
     topic_metadata:
       name: /swift/imu
       offered_qos_profiles:
@@ -79,7 +72,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/Imu
       type_description_hash: 
         RIHS01_7d9a00ff131080897a5ec7e26e315954b8eae3353c3f995c55faf71574000b5b
-  - message_count: 7502
+  - message_count: 7501
     topic_metadata:
       name: /swift/actuators/command
       offered_qos_profiles:
@@ -125,7 +118,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 7501
+  - message_count: 7500
     topic_metadata:
       name: /swift/actuators/state
       offered_qos_profiles:
@@ -148,7 +141,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 1460
+  - message_count: 1574
     topic_metadata:
       name: /diagnostics
       offered_qos_profiles:

@@ -9,35 +9,35 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 29980000000
-    message_count: 6313
+    message_count: 6319
     path: sil_nominal_0.mcap
     starting_time:
       nanoseconds_since_epoch: 0
   - duration:
       nanoseconds: 29980000000
-    message_count: 6303
+    message_count: 6309
     path: sil_nominal_1.mcap
     starting_time:
       nanoseconds_since_epoch: 30000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 6303
+    message_count: 6304
     path: sil_nominal_2.mcap
     starting_time:
       nanoseconds_since_epoch: 60000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 6307
+    message_count: 6311
     path: sil_nominal_3.mcap
     starting_time:
       nanoseconds_since_epoch: 90000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 6301
+    message_count: 6311
     path: sil_nominal_4.mcap
     starting_time:
       nanoseconds_since_epoch: 120000000000
-  message_count: 31527
+  message_count: 31554
   relative_file_paths:
   - sil_nominal_0.mcap
   - sil_nominal_1.mcap
@@ -72,7 +72,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/Imu
       type_description_hash: 
         RIHS01_7d9a00ff131080897a5ec7e26e315954b8eae3353c3f995c55faf71574000b5b
-  - message_count: 7509
+  - message_count: 7511
     topic_metadata:
       name: /swift/actuators/command
       offered_qos_profiles:
@@ -141,7 +141,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 1518
+  - message_count: 1543
     topic_metadata:
       name: /diagnostics
       offered_qos_profiles:

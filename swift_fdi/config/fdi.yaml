@@ -84,6 +84,8 @@
   ros__parameters:
     # folder of control_response.json; empty = the shipped models (next configure)
     model_dir: ''
+    # turbulence level the flight expects (the effectiveness estimator's): which of the file's thresholds run (they are set per level from the false-alarm budget) [one of none, light, moderate] (next configure)
+    turbulence: light
     # seconds without a sample before the status says STALE [> 0] (run time)
     stale_after: 1.0
     # hold a confirmed fault in ERROR until ~/reset (false: it clears when the evidence does) (next configure)

@@ -13,7 +13,7 @@
   <arg name="use_sim_time" default="true" description="follow /clock (the simulator, or a bag played with its clock)"/>
   <arg name="params_file" default="$(find-pkg-share swift_fdi)/config/fdi.yaml" description="ROS 2 parameter file for the monitor nodes"/>
   <arg name="estimator" default="true" description="run the effectiveness_estimator (the model-based monitor: needs /swift/imu and /swift/actuators/demand)"/>
-  <arg name="turbulence" default="light" description="turbulence level the flight expects (the effectiveness estimator's model, the SVM detectors' alarm rule): none, light, moderate"/>
+  <arg name="turbulence" default="light" description="turbulence level the flight expects (the effectiveness estimator's model, the SVM detectors' alarm rule, the control-response thresholds): none, light, moderate"/>
   <arg name="composed" default="false" description="true: the monitors as nodes of one process (monitor_container, same names, topics and statuses); false: a process each"/>
   <arg name="aggregate" default="true" description="run the diagnostic_aggregator (/diagnostics_agg, the tree rqt_robot_monitor reads)"/>
 
@@ -46,6 +46,7 @@
       <remap from="/clock" to="clock"/>
       <param from="$(var params_file)"/>
       <param name="model_dir" value="$(var model_dir)"/>
+      <param name="turbulence" value="$(var turbulence)"/>
       <param name="use_sim_time" value="$(var use_sim_time)"/>
     </node>
     <node pkg="swift_fdi" exec="effectiveness_estimator" name="effectiveness_estimator" namespace="$(var namespace)" output="screen" if="$(var estimator)">

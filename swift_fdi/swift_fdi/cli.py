@@ -248,9 +248,18 @@ def _build_parser() -> argparse.ArgumentParser:
 
     cal = sub.add_parser(
         'calibrate-response',
-        help="the control_response node's thresholds, from simulated fault-free flights",
+        help="the control_response node's thresholds per turbulence level, from a false-alarm "
+        'budget on calibration flights',
     )
     cal.add_argument('--out', required=True, help='the JSON file (in a model folder)')
+    cal.add_argument(
+        '--hours',
+        type=float,
+        default=None,
+        help='calibration flight-hours per turbulence level (36)',
+    )
+    cal.add_argument('--budget', type=float, default=None, help='false alarms per hour (0.1)')
+    cal.add_argument('--jobs', type=int, default=2, help='parallel workers')
 
     samples = sub.add_parser(
         'sample-bags', help='record the SIL sample bags (and convert ALFA flights) into a folder'

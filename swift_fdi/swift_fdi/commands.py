@@ -526,13 +526,43 @@ def _learning_curve(args: argparse.Namespace) -> int:
 
 
 def do_calibrate_response(args: argparse.Namespace) -> int:
+    """``swift-fdi calibrate-response``: the control-response thresholds per turbulence
+    level from the false-alarm budget (swift_fdi.learn.calibrate_response)."""
     from swift_fdi.core.control_response import save_params
-    from swift_fdi.learn.calibrate_response import CALIBRATION_SEEDS, calibrate, simulated_flights
+    from swift_fdi.core.residual import ResponseParams
+    from swift_fdi.learn import calibrate_response as cr
+    from swift_fdi.learn import residual_training as rt
+    from swift_fdi.learn.alarm_rule import (
+        CALIBRATION_HOURS_PER_LEVEL,
+        CALIBRATION_SEED,
+        calibration_plan,
+    )
 
-    print(f'flying {len(CALIBRATION_SEEDS)} fault-free flights (seeds {CALIBRATION_SEEDS})')
-    params = calibrate(simulated_flights(CALIBRATION_SEEDS))
-    note = f'swift-fdi calibrate-response: fault-free LQR flights, seeds {CALIBRATION_SEEDS}'
-    print(f'thresholds {params.threshold}: {save_params(params, args.out, note)}')
+    hours = CALIBRATION_HOURS_PER_LEVEL if args.hours is None else args.hours
+    if not (math.isfinite(hours) and hours > 0):
+        raise ValueError(f'--hours must be > 0, got {hours}')
+    budget = _check_budget(args.budget)
+    if args.jobs < 1:
+        raise ValueError(f'--jobs must be >= 1, got {args.jobs}')
+    out = Path(args.out)
+    if not out.parent.is_dir():
+        raise ValueError(f'--out {out}: no folder {out.parent}')
+    params = ResponseParams(threshold={c.name: 1.0 for c in cr.SIL_CHANNELS}, **cr.DEFAULTS)
+    plan = calibration_plan(hours)
+    tests = rt.residual_plan(rt.EVALUATION_SEED)
+    print(f'flying {len(plan)} calibration flights ({hours:g} h a turbulence level, seeds '
+          f'from {CALIBRATION_SEED}) and {len(tests)} evaluation flights (seeds from '
+          f'{rt.EVALUATION_SEED})', flush=True)  # fmt: skip
+    calibration = cr.fly_scores(plan, params, args.jobs, 'calibration flights')
+    evaluation = cr.fly_scores(tests, params, args.jobs, 'evaluation flights')
+    params, record = cr.calibrate_budget(calibration, evaluation, budget)
+    record.update(seed_first=CALIBRATION_SEED, evaluation_seed_first=rt.EVALUATION_SEED)
+    note = (
+        'swift-fdi calibrate-response: thresholds per turbulence level from a false-alarm '
+        f'budget of {budget:g} per flight-hour on {hours:g} calibration hours a level'
+    )
+    path = save_params(params, out, note, calibration=record)
+    print(f'thresholds {params.threshold_by_turbulence}: {path}')
     return 0
 
 

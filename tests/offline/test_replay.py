@@ -87,8 +87,9 @@ def _bad_bags(tmp: Path) -> dict[str, tuple[Path, list[str], str]]:
 def test_replay_reaches_the_live_nodes_decisions_on_the_recorded_flight():
     """The bag holds the SIL graph's /swift/imu and the /diagnostics its live nodes sent: the
     offline replay changes level at the same sample times as the live detectors. (The bag's
-    nodes latch their alarms, the nodes' default: the replay runs with the latch on too.)"""
-    rp = replay_bag(SIL_ELEVATOR, IMU_TOPIC, latch=True)
+    nodes latch their alarms, the nodes' default: the replay runs with the latch on too; the
+    flight was calm, which the SIL tells its monitors, so the replay expects calm air too.)"""
+    rp = replay_bag(SIL_ELEVATOR, IMU_TOPIC, latch=True, turbulence='none')
     live = live_transitions(SIL_ELEVATOR)
     for surface in rp.result.detectors:
         changes = live[DETECTOR_DIAG[surface]]
@@ -108,7 +109,7 @@ def test_replay_reaches_the_live_nodes_decisions_on_the_recorded_flight():
     # into the flight, so its state differs a little from the replay's): the same alarm
     first_live = next(t for t, level in live[DIAG_CONTROL_RESPONSE] if level == ERROR)
     assert rp.result.response.fault_detected_at_s == pytest.approx(first_live, abs=0.2)
-    assert 120.0 < first_live < 121.0
+    assert 120.0 < first_live < 122.0  # its calm-air thresholds are the budget's (2026-12-21)
     # the elevator SVM: its first alarm where the live detector's was, after the fault at 120 s
     first_svm = next(t for t, level in live[DETECTOR_DIAG['elevator']] if level == ERROR)
     assert 120.0 < first_svm < 130.0

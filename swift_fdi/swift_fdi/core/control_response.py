@@ -17,6 +17,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+from swift_msgs_py.names import TURBULENCE_LEVELS
 
 from swift_fdi.core.residual import ResponseChannel, ResponseParams
 
@@ -49,8 +50,12 @@ def pairs_of(demand: np.ndarray, imu_filtered_frd: np.ndarray) -> dict[str, tupl
     return {n: (demand[:, d], imu_filtered_frd[:, i]) for n, (d, i) in PAIRS.items()}
 
 
-def save_params(params: ResponseParams, path: str | Path, note: str = '') -> Path:
-    """Write ``params`` to ``path`` as :func:`load_params` reads them."""
+def save_params(
+    params: ResponseParams, path: str | Path, note: str = '', calibration: dict | None = None
+) -> Path:
+    """Write ``params`` to ``path`` as :func:`load_params` reads them, with what they were
+    chosen from (``calibration``, not read back), through a temporary file renamed at the
+    end (a reader never sees half a file)."""
     path = Path(path)
     body = {
         'format': PARAMS_FORMAT,
@@ -58,7 +63,11 @@ def save_params(params: ResponseParams, path: str | Path, note: str = '') -> Pat
         'note': note,
         **params.to_dict(),
     }
-    path.write_text(json.dumps(body, indent=1, sort_keys=True) + '\n')
+    if calibration is not None:
+        body['calibration'] = calibration
+    tmp = path.with_name(f'.{path.name}.tmp')
+    tmp.write_text(json.dumps(body, indent=1, sort_keys=True) + '\n')
+    tmp.replace(path)
     return path
 
 
@@ -71,12 +80,27 @@ def load_params(path: str | Path) -> ResponseParams:
         raise ValueError(f'{path}: cannot read the control-response parameters: {exc}') from None
     if not isinstance(body, dict) or body.get('format') != PARAMS_FORMAT:
         raise ValueError(f'{path}: not a control-response parameter file')
-    fields = ResponseParams.__dataclass_fields__
+    fields = [k for k in ResponseParams.__dataclass_fields__ if k != 'threshold_by_turbulence']
     try:
-        params = ResponseParams(**{k: body[k] for k in fields})
+        params = ResponseParams(
+            **{k: body[k] for k in fields},
+            threshold_by_turbulence=body.get('threshold_by_turbulence'),
+        )
     except KeyError as exc:
         raise ValueError(f'{path}: missing {exc.args[0]!r}') from None
-    missing = [c.name for c in SIL_CHANNELS if c.name not in params.threshold]
-    if missing:
-        raise ValueError(f'{path}: no threshold for {missing}')
+    sets = {'threshold': params.threshold}
+    by = params.threshold_by_turbulence
+    if by is not None:
+        if not isinstance(by, dict) or set(by) - set(TURBULENCE_LEVELS) or not by:
+            raise ValueError(
+                f'{path}: threshold_by_turbulence must map levels of {list(TURBULENCE_LEVELS)}'
+            )
+        sets.update({f'threshold_by_turbulence[{t}]': v for t, v in by.items()})
+    for where, thr in sets.items():
+        missing = [c.name for c in SIL_CHANNELS if c.name not in (thr or {})]
+        if missing:
+            raise ValueError(f'{path}: no {where} for {missing}')
+        bad = [n for n, v in thr.items() if not (isinstance(v, int | float) and v > 0)]
+        if bad:
+            raise ValueError(f'{path}: {where} of {bad} must be a number > 0')
     return params

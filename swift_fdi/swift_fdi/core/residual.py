@@ -27,7 +27,7 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import math
 
 import numpy as np
@@ -299,9 +299,24 @@ class ResponseParams:
     horizon: int = 10
     scale_window: int = 300
     statistic: str = 'both'
+    #: thresholds per turbulence level the flight expects (the false-alarm budget's, set on
+    #: calibration flights of each level); None: ``threshold`` everywhere
+    threshold_by_turbulence: dict[str, dict[str, float]] | None = None
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
+
+    def for_turbulence(self, level: str) -> ResponseParams:
+        """These parameters with the thresholds of turbulence ``level`` (ValueError for a
+        level they have none for); unchanged without per-level thresholds."""
+        by = self.threshold_by_turbulence
+        if by is None:
+            return self
+        if level not in by:
+            raise ValueError(
+                f'no control-response thresholds for turbulence {level!r}: {list(by)}'
+            )
+        return replace(self, threshold=dict(by[level]))
 
 
 class ResponseMonitor(StreamMonitor):

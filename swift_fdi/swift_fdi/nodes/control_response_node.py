@@ -20,6 +20,7 @@ from swift_msgs_py.names import (
     ACTUATOR_DEMAND_TOPIC,
     DIAG_CONTROL_RESPONSE,
     IMU_FILTERED_TOPIC,
+    TURBULENCE_LEVELS,
 )
 from swift_msgs_py.node import relative, spin_node, status_identity
 from swift_msgs_py.params import Param
@@ -49,6 +50,14 @@ PARAMS = (
     Param(
         'model_dir', '', f'folder of {PARAMS_FILE}; empty = the shipped models', at_configure=True
     ),
+    Param(
+        'turbulence',
+        'light',
+        "turbulence level the flight expects (the effectiveness estimator's): which of the "
+        "file's thresholds run (they are set per level from the false-alarm budget)",
+        choices=TURBULENCE_LEVELS,
+        at_configure=True,
+    ),
     STALE_AFTER,
     LATCH_PARAM,
     STATUS_PERIOD,
@@ -71,7 +80,7 @@ class ControlResponse(MonitorNode):
     def configure(self) -> None:
         """Read the calibrated parameters, build the monitor, subscribe."""
         path = Path(self.model_dir()) / PARAMS_FILE
-        params = load_params(path)
+        params = load_params(path).for_turbulence(self.param('turbulence'))
         self.monitor = ResponseMonitor(
             SIL_CHANNELS,
             params,
@@ -95,7 +104,8 @@ class ControlResponse(MonitorNode):
         )
         self.subscribe(Imu, relative(IMU_FILTERED_TOPIC), self.imu_callback, SENSOR_SUBSCRIBER_QOS)
         self.get_logger().info(
-            f'thresholds {params.threshold}, statistic {params.statistic}, drift '
+            f'thresholds {params.threshold} (turbulence {self.param("turbulence")}), '
+            f'statistic {params.statistic}, drift '
             f'{params.drift:g}, persistence {params.persistence}, warm-up {params.warmup} samples'
         )
 

@@ -153,7 +153,8 @@ def run_offline(
     of its own, what the evaluations count). ``threshold`` and ``persistence``: every
     detector's alarm rule; None, each model's own for the ``turbulence`` the flight expects
     (as the nodes' default 0 with their ``turbulence``:
-    :meth:`~swift_fdi.core.posterior.LoadedPosterior.alarm_rule`).
+    :meth:`~swift_fdi.core.posterior.LoadedPosterior.alarm_rule`), and the control-response
+    monitor the thresholds of that level (:meth:`ResponseParams.for_turbulence`).
     ``estimator_innovations``: the estimator's trace keeps its innovations (``innovation_z``)
     even without residual models, so that ``estimator_of`` can reuse it: the estimator of an
     earlier replay of the same samples (same stamps, IMU and demands, same ``latch`` and
@@ -301,6 +302,8 @@ def run_offline(
     p_ail[idx] = p_aileron
     response = response_stats = None
     if demand is not None and response_params is not None:
+        # the thresholds of the level the flight expects, as the node's ``turbulence`` picks
+        response_params = response_params.for_turbulence(turbulence)
         response, level['control_response'], response_stats = _response(
             t_s, idx, filtered, demand, response_params, status_period_s, events, latch
         )

@@ -323,7 +323,9 @@ def _score_flight(spec: FlightSpec, model_dir: str, cells: Sequence, residual_di
             )
         sweep[mon] = rows
     if result.response_stats is not None and params is not None:
-        sweep['control_response'] = _response_sweep(result.response_stats, params, t, t_f)
+        sweep['control_response'] = _response_sweep(
+            result.response_stats, params.for_turbulence(cond.turbulence), t, t_f
+        )
     # the effectiveness estimator: the kind and LOE it names 5 s after its alarm, and its
     # threshold swept over the false-alarm budgets (its bank's margin over the threshold)
     tr = result.estimator_trace
