@@ -161,3 +161,12 @@ def live_transitions(bag: Path) -> dict[str, list[tuple[float, int]]]:
                 if not seen or seen[-1][1] != st.level:
                     seen.append((round(t, 6), int(st.level)))
     return out
+
+
+def wait_for_subscriber(ex, pub, who: str, deadline_s: float = 30.0) -> None:
+    """Spin ``ex`` until publisher ``pub`` has a subscriber (the node under test, ``who``,
+    has subscribed), failing after ``deadline_s``."""
+    end = time.monotonic() + deadline_s
+    while pub.get_subscription_count() < 1 and time.monotonic() < end:
+        ex.spin_once(timeout_sec=0.1)
+    assert pub.get_subscription_count() >= 1, f'{who} never subscribed'

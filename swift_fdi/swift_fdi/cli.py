@@ -125,14 +125,7 @@ def _build_parser() -> argparse.ArgumentParser:
         'false-alarm budget on calibration flights, in their manifest',
     )
     cal.add_argument('--model-dir', required=True, help='residual model folder')
-    cal.add_argument(
-        '--hours',
-        type=float,
-        default=None,
-        help='calibration flight-hours per turbulence level (36)',
-    )
-    cal.add_argument('--budget', type=float, default=None, help='false alarms per hour (0.1)')
-    cal.add_argument('--jobs', type=int, default=2, help='parallel workers')
+    _calibration_args(cal)
 
     tune = sub.add_parser('tune', help='Bayesian optimisation of sigma and C on one flight')
     tune.add_argument('--flight', required=True, help='flight .npz (swift-fdi simulate)')
@@ -252,14 +245,7 @@ def _build_parser() -> argparse.ArgumentParser:
         'budget on calibration flights',
     )
     cal.add_argument('--out', required=True, help='the JSON file (in a model folder)')
-    cal.add_argument(
-        '--hours',
-        type=float,
-        default=None,
-        help='calibration flight-hours per turbulence level (36)',
-    )
-    cal.add_argument('--budget', type=float, default=None, help='false alarms per hour (0.1)')
-    cal.add_argument('--jobs', type=int, default=2, help='parallel workers')
+    _calibration_args(cal)
 
     samples = sub.add_parser(
         'sample-bags', help='record the SIL sample bags (and convert ALFA flights) into a folder'
@@ -330,6 +316,18 @@ def _build_parser() -> argparse.ArgumentParser:
     diag = sub.add_parser('diagnostics', help="the running graph's /diagnostics_agg tree, as text")
     diag.add_argument('--timeout', type=float, default=10.0, help='wait this long (s) for it')
     return parser
+
+
+def _calibration_args(p: argparse.ArgumentParser) -> None:
+    """The options of the commands that calibrate on flights from a false-alarm budget."""
+    p.add_argument(
+        '--hours',
+        type=float,
+        default=None,
+        help='calibration flight-hours per turbulence level (36)',
+    )
+    p.add_argument('--budget', type=float, default=None, help='false alarms per hour (0.1)')
+    p.add_argument('--jobs', type=int, default=2, help='parallel workers')
 
 
 def _common(p: argparse.ArgumentParser) -> None:

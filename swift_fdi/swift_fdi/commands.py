@@ -202,13 +202,24 @@ def _calibrate_alarm(
     from swift_fdi.learn import alarm_rule as ar
     from swift_fdi.learn import residual_training as rt
 
-    hours = ar.CALIBRATION_HOURS_PER_LEVEL if hours is None else hours
+    hours = _calibration_hours(hours)
     budget = _check_budget(budget)
     specs = ar.calibration_plan(hours)
     print(f'flying {len(specs)} nominal calibration flights ({hours:g} h a turbulence level)',
           flush=True)  # fmt: skip
     calibration = rt.fly_innovations(specs, jobs)
     return ar.calibrate_detectors(p1, calibration, evaluation, budget)
+
+
+def _calibration_hours(hours: float | None) -> float:
+    """The calibration flight-hours a level asked for (None: the alarm rule's 36), or a
+    ValueError naming them before any flight is flown."""
+    from swift_fdi.learn.alarm_rule import CALIBRATION_HOURS_PER_LEVEL
+
+    hours = CALIBRATION_HOURS_PER_LEVEL if hours is None else hours
+    if not (math.isfinite(hours) and hours > 0):
+        raise ValueError(f'--hours must be > 0, got {hours}')
+    return hours
 
 
 def _check_budget(budget: float | None) -> float:
@@ -229,8 +240,7 @@ def do_calibrate_alarm(args: argparse.Namespace) -> int:
     from swift_fdi.learn import residual_training as rt
     from swift_fdi.learn.artifacts import write_alarm_rules
 
-    if args.hours is not None and not (math.isfinite(args.hours) and args.hours > 0):
-        raise ValueError(f'--hours must be > 0, got {args.hours}')
+    _calibration_hours(args.hours)
     _check_budget(args.budget)
     loaded = {s: load_posterior(args.model_dir, s) for s in ('elevator', 'aileron')}
     other = {s: d.feature_set for s, d in loaded.items() if d.feature_set != 'innovation'}
@@ -532,15 +542,9 @@ def do_calibrate_response(args: argparse.Namespace) -> int:
     from swift_fdi.core.residual import ResponseParams
     from swift_fdi.learn import calibrate_response as cr
     from swift_fdi.learn import residual_training as rt
-    from swift_fdi.learn.alarm_rule import (
-        CALIBRATION_HOURS_PER_LEVEL,
-        CALIBRATION_SEED,
-        calibration_plan,
-    )
+    from swift_fdi.learn.alarm_rule import CALIBRATION_SEED, calibration_plan
 
-    hours = CALIBRATION_HOURS_PER_LEVEL if args.hours is None else args.hours
-    if not (math.isfinite(hours) and hours > 0):
-        raise ValueError(f'--hours must be > 0, got {hours}')
+    hours = _calibration_hours(args.hours)
     budget = _check_budget(args.budget)
     if args.jobs < 1:
         raise ValueError(f'--jobs must be >= 1, got {args.jobs}')

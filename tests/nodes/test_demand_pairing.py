@@ -7,11 +7,10 @@ demand may be old: it pairs every sample and refuses none, and without demands i
 from __future__ import annotations
 
 import os
-import time
 
 import numpy as np
 from sensor_msgs.msg import Imu, JointState
-from support import listen_statuses, node_process, spin_for
+from support import listen_statuses, node_process, spin_for, wait_for_subscriber
 from swift_fdi.nodes.base import PAIR_WAIT_S, DemandHistory, DemandPairing
 from swift_msgs_py.levels import WARN
 from swift_msgs_py.names import ACTUATOR_DEMAND_TOPIC, DIAG_CONTROL_RESPONSE, IMU_FILTERED_TOPIC
@@ -75,10 +74,8 @@ def test_control_response_pairs_samples_whose_demands_trail_them():
         imu_pub = node.create_publisher(Imu, IMU_FILTERED_TOPIC, SENSOR_QOS)
         dem_pub = node.create_publisher(JointState, ACTUATOR_DEMAND_TOPIC, SENSOR_QOS)
         heard = listen_statuses(node, DIAG_CONTROL_RESPONSE)
-        end = time.monotonic() + 30
-        while min(imu_pub.get_subscription_count(), dem_pub.get_subscription_count()) < 1:
-            assert time.monotonic() < end, 'control_response never subscribed'
-            ex.spin_once(timeout_sec=0.1)
+        for pub in (imu_pub, dem_pub):
+            wait_for_subscriber(ex, pub, 'control_response')
         for k in range(len(f.t_s)):
             imu_pub.publish(cv.imu_msg(float(f.t_s[k]), f.imu[k]))
             if k >= lag:

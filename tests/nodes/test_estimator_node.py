@@ -10,7 +10,7 @@ import time
 import numpy as np
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
-from support import listen_statuses, node_process, spin_for
+from support import listen_statuses, node_process, spin_for, wait_for_subscriber
 from swift_fdi.scorecard.protocol import Condition, FaultCell, FlightSpec
 from swift_msgs_py.levels import ERROR, WARN
 from swift_msgs_py.names import (
@@ -26,13 +26,6 @@ from swift_sim.flight import simulate
 from swift_msgs_py import conversions as cv
 
 T_F = 20.0
-
-
-def _wait_for_subscriber(ex, pub, deadline_s: float = 30.0) -> None:
-    end = time.monotonic() + deadline_s
-    while pub.get_subscription_count() < 1 and time.monotonic() < end:
-        ex.spin_once(timeout_sec=0.1)
-    assert pub.get_subscription_count() >= 1, 'the estimator never subscribed'
 
 
 def test_fed_a_flight_it_finds_names_and_publishes():
@@ -57,8 +50,8 @@ def test_fed_a_flight_it_finds_names_and_publishes():
         node.create_subscription(
             Float64MultiArray, EFFECTIVENESS_TOPIC, estimates.append, SENSOR_SUBSCRIBER_QOS
         )
-        _wait_for_subscriber(ex, imu_pub)
-        _wait_for_subscriber(ex, dem_pub)
+        wait_for_subscriber(ex, imu_pub, 'the estimator')
+        wait_for_subscriber(ex, dem_pub, 'the estimator')
         for k in range(len(f.t_s)):  # 5x real time, in the order the simulator publishes
             imu_pub.publish(cv.imu_msg(float(f.t_s[k]), f.imu[k]))
             dem_pub.publish(cv.joint_state(float(f.t_s[k]), f.command[k]))
@@ -85,7 +78,7 @@ def test_without_demands_or_with_garbage_it_warns_and_never_alarms():
     with node_process('effectiveness_estimator', *args, domain=domain) as (proc, node, ex):
         imu_pub = node.create_publisher(Imu, IMU_TOPIC, SENSOR_QOS)
         heard = listen_statuses(node, DIAG_EFFECTIVENESS)
-        _wait_for_subscriber(ex, imu_pub)
+        wait_for_subscriber(ex, imu_pub, 'the estimator')
         rng = np.random.default_rng(1)
         t0 = time.monotonic()
 
