@@ -108,3 +108,23 @@ def test_per_level_thresholds_round_trip_and_a_bad_file_is_refused(tmp_path):
         path.write_text(json.dumps({**body, 'threshold_by_turbulence': change}))
         with pytest.raises(ValueError, match=re.escape(words)):
             load_params(path)
+
+
+@pytest.mark.parametrize(
+    'args, words',
+    [
+        (['--hours', '0'], ['--hours']),
+        (['--budget', '-1'], ['--budget']),
+        (['--jobs', '0'], ['--jobs']),
+        (['--out', '/nonexistent/folder/control_response.json'], ['/nonexistent/folder']),
+    ],
+)
+def test_calibrate_response_refuses_in_one_line_and_writes_nothing(tmp_path, capsys, args, words):
+    from swift_fdi.cli import main
+
+    out = tmp_path / PARAMS_FILE
+    argv = ['calibrate-response', '--out', str(out), *args]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and all(w in err for w in words), err
+    assert not out.exists() and not list(tmp_path.iterdir())
