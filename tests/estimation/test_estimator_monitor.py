@@ -10,6 +10,7 @@ import pytest
 from swift_fdi.core.posterior import SHIPPED_MODEL_DIR
 from swift_fdi.estimation.bank import EffectivenessEstimator
 from swift_fdi.estimation.monitor import NO_DEMAND, EstimatorMonitor
+from swift_fdi.estimation.residuals import innovation_variances
 from swift_fdi.offline.pipeline import run_offline
 from swift_fdi.scorecard.campaign import _models
 from swift_fdi.scorecard.oracle import Oracle
@@ -44,12 +45,24 @@ def test_the_record_path_decides_as_the_sample_path():
     keep[[800, 900, 901, 902]] = False  # samples that never came
     t, d, y = t[keep], d[keep], y[keep]
     live, rec = _monitor(), _monitor()
-    a = [
-        (live.update(tk, dk, yk), live.level, live.message)
-        for tk, dk, yk in zip(t, d, y, strict=True)
-    ]
-    b = [(c, rec.level, rec.message) for c, _, _ in rec.run(t, d, y)]
+    a, live_innovations = [], []
+    for tk, dk, yk in zip(t, d, y, strict=True):
+        a.append((live.update(tk, dk, yk), live.level, live.message))
+        live_innovations.append(live.innovation)
+    b, rec_innovations = [], []
+    for c, _, m in rec.run(t, d, y, record=True):
+        b.append((c, rec.level, rec.message))
+        e0, _, s_inv = rec.recorded[-1] if m >= 0 else (None, None, None)
+        rec_innovations.append(
+            None if m < 0 else (e0[m], innovation_variances(s_inv[m : m + 1])[0])
+        )
     assert a == b
+    # the innovation the node publishes is the record's, to the bit, wherever it has one
+    published = [k for k, inn in enumerate(live_innovations) if inn is not None]
+    assert len(published) > 0.9 * len(t)
+    for k in published:
+        assert np.array_equal(live_innovations[k][0], rec_innovations[k][0])
+        assert np.array_equal(live_innovations[k][1], rec_innovations[k][1])
     # 600 is off the spacing (refused: 601 comes after a hole of one sample), 700 has no
     # demand (a hole), 800 and 900-902 never came
     assert live.restarts == rec.restarts == 1 and live.rejected == rec.rejected == 2

@@ -210,14 +210,16 @@ def _shift(x, pos, g, rigid, u, dv) -> None:
 @numba.njit(**JIT)
 def _bank(
     command, imu, measured, evidence, k0, X, POS, G, values, U, PV, kinds, surfaces, frozen,
-    cus, Pm, A, H, F, K, Si, B, Qd, Rn, rigid, Ag, Fg, Cg, lo, hi, a, dt_s, n_sub, warmup, nu, pv0,
-    values0, alpha_max, stall_settle, floor, grace, below, stall_hold, g_out, par_out, pv_out,
+    cus, Pm, A, H, F, K, Si, e0, B, Qd, Rn, rigid, Ag, Fg, Cg, lo, hi, a, dt_s, n_sub, warmup, nu,
+    pv0, values0, alpha_max, stall_settle, floor, grace, below, stall_hold, g_out, par_out, pv_out,
     stalled_out, rec_e0, rec_gains, rec_sinv,
 ):  # fmt: skip
     """Step the bank over ``n`` samples from sample ``k0``; row 0 of ``X``, ``POS``, ``G`` is
     the no-fault filter, row ``j + 1`` hypothesis ``j``. Writes each sample's CUSUMs to
-    ``g_out`` (and, when their first dimension is ``n``, the no-fault filter's innovations,
-    gains and inverse innovation covariances to ``rec_*``). A sample with ``measured`` False
+    ``g_out``, the no-fault filter's innovation of the last measured sample to ``e0`` and its
+    inverse innovation covariance to ``Si`` (and, when their first dimension is ``n``, the
+    no-fault filter's innovations, gains and inverse innovation covariances of every sample
+    to ``rec_*``). A sample with ``measured`` False
     is a hole (no IMU to use): every filter is predicted through it under its ``command``,
     uncorrected, its covariance grows, and no evidence is gathered; one with ``evidence``
     False corrects the filters but holds the CUSUMs, and so does one where the no-fault
@@ -232,7 +234,6 @@ def _bank(
     seen0 = np.empty(4)
     seen = np.empty(4)
     yhat = np.empty(6)
-    e0 = np.empty(6)
     e = np.empty((nh, 6))
     ok = np.empty(nh, dtype=np.bool_)
     targets = np.empty((nh + 1, 4))
@@ -579,7 +580,8 @@ class BankState:
     H: np.ndarray
     F: np.ndarray
     K: np.ndarray
-    Si: np.ndarray
+    Si: np.ndarray  # the no-fault filter's inverse innovation covariance at the last sample
+    e0: np.ndarray  # ... and its innovation (6,)
     B: np.ndarray  # a sample's response of the state to each servo's target (nz, 4)
     stall_hold: np.ndarray  # samples left without evidence after the stall (1,)
     below: np.ndarray  # per hypothesis: samples its sum has not been above 0
@@ -727,6 +729,7 @@ class EffectivenessEstimator:
             F=np.eye(nz),
             K=np.zeros((nz, 6)),
             Si=np.zeros((6, 6)),
+            e0=np.full(6, np.nan),
             B=np.zeros((nz, 4)),
             stall_hold=np.zeros(1, dtype=np.int64),
             below=np.zeros(nh, dtype=np.int64),
@@ -782,7 +785,7 @@ class EffectivenessEstimator:
             done = _bank(
                 command, imu, measured, evidence, st.samples, st.X, st.POS, st.G, st.values,
                 st.U, st.PV, self._kinds, self._surf, self._frozen, st.cusum, st.Pm, st.A, st.H,
-                st.F, st.K, st.Si, st.B,
+                st.F, st.K, st.Si, st.e0, st.B,
                 m.Qd, m.Rn, self._rigid, m.Ag, m.Fg, m.Cg, self.lo, self.hi,
                 self.airframe, m.dt_s, SUBSTEPS, round(self.warmup_s / m.dt_s),
                 self.innovation_dof, self._pv0, self._values0, self.stall_alpha_rad,

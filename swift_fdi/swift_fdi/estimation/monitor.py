@@ -40,7 +40,6 @@ from swift_msgs_py.names import (
 from swift_fdi.core.hysteresis import LATCH, Hysteresis, Latch
 from swift_fdi.core.status import StaleWatch, Status, StreamMonitor, fmt_number
 from swift_fdi.estimation.bank import EffectivenessEstimator, Estimate
-from swift_fdi.estimation.residuals import innovation_variances
 
 #: A step between samples this far from the model's (relative) is refused: the filters step
 #: the aircraft at a fixed rate.
@@ -137,12 +136,13 @@ class EstimatorMonitor(StreamMonitor):
             self._bank_t = self._held = None
             self._hole = self._settle = 0
         why = ''
-        if np.isnan(demand).all():
+        demand_finite = bool(np.isfinite(demand).all())
+        if not demand_finite and np.isnan(demand).all():
             why = NO_DEMAND
-        elif not (np.isfinite(demand).all() and np.isfinite(imu).all()):
+        elif not (demand_finite and np.isfinite(imu).all()):
             why = 'a demand or IMU value is not finite'
         gap_demand = self._held
-        held = demand if np.isfinite(demand).all() else gap_demand
+        held = demand if demand_finite else gap_demand
         if held is None:  # nothing yet to predict the aircraft with
             return _Plan(restart, why)
         self._bank_t, self._held = t_s, held
@@ -170,14 +170,16 @@ class EstimatorMonitor(StreamMonitor):
         rows = _bank_rows(plan.missing + 1)
         plan.fill(imu, rows, 0)
         d, y, measured, evidence = rows
-        g, rec = self.est.update(d, y, True, measured, evidence)
+        est = self.est
+        g, _ = est.update(d, y, False, measured, evidence)
         self.missing += plan.missing
         self.innovation = None
         if plan.why:
             return self.reject(t_s, plan.why)
-        if not (self.est.state.lost or self.est.stalled[-1]):  # near the stall: no evidence
-            self.innovation = (rec[0][-1].copy(), innovation_variances(rec[2][-1:])[0])
-        est = self.est
+        st = est.state
+        if not (st.lost or est.stalled[-1]):  # near the stall: no evidence
+            # the last sample's, as residuals.innovation_variances reads a record's row
+            self.innovation = (st.e0.copy(), np.linalg.inv(st.Si).diagonal().copy())
         reading = est.assess(g[-1], est.parameters[-1], est.parameter_var[-1])
         stalled = bool(est.stalled[-1])
         return self._take(t_s, reading, self.est.state.lost, plan.missing, stalled)
