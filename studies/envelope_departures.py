@@ -6,12 +6,17 @@ and counts those whose status is not ``ok``, with the time each ended. A flight 
 within 20 s from 300 m (the time a stalled fall takes) left the envelope in its first seconds.
 
 It measured the initial-condition fix of 2026-12-21 (a turbulent flight starts trimmed in its
-gust field, ``TrimPoint.state_in_gust``): run at the commit before it and after it.
+gust field, ``TrimPoint.state_in_gust``): run at the commit before it and after it. With
+``--speed inertial airspeed`` it flies the same flights under each forward-speed feedback of
+the LQR (``swift_sim.feedback.SPEED_FEEDBACK``: the inertial speed, the default, or a pitot's
+airspeed), side by side in one run.
 
-Prints one line per condition, then, as its last line, one JSON object: per condition
-``flights``, ``left_envelope`` and ``within_20_s``.
+Prints one line per condition and feedback, then, as its last line, one JSON object: per
+condition (and, with more than one ``--speed``, per feedback) ``flights``, ``left_envelope``
+and ``within_20_s``.
 
-Run: ``.venv/bin/python studies/envelope_departures.py [--flights 200]`` (about 30 s on 2 cores).
+Run: ``.venv/bin/python studies/envelope_departures.py [--flights 200] [--speed ...]`` (about
+30 s a feedback on 2 cores).
 """
 
 from __future__ import annotations
@@ -27,13 +32,14 @@ DURATION_S = 180.0
 EARLY_S = 20.0
 
 
-def count(airspeed_mps: float, turbulence: str, n_flights: int) -> dict:
-    """The flights of one condition that did not fly their whole duration."""
+def count(airspeed_mps: float, turbulence: str, n_flights: int, speed: str = 'inertial') -> dict:
+    """The flights of one condition that did not fly their whole duration, under the LQR
+    feeding back the forward speed ``speed``."""
     from swift_control.lqr import design_controller
     from swift_sim.batch import simulate_batch
     from swift_sim.scenario import Scenario
 
-    ctl = design_controller('lqr', airspeed_mps)
+    ctl = design_controller('lqr', airspeed_mps, speed=speed)
     scenarios = [
         Scenario(
             duration_s=DURATION_S,
@@ -59,20 +65,34 @@ def count(airspeed_mps: float, turbulence: str, n_flights: int) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    from swift_sim.feedback import SPEED_FEEDBACK
+
     parser.add_argument('--flights', type=int, default=200, help='flights per condition')
+    parser.add_argument(
+        '--speed',
+        nargs='+',
+        choices=SPEED_FEEDBACK,
+        default=['inertial'],
+        help="the LQR's forward-speed feedback(s) to fly (default: inertial)",
+    )
     args = parser.parse_args()
     if args.flights < 1:
         parser.error('--flights must be at least 1')
     out = {}
     for airspeed, turbulence in CONDITIONS:
-        got = count(airspeed, turbulence, args.flights)
         key = f'{turbulence}_{airspeed:g}mps'
-        print(
-            f'{key}: {got["left_envelope"]} of {got["flights"]} left the envelope '
-            f'({got["within_20_s"]} within {EARLY_S:g} s)',
-            flush=True,
-        )
-        out[key] = {k: got[k] for k in ('flights', 'left_envelope', 'within_20_s')}
+        for speed in args.speed:
+            got = count(airspeed, turbulence, args.flights, speed)
+            print(
+                f'{key}, {speed} speed feedback: {got["left_envelope"]} of {got["flights"]} '
+                f'left the envelope ({got["within_20_s"]} within {EARLY_S:g} s)',
+                flush=True,
+            )
+            row = {k: got[k] for k in ('flights', 'left_envelope', 'within_20_s')}
+            if len(args.speed) == 1:
+                out[key] = row
+            else:
+                out.setdefault(key, {})[speed] = row
     print(json.dumps(out))
 
 

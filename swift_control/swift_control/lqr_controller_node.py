@@ -4,7 +4,12 @@ Subscribes to ``/swift/odom`` (the simulator's state), publishes
 ``/swift/actuators/command`` at ``control_rate_hz`` in sim time: the command for a tick is
 computed from the first state at or after it, as soon as that state arrives (a timer would
 only add latency). ``design``: ``lqr`` (elevator loop as the paper, plus the lateral loop),
-``elevator`` (the paper's loop alone) or ``lateral``.
+``elevator`` (the paper's loop alone) or ``lateral``. ``speed_feedback``: the forward speed
+the law feeds back, the odometry's inertial one (the default, the paper's) or the airspeed of
+``/swift/pitot`` (:mod:`swift_sim.feedback`). On the airspeed, the reading used is the newest
+stamped at or before the state and at most :data:`PITOT_MAX_AGE_S` older; without one the law
+falls back to the inertial speed for that command and says so (an autopilot whose pitot
+fails flies on its groundspeed): the count is ``pitot_fallbacks``.
 """
 
 from __future__ import annotations
@@ -14,15 +19,15 @@ import math
 from nav_msgs.msg import Odometry
 import numpy as np
 from rclpy.node import Node
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import FluidPressure, JointState
 from swift_msgs_py.in_process import InProcessBus, publisher, subscription
-from swift_msgs_py.names import ACTUATOR_COMMAND_TOPIC, ODOM_TOPIC
+from swift_msgs_py.names import ACTUATOR_COMMAND_TOPIC, ODOM_TOPIC, PITOT_TOPIC
 from swift_msgs_py.node import ThrottledLog, relative, spin_node
 from swift_msgs_py.params import Param, declare_params, on_set_params
 from swift_msgs_py.qos import COMMAND_QOS, SENSOR_SUBSCRIBER_QOS
 from swift_sim.airframe import SWIFT
 from swift_sim.dynamics import N_STATES, PD, PHI, PN, PSI, P, R, U, W
-from swift_sim.feedback import CONTROL_RATE_HZ
+from swift_sim.feedback import CONTROL_RATE_HZ, SPEED_FEEDBACK
 from swift_sim.scenario import ALTITUDE_M, CRUISE_SPEED_MPS
 
 from swift_control.lqr import LOOPS, design_controller
@@ -51,7 +56,15 @@ PARAMS = (
         minimum=0.0,
         exclusive_minimum=True,
     ),
+    Param(
+        'speed_feedback',
+        'inertial',
+        'the forward speed fed back: inertial (odometry) or airspeed (/swift/pitot)',
+        choices=SPEED_FEEDBACK,
+    ),
 )
+#: A pitot reading older than this (s of sim time) before the state is not used.
+PITOT_MAX_AGE_S = 0.1
 
 
 class LqrController(Node):
@@ -64,21 +77,51 @@ class LqrController(Node):
         v = declare_params(self, PARAMS)
         on_set_params(self, PARAMS)
         design, airspeed, altitude = v['design'], v['airspeed_mps'], v['altitude_m']
-        rate_hz = v['control_rate_hz']
-        self.law = design_controller(design, float(airspeed), float(altitude), rate_hz=rate_hz)
+        rate_hz, speed = v['control_rate_hz'], v['speed_feedback']
+        self.law = design_controller(
+            design, float(airspeed), float(altitude), rate_hz=rate_hz, speed=speed
+        )
         self.lo, self.hi = SWIFT.limits()
         self.period_s = 1.0 / rate_hz
         self.next_tick_s = -math.inf
         self.last_t_s = -math.inf
         self.rejected = 0
+        self.pitot_fallbacks = 0
+        self._pitot: tuple[float, float] | None = None  # (stamp s, forward airspeed m/s)
+        self._warn_pitot = ThrottledLog(self.get_logger().warning)
         topic = relative(ACTUATOR_COMMAND_TOPIC)
         self.pub = publisher(self, bus, JointState, topic, COMMAND_QOS)
+        if self.law.feeds_back_airspeed:
+            subscription(
+                self,
+                bus,
+                FluidPressure,
+                relative(PITOT_TOPIC),
+                self.pitot_callback,
+                SENSOR_SUBSCRIBER_QOS,
+            )
         subscription(
             self, bus, Odometry, relative(ODOM_TOPIC), self.odom_callback, SENSOR_SUBSCRIBER_QOS
         )
         self.get_logger().info(
-            f'{design} design at {airspeed:g} m/s, {rate_hz:g} Hz, loops {LOOPS[design]}'
+            f'{design} design at {airspeed:g} m/s, {rate_hz:g} Hz, loops {LOOPS[design]}, '
+            f'{speed} speed feedback'
         )
+
+    def pitot_callback(self, msg: FluidPressure) -> None:
+        """The newest airspeed; a reading that is not finite is ignored, and said."""
+        try:
+            self._pitot = cv.pitot_to_airspeed(msg, SWIFT.rho_kgpm3)
+        except ValueError as exc:
+            self._warn_pitot(f'pitot reading ignored: {exc}')
+
+    def airspeed_at(self, t_s: float) -> float | None:
+        """The forward airspeed to feed back for the state stamped ``t_s`` (None: no reading
+        stamped within :data:`PITOT_MAX_AGE_S` before it)."""
+        if self._pitot is None:
+            return None
+        stamp, airspeed = self._pitot
+        return airspeed if t_s - PITOT_MAX_AGE_S <= stamp <= t_s + 1e-9 else None
 
     def odom_callback(self, msg: Odometry) -> None:
         """Command for the first state at or after each control tick."""
@@ -102,7 +145,17 @@ class LqrController(Node):
             self.rejected += 1
             self._warn_odometry('odometry with NaN/Inf ignored')
             return
-        self.pub.publish(cv.joint_state(t, self.law.command(x, self.lo, self.hi)))
+        airspeed = None
+        if self.law.feeds_back_airspeed:
+            airspeed = self.airspeed_at(t)
+            if airspeed is None:  # no pitot reading for this state: fly on the groundspeed
+                airspeed = float(x[U])
+                self.pitot_fallbacks += 1
+                self._warn_pitot(
+                    f'no pitot reading within {PITOT_MAX_AGE_S:g} s before the state at '
+                    f'{t:.3f} s: inertial speed fed back ({self.pitot_fallbacks} so far)'
+                )
+        self.pub.publish(cv.joint_state(t, self.law.command(x, self.lo, self.hi, airspeed)))
         if not repeated:
             self.next_tick_s = max(self.next_tick_s + self.period_s, t + 0.5 * self.period_s)
 

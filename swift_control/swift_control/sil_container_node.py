@@ -19,7 +19,7 @@ import sys
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from swift_msgs_py.in_process import InProcessBus, component_options
-from swift_msgs_py.names import ACTUATOR_COMMAND_TOPIC, ODOM_TOPIC
+from swift_msgs_py.names import ACTUATOR_COMMAND_TOPIC, ODOM_TOPIC, PITOT_TOPIC
 from swift_msgs_py.node import relative, spin_node
 from swift_sim.simulator_node import Simulator
 
@@ -33,7 +33,8 @@ class SilContainer(Node):
     def __init__(self, argv: list[str] | None = None) -> None:
         super().__init__('sil_container')
         local = {
-            self.resolve_topic_name(relative(t)) for t in (ODOM_TOPIC, ACTUATOR_COMMAND_TOPIC)
+            self.resolve_topic_name(relative(t))
+            for t in (ODOM_TOPIC, PITOT_TOPIC, ACTUATOR_COMMAND_TOPIC)
         }
         self.bus = InProcessBus(self, local, deferred=True)
         # the controller first: its subscription to the state is in place when the

@@ -14,7 +14,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
 import numpy as np
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import Imu, JointState
+from sensor_msgs.msg import FluidPressure, Imu, JointState
 
 from swift_msgs_py.frames import (
     BODY_FRAME_FLU,
@@ -165,6 +165,27 @@ def odometry_to_arrays(
         flu_to_frd(np.array([tl.x, tl.y, tl.z])),
         flu_to_frd(np.array([ta.x, ta.y, ta.z])),
     )
+
+
+def pitot(t_s: float, airspeed_mps: float, rho_kgpm3: float) -> FluidPressure:
+    """sensor_msgs/FluidPressure of a pitot tube along the body x axis reading the forward
+    airspeed ``airspeed_mps`` in air of density ``rho_kgpm3``: its differential pressure
+    ``1/2 rho v |v|`` (Pa; negative with the air from behind), frame ``base_link``."""
+    msg = FluidPressure()
+    msg.header.stamp = to_stamp(t_s)
+    msg.header.frame_id = BODY_FRAME_FLU
+    msg.fluid_pressure = 0.5 * rho_kgpm3 * airspeed_mps * abs(airspeed_mps)
+    msg.variance = 0.0
+    return msg
+
+
+def pitot_to_airspeed(msg: FluidPressure, rho_kgpm3: float) -> tuple[float, float]:
+    """Inverse of :func:`pitot`: (stamp s, forward airspeed m/s); ValueError for a pressure
+    that is not finite."""
+    q = float(msg.fluid_pressure)
+    if not math.isfinite(q):
+        raise ValueError(f'pitot pressure {q} is not finite')
+    return from_stamp(msg.header.stamp), math.copysign(math.sqrt(2.0 * abs(q) / rho_kgpm3), q)
 
 
 def joint_state(t_s: float, positions: np.ndarray) -> JointState:

@@ -3,6 +3,10 @@
 IMU_TOPIC = '/swift/imu'
 IMU_FILTERED_TOPIC = '/swift/imu/filtered'
 ODOM_TOPIC = '/swift/odom'
+#: The pitot tube's differential (dynamic) pressure, sensor_msgs/FluidPressure in Pa,
+#: ``1/2 rho u_air |u_air|`` of the forward airspeed ``u_air`` along the body x axis: what a
+#: controller that holds airspeed feeds back (``lqr_controller``'s ``speed_feedback``).
+PITOT_TOPIC = '/swift/pitot'
 ACTUATOR_COMMAND_TOPIC = '/swift/actuators/command'
 ACTUATOR_STATE_TOPIC = '/swift/actuators/state'
 #: What the surfaces are asked for (the controller's command plus the pilot's inputs), before

@@ -9,6 +9,7 @@
   <arg name="physics_rate_hz" default="200.0" description="integration rate of the 6-DOF model"/>
   <arg name="control_rate_hz" default="50.0" description="rate of the LQR controller's commands"/>
   <arg name="design" default="lqr" description="controller: lqr (elevator + lateral loops), elevator, lateral"/>
+  <arg name="speed_feedback" default="inertial" description="the forward speed the controller feeds back: inertial (odometry, the paper's) or airspeed (the pitot, /swift/pitot: holds airspeed in gusts)"/>
   <arg name="turbulence" default="none" description="Dryden turbulence: none, light, moderate"/>
   <arg name="excitation" default="default" description="pilot inputs: default (elevator 3-2-1-1s, aileron doublets), elevator (3-2-1-1s only, for design:=elevator), none, or active (default and a 1 degree multisine on elevator and aileron)"/>
   <arg name="seed" default="0" description="seed of turbulence and IMU noise"/>
@@ -42,6 +43,7 @@
     <node pkg="swift_control" exec="lqr_controller" name="lqr_controller" namespace="$(var namespace)" output="screen" unless="$(var open_loop)">
       <remap from="/clock" to="clock"/>
       <param name="design" value="$(var design)"/>
+      <param name="speed_feedback" value="$(var speed_feedback)"/>
       <param name="control_rate_hz" value="$(var control_rate_hz)"/>
       <param name="use_sim_time" value="true"/>
     </node>
@@ -62,6 +64,7 @@
       <param name="open_loop" value="$(var open_loop)"/>
       <param name="keep_running" value="$(var keep_running)"/>
       <param name="design" value="$(var design)"/>
+      <param name="speed_feedback" value="$(var speed_feedback)"/>
     </node>
   </group>
   <include file="$(find-pkg-share swift_fdi)/launch/fdi.launch.xml" if="$(var fdi)">

@@ -1,10 +1,16 @@
 """Linear state feedback, the interface between the simulator and a controller.
 
 The law is ``u = sat(u_ref - K (x - x_ref))`` on the 12-state model of
-:mod:`swift_sim.dynamics`, evaluated at ``rate_hz`` and held in between. Its form lives here
-once, evaluated in compiled code by the flight kernel (so that batches of closed-loop flights
-run at full speed) and in Python by :meth:`StateFeedback.command`; ``swift_control`` designs
-the gain ``K`` (LQR) and the reference.
+:mod:`swift_sim.dynamics`, evaluated at ``rate_hz`` and held in between. Its forward speed
+``u`` is one of two measurements (:data:`SPEED_FEEDBACK`): the inertial one (the state's body
+velocity, what GPS and an INS give; the paper's law, whose model has no wind) or the airspeed
+(the forward speed relative to the air, what a pitot tube along the body x axis reads). In a
+gust they differ: a law on the inertial speed does not see a tailwind gust take its airspeed
+away, and at 15 m/s in moderate turbulence 31 of 200 healthy flights stall that way
+(docs/model.md). Its form lives here once, evaluated in compiled code by the flight kernel
+(so that batches of closed-loop flights run at full speed) and in Python by
+:meth:`StateFeedback.command`; ``swift_control`` designs the gain ``K`` (LQR) and the
+reference.
 """
 
 from __future__ import annotations
@@ -15,11 +21,14 @@ import numba
 import numpy as np
 
 from swift_sim.airframe import SURFACES
-from swift_sim.dynamics import N_STATES, PHI, PSI
+from swift_sim.dynamics import N_STATES, PHI, PSI, U
 from swift_sim.jit import JIT
 
 #: Rate of the control law's updates (Hz): the designs' default and the controller node's.
 CONTROL_RATE_HZ = 50.0
+#: What a law feeds back as its forward speed: the inertial body velocity (the default, the
+#: paper's) or the airspeed along the body x axis (a pitot's).
+SPEED_FEEDBACK: tuple[str, ...] = ('inertial', 'airspeed')
 
 
 @numba.njit(**JIT)
@@ -28,15 +37,18 @@ def feedback_command(
     x_ref: np.ndarray,
     u_ref: np.ndarray,
     x: np.ndarray,
+    speed_mps: float,
     lo: np.ndarray,
     hi: np.ndarray,
     out: np.ndarray,
 ) -> None:
-    """Write ``sat(u_ref - K (x - x_ref))`` into ``out``; the heading error is wrapped."""
+    """Write ``sat(u_ref - K (x - x_ref))`` into ``out``, with ``speed_mps`` in place of the
+    state's forward speed ``x[U]`` (the measurement the law feeds back: ``x[U]`` itself, or
+    the airspeed); the heading error is wrapped."""
     for i in range(K.shape[0]):
         acc = u_ref[i]
         for j in range(K.shape[1]):
-            dx = x[j] - x_ref[j]
+            dx = (speed_mps if j == U else x[j]) - x_ref[j]
             if j == PSI:
                 dx = (dx + np.pi) % (2.0 * np.pi) - np.pi
             acc -= K[i, j] * dx
@@ -45,7 +57,8 @@ def feedback_command(
 
 @dataclass(frozen=True)
 class StateFeedback:
-    """A designed state-feedback law: gain ``K`` (4 x 12), references, update rate, name."""
+    """A designed state-feedback law: gain ``K`` (4 x 12), references, update rate, name,
+    and the forward speed it feeds back (``speed``, one of :data:`SPEED_FEEDBACK`)."""
 
     K: np.ndarray
     x_ref: np.ndarray
@@ -53,6 +66,7 @@ class StateFeedback:
     rate_hz: float = CONTROL_RATE_HZ
     name: str = 'state feedback'
     info: dict = field(default_factory=dict)
+    speed: str = 'inertial'
 
     def __post_init__(self) -> None:
         K = np.asarray(self.K, dtype=float)
@@ -66,6 +80,10 @@ class StateFeedback:
             raise ValueError('K, x_ref and u_ref must be finite')
         if not np.isfinite(self.rate_hz) or self.rate_hz <= 0:
             raise ValueError(f'rate_hz must be > 0, got {self.rate_hz}')
+        if self.speed not in SPEED_FEEDBACK:
+            raise ValueError(
+                f'speed feedback must be one of {list(SPEED_FEEDBACK)}, got {self.speed!r}'
+            )
         object.__setattr__(self, 'K', K)
         object.__setattr__(self, 'x_ref', x_ref)
         object.__setattr__(self, 'u_ref', u_ref)
@@ -75,10 +93,25 @@ class StateFeedback:
         """True when the aileron or rudder row feeds back the roll angle (wings leveller)."""
         return bool(np.any(self.K[1:3, PHI] != 0.0))
 
-    def command(self, x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-        """The saturated command (elevator, aileron, rudder rad, throttle 0..1) for state x."""
+    @property
+    def feeds_back_airspeed(self) -> bool:
+        """True when the law's forward speed is the airspeed (a pitot's), not the inertial."""
+        return self.speed == 'airspeed'
+
+    def command(
+        self, x: np.ndarray, lo: np.ndarray, hi: np.ndarray, airspeed_mps: float | None = None
+    ) -> np.ndarray:
+        """The saturated command (elevator, aileron, rudder rad, throttle 0..1) for state x;
+        ``airspeed_mps``: the forward airspeed, which a law on the airspeed needs."""
+        x = np.asarray(x, float)
+        if self.feeds_back_airspeed:
+            if airspeed_mps is None or not np.isfinite(airspeed_mps):
+                raise ValueError(f'{self.name}: feeds back the airspeed, got {airspeed_mps}')
+            speed = float(airspeed_mps)
+        else:
+            speed = float(x[U])
         out = np.empty(len(SURFACES))
-        feedback_command(self.K, self.x_ref, self.u_ref, np.asarray(x, float), lo, hi, out)
+        feedback_command(self.K, self.x_ref, self.u_ref, x, speed, lo, hi, out)
         return out
 
     def to_dict(self) -> dict:
@@ -90,6 +123,7 @@ class StateFeedback:
             'rate_hz': self.rate_hz,
             'name': self.name,
             'info': self.info,
+            'speed': self.speed,
         }
 
     @classmethod
@@ -102,4 +136,5 @@ class StateFeedback:
             rate_hz=float(d['rate_hz']),
             name=d.get('name', 'state feedback'),
             info=d.get('info', {}),
+            speed=d.get('speed', 'inertial'),
         )

@@ -84,6 +84,7 @@ def run_kernel(
     decimation: int,
     control_decimation: int,
     use_controller: bool,
+    airspeed_feedback: bool,
     K: np.ndarray,
     x_ref: np.ndarray,
     u_ref: np.ndarray,
@@ -114,7 +115,9 @@ def run_kernel(
         t = k * dt_s
         if k % control_decimation == 0:
             if use_controller:
-                feedback_command(K, x_ref, u_ref, x, lo, hi, base)
+                # the law's forward speed: inertial, or the airspeed (a pitot's)
+                speed = x[U] - gusts[k, 0] if airspeed_feedback else x[U]
+                feedback_command(K, x_ref, u_ref, x, speed, lo, hi, base)
             for i in range(cmd.shape[0]):
                 cmd[i] = min(max(base[i] + excitation[k, i], lo[i]), hi[i])
         actuators_step(pos, cmd, t, fault_kind, fault_start, fault_value, held, lo, hi, a, dt_s)
@@ -264,6 +267,7 @@ def simulate(scenario: Scenario, airframe: Airframe = SWIFT) -> Flight:
         decim,
         control_decim,
         sc.controller is not None,
+        sc.controller is not None and sc.controller.feeds_back_airspeed,
         K,
         x_ref,
         u_ref,

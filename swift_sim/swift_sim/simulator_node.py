@@ -1,7 +1,8 @@
 """The ``simulator`` node: the SWIFT flying in sim time, the graph's time source.
 
 Steps :class:`swift_sim.stepper.FlightStepper` at ``real_time_factor`` x wall-clock speed
-and publishes, per IMU sample, ``/clock``, ``/swift/imu``, ``/swift/odom`` and
+and publishes, per IMU sample, ``/clock``, ``/swift/imu``, ``/swift/pitot`` (the pitot's
+differential pressure, for a controller that holds airspeed), ``/swift/odom`` and
 ``/swift/actuators/state``. Applies the latest ``/swift/actuators/command`` (zero-order
 hold); without one for ``command_timeout_s`` it holds trim and says so in its status. The
 flight starts when the first command arrives (``wait_for_command``), so a controller that
@@ -31,7 +32,7 @@ import numpy as np
 from rcl_interfaces.srv import SetParameters
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import Imu, JointState
+from sensor_msgs.msg import FluidPressure, Imu, JointState
 from swift_msgs_py.frames import BODY_FRAME_FLU
 from swift_msgs_py.in_process import InProcessBus, publisher, subscription
 from swift_msgs_py.levels import ERROR, HEARTBEAT_S, OK, WARN
@@ -45,6 +46,7 @@ from swift_msgs_py.names import (
     IMU_TOPIC,
     INJECT_FAULT_SERVICE,
     ODOM_TOPIC,
+    PITOT_TOPIC,
 )
 from swift_msgs_py.node import ThrottledLog, relative, spin_node, status_identity
 from swift_msgs_py.params import Param, declare_params, on_set_params
@@ -165,6 +167,7 @@ class Simulator(Node):
         self.clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
         self.imu_pub = self.create_publisher(Imu, relative(IMU_TOPIC), SENSOR_QOS)
         self.odom_pub = publisher(self, bus, Odometry, relative(ODOM_TOPIC), SENSOR_QOS)
+        self.pitot_pub = publisher(self, bus, FluidPressure, relative(PITOT_TOPIC), SENSOR_QOS)
         self.state_pub = self.create_publisher(
             JointState, relative(ACTUATOR_STATE_TOPIC), SENSOR_QOS
         )
@@ -323,8 +326,10 @@ class Simulator(Node):
         self.imu_pub.publish(cv.imu_msg(s.t_s, s.imu, self.frame_id))
         self.state_pub.publish(cv.joint_state(s.t_s, s.actual))
         self.demand_pub.publish(cv.joint_state(s.t_s, s.command))
-        # the state the next sample starts from: the controller's input for it
+        # the state the next sample starts from: the controller's input for it (the pitot
+        # first, so that a controller on the airspeed has it when the state comes)
         t_next = fl.t_s
+        self._publish_pitot(t_next)
         self.odom_pub.publish(self._odometry(t_next, fl.x))
         tick_due = t_next >= self.command_stamp_s + self.control_period_s - 1e-6
         if self.lockstep and tick_due and not self.holding_trim:
@@ -333,9 +338,14 @@ class Simulator(Node):
     def _odometry(self, t_s: float, x: np.ndarray) -> Odometry:
         return cv.odometry(t_s, x[PN : PD + 1], x[PHI : PSI + 1], x[U : W + 1], x[P : R + 1])
 
+    def _publish_pitot(self, t_s: float) -> None:
+        rho = self.flight.airframe.rho_kgpm3
+        self.pitot_pub.publish(cv.pitot(t_s, self.flight.airspeed_mps, rho))
+
     def _publish_state_at_rest(self) -> None:
         t = self.flight.t_s
         self.clock_pub.publish(cv.clock(t))
+        self._publish_pitot(t)
         self.odom_pub.publish(self._odometry(t, self.flight.x))
 
     # --- status -------------------------------------------------------------------------

@@ -16,7 +16,7 @@ import numpy as np
 
 from swift_sim.actuators import FAULT_KINDS, NO_FAULT, Fault, actuators_step, fault_arrays
 from swift_sim.airframe import SURFACES, SWIFT, Airframe
-from swift_sim.dynamics import N_STATES, P, R, rk4_step, specific_force
+from swift_sim.dynamics import N_STATES, P, R, U, rk4_step, specific_force
 from swift_sim.excitation import excitation_signal
 from swift_sim.flight import OK, STATUS, _state_status
 from swift_sim.jit import JIT
@@ -127,6 +127,12 @@ class FlightStepper:
     def t_s(self) -> float:
         """Sim time of the next sample (s)."""
         return self._k * self.dt_s
+
+    @property
+    def airspeed_mps(self) -> float:
+        """The forward airspeed (body x, m/s) at :attr:`t_s`: what a pitot reads, and what a
+        law on the airspeed feeds back (:func:`swift_sim.flight.run_kernel`'s rule)."""
+        return float(self.x[U] - self._gusts[self._k, 0])
 
     @property
     def u_trim(self) -> np.ndarray:

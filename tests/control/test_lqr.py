@@ -124,3 +124,29 @@ def test_elevator_loe_closed_loop_recovers_within_20_s(lqr_elevator):
     assert np.ptp(theta[disturbed]) > 0.05  # the fault is felt
     assert np.ptp(theta[settled]) < 0.02  # and is over by 140 s
     assert np.abs(f.state[settled, 10]).max() < 1e-3  # q back to zero
+
+
+def test_a_law_on_the_airspeed_needs_one_and_an_unknown_speed_is_refused():
+    from swift_control.lqr import design_controller
+    from swift_sim.airframe import SWIFT
+    from swift_sim.feedback import StateFeedback
+
+    with pytest.raises(ValueError, match='speed feedback must be one of'):
+        design_controller('lqr', 15.0, speed='groundspeed')
+    law = design_controller('lqr', 15.0, speed='airspeed')
+    with pytest.raises(ValueError, match='speed feedback must be one of'):
+        StateFeedback(law.K, law.x_ref, law.u_ref, speed='pitot')
+    lo, hi = SWIFT.limits()
+    for missing in (None, float('nan')):
+        with pytest.raises(ValueError, match='feeds back the airspeed'):
+            law.command(law.x_ref, lo, hi, missing)
+    # the same gains either way; at trim in still air the same command
+    inertial = design_controller('lqr', 15.0)
+    assert np.array_equal(law.K, inertial.K)
+    u_trim = law.x_ref[U]
+    assert np.array_equal(
+        law.command(law.x_ref, lo, hi, u_trim), inertial.command(law.x_ref, lo, hi)
+    )
+    # 1 m/s of airspeed lost: the law on the airspeed pitches down, the inertial one cannot see it
+    slow = law.command(law.x_ref, lo, hi, u_trim - 1.0)
+    assert slow[ELEVATOR] != inertial.command(law.x_ref, lo, hi)[ELEVATOR]

@@ -84,3 +84,18 @@ def test_an_innovation_round_trips_with_its_variances_in_body_frd():
     assert t == pytest.approx(3.5)
     np.testing.assert_allclose(nu_back, nu, rtol=0, atol=1e-12)
     np.testing.assert_array_equal(var_back, var)
+
+
+def test_a_pitot_reading_round_trips_the_forward_airspeed_and_refuses_nan():
+    from sensor_msgs.msg import FluidPressure
+
+    rho = 1.2
+    for v in (15.0, 0.0, -3.0):  # -3: the air from behind reads a negative pressure
+        msg = cv.pitot(12.5, v, rho)
+        assert msg.fluid_pressure == pytest.approx(0.5 * rho * v * abs(v))
+        t, back = cv.pitot_to_airspeed(msg, rho)
+        assert t == pytest.approx(12.5) and back == pytest.approx(v, abs=1e-12)
+    bad = FluidPressure()
+    bad.fluid_pressure = float('nan')
+    with pytest.raises(ValueError, match='pitot pressure nan is not finite'):
+        cv.pitot_to_airspeed(bad, rho)

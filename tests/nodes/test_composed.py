@@ -200,3 +200,46 @@ def test_the_controller_in_the_simulators_process_flies_the_same_flight(tmp_path
     assert max(common) >= 39.0
     assert all(apart['imu'][t] == together['imu'][t] for t in common)
     assert together['commands'] >= 50 * 15, together['commands']
+
+
+@pytest.mark.slow
+def test_the_sil_on_the_pitot_flies_the_offline_flight_of_a_law_on_the_airspeed(tmp_path):
+    """speed_feedback:=airspeed: the controller feeds back /swift/pitot's airspeed, and the
+    SIL (controller in the simulator's process: the pitot reading reaches the law before its
+    state) flies the offline flight of the same law, not the inertial law's, in turbulence."""
+    from swift_control.lqr import design_controller
+    from swift_sim.excitation import default_maneuvers
+    from swift_sim.flight import simulate
+    from swift_sim.imu import SMALL_UAV_NOISE_STD, ImuModel
+    from swift_sim.scenario import CRUISE_SPEED_MPS, Scenario
+
+    domain = 150 + os.getpid() % 10
+    args = {
+        'controller_in_simulator': 'true',
+        'speed_feedback': 'airspeed',
+        'turbulence': 'light',
+        'duration_s': '40.0',
+    }
+    sil = _fly_and_record(tmp_path, domain, args, 39.0)
+    assert 'airspeed speed feedback' in sil['log']
+
+    def offline(speed: str):
+        return simulate(
+            Scenario(
+                duration_s=40.0,
+                airspeed_mps=CRUISE_SPEED_MPS,
+                maneuvers=default_maneuvers(40.0),
+                turbulence='light',
+                imu=ImuModel(noise_std=SMALL_UAV_NOISE_STD),
+                seed=5,
+                controller=design_controller('lqr', CRUISE_SPEED_MPS, speed=speed),
+            )
+        )
+
+    common = sorted(sil['imu'])
+    assert len(common) >= 50 * 15 and max(common) >= 38.0, len(common)
+    for speed, agrees in (('airspeed', True), ('inertial', False)):
+        f = offline(speed)
+        rows = {round(float(t), 6): row for t, row in zip(f.t_s, f.imu, strict=True)}
+        gap = max(np.abs(np.subtract(sil['imu'][t], rows[t])).max() for t in common)
+        assert (gap < 1e-6) == agrees, (speed, gap)

@@ -17,6 +17,7 @@ BIN = Path(sys.executable).parent
         ('simulator', ['-p', 'real_time_factor:=-1'], 'real_time_factor'),
         ('simulator', ['-p', 'turbulence:=storm'], 'turbulence'),
         ('lqr_controller', ['-p', 'design:=pid'], 'design'),
+        ('lqr_controller', ['-p', 'speed_feedback:=groundspeed'], 'speed_feedback'),
         ('imu_filter', ['-p', 'window:=0'], 'window'),
         ('svm_detector', ['-p', 'surface:=rudder'], 'surface'),
         ('svm_detector', ['-p', 'model_dir:=/nonexistent'], 'manifest'),

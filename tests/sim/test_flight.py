@@ -162,3 +162,39 @@ def test_batch_runs_in_parallel_and_reloads_identically(tmp_path, lqr, prefer):
         load_batch(tmp_path / 'nowhere')
     with pytest.raises(ValueError, match='threads or processes'):
         simulate_batch(scenarios, n_jobs=2, progress=False, prefer='gpu')
+
+
+def test_a_law_on_the_airspeed_feeds_back_the_pitot_and_is_the_inertial_law_in_still_air():
+    """``speed='airspeed'``: each command the kernel flies is the law's on the state and the
+    forward airspeed of that moment (u less the gust's u), not the inertial speed; in still
+    air the two speeds are one, and so are the flights. The law round-trips through JSON."""
+    from swift_control.lqr import design_controller
+    from swift_sim.airframe import SWIFT
+    from swift_sim.dynamics import U
+    from swift_sim.feedback import StateFeedback
+
+    laws = {s: design_controller('lqr', 15.0, speed=s) for s in ('inertial', 'airspeed')}
+    assert StateFeedback.from_dict(laws['airspeed'].to_dict()).speed == 'airspeed'
+
+    def fly(speed: str, turbulence: str):
+        sc = Scenario(
+            duration_s=30.0, airspeed_mps=15.0, controller=laws[speed], turbulence=turbulence,
+            maneuvers=(), seed=7,
+        )  # fmt: skip
+        assert Scenario.from_dict(sc.to_dict()).controller.speed == speed
+        return simulate(sc)
+
+    calm = [fly(s, 'none') for s in laws]
+    assert np.array_equal(calm[0].state, calm[1].state)
+    lo, hi = SWIFT.limits()
+    gusty = {s: fly(s, 'moderate') for s in laws}
+    for s, f in gusty.items():
+        airspeed = f.state[:, U] - f.wind[:, 0]
+        assert np.abs(airspeed - f.state[:, U]).max() > 0.5  # the gusts are there
+        for law, fed in (('inertial', f.state[:, U]), ('airspeed', airspeed)):
+            # every sample is a control tick here (50 Hz commands, 50 Hz record)
+            want = np.array(
+                [laws[law].command(x, lo, hi, v) for x, v in zip(f.state, fed, strict=True)]
+            )
+            close = np.allclose(f.command, want, rtol=0.0, atol=1e-12)
+            assert close == (law == s), (s, law, np.abs(f.command - want).max())

@@ -8,7 +8,11 @@ import numpy as np
 import pytest
 
 
-def test_stepped_flight_equals_the_batch_simulation(lqr):
+@pytest.mark.parametrize('speed', ['inertial', 'airspeed'])
+def test_stepped_flight_equals_the_batch_simulation(speed):
+    """The node's stepper under the Python law (the controller node's) flies the compiled
+    kernel's flight, on either forward-speed feedback (the airspeed: the stepper's pitot)."""
+    from swift_control.lqr import design_controller
     from swift_sim.actuators import Fault
     from swift_sim.airframe import SWIFT
     from swift_sim.flight import simulate
@@ -16,6 +20,7 @@ def test_stepped_flight_equals_the_batch_simulation(lqr):
     from swift_sim.scenario import Scenario
     from swift_sim.stepper import FlightStepper
 
+    lqr = design_controller('lqr', 14.0, speed=speed)
     sc = Scenario(
         duration_s=20.0,
         airspeed_mps=14.0,
@@ -30,7 +35,7 @@ def test_stepped_flight_equals_the_batch_simulation(lqr):
     lo, hi = SWIFT.limits()
     rows, clean = [], []
     while not st.finished:
-        s = st.step(lqr.command(st.x, lo, hi))
+        s = st.step(lqr.command(st.x, lo, hi, st.airspeed_mps))
         rows.append(s.imu)
         clean.append(s.imu_clean)
     assert len(rows) == len(ref)
