@@ -13,7 +13,10 @@ airspeed), side by side in one run.
 
 Prints one line per condition and feedback, then, as its last line, one JSON object: per
 condition (and, with more than one ``--speed``, per feedback) ``flights``, ``left_envelope``
-and ``within_20_s``.
+and ``within_20_s``, and ``cost``: over the flights that flew their whole duration, the
+median of the scorecard's cost of a flight (``swift_fdi.scorecard.campaign.flight_cost``:
+pitch, roll, altitude and cross-track RMS, elevator and aileron servo activity) and of the
+flight's lowest airspeed over the stall speed (``lowest_airspeed_over_stall``).
 
 Run: ``.venv/bin/python studies/envelope_departures.py [--flights 200] [--speed ...]`` (about
 30 s a feedback on 2 cores).
@@ -25,6 +28,8 @@ import argparse
 import json
 import tempfile
 
+import numpy as np
+
 #: (airspeed m/s, turbulence): the paper's closed-loop speed in light turbulence (the speed
 #: benchmark's flights) and the scorecard's two speeds in moderate turbulence.
 CONDITIONS = ((14.0, 'light'), (15.0, 'moderate'), (17.0, 'moderate'))
@@ -32,11 +37,26 @@ DURATION_S = 180.0
 EARLY_S = 20.0
 
 
+def _cost(flight) -> dict[str, float]:
+    """The scorecard's cost of a flight, and its lowest airspeed over the stall speed."""
+    from swift_fdi.scorecard.campaign import flight_cost
+    from swift_sim.aerodynamics import air_data
+    from swift_sim.airframe import SWIFT
+    from swift_sim.dynamics import U, W
+
+    rel = flight.state[:, U : W + 1] - flight.wind
+    va = np.array([air_data(*v)[0] for v in rel])
+    return {
+        **flight_cost(flight),
+        'lowest_airspeed_over_stall': va.min() / SWIFT.stall_speed_mps(),
+    }
+
+
 def count(airspeed_mps: float, turbulence: str, n_flights: int, speed: str = 'inertial') -> dict:
     """The flights of one condition that did not fly their whole duration, under the LQR
     feeding back the forward speed ``speed``."""
     from swift_control.lqr import design_controller
-    from swift_sim.batch import simulate_batch
+    from swift_sim.batch import load_batch, simulate_batch
     from swift_sim.scenario import Scenario
 
     ctl = design_controller('lqr', airspeed_mps, speed=speed)
@@ -54,8 +74,10 @@ def count(airspeed_mps: float, turbulence: str, n_flights: int, speed: str = 'in
     ]
     with tempfile.TemporaryDirectory() as tmp:
         index = simulate_batch(scenarios, out_dir=tmp, n_jobs=-1, progress=False)
+        costs = [_cost(f) for f in load_batch(tmp) if f.ok]
     ended = [e for e in index if e['status'] != 'ok']
     return {
+        'cost': {k: float(np.median([c[k] for c in costs])) for k in costs[0]} if costs else {},
         'flights': n_flights,
         'left_envelope': len(ended),
         'within_20_s': sum(e['end_time_s'] < EARLY_S for e in ended),
@@ -88,7 +110,8 @@ def main() -> None:
                 f'left the envelope ({got["within_20_s"]} within {EARLY_S:g} s)',
                 flush=True,
             )
-            row = {k: got[k] for k in ('flights', 'left_envelope', 'within_20_s')}
+            row = {k: got[k] for k in ('flights', 'left_envelope', 'within_20_s', 'cost')}
+            print('  median cost: ' + ', '.join(f'{k} {v:.4g}' for k, v in got['cost'].items()))
             if len(args.speed) == 1:
                 out[key] = row
             else:
