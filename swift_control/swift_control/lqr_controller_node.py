@@ -6,18 +6,22 @@ computed from the first state at or after it, as soon as that state arrives (a t
 only add latency). ``design``: ``lqr`` (elevator loop as the paper, plus the lateral loop),
 ``elevator`` (the paper's loop alone) or ``lateral``. ``speed_feedback``: the forward speed
 the law feeds back, the odometry's inertial one (the default, the paper's) or the airspeed of
-``/swift/pitot`` (:mod:`swift_sim.feedback`). On the airspeed, the reading used is the newest
-stamped at or before the state and at most :data:`PITOT_MAX_AGE_S` older; without one the law
-falls back to the inertial speed for that command and says so (an autopilot whose pitot
-fails flies on its groundspeed): the count is ``pitot_fallbacks``.
+``/swift/pitot`` (:mod:`swift_sim.feedback`). On the airspeed, a state's command uses the
+reading stamped alike (the simulator publishes it just before the state; a state that comes
+first waits for it while the pitot is alive, so the SIL flies the offline flight), else the
+newest at most :data:`PITOT_MAX_AGE_S` older; without one the law falls back to the inertial
+speed for that command and says so (an autopilot whose pitot fails flies on its
+groundspeed): the count is ``pitot_fallbacks``.
 """
 
 from __future__ import annotations
 
 import math
+import time
 
 from nav_msgs.msg import Odometry
 import numpy as np
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import FluidPressure, JointState
 from swift_msgs_py.in_process import InProcessBus, publisher, subscription
@@ -65,6 +69,11 @@ PARAMS = (
 )
 #: A pitot reading older than this (s of sim time) before the state is not used.
 PITOT_MAX_AGE_S = 0.1
+#: Two stamps this close are the same sample time (s): a state and its pitot reading.
+SAME_STAMP_S = 1e-6
+#: A state waits at most this long (wall s) for its pitot reading (one lost on the way): then
+#: its command uses the newest reading there is.
+PITOT_WAIT_S = 0.05
 
 
 class LqrController(Node):
@@ -88,10 +97,16 @@ class LqrController(Node):
         self.rejected = 0
         self.pitot_fallbacks = 0
         self._pitot: tuple[float, float] | None = None  # (stamp s, forward airspeed m/s)
+        #: a state whose pitot reading has not come yet: (stamp s, state, repeated), and
+        #: since when (wall s)
+        self._pending: tuple[float, np.ndarray, bool] | None = None
+        self._pending_since = 0.0
         self._warn_pitot = ThrottledLog(self.get_logger().warning)
         topic = relative(ACTUATOR_COMMAND_TOPIC)
         self.pub = publisher(self, bus, JointState, topic, COMMAND_QOS)
         if self.law.feeds_back_airspeed:
+            steady = Clock(clock_type=ClockType.STEADY_TIME)
+            self.create_timer(PITOT_WAIT_S / 5.0, self._pitot_overdue, clock=steady)
             subscription(
                 self,
                 bus,
@@ -109,11 +124,23 @@ class LqrController(Node):
         )
 
     def pitot_callback(self, msg: FluidPressure) -> None:
-        """The newest airspeed; a reading that is not finite is ignored, and said."""
+        """The newest airspeed, and the command of the state waiting for it; a reading that
+        is not finite is ignored, and said."""
         try:
             self._pitot = cv.pitot_to_airspeed(msg, SWIFT.rho_kgpm3)
         except ValueError as exc:
             self._warn_pitot(f'pitot reading ignored: {exc}')
+            return
+        if self._pending is not None and abs(self._pitot[0] - self._pending[0]) <= SAME_STAMP_S:
+            pending, self._pending = self._pending, None
+            self._command(*pending, self._pitot[1])
+
+    def _pitot_overdue(self) -> None:
+        """A waiting state whose reading has not come in :data:`PITOT_WAIT_S` (lost on the
+        way): command it with the newest reading there is."""
+        if self._pending is not None and time.monotonic() - self._pending_since > PITOT_WAIT_S:
+            pending, self._pending = self._pending, None
+            self._command(*pending, self.airspeed_at(pending[0]))
 
     def airspeed_at(self, t_s: float) -> float | None:
         """The forward airspeed to feed back for the state stamped ``t_s`` (None: no reading
@@ -121,7 +148,7 @@ class LqrController(Node):
         if self._pitot is None:
             return None
         stamp, airspeed = self._pitot
-        return airspeed if t_s - PITOT_MAX_AGE_S <= stamp <= t_s + 1e-9 else None
+        return airspeed if t_s - PITOT_MAX_AGE_S <= stamp <= t_s + SAME_STAMP_S else None
 
     def odom_callback(self, msg: Odometry) -> None:
         """Command for the first state at or after each control tick."""
@@ -131,6 +158,9 @@ class LqrController(Node):
             self.rejected += 1
             self._warn_odometry(f'odometry ignored: {exc}')
             return
+        if self._pending is not None:  # a newer state came before the waiting one's pitot
+            pending, self._pending = self._pending, None
+            self._command(*pending, self.airspeed_at(pending[0]))
         if t < self.last_t_s:  # time went back (a new flight, a bag loop): start again
             self.next_tick_s = -math.inf
         # the same state again: the simulator is waiting (its first command was lost before
@@ -146,18 +176,31 @@ class LqrController(Node):
             self._warn_odometry('odometry with NaN/Inf ignored')
             return
         airspeed = None
-        if self.law.feeds_back_airspeed:
-            airspeed = self.airspeed_at(t)
-            if airspeed is None:  # no pitot reading for this state: fly on the groundspeed
-                airspeed = float(x[U])
-                self.pitot_fallbacks += 1
-                self._warn_pitot(
-                    f'no pitot reading within {PITOT_MAX_AGE_S:g} s before the state at '
-                    f'{t:.3f} s: inertial speed fed back ({self.pitot_fallbacks} so far)'
-                )
-        self.pub.publish(cv.joint_state(t, self.law.command(x, self.lo, self.hi, airspeed)))
+        if self.law.feeds_back_airspeed and self._pitot is not None:
+            stamp = self._pitot[0]
+            if abs(stamp - t) <= SAME_STAMP_S:
+                airspeed = self._pitot[1]
+            elif t - PITOT_MAX_AGE_S <= stamp < t:
+                # the pitot is alive and its reading of this state, published just before
+                # it, is on its way (another topic): the command waits for it (a lockstep
+                # simulator waits for the command), as the offline flight has it
+                self._pending, self._pending_since = (t, x, repeated), time.monotonic()
+                return
+        self._command(t, x, repeated, airspeed)
+
+    def _command(self, t_s: float, x: np.ndarray, repeated: bool, airspeed: float | None) -> None:
+        """Publish the law's command for the state ``x`` stamped ``t_s``; a law on the
+        airspeed without a reading for it flies on the inertial speed (counted, warned)."""
+        if self.law.feeds_back_airspeed and airspeed is None:
+            airspeed = float(x[U])
+            self.pitot_fallbacks += 1
+            self._warn_pitot(
+                f'no pitot reading within {PITOT_MAX_AGE_S:g} s before the state at '
+                f'{t_s:.3f} s: inertial speed fed back ({self.pitot_fallbacks} so far)'
+            )
+        self.pub.publish(cv.joint_state(t_s, self.law.command(x, self.lo, self.hi, airspeed)))
         if not repeated:
-            self.next_tick_s = max(self.next_tick_s + self.period_s, t + 0.5 * self.period_s)
+            self.next_tick_s = max(self.next_tick_s + self.period_s, t_s + 0.5 * self.period_s)
 
 
 def main(args: list[str] | None = None) -> int:

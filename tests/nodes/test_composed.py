@@ -205,8 +205,9 @@ def test_the_controller_in_the_simulators_process_flies_the_same_flight(tmp_path
 @pytest.mark.slow
 def test_the_sil_on_the_pitot_flies_the_offline_flight_of_a_law_on_the_airspeed(tmp_path):
     """speed_feedback:=airspeed: the controller feeds back /swift/pitot's airspeed, and the
-    SIL (controller in the simulator's process: the pitot reading reaches the law before its
-    state) flies the offline flight of the same law, not the inertial law's, in turbulence."""
+    SIL flies the offline flight of the same law, not the inertial law's, in turbulence: in
+    one process (the pitot reading reaches the law before its state) and in two (a state that
+    comes over DDS before its pitot reading waits for it)."""
     from swift_control.lqr import design_controller
     from swift_sim.excitation import default_maneuvers
     from swift_sim.flight import simulate
@@ -214,14 +215,11 @@ def test_the_sil_on_the_pitot_flies_the_offline_flight_of_a_law_on_the_airspeed(
     from swift_sim.scenario import CRUISE_SPEED_MPS, Scenario
 
     domain = 150 + os.getpid() % 10
-    args = {
-        'controller_in_simulator': 'true',
-        'speed_feedback': 'airspeed',
-        'turbulence': 'light',
-        'duration_s': '40.0',
-    }
-    sil = _fly_and_record(tmp_path, domain, args, 39.0)
-    assert 'airspeed speed feedback' in sil['log']
+    args = {'speed_feedback': 'airspeed', 'turbulence': 'light', 'duration_s': '40.0'}
+    sils = [
+        _fly_and_record(tmp_path, domain, {**args, 'controller_in_simulator': c}, 39.0)
+        for c in ('true', 'false')
+    ]
 
     def offline(speed: str):
         return simulate(
@@ -236,10 +234,13 @@ def test_the_sil_on_the_pitot_flies_the_offline_flight_of_a_law_on_the_airspeed(
             )
         )
 
-    common = sorted(sil['imu'])
-    assert len(common) >= 50 * 15 and max(common) >= 38.0, len(common)
-    for speed, agrees in (('airspeed', True), ('inertial', False)):
-        f = offline(speed)
-        rows = {round(float(t), 6): row for t, row in zip(f.t_s, f.imu, strict=True)}
-        gap = max(np.abs(np.subtract(sil['imu'][t], rows[t])).max() for t in common)
-        assert (gap < 1e-6) == agrees, (speed, gap)
+    flights = {s: offline(s) for s in ('airspeed', 'inertial')}
+    for sil in sils:
+        assert 'airspeed speed feedback' in sil['log']
+        assert 'no pitot reading' not in sil['log']
+        common = sorted(sil['imu'])
+        assert len(common) >= 50 * 15 and max(common) >= 38.0, len(common)
+        for speed, f in flights.items():
+            rows = {round(float(t), 6): row for t, row in zip(f.t_s, f.imu, strict=True)}
+            gap = max(np.abs(np.subtract(sil['imu'][t], rows[t])).max() for t in common)
+            assert (gap < 1e-6) == (speed == 'airspeed'), (speed, gap)
