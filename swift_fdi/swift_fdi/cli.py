@@ -312,6 +312,12 @@ def _build_parser() -> argparse.ArgumentParser:
         '--loe', nargs='+', type=float, default=None, help='LOE levels (0.1 0.2 ... 0.9)'
     )
     card.add_argument('--airspeeds', nargs='+', type=float, default=None, help='m/s (15 17)')
+    card.add_argument(
+        '--speed-feedback',
+        default=None,
+        help="the forward speed the flights' LQR feeds back: inertial (the standard run) or "
+        'airspeed (a pitot)',
+    )
 
     diag = sub.add_parser('diagnostics', help="the running graph's /diagnostics_agg tree, as text")
     diag.add_argument('--timeout', type=float, default=10.0, help='wait this long (s) for it')

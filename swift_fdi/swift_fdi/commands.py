@@ -621,6 +621,7 @@ def do_scorecard(args: argparse.Namespace) -> int:
             'surfaces': args.surfaces and tuple(args.surfaces),
             'loe_levels': args.loe and tuple(args.loe),
             'airspeeds_mps': args.airspeeds and tuple(args.airspeeds),
+            'speed_feedback': args.speed_feedback,
         }.items()
         if v is not None
     }

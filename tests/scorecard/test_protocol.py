@@ -34,6 +34,7 @@ def test_a_seed_base_in_the_training_range_is_refused():
         ({'kinds': ('jam',)}, 'kinds'),
         ({'nominal_hours': 0.0}, 'hours'),
         ({'excitation': ()}, 'excitation'),
+        ({'speed_feedback': 'pitot'}, 'speed feedback'),
     ],
 )
 def test_unknown_names_and_empty_budgets_are_refused(change, word):
@@ -87,3 +88,17 @@ def test_active_flights_are_the_pilot_flights_again_with_the_multisine():
 def test_active_without_pilot_and_a_bad_airspeed_are_refused(change, word):
     with pytest.raises(ValueError, match=word):
         Protocol(**change)
+
+
+def test_the_speed_feedback_reaches_every_flights_controller_and_only_it_changes():
+    """``speed_feedback='airspeed'``: the same flights (seeds, faults, fault times), each with
+    the LQR on the airspeed; the standard run's stays inertial."""
+    quick = Protocol(turbulence=('moderate',), airspeeds_mps=(15.0,), nominal_hours=0.2)
+    pitot = quick.with_(speed_feedback='airspeed')
+    a, b = quick.flights(), pitot.flights()
+    assert [(f.seed, f.cell, f.fault_time_s) for f in a] == [
+        (f.seed, f.cell, f.fault_time_s) for f in b
+    ]
+    assert {f.scenario().controller.speed for f in a[:3]} == {'inertial'}
+    assert {f.scenario().controller.speed for f in b[:3]} == {'airspeed'}
+    assert 'airspeed speed feedback' in pitot.to_dict()['controller']

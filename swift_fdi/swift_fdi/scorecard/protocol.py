@@ -15,6 +15,7 @@ import numpy as np
 from swift_control.lqr import design_controller
 from swift_sim.actuators import Fault
 from swift_sim.excitation import active_maneuvers, default_maneuvers
+from swift_sim.feedback import SPEED_FEEDBACK
 from swift_sim.imu import SMALL_UAV_NOISE_STD, ImuModel
 from swift_sim.scenario import OUTPUT_RATE_HZ, Scenario
 from swift_sim.turbulence import TURBULENCE_LEVELS
@@ -93,6 +94,8 @@ class FlightSpec:
     fault_time_s: float
     sign: float  # hard-over direction and bias sign
     duration_s: float
+    #: the forward speed the LQR feeds back (swift_sim.feedback.SPEED_FEEDBACK)
+    speed_feedback: str = 'inertial'
 
     def fault(self) -> Fault | None:
         c = self.cell
@@ -123,7 +126,7 @@ class FlightSpec:
             turbulence=cond.turbulence,
             imu=ImuModel(noise_std=SMALL_UAV_NOISE_STD),
             seed=self.seed,
-            controller=design_controller('lqr', cond.airspeed_mps),
+            controller=design_controller('lqr', cond.airspeed_mps, speed=self.speed_feedback),
             name=f'scorecard_{self.index:05d}',
         )
 
@@ -148,6 +151,9 @@ class Protocol:
     fault_window_s: tuple[float, float] = (60.0, 150.0)
     seed_base: int = DEFAULT_SEED_BASE
     fa_budget_per_hour: float = FA_BUDGET_PER_HOUR
+    #: the forward speed every flight's LQR feeds back (swift_sim.feedback.SPEED_FEEDBACK):
+    #: the standard run's inertial, or a pitot's airspeed
+    speed_feedback: str = 'inertial'
 
     def __post_init__(self) -> None:
         for name, allowed in (
@@ -163,6 +169,10 @@ class Protocol:
             raise ValueError(
                 'scorecard excitation active needs pilot too: its flights are the pilot '
                 'flights flown again with the multisine'
+            )
+        if self.speed_feedback not in SPEED_FEEDBACK:
+            raise ValueError(
+                f'scorecard speed feedback {self.speed_feedback!r} not in {list(SPEED_FEEDBACK)}'
             )
         if not self.nominal_hours > 0 or not math.isfinite(self.nominal_hours):
             raise ValueError(f'scorecard --hours must be > 0, got {self.nominal_hours}')
@@ -229,7 +239,12 @@ class Protocol:
             seed = self.seed_base + i
             rng = np.random.default_rng([seed, 7])
             t_f, sign = float(rng.uniform(lo, hi)), float(rng.choice([-1.0, 1.0]))
-            specs.append(FlightSpec(i, cond, cell, seed, round(t_f, 2), sign, self.duration_s))
+            specs.append(
+                FlightSpec(
+                    i, cond, cell, seed, round(t_f, 2), sign, self.duration_s,
+                    self.speed_feedback,
+                )
+            )  # fmt: skip
         if 'active' in self.excitation:
             pilot = [s for s in specs if s.condition.excitation == 'pilot']
             specs += [
@@ -247,7 +262,9 @@ class Protocol:
         d['nominal_flights_per_condition'] = self.nominal_flights_per_condition()
         d['bias_rad'] = BIAS_RAD
         d['imu_noise_std'] = list(SMALL_UAV_NOISE_STD)
-        d['controller'] = 'lqr (both loops) at each airspeed'
+        d['controller'] = (
+            f'lqr (both loops) at each airspeed, {self.speed_feedback} speed feedback'
+        )
         d['scoring_seed_min'] = SCORING_SEED_MIN
         d['targets'] = TARGETS
         return d
