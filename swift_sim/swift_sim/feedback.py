@@ -37,18 +37,17 @@ def feedback_command(
     x_ref: np.ndarray,
     u_ref: np.ndarray,
     x: np.ndarray,
-    speed_mps: float,
     lo: np.ndarray,
     hi: np.ndarray,
     out: np.ndarray,
 ) -> None:
-    """Write ``sat(u_ref - K (x - x_ref))`` into ``out``, with ``speed_mps`` in place of the
-    state's forward speed ``x[U]`` (the measurement the law feeds back: ``x[U]`` itself, or
-    the airspeed); the heading error is wrapped."""
+    """Write ``sat(u_ref - K (x - x_ref))`` into ``out``; the heading error is wrapped. ``x``
+    is what the law is fed: the state, its forward speed ``x[U]`` the airspeed for a law on
+    the airspeed (:meth:`StateFeedback.command`, the flight kernel)."""
     for i in range(K.shape[0]):
         acc = u_ref[i]
         for j in range(K.shape[1]):
-            dx = (speed_mps if j == U else x[j]) - x_ref[j]
+            dx = x[j] - x_ref[j]
             if j == PSI:
                 dx = (dx + np.pi) % (2.0 * np.pi) - np.pi
             acc -= K[i, j] * dx
@@ -107,11 +106,10 @@ class StateFeedback:
         if self.feeds_back_airspeed:
             if airspeed_mps is None or not np.isfinite(airspeed_mps):
                 raise ValueError(f'{self.name}: feeds back the airspeed, got {airspeed_mps}')
-            speed = float(airspeed_mps)
-        else:
-            speed = float(x[U])
+            x = x.copy()
+            x[U] = airspeed_mps
         out = np.empty(len(SURFACES))
-        feedback_command(self.K, self.x_ref, self.u_ref, x, speed, lo, hi, out)
+        feedback_command(self.K, self.x_ref, self.u_ref, x, lo, hi, out)
         return out
 
     def to_dict(self) -> dict:

@@ -110,14 +110,18 @@ def run_kernel(
     base = u_trim.copy()
     held = np.full(pos.shape[0], np.nan)
     work = np.empty((5, N_STATES))
+    fed = np.empty(N_STATES)  # what a law on the airspeed is fed
     n_rec = 0
     for k in range(n_steps):
         t = k * dt_s
         if k % control_decimation == 0:
             if use_controller:
-                # the law's forward speed: inertial, or the airspeed (a pitot's)
-                speed = x[U] - gusts[k, 0] if airspeed_feedback else x[U]
-                feedback_command(K, x_ref, u_ref, x, speed, lo, hi, base)
+                if airspeed_feedback:  # the law's forward speed is the airspeed (a pitot's)
+                    fed[:] = x
+                    fed[U] -= gusts[k, 0]
+                    feedback_command(K, x_ref, u_ref, fed, lo, hi, base)
+                else:
+                    feedback_command(K, x_ref, u_ref, x, lo, hi, base)
             for i in range(cmd.shape[0]):
                 cmd[i] = min(max(base[i] + excitation[k, i], lo[i]), hi[i])
         actuators_step(pos, cmd, t, fault_kind, fault_start, fault_value, held, lo, hi, a, dt_s)
