@@ -27,7 +27,7 @@ def test_a_state_waits_for_its_pitot_reading_and_falls_back_without_one():
     from nav_msgs.msg import Odometry
 
     ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=230 + os.getpid() % 20)
+    rclpy.init(context=ctx, domain_id=210 + os.getpid() % 10)
     try:
         owner = Node('sil_container', context=ctx)
         bus = InProcessBus(owner, {ODOM_TOPIC, PITOT_TOPIC, ACTUATOR_COMMAND_TOPIC})
