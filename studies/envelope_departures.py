@@ -18,8 +18,8 @@ median of the scorecard's cost of a flight (``swift_fdi.scorecard.campaign.fligh
 pitch, roll, altitude and cross-track RMS, elevator and aileron servo activity) and of the
 flight's lowest airspeed over the stall speed (``lowest_airspeed_over_stall``).
 
-Run: ``.venv/bin/python studies/envelope_departures.py [--flights 200] [--speed ...]`` (about
-30 s a feedback on 2 cores).
+Run: ``.venv/bin/python studies/envelope_departures.py [--flights 200] [--speed ...]`` (154 s for
+both feedbacks on 2 cores, 2026-12-22, a slow day).
 """
 
 from __future__ import annotations
