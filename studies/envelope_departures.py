@@ -86,9 +86,9 @@ def count(airspeed_mps: float, turbulence: str, n_flights: int, speed: str = 'in
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     from swift_sim.feedback import SPEED_FEEDBACK
 
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--flights', type=int, default=200, help='flights per condition')
     parser.add_argument(
         '--speed',

@@ -24,7 +24,7 @@ import numpy as np
 from scipy import linalg
 from swift_sim.airframe import AILERON, ELEVATOR, RUDDER, SURFACES, SWIFT, Airframe
 from swift_sim.dynamics import N_STATES
-from swift_sim.feedback import CONTROL_RATE_HZ, SPEED_FEEDBACK, StateFeedback
+from swift_sim.feedback import CONTROL_RATE_HZ, StateFeedback
 from swift_sim.trim import TrimPoint, trim
 
 from swift_control.linearisation import LATERAL_STATES, LONGITUDINAL_STATES, linearise
@@ -78,12 +78,10 @@ def design_controller(
     """The state-feedback law ``kind`` (``lqr``, ``elevator`` = the paper's loop only, or
     ``lateral``) designed at the trim point, ready for :class:`swift_sim.scenario.Scenario`;
     ``speed``: the forward speed it feeds back, the inertial one or the airspeed
-    (:data:`swift_sim.feedback.SPEED_FEEDBACK`; the same gains: at trim in still air the two
-    are one)."""
+    (:data:`swift_sim.feedback.SPEED_FEEDBACK`, checked by :class:`StateFeedback`; the same
+    gains: at trim in still air the two are one)."""
     if kind not in LOOPS:
         raise ValueError(f'controller kind must be one of {list(LOOPS)}, got {kind!r}')
-    if speed not in SPEED_FEEDBACK:
-        raise ValueError(f'speed feedback must be one of {list(SPEED_FEEDBACK)}, got {speed!r}')
     tp = trim_point or trim(airspeed_mps, altitude_m, airframe=airframe)
     model = linearise(tp, airframe)
     K = np.zeros((len(SURFACES), N_STATES))

@@ -132,15 +132,18 @@ class LqrController(Node):
             self._warn_pitot(f'pitot reading ignored: {exc}')
             return
         if self._pending is not None and abs(self._pitot[0] - self._pending[0]) <= SAME_STAMP_S:
-            pending, self._pending = self._pending, None
-            self._command(*pending, self._pitot[1])
+            self._release(self._pitot[1])
 
     def _pitot_overdue(self) -> None:
         """A waiting state whose reading has not come in :data:`PITOT_WAIT_S` (lost on the
         way): command it with the newest reading there is."""
         if self._pending is not None and time.monotonic() - self._pending_since > PITOT_WAIT_S:
-            pending, self._pending = self._pending, None
-            self._command(*pending, self.airspeed_at(pending[0]))
+            self._release(self.airspeed_at(self._pending[0]))
+
+    def _release(self, airspeed: float | None) -> None:
+        """Command the waiting state with ``airspeed`` (None: the fallback)."""
+        pending, self._pending = self._pending, None
+        self._command(*pending, airspeed)
 
     def airspeed_at(self, t_s: float) -> float | None:
         """The forward airspeed to feed back for the state stamped ``t_s`` (None: no reading
@@ -159,8 +162,7 @@ class LqrController(Node):
             self._warn_odometry(f'odometry ignored: {exc}')
             return
         if self._pending is not None:  # a newer state came before the waiting one's pitot
-            pending, self._pending = self._pending, None
-            self._command(*pending, self.airspeed_at(pending[0]))
+            self._release(self.airspeed_at(self._pending[0]))
         if t < self.last_t_s:  # time went back (a new flight, a bag loop): start again
             self.next_tick_s = -math.inf
         # the same state again: the simulator is waiting (its first command was lost before
