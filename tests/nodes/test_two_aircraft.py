@@ -31,10 +31,13 @@ from swift_msgs_py.qos import DIAGNOSTICS_QOS
 from swift_msgs_py import conversions as cv
 
 pytestmark = pytest.mark.slow
-#: Two graphs share the two cores: each flies at this many sim seconds per wall second at most
-#: (at 3 a loaded CI machine fell behind once: uav2's estimator refused 34 samples and then
-#: raised a false alarm, the estimator weakness the closing note of this change names).
-RTF = 2.0
+#: Two graphs share the two cores: each flies at this many sim seconds per wall second at most,
+#: real time as onboard. Faster, the machine is saturated: at 3 a loaded CI machine fell behind
+#: once (uav2's estimator refused 34 samples and then raised a false alarm); at 2 the processes
+#: asked for about 2.2 cores, uav1's container ran up to 4 sim s behind its clock, refused and
+#: lost samples, and in one CI run its residual elevator SVM, its windows thin, gave no verdict
+#: within the 10 s the test flies after the fault.
+RTF = 1.0
 FAULT_AT_S = 40.0
 #: The estimator's alarm after a 50 % elevator LOE in calm air, with room for a loaded machine
 #: (and the elevator residual SVM's: 0.68 s median on development flights, docs/estimator.md).
@@ -135,7 +138,10 @@ def test_two_namespaced_aircraft_never_collide(tmp_path):
             model = o.latest(DIAG_ELEVATOR).values['model']
             assert model == _model_id(FEATURES[ns], 'elevator'), (ns, model)
         hit = first_error(one.statuses[DIAG_ELEVATOR])
-        assert hit is not None and FAULT_AT_S <= hit.t_s <= FAULT_AT_S + DELAY_BOUND_S, hit
+        assert hit is not None and FAULT_AT_S <= hit.t_s <= FAULT_AT_S + DELAY_BOUND_S, (
+            hit,
+            [(r.t_s, r.level, r.message) for r in one.statuses[DIAG_ELEVATOR][-8:]],
+        )
         # the other aircraft: its model-based monitors saw nothing, and nothing was isolated
         # from them (the SVMs' own false alarms are issue 16's, not cross-talk)
         for task in (DIAG_EFFECTIVENESS, DIAG_CONTROL_RESPONSE):
