@@ -69,8 +69,6 @@ PARAMS = (
 )
 #: A pitot reading older than this (s of sim time) before the state is not used.
 PITOT_MAX_AGE_S = 0.1
-#: Two stamps this close are the same sample time (s): a state and its pitot reading.
-SAME_STAMP_S = 1e-6
 #: A state waits at most this long (wall s) for its pitot reading (one lost on the way): then
 #: its command uses the newest reading there is.
 PITOT_WAIT_S = 0.05
@@ -131,7 +129,7 @@ class LqrController(Node):
         except ValueError as exc:
             self._warn_pitot(f'pitot reading ignored: {exc}')
             return
-        if self._pending is not None and abs(self._pitot[0] - self._pending[0]) <= SAME_STAMP_S:
+        if self._pending is not None and abs(self._pitot[0] - self._pending[0]) <= cv.SAME_STAMP_S:
             self._release(self._pitot[1])
 
     def _pitot_overdue(self) -> None:
@@ -151,7 +149,7 @@ class LqrController(Node):
         if self._pitot is None:
             return None
         stamp, airspeed = self._pitot
-        return airspeed if t_s - PITOT_MAX_AGE_S <= stamp <= t_s + SAME_STAMP_S else None
+        return airspeed if t_s - PITOT_MAX_AGE_S <= stamp <= t_s + cv.SAME_STAMP_S else None
 
     def odom_callback(self, msg: Odometry) -> None:
         """Command for the first state at or after each control tick."""
@@ -180,7 +178,7 @@ class LqrController(Node):
         airspeed = None
         if self.law.feeds_back_airspeed and self._pitot is not None:
             stamp = self._pitot[0]
-            if abs(stamp - t) <= SAME_STAMP_S:
+            if abs(stamp - t) <= cv.SAME_STAMP_S:
                 airspeed = self._pitot[1]
             elif t - PITOT_MAX_AGE_S <= stamp < t:
                 # the pitot is alive and its reading of this state, published just before

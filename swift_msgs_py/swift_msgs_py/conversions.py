@@ -30,6 +30,11 @@ from swift_msgs_py.frames import (
 )
 from swift_msgs_py.names import ACTUATOR_NAMES, ODOM_FRAME
 
+#: Two stamps this close (s) are the same sample time: a sample and its demand, a state and
+#: its pitot reading. A stamp travels as whole nanoseconds (:func:`to_stamp` rounds to one),
+#: so the same time read back from two messages differs by far less; sample periods are ms.
+SAME_STAMP_S = 1e-6
+
 
 def to_stamp(t_s: float) -> Time:
     """builtin_interfaces/Time from seconds >= 0."""

@@ -46,8 +46,6 @@ from swift_fdi.estimation.bank import EffectivenessEstimator, Estimate
 SPACING_TOLERANCE = 0.2
 #: A step longer than this (s), or time going back, starts the bank again.
 RESTART_GAP_S = 0.5
-#: Two stamps this close are the same sample time (s): a sample and its demand pair.
-SAME_STAMP_S = 1e-6
 #: After a hole of n sample times the filters settle for this many times n samples (their
 #: correction large, their states apart) before evidence counts again (the CUSUMs held).
 HOLE_SETTLE = 2.0

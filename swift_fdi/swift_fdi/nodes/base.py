@@ -173,7 +173,7 @@ class DemandPairing:
         """A sample to pair (stamp s, its row)."""
         self.pending.append((t_s, row))
 
-    def ready(self, same_stamp_s: float = 1e-6) -> Iterator[tuple[float, np.ndarray]]:
+    def ready(self, same_stamp_s: float = cv.SAME_STAMP_S) -> Iterator[tuple[float, np.ndarray]]:
         """Take the waiting samples that are ready, oldest first."""
         while self.pending:
             t, row = self.pending[0]

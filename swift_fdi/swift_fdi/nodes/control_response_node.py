@@ -117,7 +117,7 @@ class ControlResponse(MonitorNode):
     def demand_at(self, t_s: float) -> np.ndarray | None:
         """The latest demand stamped at or before ``t_s``, if recent enough."""
         for t, demand in reversed(self.demands.items):
-            if t <= t_s + 1e-6:
+            if t <= t_s + cv.SAME_STAMP_S:
                 return demand if t_s - t <= DEMAND_MAX_AGE_S else None
         return None
 

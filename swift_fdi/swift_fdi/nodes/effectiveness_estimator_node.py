@@ -39,7 +39,7 @@ from swift_sim.turbulence import DRYDEN
 from swift_fdi.core.budget import FA_BUDGET_PER_HOUR
 from swift_fdi.core.plausibility import ImuPlausibility
 from swift_fdi.estimation.bank import BANK_SURFACES, EffectivenessEstimator
-from swift_fdi.estimation.monitor import SAME_STAMP_S, EstimatorMonitor
+from swift_fdi.estimation.monitor import EstimatorMonitor
 from swift_fdi.nodes.base import (
     AUTOSTART,
     LATCH_PARAM,
@@ -208,7 +208,7 @@ class EffectivenessEstimatorNode(MonitorNode):
 
     def drain(self) -> None:
         """Pair the waiting samples with their demands; refuse those that waited too long."""
-        for t, row in self.pairing.ready(SAME_STAMP_S):
+        for t, row in self.pairing.ready():
             demand = self.demand_at(t)
             if demand is None:  # a hole the bank is predicted through
                 demand = np.full(4, np.nan)
@@ -221,7 +221,7 @@ class EffectivenessEstimatorNode(MonitorNode):
     def demand_at(self, t_s: float) -> np.ndarray | None:
         """The demand stamped ``t_s`` (the one the sample was measured under), or None."""
         for t, demand in reversed(self.demands.items):
-            if abs(t - t_s) <= SAME_STAMP_S:
+            if abs(t - t_s) <= cv.SAME_STAMP_S:
                 return demand
             if t < t_s:
                 return None

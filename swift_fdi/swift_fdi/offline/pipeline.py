@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import math
 
 import numpy as np
+from swift_msgs_py.conversions import SAME_STAMP_S
 from swift_msgs_py.levels import ERROR, HEARTBEAT_S
 from swift_msgs_py.names import (
     DEFAULT_NODE,
@@ -51,7 +52,7 @@ from swift_fdi.core.residual import (
 from swift_fdi.core.status import Status, status_due
 from swift_fdi.core.stream_filter import MONITOR_WINDOW, RESET_AFTER_S
 from swift_fdi.estimation.bank import EffectivenessEstimator
-from swift_fdi.estimation.monitor import SAME_STAMP_S, EstimatorMonitor
+from swift_fdi.estimation.monitor import EstimatorMonitor
 from swift_fdi.estimation.residuals import evidence_innovations
 from swift_fdi.offline.batch import stream_filter_batch
 
