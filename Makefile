@@ -58,11 +58,13 @@ scorecard: $(STAMP)
 
 # The three models the monitor nodes load, shipped in swift_fdi/swift_fdi/models (joblib files
 # + manifest.json with their sha256), and the residual models (features:=innovation) in
-# swift_fdi/swift_fdi/residual_models with their alarm rule per turbulence level from the
-# false-alarm budget (108 calibration flight-hours, about 25 min on 2 cores); the same command
-# writes the same model files.
+# swift_fdi/swift_fdi/residual_models; each detector with its alarm rule per turbulence level
+# from the false-alarm budget (108 calibration flight-hours per feature set; about 25 min on 2
+# cores, and 15 for the paper's models' rule, 2026-12-22); the same command writes the same
+# model files.
 models: $(STAMP)
 	$(BIN)/swift-fdi train --out swift_fdi/swift_fdi/models
+	$(BIN)/swift-fdi calibrate-alarm --model-dir swift_fdi/swift_fdi/models
 	$(BIN)/swift-fdi calibrate-response --out swift_fdi/swift_fdi/models/control_response.json
 	$(BIN)/swift-fdi train --features innovation --out swift_fdi/swift_fdi/residual_models
 

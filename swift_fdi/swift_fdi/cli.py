@@ -7,7 +7,7 @@
 * ``tune``: Bayesian optimisation of sigma and C on one flight
 * ``reproduce``: the paper's five tests, side by side with its tables
 * ``calibrate-response``: the control_response node's thresholds (``make models``)
-* ``calibrate-alarm``: the residual detectors' alarm rule, from the false-alarm budget
+* ``calibrate-alarm``: the SVM detectors' alarm rule, from the false-alarm budget
 * ``demo``: the SIL graph over DDS, a fault injected through the service, a summary
 * ``inject``: inject (or clear) a fault in a running graph through the service
 * ``reset``: release the monitors' latched alarms in a running graph
@@ -121,10 +121,12 @@ def _build_parser() -> argparse.ArgumentParser:
 
     cal = sub.add_parser(
         'calibrate-alarm',
-        help="set the residual detectors' alarm rule (threshold, persistence) from a "
-        'false-alarm budget on calibration flights, in their manifest',
+        help="set the SVM detectors' alarm rule (threshold, persistence) per turbulence level "
+        'from a false-alarm budget on calibration flights, in their manifest',
     )
-    cal.add_argument('--model-dir', required=True, help='residual model folder')
+    cal.add_argument(
+        '--model-dir', required=True, help="model folder (the residual models' or the paper's)"
+    )
     _calibration_args(cal)
 
     tune = sub.add_parser('tune', help='Bayesian optimisation of sigma and C on one flight')

@@ -194,11 +194,16 @@ def _train_residual(args: argparse.Namespace, save_models) -> int:
 
 
 def _calibrate_alarm(
-    p1: dict, evaluation: list[dict], hours: float | None, budget: float | None, jobs: int
+    p1: dict,
+    evaluation: list[dict],
+    hours: float | None,
+    budget: float | None,
+    jobs: int,
+    features: str = 'innovation',
 ) -> dict[str, dict]:
-    """Each residual detector's alarm rule from the false-alarm budget
-    (:mod:`swift_fdi.learn.alarm_rule`): calibration flights flown here, the delays judged on
-    ``evaluation`` (the training's unseen development flights)."""
+    """Each detector's alarm rule from the false-alarm budget
+    (:mod:`swift_fdi.learn.alarm_rule`): calibration flights flown here with the ``features``
+    the models classify, the delays judged on ``evaluation`` (unseen development flights)."""
     from swift_fdi.learn import alarm_rule as ar
     from swift_fdi.learn import residual_training as rt
 
@@ -207,7 +212,7 @@ def _calibrate_alarm(
     specs = ar.calibration_plan(hours)
     print(f'flying {len(specs)} nominal calibration flights ({hours:g} h a turbulence level)',
           flush=True)  # fmt: skip
-    calibration = rt.fly_innovations(specs, jobs)
+    calibration = rt.fly_features(specs, features, jobs)
     return ar.calibrate_detectors(p1, calibration, evaluation, budget)
 
 
@@ -234,8 +239,9 @@ def _check_budget(budget: float | None) -> float:
 
 
 def do_calibrate_alarm(args: argparse.Namespace) -> int:
-    """``swift-fdi calibrate-alarm``: the residual detectors' alarm rule from the false-alarm
-    budget, written into their manifest (the models unchanged)."""
+    """``swift-fdi calibrate-alarm``: the SVM detectors' alarm rule from the false-alarm
+    budget, written into their manifest (the models unchanged): the residual models' or the
+    paper's, on the features their manifest names."""
     from swift_fdi.core.posterior import load_posterior
     from swift_fdi.learn import residual_training as rt
     from swift_fdi.learn.artifacts import write_alarm_rules
@@ -243,17 +249,14 @@ def do_calibrate_alarm(args: argparse.Namespace) -> int:
     _calibration_hours(args.hours)
     _check_budget(args.budget)
     loaded = {s: load_posterior(args.model_dir, s) for s in ('elevator', 'aileron')}
-    other = {s: d.feature_set for s, d in loaded.items() if d.feature_set != 'innovation'}
-    if other:
-        raise ValueError(
-            f'{args.model_dir}: its models classify {sorted(set(other.values()))}; the alarm '
-            'rule is calibrated for residual models (swift-fdi train --features innovation)'
-        )
+    features = loaded['elevator'].feature_set  # the manifest's, both models'
+    # the residual training's evaluation flights: development seeds neither the residual nor
+    # the paper's models were trained on
     tests = rt.residual_plan(rt.EVALUATION_SEED)
-    print(f'flying {len(tests)} evaluation flights', flush=True)
-    unseen = rt.fly_innovations(tests, args.jobs)
+    print(f'flying {len(tests)} evaluation flights ({features} features)', flush=True)
+    unseen = rt.fly_features(tests, features, args.jobs)
     p1 = {s: d.posterior.p1_batch for s, d in loaded.items()}
-    rules = _calibrate_alarm(p1, unseen, args.hours, args.budget, args.jobs)
+    rules = _calibrate_alarm(p1, unseen, args.hours, args.budget, args.jobs, features)
     print(f'wrote {write_alarm_rules(args.model_dir, rules)}')
     return 0
 

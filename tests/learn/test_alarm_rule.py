@@ -1,6 +1,7 @@
-"""The residual detectors' alarm rule from the false-alarm budget: the grid's counts follow
-the node's hysteresis, the rule chosen is the fastest that meets the budget, and the
-manifest's rule is what the replay and the nodes run."""
+"""The SVM detectors' alarm rule from the false-alarm budget: the grid's counts follow the
+node's hysteresis, the rule chosen is the fastest that meets the budget, the calibration flies
+the features the models classify, and the manifest's rule is what the replay and the nodes
+run."""
 
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ from swift_fdi.core.posterior import (
     load_posterior,
     sha256_of,
 )
+from swift_fdi.core.stream_filter import StreamFilter
 from swift_fdi.learn.alarm_rule import (
     CALIBRATION_SEED,
     calibration_plan,
@@ -23,7 +25,16 @@ from swift_fdi.learn.alarm_rule import (
     score_rules,
 )
 from swift_fdi.learn.artifacts import load_manifest, write_alarm_rules
-from swift_fdi.scorecard.protocol import SCORING_SEED_MIN, STANDARD
+from swift_fdi.learn.residual_training import FEATURE_FLIGHTS, flight_filtered_imu
+from swift_fdi.scorecard.protocol import (
+    SCORING_SEED_MIN,
+    STANDARD,
+    Condition,
+    FaultCell,
+    FlightSpec,
+)
+from swift_msgs_py.names import FEATURE_SETS
+from swift_sim.flight import simulate
 
 RATE_HZ = 50.0
 
@@ -83,9 +94,10 @@ def test_the_calibration_flights_are_nominal_development_flights_of_every_condit
         calibration_plan(0.0)
 
 
-def test_the_shipped_residual_detectors_carry_a_rule_per_level_set_from_the_budget():
+@pytest.mark.parametrize('features', ['innovation', 'imu'])
+def test_the_shipped_detectors_carry_a_rule_per_level_set_from_the_budget(features):
     for surface in ('elevator', 'aileron'):
-        d = load_posterior(SHIPPED_MODEL_DIRS['innovation'], surface)
+        d = load_posterior(SHIPPED_MODEL_DIRS[features], surface)
         alarm = d.entry['alarm']
         assert alarm['budget_per_hour'] == 0.1 and alarm['seed_first'] == CALIBRATION_SEED
         assert set(alarm['by_turbulence']) == {'none', 'light', 'moderate'}
@@ -98,11 +110,9 @@ def test_the_shipped_residual_detectors_carry_a_rule_per_level_set_from_the_budg
         for level, rule in alarm['by_turbulence'].items():  # what the node logs, if anything
             said = d.alarm_rule_shortfall(level)
             assert (said is None) == rule['meets_budget'] and (said is None or level in said)
-    # the paper's models keep the paper's rule at every level
-    paper = load_posterior(SHIPPED_MODEL_DIRS['imu'], 'elevator')
-    assert (
-        paper.alarm_rule('moderate') == (0.7, 25) and paper.alarm_rule_shortfall('light') is None
-    )
+    # a model without a rule (as the paper's were until 2026-12-22) has the paper's
+    entry = {k: v for k, v in d.entry.items() if k != 'alarm'}
+    assert alarm_rule_of(entry, 'moderate') == (0.7, 25)
 
 
 @pytest.mark.parametrize(
@@ -144,7 +154,6 @@ def test_writing_a_rule_changes_the_manifest_only(tmp_path):
 @pytest.mark.parametrize(
     'args, words',
     [
-        (['--model-dir', str(SHIPPED_MODEL_DIRS['imu'])], ['classify', 'imu', 'innovation']),
         (['--model-dir', str(SHIPPED_MODEL_DIRS['innovation']), '--hours', '0'], ['--hours']),
         (['--model-dir', '/nonexistent/models'], ['/nonexistent/models']),
         (['--model-dir', str(SHIPPED_MODEL_DIRS['innovation']), '--budget', '-1'], ['--budget']),
@@ -158,3 +167,43 @@ def test_calibrate_alarm_refuses_in_one_line_and_writes_nothing(capsys, args, wo
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and all(w in err for w in words), err
     assert (SHIPPED_MODEL_DIRS['innovation'] / 'manifest.json').read_bytes() == before
+
+
+def test_each_feature_set_has_its_calibration_flights():
+    assert set(FEATURE_FLIGHTS) == set(FEATURE_SETS)
+
+
+def test_the_papers_models_are_calibrated_on_the_imu_the_filter_node_gives_them():
+    spec = FlightSpec(0, Condition('light', 'pilot', 15.0), FaultCell('elevator', 'loe', 0.3),
+                      607_123, 6.0, 1.0, 12.0)  # fmt: skip
+    rec = flight_filtered_imu(spec)
+    flight = simulate(spec.scenario())
+    node = StreamFilter()
+    online = np.array([node.update(t, x) for t, x in zip(flight.t_s, flight.imu, strict=True)])
+    np.testing.assert_allclose(rec['X'], online, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(rec['t_s'], flight.t_s)
+    assert (rec['surface'], rec['fault_time_s'], rec['turbulence']) == ('elevator', 6.0, 'light')
+
+
+@pytest.mark.slow
+def test_calibrate_alarm_sets_the_papers_models_rules_in_their_manifest_only(tmp_path, capsys):
+    from swift_fdi.cli import main
+
+    d = tmp_path / 'models'
+    shutil.copytree(SHIPPED_MODEL_DIRS['imu'], d)
+    m = load_manifest(d)
+    for entry in m['models'].values():  # as the paper's models were shipped before
+        entry.pop('alarm', None)
+    (d / 'manifest.json').write_text(json.dumps(m))
+    digests = {p.name: sha256_of(p) for p in d.iterdir() if p.name != 'manifest.json'}
+    assert main(['calibrate-alarm', '--model-dir', str(d), '--hours', '0.05']) == 0
+    out = capsys.readouterr().out
+    assert 'imu features' in out
+    assert {p.name: sha256_of(p) for p in d.iterdir() if p.name != 'manifest.json'} == digests
+    for surface in ('elevator', 'aileron'):
+        loaded = load_posterior(d, surface)
+        alarm = loaded.entry['alarm']
+        assert set(alarm['by_turbulence']) == {'none', 'light', 'moderate'}
+        for level, rule in alarm['by_turbulence'].items():
+            assert loaded.alarm_rule(level) == (rule['threshold'], rule['persistence_samples'])
+            assert f'{surface}, turbulence {level}: P(fault) > {rule["threshold"]:g}' in out

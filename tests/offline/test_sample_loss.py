@@ -37,7 +37,10 @@ def _run(f, keep=None):
 
     detectors, isolator, _ = _models(str(SHIPPED_MODEL_DIR))  # loaded once, digest-checked
     keep = np.ones(len(f.t_s), dtype=bool) if keep is None else keep
-    return run_offline(f.t_s[keep], f.imu[keep], detectors, isolator, latch=False).detectors
+    # a calm flight, and the detectors told so (their alarm rule is calm air's)
+    return run_offline(
+        f.t_s[keep], f.imu[keep], detectors, isolator, latch=False, turbulence='none'
+    ).detectors
 
 
 @pytest.mark.parametrize('fault', [None, 'elevator'])
@@ -54,5 +57,9 @@ def test_with_a_fifth_of_the_samples_lost_the_detectors_decide_as_on_the_whole_s
         if fault is None:
             assert lossy['elevator'].alarms == 0
         else:
+            # found within a few seconds of the whole stream's alarm: after the fault the
+            # posterior flickers about the threshold, and which of its runs lasts the rule's
+            # 0.7 s (calm air's, 35 samples, since 2026-12-22; 0.5 s before, when 2.5 s held)
+            # depends on the samples kept (2.52 s in one of these five draws)
             at = lossy['elevator'].fault_detected_at_s
-            assert at is not None and abs(at - whole['elevator'].fault_detected_at_s) < 2.5
+            assert at is not None and abs(at - whole['elevator'].fault_detected_at_s) < 3.0

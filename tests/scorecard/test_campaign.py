@@ -121,17 +121,24 @@ def test_quick_figures_follow_from_its_flights(quick_card):
     report = (out / 'report.md').read_text()
     for r in (r for r in card['rows'] if r['misses']):
         assert miss_sentence(r) in report
-    # each sweep, at the threshold the node runs with, counts the node's own false alarms
-    from swift_fdi.core.monitor import THRESHOLD
-
+    # each sweep, at the threshold the node runs with (its model's rule, where that is one
+    # threshold at every level flown), counts the node's own false alarms
     nominal_fa = {
         r['monitor']: r['false_alarms'] for r in card['nominal'] if r['turbulence'] == 'all'
     }
+    rules = card['protocol']['detector_alarm_rules']
+    checked = []
     for c in card['curves']:
-        at = {'threshold': THRESHOLD, 'threshold_scale': 1.0}.get(c['parameter'])
+        thresholds = {thr for thr, _ in rules.get(c['monitor'], {}).values()}
+        at = 1.0 if c['parameter'] == 'threshold_scale' else None
+        if c['parameter'] == 'threshold' and len(thresholds) == 1:
+            (at,) = thresholds
         if at is not None:
             point = next(p for p in c['points'] if p['parameter'] == at)
             assert point['false_alarms'] == nominal_fa[c['monitor']], c['monitor']
+            checked.append(c['monitor'])
+    # (the paper's elevator model has two, calm and light: 0.7 and 0.999)
+    assert {'aileron_svm', 'elevator_residual_svm', 'control_response'} <= set(checked), checked
     # ... and the estimator's, at the budget its threshold is set from
     est_curves = [c for c in card['curves'] if c['monitor'] == 'estimator']
     assert est_curves

@@ -82,7 +82,6 @@ def flight_innovations(spec: FlightSpec) -> dict | None:
     a flight that ended early (its last samples are a crash)."""
     from swift_fdi.estimation.bank import EffectivenessEstimator
     from swift_fdi.estimation.residuals import evidence_innovations
-    from swift_fdi.offline.batch import stream_filter_batch
 
     with threadpool_limits(limits=1):  # the same sums on every engine (campaign.score_flight)
         scenario = spec.scenario()
@@ -99,36 +98,70 @@ def flight_innovations(spec: FlightSpec) -> dict | None:
         )
         _, rec = est.update(flight.command, flight.imu, record=True)
         z = evidence_innovations(rec[0], rec[2], est.stalled)
+    return _feature_flight(spec, scenario.name, flight.t_s, z)
+
+
+def flight_filtered_imu(spec: FlightSpec) -> dict | None:
+    """:func:`flight_innovations`' record of ``spec`` with the filtered IMU as ``X``: what
+    the paper's models classify, as the imu_filter node gives it to them."""
+    with threadpool_limits(limits=1):
+        scenario = spec.scenario()
+        flight = simulate(scenario)
+    if not flight.ok:
+        return None
+    return _feature_flight(spec, scenario.name, flight.t_s, flight.imu)
+
+
+def _feature_flight(spec: FlightSpec, name: str, t_s: np.ndarray, z: np.ndarray) -> dict:
+    """The record of one flown ``spec``: the causal moving mean of its finite feature rows
+    ``z`` (NaN rows stay NaN: no sample reaches the node there), stamps and its fault."""
+    from swift_fdi.offline.batch import stream_filter_batch
+
+    t_s = np.asarray(t_s, dtype=float)
     ok = np.isfinite(z).all(axis=1)
     X = np.full(z.shape, np.nan)
     if ok.any():
         X[ok], _ = stream_filter_batch(
-            flight.t_s[ok], z[ok], MONITOR_WINDOW, RESET_AFTER_S, MONITOR_RATE_HZ
+            t_s[ok], z[ok], MONITOR_WINDOW, RESET_AFTER_S, MONITOR_RATE_HZ
         )
     cell = spec.cell
     return {
-        'name': scenario.name,
+        'name': name,
         'seed': spec.seed,
-        'condition': cond.name,
-        'turbulence': cond.turbulence,
+        'condition': spec.condition.name,
+        'turbulence': spec.condition.turbulence,
         'cell': None if cell is None else cell.name,
         'surface': None if cell is None else cell.surface,
         'fault_time_s': spec.fault_time_s if cell is not None else math.inf,
-        't_s': np.asarray(flight.t_s, dtype=float),
+        't_s': t_s,
         'X': X,
     }
 
 
-def fly_innovations(specs: list[FlightSpec], n_jobs: int = 2, progress: bool = True) -> list[dict]:
-    """:func:`flight_innovations` of every spec in parallel (joblib), the flights that ended
-    early left out."""
+#: How each feature set's flights are flown: what its models classify.
+FEATURE_FLIGHTS: dict[str, Callable[[FlightSpec], dict | None]] = {
+    'imu': flight_filtered_imu,
+    'innovation': flight_innovations,
+}
+
+
+def fly_features(
+    specs: list[FlightSpec], features: str = 'innovation', n_jobs: int = 2, progress: bool = True
+) -> list[dict]:
+    """The flights of ``specs`` in parallel (joblib) with the ``features`` their models
+    classify (:data:`FEATURE_FLIGHTS`), the flights that ended early left out."""
     from joblib import Parallel, delayed
     from tqdm.auto import tqdm
 
-    jobs = (delayed(flight_innovations)(s) for s in specs)
-    out = Parallel(n_jobs=n_jobs, return_as='generator')(jobs)
+    fly = FEATURE_FLIGHTS[features]
+    out = Parallel(n_jobs=n_jobs, return_as='generator')(delayed(fly)(s) for s in specs)
     bar = tqdm(out, total=len(specs), desc='flights', disable=not progress, leave=False)
     return [f for f in bar if f is not None]
+
+
+def fly_innovations(specs: list[FlightSpec], n_jobs: int = 2, progress: bool = True) -> list[dict]:
+    """:func:`flight_innovations` of every spec in parallel (:func:`fly_features`)."""
+    return fly_features(specs, 'innovation', n_jobs, progress)
 
 
 def residual_datasets(flights: list[dict], stride: int = RESIDUAL_STRIDE) -> dict[str, Dataset]:
