@@ -9,35 +9,35 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 29980000000
-    message_count: 6286
+    message_count: 6146
     path: sil_aileron_loe15_0.mcap
     starting_time:
       nanoseconds_since_epoch: 0
   - duration:
       nanoseconds: 29980000000
-    message_count: 6316
+    message_count: 6369
     path: sil_aileron_loe15_1.mcap
     starting_time:
       nanoseconds_since_epoch: 30000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 6317
+    message_count: 6375
     path: sil_aileron_loe15_2.mcap
     starting_time:
       nanoseconds_since_epoch: 60000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 6319
+    message_count: 6374
     path: sil_aileron_loe15_3.mcap
     starting_time:
       nanoseconds_since_epoch: 90000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 6322
+    message_count: 6381
     path: sil_aileron_loe15_4.mcap
     starting_time:
       nanoseconds_since_epoch: 120000000000
-  message_count: 31560
+  message_count: 31645
   relative_file_paths:
   - sil_aileron_loe15_0.mcap
   - sil_aileron_loe15_1.mcap
@@ -49,7 +49,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 7500
+  - message_count: 7424
     topic_metadata:
       name: /swift/imu
       offered_qos_profiles:
@@ -72,7 +72,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/Imu
       type_description_hash: 
         RIHS01_7d9a00ff131080897a5ec7e26e315954b8eae3353c3f995c55faf71574000b5b
-  - message_count: 7502
+  - message_count: 7501
     topic_metadata:
       name: /swift/actuators/command
       offered_qos_profiles:
@@ -95,7 +95,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 7500
+  - message_count: 7424
     topic_metadata:
       name: /swift/actuators/demand
       offered_qos_profiles:
@@ -118,7 +118,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 7500
+  - message_count: 7424
     topic_metadata:
       name: /swift/actuators/state
       offered_qos_profiles:
@@ -141,7 +141,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 1558
+  - message_count: 1872
     topic_metadata:
       name: /diagnostics
       offered_qos_profiles:

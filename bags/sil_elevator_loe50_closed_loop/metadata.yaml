@@ -9,35 +9,35 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 29980000000
-    message_count: 6316
+    message_count: 6361
     path: sil_elevator_loe50_closed_loop_0.mcap
     starting_time:
       nanoseconds_since_epoch: 0
   - duration:
       nanoseconds: 29980000000
-    message_count: 6315
+    message_count: 6349
     path: sil_elevator_loe50_closed_loop_1.mcap
     starting_time:
       nanoseconds_since_epoch: 30000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 6312
+    message_count: 6351
     path: sil_elevator_loe50_closed_loop_2.mcap
     starting_time:
       nanoseconds_since_epoch: 60000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 6314
+    message_count: 6351
     path: sil_elevator_loe50_closed_loop_3.mcap
     starting_time:
       nanoseconds_since_epoch: 90000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 6318
+    message_count: 6354
     path: sil_elevator_loe50_closed_loop_4.mcap
     starting_time:
       nanoseconds_since_epoch: 120000000000
-  message_count: 31575
+  message_count: 31766
   relative_file_paths:
   - sil_elevator_loe50_closed_loop_0.mcap
   - sil_elevator_loe50_closed_loop_1.mcap
@@ -72,7 +72,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/Imu
       type_description_hash: 
         RIHS01_7d9a00ff131080897a5ec7e26e315954b8eae3353c3f995c55faf71574000b5b
-  - message_count: 7501
+  - message_count: 7502
     topic_metadata:
       name: /swift/actuators/command
       offered_qos_profiles:
@@ -141,7 +141,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 1574
+  - message_count: 1764
     topic_metadata:
       name: /diagnostics
       offered_qos_profiles:

@@ -9,35 +9,35 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 29980000000
-    message_count: 4748
+    message_count: 4836
     path: sil_elevator_loe50_open_loop_0.mcap
     starting_time:
       nanoseconds_since_epoch: 0
   - duration:
       nanoseconds: 29980000000
-    message_count: 4774
+    message_count: 4834
     path: sil_elevator_loe50_open_loop_1.mcap
     starting_time:
       nanoseconds_since_epoch: 30000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 4776
+    message_count: 4805
     path: sil_elevator_loe50_open_loop_2.mcap
     starting_time:
       nanoseconds_since_epoch: 60000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 4775
+    message_count: 4838
     path: sil_elevator_loe50_open_loop_3.mcap
     starting_time:
       nanoseconds_since_epoch: 90000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 4778
+    message_count: 4794
     path: sil_elevator_loe50_open_loop_4.mcap
     starting_time:
       nanoseconds_since_epoch: 120000000000
-  message_count: 23851
+  message_count: 24107
   relative_file_paths:
   - sil_elevator_loe50_open_loop_0.mcap
   - sil_elevator_loe50_open_loop_1.mcap
@@ -118,7 +118,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 1351
+  - message_count: 1607
     topic_metadata:
       name: /diagnostics
       offered_qos_profiles:

@@ -9,35 +9,35 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 29980000000
-    message_count: 6319
+    message_count: 6360
     path: sil_nominal_0.mcap
     starting_time:
       nanoseconds_since_epoch: 0
   - duration:
       nanoseconds: 29980000000
-    message_count: 6309
+    message_count: 6359
     path: sil_nominal_1.mcap
     starting_time:
       nanoseconds_since_epoch: 30000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 6304
+    message_count: 6348
     path: sil_nominal_2.mcap
     starting_time:
       nanoseconds_since_epoch: 60000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 6311
+    message_count: 6359
     path: sil_nominal_3.mcap
     starting_time:
       nanoseconds_since_epoch: 90000000000
   - duration:
       nanoseconds: 29980000000
-    message_count: 6311
+    message_count: 6356
     path: sil_nominal_4.mcap
     starting_time:
       nanoseconds_since_epoch: 120000000000
-  message_count: 31554
+  message_count: 31782
   relative_file_paths:
   - sil_nominal_0.mcap
   - sil_nominal_1.mcap
@@ -72,7 +72,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/Imu
       type_description_hash: 
         RIHS01_7d9a00ff131080897a5ec7e26e315954b8eae3353c3f995c55faf71574000b5b
-  - message_count: 7511
+  - message_count: 7502
     topic_metadata:
       name: /swift/actuators/command
       offered_qos_profiles:
@@ -141,7 +141,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 1543
+  - message_count: 1780
     topic_metadata:
       name: /diagnostics
       offered_qos_profiles:

@@ -111,8 +111,10 @@ def test_replay_reaches_the_live_nodes_decisions_on_the_recorded_flight():
     assert rp.result.response.fault_detected_at_s == pytest.approx(first_live, abs=0.2)
     assert 120.0 < first_live < 122.0  # its calm-air thresholds are the budget's (2026-12-21)
     # the elevator SVM: its first alarm where the live detector's was, after the fault at 120 s
+    # (10.72 s after it with its calm-air rule from the budget, 0.7 for 35 samples, since
+    # 2026-12-22; 7.82 s with the paper's 25)
     first_svm = next(t for t, level in live[DETECTOR_DIAG['elevator']] if level == ERROR)
-    assert 120.0 < first_svm < 130.0
+    assert 120.0 < first_svm < 132.0
     assert rp.result.detectors['elevator'].fault_detected_at_s == pytest.approx(first_svm)
     assert rp.result.isolator.surface == 'elevator'
     # the bag has the demands, so the effectiveness estimator ran: the elevator, an LOE near
@@ -126,9 +128,11 @@ def test_replay_reaches_the_live_nodes_decisions_on_the_recorded_flight():
 def test_with_the_latch_a_fault_is_one_alarm_to_the_end_of_the_flight():
     """The recorded elevator LOE flickers in an unlatched detector; with the nodes' default
     latch, every monitor that confirms it stays ERROR from then on."""
-    rp = replay_bag(SIL_ELEVATOR)
+    rp = replay_bag(SIL_ELEVATOR, turbulence='none')  # a calm flight, as the SIL told its nodes
     live = live_transitions(SIL_ELEVATOR)
-    unlatched = replay_bag(SIL_ELEVATOR, latch=False).result.detectors['elevator']
+    unlatched = replay_bag(SIL_ELEVATOR, latch=False, turbulence='none').result.detectors[
+        'elevator'
+    ]
     assert unlatched.alarms > 1
     r = rp.result
     monitors = [*r.detectors.items(), ('control_response', r.response), ('estimator', r.estimator)]
@@ -153,7 +157,7 @@ def test_replay_of_a_nominal_flight_raises_nothing():
 
 
 def test_replay_outputs(tmp_path):
-    rp = replay_bag(SIL_ELEVATOR)
+    rp = replay_bag(SIL_ELEVATOR, turbulence='none')
     paths = write_outputs(rp, tmp_path / 'out')
     header = paths['csv'].read_text().splitlines()[0].split(',')
     assert 'elevator_p_fault' in header and 'isolation_level' in header
