@@ -54,8 +54,10 @@ def test_a_running_detector_refuses_bad_parameters_and_applies_good_ones():
     applied (the published status reports it)."""
     from diagnostic_msgs.msg import DiagnosticArray
     from rcl_interfaces.srv import GetParameters, SetParameters
+    from swift_fdi.core.posterior import SHIPPED_MODEL_DIRS, load_posterior
     from swift_msgs_py.qos import DIAGNOSTICS_QOS
 
+    own_persistence = load_posterior(SHIPPED_MODEL_DIRS['imu'], 'elevator').alarm_rule('light')[1]
     args = ['-r', '__node:=det', '-p', 'status_period_s:=0.2']
     with node_process('svm_detector', *args, domain=80 + os.getpid() % 20) as (proc, node, ex):
         statuses = []
@@ -76,14 +78,15 @@ def test_a_running_detector_refuses_bad_parameters_and_applies_good_ones():
         assert good.successful, good.reason
         names = ['threshold', 'persistence', 'surface']
         values = call(ex, get_cli, GetParameters.Request(names=names)).values
-        # persistence left at 0: the model's own, the paper's 25 for the shipped IMU model
+        # persistence left at 0: the model's own for the node's turbulence (light, the
+        # default), from its manifest's rule (200 samples for the shipped IMU model)
         assert values[0].double_value == 0.8 and values[1].integer_value == 0
         assert values[2].string_value == 'elevator'
         statuses.clear()
         for _ in range(50):
             said = [(kv.key, kv.value) for s in statuses for kv in s.values]
             if ('threshold', '0.8') in said:
-                assert ('persistence', '25') in said, said
+                assert ('persistence', str(own_persistence)) in said, said
                 break
             ex.spin_once(timeout_sec=0.1)
         else:

@@ -277,7 +277,9 @@ def test_played_bag_drives_the_live_monitors_to_the_offline_decisions(tmp_path):
     observer = GraphObserver(context=ctx.context, name='test_play_observer')
     # the SVM path only (the estimator would want the demands, which are not played): one
     # process fewer starting up beside the detectors, whose discovery this test times
-    args = {'estimator': 'false'}
+    # the bag is a calm flight: the graph told so, as the SIL told the nodes that recorded it
+    # (the detectors' alarm rule is calm air's)
+    args = {'estimator': 'false', 'turbulence': 'none'}
     graph = LaunchedGraph(fdi_launch_file(), args, log_path=tmp_path / 'graph.log', env=ctx.env)
     graph.start()
     player = None
@@ -318,7 +320,7 @@ def test_played_bag_drives_the_live_monitors_to_the_offline_decisions(tmp_path):
         observer.destroy_node()
         ctx.close()
         assert graph.stop() == 0, graph.log()[-3000:]
-    rp = replay_bag(bag, IMU_TOPIC)
+    rp = replay_bag(bag, IMU_TOPIC, turbulence='none')
     for surface, name in DETECTOR_DIAG.items():
         live, missed, index = [], set(), {round(t, 6): i for i, t in enumerate(rp.t_s)}
         for rec in observer.statuses[name]:
