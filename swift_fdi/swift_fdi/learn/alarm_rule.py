@@ -1,4 +1,4 @@
-"""The residual detectors' alarm rule, from a false-alarm budget on calibration flights.
+"""The SVM detectors' alarm rule, from a false-alarm budget on calibration flights.
 
 A detector node raises its alarm once P(fault) has been above a threshold for a number of
 samples (:class:`~swift_fdi.core.monitor.DetectorMonitor`). The paper's rule, 0.7 for 25
@@ -28,6 +28,11 @@ samples, finding 6 of its 18 evaluation faults, because its false alarms come fr
 moderate-turbulence flights near the stall where the model is off for seconds on end, and a
 fault's residual is a transient the controller takes back within seconds. That choice of a
 rule per level was made after seeing that calibration run (development flights only).
+
+The same rule, grid and flights set the paper's models' rule too (since 2026-12-22), on the
+filtered IMU they classify instead of the innovations (``swift-fdi calibrate-alarm`` flies
+the features the model directory's manifest names): in turbulence no rule of the grid keeps
+the paper's elevator model within the budget (docs/estimator.md).
 
 The calibration flights are never scored; the scorecard's seeds (>= 1,000,000) are the test.
 Choosing the smallest persistence that saw no alarm is itself a selection on the calibration
@@ -228,7 +233,7 @@ def calibrate_detectors(
 ) -> dict[str, dict]:
     """Each detector's (``elevator``, ``aileron``) ``alarm`` manifest entry, a rule per
     turbulence level, from the flights of
-    :func:`~swift_fdi.learn.residual_training.flight_innovations`."""
+    :func:`~swift_fdi.learn.residual_training.fly_features` (the features the models classify)."""
     levels = [
         t for t in TURBULENCE_LEVELS if any(f['turbulence'] == t for f in calibration_flights)
     ]
