@@ -170,8 +170,8 @@ def _train_residual(args: argparse.Namespace, save_models) -> int:
     if args.quick:  # one condition's flights each
         specs, tests = specs[: len(rt.CELLS)], tests[len(rt.CELLS) * 3 : len(rt.CELLS) * 4]
     print(f'flying {len(specs)} training and {len(tests)} evaluation flights', flush=True)
-    flights = rt.fly_innovations(specs, args.jobs)
-    unseen = rt.fly_innovations(tests, args.jobs)
+    flights = rt.fly_features(specs, 'innovation', args.jobs)
+    unseen = rt.fly_features(tests, 'innovation', args.jobs)
     trained = rt.train_residual_monitors(flights, n_eval, args.seed, args.jobs)
     p1 = {s: trained.models[s].fast_posterior().p1_batch for s in ('elevator', 'aileron')}
     hours = 0.2 if args.quick else None

@@ -159,11 +159,6 @@ def fly_features(
     return [f for f in bar if f is not None]
 
 
-def fly_innovations(specs: list[FlightSpec], n_jobs: int = 2, progress: bool = True) -> list[dict]:
-    """:func:`flight_innovations` of every spec in parallel (:func:`fly_features`)."""
-    return fly_features(specs, 'innovation', n_jobs, progress)
-
-
 def residual_datasets(flights: list[dict], stride: int = RESIDUAL_STRIDE) -> dict[str, Dataset]:
     """The three training sets: each detector learns every flight, label 1 where its own
     surface's fault is active (the other surface's fault is a 0: what it must not call its

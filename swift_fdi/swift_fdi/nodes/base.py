@@ -173,12 +173,12 @@ class DemandPairing:
         """A sample to pair (stamp s, its row)."""
         self.pending.append((t_s, row))
 
-    def ready(self, same_stamp_s: float = cv.SAME_STAMP_S) -> Iterator[tuple[float, np.ndarray]]:
+    def ready(self) -> Iterator[tuple[float, np.ndarray]]:
         """Take the waiting samples that are ready, oldest first."""
         while self.pending:
             t, row = self.pending[0]
             last = self.pending[-1][0]
-            waiting = self.demands.newest_s < t - same_stamp_s
+            waiting = self.demands.newest_s < t - cv.SAME_STAMP_S
             if waiting and t <= last <= t + self.wait_s:
                 return  # its demand may still come
             self.pending.popleft()

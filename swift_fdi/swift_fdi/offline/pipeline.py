@@ -393,7 +393,7 @@ def _response(t_s, idx, filtered, demand, params, status_period_s, events, latch
     from swift_fdi.offline.residual_batch import gain_statistic
 
     t_d, d = np.asarray(demand[0], dtype=float), np.asarray(demand[1], dtype=float)
-    j = np.searchsorted(t_d, t_s[idx] + 1e-6, side='right') - 1
+    j = np.searchsorted(t_d, t_s[idx] + SAME_STAMP_S, side='right') - 1
     ok = (j >= 0) & (t_s[idx] - t_d[np.clip(j, 0, None)] <= DEMAND_MAX_AGE_S)
     used = idx[ok]
     # the node restarts where the sample spacing breaks: the statistics start afresh there
