@@ -76,6 +76,10 @@ def test_control_response_pairs_samples_whose_demands_trail_them():
         heard = listen_statuses(node, DIAG_CONTROL_RESPONSE)
         for pub in (imu_pub, dem_pub):
             wait_for_subscriber(ex, pub, 'control_response')
+        # the publishers have matched the node's readers; the readers may match them a moment
+        # later, and a best-effort message sent before is lost (in one fresh-clone CI run 41
+        # samples were refused for want of their demand, as losing the first demands would do)
+        spin_for(ex, 1.0)
         for k in range(len(f.t_s)):
             imu_pub.publish(cv.imu_msg(float(f.t_s[k]), f.imu[k]))
             if k >= lag:
