@@ -45,6 +45,7 @@ from swift_msgs_py.names import (
     IMU_FILTERED_TOPIC,
     IMU_TOPIC,
     ODOM_TOPIC,
+    PITOT_TOPIC,
 )
 from swift_msgs_py.qos import CLOCK_QOS, COMMAND_QOS, DEFAULT_QOS, DIAGNOSTICS_QOS, SENSOR_QOS
 
@@ -55,6 +56,7 @@ GRAPH_TOPICS: dict[str, tuple[str, QoSProfile]] = {
     IMU_TOPIC: ('sensor_msgs/msg/Imu', SENSOR_QOS),
     IMU_FILTERED_TOPIC: ('sensor_msgs/msg/Imu', SENSOR_QOS),
     ODOM_TOPIC: ('nav_msgs/msg/Odometry', SENSOR_QOS),
+    PITOT_TOPIC: ('sensor_msgs/msg/FluidPressure', SENSOR_QOS),
     ACTUATOR_COMMAND_TOPIC: ('sensor_msgs/msg/JointState', COMMAND_QOS),
     ACTUATOR_STATE_TOPIC: ('sensor_msgs/msg/JointState', SENSOR_QOS),
     ACTUATOR_DEMAND_TOPIC: ('sensor_msgs/msg/JointState', SENSOR_QOS),

@@ -53,3 +53,29 @@ def test_an_unfinished_piece_is_not_in_the_bag(tmp_path):
 def test_bags_folder_stays_small():
     size = sum(p.stat().st_size for p in BAGS.rglob('*') if p.is_file())
     assert size < 15e6, f'bags/ holds {size / 1e6:.1f} MB'
+
+
+def test_the_pitot_is_recorded_as_a_graph_topic(tmp_path):
+    """/swift/pitot is among the topics a recorder takes by default, and what the simulator
+    publishes on it reads back from the bag as the same airspeed."""
+    from rclpy.serialization import deserialize_message, serialize_message
+    from sensor_msgs.msg import FluidPressure
+    from swift_fdi.nodes.bag_recorder_node import DEFAULT_TOPICS
+    from swift_msgs_py.bags import graph_topics
+    from swift_msgs_py.names import PITOT_TOPIC
+
+    from swift_msgs_py import conversions as cv
+
+    assert PITOT_TOPIC in DEFAULT_TOPICS
+    speeds_mps = [15.0, 16.5, -0.5]  # the last: the air from behind
+    with BagWriter(tmp_path / 'b', graph_topics([PITOT_TOPIC])) as w:
+        for i, u in enumerate(speeds_mps):
+            msg = cv.pitot(0.02 * i, u, 1.225)
+            w.write(PITOT_TOPIC, 20_000_000 * i, serialize_message(msg))
+    with AnyReader([tmp_path / 'b'], default_typestore=TYPESTORE) as r:
+        (conn,) = r.connections
+        assert conn.msgtype == 'sensor_msgs/msg/FluidPressure'
+        raw = [data for _, _, data in r.messages()]
+    back = [cv.pitot_to_airspeed(deserialize_message(d, FluidPressure), 1.225) for d in raw]
+    assert [t for t, _ in back] == pytest.approx([0.0, 0.02, 0.04])
+    assert [u for _, u in back] == pytest.approx(speeds_mps)
