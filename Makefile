@@ -86,6 +86,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/sim_speed.py
 	$(BIN)/python bench/fdi_speed.py
 	$(BIN)/python bench/graph_latency.py
+	$(BIN)/python bench/monitor_memory.py
 	$(BIN)/python bench/replay_speed.py
 	$(BIN)/python bench/log_throttle.py
 	$(BIN)/python bench/scorecard_speed.py
