@@ -55,6 +55,12 @@ def test_alfa_eval_on_the_shipped_real_flights(tmp_path):
     assert engine['carbonZ_2018-09-11-14-41-38_no_failure']['first_alarm_s'] is None
     assert report['monitors']['throttle_hold']['totals']['flights'] == 1
     assert 0.0 <= report['totals']['accuracy'] <= 1.0
+    # each headline flight says why from its scores: the alarm's channel over its threshold
+    for f in report['monitors']['response']['flights']:
+        ev = f['evidence']
+        assert (ev['alarm_channel'] is None) == (f['first_alarm_s'] is None)
+        assert ev['why'] in text
+    assert all('evidence' not in f for f in report['monitors']['output_hold']['flights'])
     assert 'baseline_svm' in report
     assert len(list((out / 'flights').glob('*.png'))) == 3
     assert 'Keipour et al. 2019' in (out / 'report.md').read_text()
@@ -258,3 +264,33 @@ def test_the_design_is_chosen_by_a_leave_one_out_within_the_training_flights():
     assert chosen['right'] == max(r['right'] for r in params.selection)
     assert params.response.warmup == int(params.design.warmup_s * 10)
     assert params.to_dict()['design'] == params.design.to_dict()
+
+
+def _result(onset_s, first_alarm_s, roll, pitch):
+    from swift_fdi.alfa.score import FlightResult
+
+    t = np.arange(len(roll)) * 0.1
+    scores = {'roll': np.asarray(roll, float), 'pitch': np.asarray(pitch, float)}
+    return FlightResult('f', 'aileron', onset_s, first_alarm_s, 0, 1.0, True, scores, t, None)
+
+
+def test_a_headline_flight_says_why_from_its_scores():
+    """The evidence line of a flight is read off its channels' scores: the channel over its
+    threshold at the alarm, or for a miss the channel that came closest after the onset."""
+    from swift_fdi.alfa.score import response_evidence
+
+    quiet, rises = [0.1, 0.2, 0.3, 0.2, 0.1, 0.1], [0.1, 0.2, 0.4, 0.9, 1.4, 1.6]
+    found = response_evidence(_result(0.2, 0.4, rises, quiet))
+    assert found['alarm_channel'] == 'roll' and found['why'].startswith('roll over its threshold')
+    assert '0.20 s after the onset' in found['why']
+    missed = response_evidence(_result(0.2, None, quiet, [0.1, 0.1, 0.3, 0.7, 0.5, 0.2]))
+    assert missed['peak_after_onset_channel'] == 'pitch'
+    assert missed['peak_after_onset'] == {'roll': 0.3, 'pitch': 0.7}
+    assert missed['why'] == (
+        'no channel reached its threshold after the onset: the highest, pitch, 0.70 of it, '
+        '0.1 s after'
+    )
+    early = response_evidence(_result(0.4, 0.1, [0.2, 1.3, 1.2, 0.1, 0.1, 0.1], quiet))
+    assert early['why'].startswith('alarm 0.3 s before the onset on roll (1.30 of')
+    free = response_evidence(_result(None, None, quiet, [0.1, np.nan, 0.6, 0.1, 0.1, 0.1]))
+    assert free['why'] == 'no alarm: the highest score, pitch, reached 0.60 of its threshold'

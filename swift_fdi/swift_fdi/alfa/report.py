@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from swift_fdi.alfa.score import ANCHOR, HEADLINE, FlightResult, summarise
+from swift_fdi.alfa.score import ANCHOR, HEADLINE, FlightResult, response_evidence, summarise
 from swift_fdi.alfa.signals import MONITORS, watched_kinds
 from swift_fdi.core.status import fmt_number
 
@@ -135,8 +135,9 @@ def write_report(
         '',
         '| flight | failure | onset (s) | '
         + ' | '.join(f'{m}: first alarm (s), false alarms' for m in MONITORS)
-        + ' | response monitor chosen on the other flights | topics not recorded |',
-        '|---|---|---|' + '---|' * (len(MONITORS) + 2),
+        + ' | response monitor chosen on the other flights | topics not recorded '
+        "| why (the response monitor's scores over their thresholds) |",
+        '|---|---|---|' + '---|' * (len(MONITORS) + 3),
     ]
     for i, r in enumerate(results[HEADLINE]):
         p = r.params.response
@@ -157,7 +158,8 @@ def write_report(
             f'persistence {p.persistence}, statistic {p.statistic}, '
             f'rate-limited {"/".join(r.params.design.rate_limited) or "none"}, '
             f'warm-up {r.params.design.warmup_s:g} s | '
-            f'{", ".join(r.signals.missing) if r.signals else ""} |'
+            f'{", ".join(r.signals.missing) if r.signals else ""} | '
+            f'{response_evidence(r)["why"] if r.monitored else "no input"} |'
         )
     (out / 'report.md').write_text('\n'.join(lines) + '\n')
     plots = out / 'flights'

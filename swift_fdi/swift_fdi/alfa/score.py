@@ -244,6 +244,56 @@ def quiet_runs(signals: list[FlightSignals]) -> dict[str, dict]:
 HEADLINE = 'response'
 
 
+def response_evidence(r: FlightResult) -> dict:
+    """What the response monitor's scores (each channel's over its threshold) did on a
+    flight, to say why it was right, late, early or silent: the channel over its threshold
+    at the first alarm (``alarm_channel``), the largest score of each channel before the
+    onset (the whole flight if fault-free) and after it, the channel of the largest after
+    it and how long after the onset that was; ``why`` puts these in a line."""
+    t = np.asarray(r.t_s, float)
+    scores = {c: np.nan_to_num(np.asarray(v, float), nan=0.0) for c, v in r.scores.items()}
+    names = list(scores)
+    cut = len(t) if r.onset_s is None else int(np.searchsorted(t, r.onset_s))
+    before = {c: float(np.max(scores[c][:cut], initial=0.0)) for c in names}
+    after = {c: float(np.max(scores[c][cut:], initial=0.0)) for c in names}
+    out: dict = {'peak_before_onset': before, 'peak_after_onset': after}
+    alarm_channel = None
+    if r.first_alarm_s is not None:
+        k = max(int(np.searchsorted(t, r.first_alarm_s, side='right')) - 1, 0)
+        alarm_channel = max(names, key=lambda c: scores[c][k])
+    out['alarm_channel'] = alarm_channel
+    if r.onset_s is not None and cut < len(t):
+        top = max(names, key=lambda c: after[c])
+        k = cut + int(np.argmax(scores[top][cut:]))
+        out['peak_after_onset_channel'] = top
+        out['peak_after_onset_at_s'] = float(t[k] - r.onset_s)
+    else:
+        top = None
+    if r.onset_s is None:
+        worst = max(names, key=lambda c: before[c])
+        out['why'] = (
+            f'no alarm: the highest score, {worst}, reached {before[worst]:.2f} of its threshold'
+            if r.first_alarm_s is None
+            else f'false alarm at {r.first_alarm_s:.1f} s on {alarm_channel} '
+            f'({before[alarm_channel]:.2f} of its threshold at most)'
+        )
+    elif r.first_alarm_s is not None and r.first_alarm_s < r.onset_s:
+        out['why'] = (
+            f'alarm {r.onset_s - r.first_alarm_s:.1f} s before the onset on {alarm_channel} '
+            f'({before[alarm_channel]:.2f} of its threshold before the onset)'
+        )
+    elif r.first_alarm_s is not None:
+        out['why'] = f'{alarm_channel} over its threshold, {r.delay_s:.2f} s after the onset'
+    elif top is None:
+        out['why'] = 'the record ends at the onset'
+    else:
+        out['why'] = (
+            f'no channel reached its threshold after the onset: the highest, {top}, '
+            f'{after[top]:.2f} of it, {out["peak_after_onset_at_s"]:.1f} s after'
+        )
+    return out
+
+
 def _flight_rows(results: list[FlightResult]) -> list[dict]:
     return [
         {
@@ -257,6 +307,7 @@ def _flight_rows(results: list[FlightResult]) -> list[dict]:
             'monitored': r.monitored,
             'missing_topics': list(r.signals.missing) if r.signals else [],
         }
+        | ({'evidence': response_evidence(r)} if r.monitor == 'response' and r.monitored else {})
         for r in results
     ]
 
