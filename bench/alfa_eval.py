@@ -14,9 +14,10 @@ the report's table, then, as its last line, one JSON object:
 * ``throttle_hold_...``: the same check on the throttle over the engine-failure and
   fault-free flights (no target; the anchor reports no engine figures);
 * ``anchor_accuracy`` (0.8636) and ``anchor_mean_delay_s`` (2.02): the published figures;
-* ``baseline_accuracy``: the paper's SVM pipeline on the same flights (``--no-baseline``
-  skips it); ``engines_accuracy``: the headline on the engine failures, scored apart;
-  ``flights``; ``wall_s``;
+* ``baseline_accuracy``: the paper's SVM pipeline on the same flights, and
+  ``residual_baseline_accuracy``: the same SVM on the response monitor's residuals
+  (``--no-baseline`` skips both); ``engines_accuracy``: the headline on the engine
+  failures, scored apart; ``flights``; ``wall_s``;
 * ``nested_s``: the wall time of the leave-one-flight-out itself, which is nested (each
   fold chooses the response monitor's design, the rate-limited channels and the warm-up, by
   a leave-one-flight-out within its training flights; issue 17's target <= 300 s), and
@@ -43,20 +44,17 @@ def main() -> None:
     parser.add_argument('--no-baseline', action='store_true')
     args = parser.parse_args()
 
-    from swift_fdi.alfa.baseline import svm_baseline
-    from swift_fdi.alfa.flights import flight_folders, load_flight
+    from swift_fdi.alfa.baseline import baselines
     from swift_fdi.alfa.report import write_report
-    from swift_fdi.alfa.score import ANCHOR, evaluate
+    from swift_fdi.alfa.score import ANCHOR, HEADLINE, evaluate
 
     t0 = time.perf_counter()
     report, results = evaluate(args.path)
     nested = time.perf_counter() - t0
-    baseline = None
-    if not args.no_baseline:
-        baseline = svm_baseline([load_flight(p) for p in flight_folders(args.path, True)])
+    rows = None if args.no_baseline else baselines(args.path, results[HEADLINE])
     wall = time.perf_counter() - t0
     out = args.out or Path(tempfile.mkdtemp(prefix='alfa_eval_'))
-    paths = write_report(report, results, baseline, out)
+    paths = write_report(report, results, rows, out)
     print(paths['markdown'].read_text())
     t = json.loads(paths['json'].read_text())
     tot = t['totals']
@@ -79,6 +77,7 @@ def main() -> None:
     figures['anchor_mean_delay_s'] = ANCHOR['mean_delay_s']
     if 'baseline_svm' in t:
         figures['baseline_accuracy'] = t['baseline_svm']['totals']['accuracy']
+        figures['residual_baseline_accuracy'] = t['baseline_residual_svm']['totals']['accuracy']
     if 'engines' in t['by_kind']:
         figures['engines_accuracy'] = t['by_kind']['engines']['accuracy']
     figures['flights'] = tot['flights']

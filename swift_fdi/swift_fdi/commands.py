@@ -481,10 +481,9 @@ def do_import_alfa(args: argparse.Namespace) -> int:
 
 
 def do_alfa_eval(args: argparse.Namespace) -> int:
-    from swift_fdi.alfa.baseline import svm_baseline
-    from swift_fdi.alfa.flights import flight_folders, load_flight
+    from swift_fdi.alfa.baseline import baselines
     from swift_fdi.alfa.report import write_report
-    from swift_fdi.alfa.score import evaluate, evaluate_split
+    from swift_fdi.alfa.score import HEADLINE, evaluate, evaluate_split
 
     if args.learning_curve:
         return _learning_curve(args)
@@ -497,11 +496,10 @@ def do_alfa_eval(args: argparse.Namespace) -> int:
         report, results = evaluate_split(args.train, args.test)
     else:
         report, results = evaluate(args.path)
-    baseline = None
-    if not args.no_baseline and not split:  # the SVM baseline is a leave-one-out row
-        flights = [load_flight(p) for p in flight_folders(args.path, alfa_only=True)]
-        baseline = svm_baseline(flights)
-    paths = write_report(report, results, baseline, Path(args.out))
+    rows = None
+    if not args.no_baseline and not split:  # the SVM baselines are leave-one-out rows
+        rows = baselines(args.path, results[HEADLINE])
+    paths = write_report(report, results, rows, Path(args.out))
     print(paths['markdown'].read_text().split('\n\nHeadline')[0])
     for kind, path in paths.items():
         print(f'{kind}: {path}')

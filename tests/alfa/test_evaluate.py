@@ -61,7 +61,11 @@ def test_alfa_eval_on_the_shipped_real_flights(tmp_path):
         assert (ev['alarm_channel'] is None) == (f['first_alarm_s'] is None)
         assert ev['why'] in text
     assert all('evidence' not in f for f in report['monitors']['output_hold']['flights'])
-    assert 'baseline_svm' in report
+    # both SVM baselines, leave one flight out over the same three flights
+    for key in ('baseline_svm', 'baseline_residual_svm'):
+        assert [f['name'] for f in report[key]['flights']] == names
+        assert report[key]['totals']['flights'] == 3
+    assert "the paper's SVM on the response monitor's residuals (baseline)" in text
     assert len(list((out / 'flights').glob('*.png'))) == 3
     assert 'Keipour et al. 2019' in (out / 'report.md').read_text()
     bad = subprocess.run(
@@ -294,3 +298,40 @@ def test_a_headline_flight_says_why_from_its_scores():
     assert early['why'].startswith('alarm 0.3 s before the onset on roll (1.30 of')
     free = response_evidence(_result(None, None, quiet, [0.1, np.nan, 0.6, 0.1, 0.1, 0.1]))
     assert free['why'] == 'no alarm: the highest score, pitch, reached 0.60 of its threshold'
+
+
+def test_the_baselines_never_see_a_flight_without_ground_truth(tmp_path):
+    """The paper's SVM baseline leaves ALFA's unlabelled flight out (it is not fault-free)."""
+    from swift_fdi.alfa.baseline import svm_baseline
+    from swift_fdi.alfa.flights import flight_folders, load_flight
+
+    unlabelled = 'carbonZ_2018-01-01-00-00-00_no_ground_truth'
+    d = _folder(tmp_path, 'f', {NOMINAL: NOMINAL, ELEVATOR: ELEVATOR, unlabelled: NOMINAL})
+    results = svm_baseline([load_flight(p) for p in flight_folders(d, alfa_only=True)])
+    assert sorted(r.name for r in results) == sorted([NOMINAL, ELEVATOR])
+
+
+def test_the_residual_baseline_reads_each_folds_chosen_residuals():
+    """The residual SVM's features of a flight are the response monitor's normalised
+    residuals at the design and grid point a fold chose: the simulation error and gain
+    change of each channel, NaN through the design's warm-up."""
+    from swift_fdi.alfa.baseline import residual_features
+    from swift_fdi.alfa.fit import Design
+    from swift_fdi.alfa.flights import load_flight
+    from swift_fdi.alfa.signals import RATE_HZ, SCALE_WINDOW_S, flight_signals
+    from swift_fdi.core.residual import residual_series
+
+    s = flight_signals(load_flight(BAGS / ELEVATOR))
+    for design in (Design(('roll',), 20.0), Design((), 45.0)):
+        X = residual_features(s, design, 0.995, 20)
+        warm = int(design.warmup_s * RATE_HZ)
+        assert X.shape == (len(s.t_s), 6) and np.isnan(X[:warm]).all()
+        roll = design.channels()[0]
+        ze, zg = residual_series(roll, *s.pairs['roll'], 0.995, 20, int(SCALE_WINDOW_S * RATE_HZ))
+        assert np.array_equal(X[warm:, 0], ze[warm:], equal_nan=True)
+        assert np.array_equal(X[warm:, 1], zg[warm:], equal_nan=True)
+        assert np.isfinite(X[warm:]).mean() > 0.9
+    limited, free = (
+        residual_features(s, d, 0.995, 20) for d in (Design(('roll',), 20.0), Design((), 20.0))
+    )
+    assert not np.allclose(limited[200:, 0], free[200:, 0], equal_nan=True)  # the rate limit

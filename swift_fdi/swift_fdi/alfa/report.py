@@ -7,7 +7,14 @@ from pathlib import Path
 
 import numpy as np
 
-from swift_fdi.alfa.score import ANCHOR, HEADLINE, FlightResult, response_evidence, summarise
+from swift_fdi.alfa.score import (
+    ANCHOR,
+    HEADLINE,
+    FlightResult,
+    flight_rows,
+    response_evidence,
+    summarise,
+)
 from swift_fdi.alfa.signals import MONITORS, watched_kinds
 from swift_fdi.core.status import fmt_number
 
@@ -55,19 +62,28 @@ def _row(label: str, t: dict) -> str:
     )
 
 
+#: The baselines' rows: key in ``report.json`` -> label (both leave one flight out, the
+#: same SVM and alarm rule, :mod:`swift_fdi.alfa.baseline`).
+BASELINE_LABELS = {
+    'baseline_svm': "the paper's SVM on the IMU (baseline)",
+    'baseline_residual_svm': "the paper's SVM on the response monitor's residuals (baseline)",
+}
+
+
 def write_report(
     report: dict,
     results: dict[str, list[FlightResult]],
-    baseline: list[FlightResult] | None,
+    baselines: dict[str, list[FlightResult]] | None,
     out: Path,
 ) -> dict[str, Path]:
-    """``report.json``, ``report.md`` and a plot per flight in ``out``; their paths."""
+    """``report.json``, ``report.md`` and a plot per flight in ``out``; their paths.
+    ``baselines``: the baselines' results by their key (:data:`BASELINE_LABELS`)."""
     import json
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    if baseline is not None:
-        report['baseline_svm'] = summarise(baseline)
+    for key, results_of in (baselines or {}).items():
+        report[key] = summarise(results_of) | {'flights': flight_rows(results_of)}
     (out / 'report.json').write_text(json.dumps(_clean(report), indent=1) + '\n')
     lines = [
         f'# Health monitors on ALFA flights, {report.get("protocol", "leave one flight out")}',
@@ -85,9 +101,9 @@ def write_report(
     ]
     for m, label in MONITOR_LABELS.items():
         lines.append(_row(label, report['monitors'][m]['totals']))
-    if 'baseline_svm' in report:
-        b = report['baseline_svm']['totals']
-        lines.append(_row("the paper's SVM on the IMU (baseline)", b))
+    for key, label in BASELINE_LABELS.items():
+        if key in report:
+            lines.append(_row(label, report[key]['totals']))
     a = ANCHOR
     lines += [
         f'| Keipour et al. 2019 (anchor, 22 flights) | 22 | {a["accuracy"]} | {a["precision"]} '

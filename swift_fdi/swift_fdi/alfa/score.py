@@ -294,7 +294,9 @@ def response_evidence(r: FlightResult) -> dict:
     return out
 
 
-def _flight_rows(results: list[FlightResult]) -> list[dict]:
+def flight_rows(results: list[FlightResult]) -> list[dict]:
+    """Per flight, what ``report.json`` lists: outcome, delay, and for the response monitor
+    the evidence of its scores (:func:`response_evidence`)."""
     return [
         {
             'name': r.name,
@@ -307,7 +309,11 @@ def _flight_rows(results: list[FlightResult]) -> list[dict]:
             'monitored': r.monitored,
             'missing_topics': list(r.signals.missing) if r.signals else [],
         }
-        | ({'evidence': response_evidence(r)} if r.monitor == 'response' and r.monitored else {})
+        | (
+            {'evidence': response_evidence(r)}
+            if r.monitor == 'response' and r.monitored and r.scores
+            else {}
+        )
         for r in results
     ]
 
@@ -341,7 +347,7 @@ def _report(path, results, prepared, unscored, protocol: str) -> dict:
         'headline': HEADLINE,
         **summarise(results[HEADLINE]),
         'monitors': {
-            m: summarise(rs, MONITOR_KINDS.get(m, HEADLINE_KINDS)) | {'flights': _flight_rows(rs)}
+            m: summarise(rs, MONITOR_KINDS.get(m, HEADLINE_KINDS)) | {'flights': flight_rows(rs)}
             for m, rs in results.items()
         },
         'unscored': unscored,
