@@ -148,6 +148,10 @@ def _params(surface=None, loss_of_effectiveness=None, start_time_s=None):
     return params if surface else params[1:]
 
 
+#: The wall time one ``swift-fdi inject`` call may take on a loaded 2-core machine.
+INJECT_CLI_WALL_S = 8.0
+
+
 def _inject_cli(g: Graph, *args: str) -> subprocess.CompletedProcess:
     return subprocess.run(
         [str(BIN / 'swift-fdi'), 'inject', *args],
@@ -179,8 +183,11 @@ class TestElevatorFlight:
 
     def test_inject_command_injects_then_refuses(self, elevator_graph):
         g = elevator_graph
-        # two command-line calls (a few seconds each on a loaded machine) before the fault
-        later = 20.0 * math.ceil((g.observer.sim_time_s + 40.0) / 20.0)
+        # two command-line calls before the fault: each starts rclpy and finds the service,
+        # up to INJECT_CLI_WALL_S on a loaded machine (4 s of wall time for both was too
+        # little in a fresh-clone CI run), while the flight goes on at g.rtf
+        margin_s = 2 * INJECT_CLI_WALL_S * g.rtf + 10.0
+        later = 20.0 * math.ceil((g.observer.sim_time_s + margin_s) / 20.0)
         g.t_fault_s = max(ELEVATOR_FAULT_AT_S, later)
         at = f'{g.t_fault_s:g}'
         r = _inject_cli(g, '--surface', 'elevator', '--loe', '0.5', '--at', at)
@@ -197,7 +204,7 @@ class TestElevatorFlight:
     def test_elevator_loe_is_detected_and_isolated(self, elevator_graph):
         g = elevator_graph
         t_f = g.t_fault_s
-        g.fly_until(t_f + 10.0)
+        g.fly_until(t_f + 14.0)
         assert g.first_error(DIAG_ELEVATOR) is not None, (
             'the elevator monitor never raised',
             g.observer.latest(DIAG_ELEVATOR),
@@ -205,8 +212,11 @@ class TestElevatorFlight:
             g.observer.latest(DIAG_IMU_FILTER),
         )
         hit = g.first_error(DIAG_ELEVATOR)
-        # no alarm in the nominal flight before the fault; offline the delay is 2.5-4.2 s
-        assert t_f <= hit.t_s <= t_f + 8.0, hit
+        # no alarm in the nominal flight before the fault; in calm air the model sees the
+        # fault in the first elevator 3-2-1-1 after it (5-8.5 s after a fault on the 20 s
+        # grid) and its budget's rule (0.7 for 35 samples) holds 1-2.5 s more: 9.78 s at
+        # 200 s here, 10.72 s in make demo's flight
+        assert t_f <= hit.t_s <= t_f + 12.0, hit
         assert float(hit.values['fault_detected_at']) >= t_f
         assert float(hit.values['p_fault']) > 0.7
         assert g.first_error(DIAG_AILERON) is None
@@ -216,8 +226,8 @@ class TestElevatorFlight:
         assert g.observer.latest(DIAG_SIMULATOR).values['active_faults'] == 'elevator'
         # the fourth monitor, its thresholds from the false-alarm budget since 2026-12-21 (in
         # calm air 70 on the pitch channel, where they were 1): heard, quiet before the fault,
-        # and if it alarms, after the fault and on the pitch channel (on this flight it did not
-        # within 10 s; on make demo's it did, 1.22 s after)
+        # and if it alarms, after the fault and on the pitch channel (on make demo's flight it
+        # did, 1.22 s after)
         assert g.observer.latest(DIAG_CONTROL_RESPONSE) is not None
         resp = g.first_error(DIAG_CONTROL_RESPONSE)
         if resp is not None:
