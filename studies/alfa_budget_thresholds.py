@@ -60,13 +60,16 @@ def excursion_peaks(score: np.ndarray, persistence: int) -> np.ndarray:
     return np.array([held[a:b].max() for a, b in zip(starts, ends, strict=True)])
 
 
-def budget_threshold(peaks: np.ndarray, channel_hours: float, budget: float, tail: float):
-    """The level whose fitted excursion rate (per channel-hour) is ``budget`` / channels."""
+def budget_threshold(
+    peaks: np.ndarray, channel_hours: float, budget: float, tail: float, channels: int = len(NAMES)
+):
+    """The level whose fitted excursion rate (per channel-hour) is ``budget`` / ``channels``
+    (the budget shared by the channels the peaks are pooled over)."""
     if len(peaks) < 20:
         return None
     u0 = float(np.quantile(peaks, 1.0 - tail))
     excess = peaks[peaks > u0] - u0
-    rate, target = len(excess) / channel_hours, budget / len(NAMES)
+    rate, target = len(excess) / channel_hours, budget / channels
     if rate <= target:
         return u0
     shape, _, scale = stats.genpareto.fit(excess, floc=0.0)
