@@ -21,7 +21,9 @@ Page's CUSUM re-started at 0, the LOE and bias sizes at their grid values, name 
 estimated about its grid value, re-started 5 nats below 0 or after 0.2 s at or below 0, names
 the kind and the LOE on the surface the detecting set isolates), ``naming_no_grace`` (re-started
 at the floor only), ``naming_grace_1`` (or after 1 s), ``naming_page`` (re-started at 0) and
-``naming_fixed_bias`` (its biases at their grid values): see docs/estimator.md. The alarm is
+``naming_fixed_bias`` (its biases at their grid values), ``naming_no_total_stuck`` (an LOE
+estimated at 95 % or more still named an LOE: the design before
+:data:`~swift_fdi.estimation.bank.TOTAL_LOSS_LOE`): see docs/estimator.md. The alarm is
 the detecting set's in every variant, so detections, delays and alarms before the fault are
 the same in all of them. ``kind_bias``: the share of the detected 2 degree biases (no
 targeted cell) named a bias.
@@ -58,6 +60,7 @@ VARIANTS = {
     'naming_grace_1': {'restart_grace_s': 1.0},  # ... or after 1 s at or below 0
     'naming_page': {'cusum_floor_nats': 0.0},  # ... re-started at 0
     'naming_fixed_bias': {'bias_prior_std_rad': 0.0},  # ... its biases at their grid values
+    'naming_no_total_stuck': {'total_loss_loe': math.inf},  # ... an LOE of 95 % named an LOE
 }
 
 

@@ -126,6 +126,16 @@ CUSUM_FLOOR_NATS = -5.0
 #: 0.98 against 0.99 (one more stuck aileron named an LOE), the LOE error unchanged. The
 #: detecting set (floor 0) re-starts at 0 whatever this is.
 RESTART_GRACE_S = 0.2
+#: An LOE the naming set estimates at this or more is named stuck: a surface left without
+#: authority is, to the aircraft, one stuck at neutral (where an aileron trims in calm air), and
+#: "stuck" tells what to do about it (docs/estimator.md). Half-way between the grid's largest
+#: LOE (0.9) and a total loss. On development flights (studies/estimator_kinds.py --seeds 4
+#: --variants naming naming_no_total_stuck, 332 flights) it named 3 of 3 stuck ailerons and 1
+#: of 2 stuck elevators that were named an LOE stuck, and no LOE flight otherwise (the kind
+#: of the targeted detections 0.973 -> 0.988).
+#: The idea came from the scorecard's misses (a stuck aileron in calm air named an LOE); the
+#: level was set before that study and no scored flight.
+TOTAL_LOSS_LOE = 0.95
 
 
 def hypotheses(surfaces: tuple[str, ...] = BANK_SURFACES) -> tuple[Hypothesis, ...]:
@@ -470,7 +480,9 @@ def _predict_through(
 
 
 @numba.njit(**JIT)
-def _assess(g, par, pvar, threshold, nd, on, loe_i, named, is_loe, is_stuck, surface_of):
+def _assess(
+    g, par, pvar, threshold, total_loss, nd, on, loe_i, named, is_loe, is_stuck, surface_of
+):
     """:meth:`EffectivenessEstimator.assess` over the rows of ``g`` (n, hypotheses) and the
     hypotheses' parameters ``par`` and their variances ``pvar``. The first ``nd`` columns
     are the detecting set: per row its margin over the threshold, P(fault) and per surface
@@ -478,7 +490,8 @@ def _assess(g, par, pvar, threshold, nd, on, loe_i, named, is_loe, is_stuck, sur
     that name surface ``s``'s kind; ``loe_i[s]``: its LOE ones) gives, given a fault on the
     surface, how likely each kind is and the LOE (the mixture of its LOE estimates), hence
     the effectiveness and its standard deviation, and the leader: its best hypothesis on the
-    detecting set's leading surface (see the module docstring)."""
+    detecting set's leading surface (see the module docstring), its best stuck one where that
+    is an LOE estimated at ``total_loss`` or more (:data:`TOTAL_LOSS_LOE`)."""
     n = g.shape[0]
     ns = on.shape[0]
     margin = np.empty(n)
@@ -557,6 +570,14 @@ def _assess(g, par, pvar, threshold, nd, on, loe_i, named, is_loe, is_stuck, sur
         for m in range(1, named.shape[1]):
             if g[r, named[s, m]] > g[r, best]:
                 best = named[s, m]
+        if is_loe[best] and k_of[s] >= total_loss:
+            stuck = -1
+            for m in range(named.shape[1]):
+                j = named[s, m]
+                if is_stuck[j] and (stuck < 0 or g[r, j] > g[r, stuck]):
+                    stuck = j
+            if stuck >= 0:
+                best = stuck
         leader[r] = best
         if is_loe[best]:
             loe[r] = k_of[s]
@@ -631,6 +652,8 @@ class EffectivenessEstimator:
     stall_settle_s: float = STALL_SETTLE_S
     cusum_floor_nats: float = CUSUM_FLOOR_NATS
     restart_grace_s: float = RESTART_GRACE_S
+    #: the naming set's LOE at or above which it names the surface stuck (inf: never)
+    total_loss_loe: float = TOTAL_LOSS_LOE
     hyps: tuple[Hypothesis, ...] = field(init=False)
     threshold: float = field(init=False)
     state: BankState = field(init=False)
@@ -813,7 +836,7 @@ class EffectivenessEstimator:
                 f"CUSUMs' {g.shape}"
             )
         margin, p_fault, p_surf, eff, sd, leader, loe = _assess(
-            g, par, pvar, self.threshold, *self._groups
+            g, par, pvar, self.threshold, self.total_loss_loe, *self._groups
         )
         names = self.surfaces
         return Estimate(
