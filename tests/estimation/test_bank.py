@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 from swift_fdi.estimation.bank import (
+    TOTAL_LOSS_LOE,
     EffectivenessEstimator,
     alarm_threshold,
     hypotheses,
@@ -129,6 +130,25 @@ def test_names_a_stuck_surface_stuck():
     assert math.isnan(a.loe[k])
 
 
+def test_names_a_surface_left_without_authority_stuck():
+    """A stuck aileron in calm air stops where it trims, at neutral: to the aircraft a total
+    loss. The naming set's LOE then reaches the total loss and the estimator names it stuck;
+    without that rule it named an LOE of 0.99-1.00 (every seed 640-651, the fault at 50 s, the
+    alarm at the doublet 5 s later)."""
+    f = _flight('none', cell=FaultCell('aileron', 'stuck'))
+    named = {}
+    for total_loss in (TOTAL_LOSS_LOE, math.inf):
+        est = _estimator('none', total_loss_loe=total_loss)
+        _, a, k = _first_alarm(est, f)
+        assert k is not None and f.t_s[k] >= T_F
+        later = min(k + 250, len(f.t_s) - 1)  # 5 s after the alarm, as the scorecard reads
+        lead = est.hyps[a.leader[later]]
+        named[total_loss] = (lead.surface, lead.kind, a.loe[later])
+    assert named[TOTAL_LOSS_LOE][:2] == ('aileron', 'stuck'), named
+    surface, kind, loe = named[math.inf]
+    assert (surface, kind) == ('aileron', 'loe') and loe >= TOTAL_LOSS_LOE, named
+
+
 @pytest.mark.parametrize('turbulence', ['none', 'moderate'])
 def test_quiet_without_a_fault(turbulence):
     f = _flight(turbulence, seed=650)
@@ -187,11 +207,14 @@ def test_the_compiled_assessment_is_the_numpy_one():
         np.testing.assert_allclose(
             a.effectiveness_std[s] ** 2, np.maximum(second - mean**2, 0), atol=1e-12
         )
-        # the leader: the naming set's best on the surface the detecting set leads on
+        # the leader: the naming set's best on the surface the detecting set leads on, its
+        # best stuck one where that is an LOE estimated at the total loss or more
         here = np.array([ls == s for ls in lead_surface])
-        np.testing.assert_array_equal(
-            a.leader[here], np.array(named)[g[here][:, named].argmax(axis=1)]
-        )
+        best = np.array(named)[g[here][:, named].argmax(axis=1)]
+        lost = np.array([hs[j].kind == 'loe' for j in best]) & (k[here] >= est.total_loss_loe)
+        assert lost.any() and (~lost).any()
+        best[lost] = np.array(stuck_n)[g[here][:, stuck_n].argmax(axis=1)][lost]
+        np.testing.assert_array_equal(a.leader[here], best)
         lead_loe = here & np.array([hs[j].kind == 'loe' for j in a.leader])
         assert lead_loe.any()
         np.testing.assert_allclose(a.loe[lead_loe], k[lead_loe], atol=1e-12)
