@@ -129,14 +129,17 @@ def main() -> None:
     flights = [load_flight(p) for p in flight_folders(args.path, alfa_only=True)]
     flights = [f for f in flights if not is_unlabelled(f.name)]
     summary = {}
-    for window_s, drift in itertools.product(args.window_s, args.drift):
-        data = []
+    by_window = {}  # each flight's energy rate, once per window
+    for window_s in args.window_s:
+        by_window[window_s] = []
         for f in flights:
             t, rate, speed = energy_rate(f, window_s)
             kind = next(iter(f.failures), 'none')
             onset = f.failures[kind] - f.start_s if f.failures else None
             free = (t >= WARMUP_S) & (t < (math.inf if onset is None else onset))
-            data.append((f.name, kind, onset, t, rate, free, speed))
+            by_window[window_s].append((f.name, kind, onset, t, rate, free, speed))
+    for window_s, drift in itertools.product(args.window_s, args.drift):
+        data = by_window[window_s]
         rows = {'white': [], 'budget': []}
         train_fa = {'white': [], 'budget': []}
         for i, (name, kind, onset, t, _, _, speed) in enumerate(data):
@@ -152,7 +155,8 @@ def main() -> None:
                 return one_sided_cusum(z, drift)
 
             hours = sum(d[5].sum() for d in train) * window_s / 3600.0
-            peaks = np.concatenate([excursion_peaks(score(d)[d[5]], 1) for d in train])
+            healthy = [score(d)[d[5]] for d in train]  # the training flights' fault-free CUSUM
+            peaks = np.concatenate([excursion_peaks(c, 1) for c in healthy])
             thresholds = {
                 'white': white_threshold(drift, 3600.0 / (window_s * args.budget)),
                 'budget': budget_threshold(peaks, hours, args.budget, args.tail, channels=1),
@@ -161,9 +165,7 @@ def main() -> None:
             for rule, h in thresholds.items():
                 if h is None:
                     continue
-                train_fa[rule].append(
-                    sum(len(excursion_peaks(score(d)[d[5]] - h, 1)) for d in train) / hours
-                )
+                train_fa[rule].append(sum(len(excursion_peaks(c - h, 1)) for c in healthy) / hours)
                 k = np.flatnonzero(s > h)
                 first = float(t[k[0]]) if len(k) else None
                 rows[rule].append((name, kind, onset, first))
