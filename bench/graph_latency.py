@@ -21,7 +21,8 @@ Prints readable lines, then, as its last line, one JSON object:
   (target 0);
 * ``cpu_percent_per_monitor`` (each monitor process during the 1 kHz phase: filter, two
   detectors, isolator, control response, estimator; or the container), ``cpu_percent_total``,
-  ``rss_mb_per_monitor`` (the largest) and ``rss_mb_total`` (target <= 150 composed);
+  ``rss_mb_per_monitor`` (the largest) and ``rss_mb_total`` (target <= 150 composed), and
+  that total's anonymous and file-backed parts, ``rss_anon_mb_total``, ``rss_file_mb_total``;
 * ``sil_rtf``, ``sil_rtf_composed``, ``sil_rtf_composed_in_process``: the real-time factor
   the whole SIL graph sustains (``sil.launch.xml``, ``real_time_factor:=100`` as an upper
   bound, 50 Hz IMU, lockstep loop): a process per node; the monitors composed; and the
@@ -33,9 +34,21 @@ Prints readable lines, then, as its last line, one JSON object:
   each other, not to the monitors: a rate the monitors cannot keep up with loses samples in
   DDS, and a real-time factor is only worth what the monitors kept of it.
 
-``--sil-only`` measures the SIL figures alone.
+``--sil-only`` measures the SIL figures alone, ``--no-sil`` the monitor graph alone.
 
-Run: ``.venv/bin/python bench/graph_latency.py [--seconds 60]``. Uses ROS_DOMAIN_ID 90-92.
+``--repeats N`` measures the composed graph and the floor N times, alternately (the floor just
+after each composed run), and reports each run's figures (``runs_composed``: p99 at 100 Hz and
+1 kHz, drops, CPU, the floor's p99 and the ratio) and, as ``ratio_p99_vs_floor_composed``
+(and ``_100hz``), the median of the runs' ratios (the floor's figures: their medians): on a
+shared 2-core virtual machine one run's p99 is not a measurement of the tail
+(docs/benchmarks.md).
+
+``--aggregate false`` runs the monitor graph without the diagnostic_aggregator (a subscriber
+of every status besides the probe): it separates the monitors' own latency from what a second
+subscriber of ``/diagnostics`` does to it.
+
+Run: ``.venv/bin/python bench/graph_latency.py [--seconds 60] [--repeats 1] [--aggregate
+true]``. Uses ROS_DOMAIN_ID 90-92.
 """
 
 from __future__ import annotations
@@ -140,9 +153,12 @@ def _cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
-def _rss_mb(pid: int) -> float:
+def _rss_mb(pid: int, field: str = 'VmRSS') -> float:
+    """A process's resident memory (MB): all of it (``VmRSS``), or its anonymous part
+    (``RssAnon``: heap, arrays, compiled code) or its file-backed part (``RssFile``: the
+    mapped libraries' pages, clean and reclaimable)."""
     text = Path(f'/proc/{pid}/status').read_text()
-    return int(re.search(r'VmRSS:\s+(\d+)', text).group(1)) / 1024.0
+    return int(re.search(rf'{field}:\s+(\d+)', text).group(1)) / 1024.0
 
 
 def _pct(lat: list[float], q: float) -> float:
@@ -155,8 +171,11 @@ def _context(domain: int):
     return ctx
 
 
-def measure_graph(seconds_1khz: float, log_dir: Path, composed: bool) -> dict:
-    """The monitor graph at 100 Hz and 1 kHz, a process per monitor or composed."""
+def measure_graph(
+    seconds_1khz: float, log_dir: Path, composed: bool, aggregate: bool = True
+) -> dict:
+    """The monitor graph at 100 Hz and 1 kHz, a process per monitor or composed (with the
+    diagnostic_aggregator, or without it)."""
     domain = 90
     ctx = _context(domain)
     params = log_dir / 'latency.yaml'
@@ -164,8 +183,13 @@ def measure_graph(seconds_1khz: float, log_dir: Path, composed: bool) -> dict:
     labels = MONITOR_LABELS[composed]
     graph = LaunchedGraph(
         fdi_launch_file(),
-        {'use_sim_time': 'false', 'params_file': params, 'composed': str(composed).lower()},
-        log_path=log_dir / f'fdi_composed_{composed}.log',
+        {
+            'use_sim_time': 'false',
+            'params_file': params,
+            'composed': str(composed).lower(),
+            'aggregate': str(aggregate).lower(),
+        },
+        log_path=log_dir / f'fdi_composed_{composed}_{time.monotonic_ns()}.log',
         env={'ROS_DOMAIN_ID': str(domain)},
     ).start()
     probe = Probe(ctx, DIAG_ELEVATOR)
@@ -188,6 +212,9 @@ def measure_graph(seconds_1khz: float, log_dir: Path, composed: bool) -> dict:
         rss = [_rss_mb(pids[k]) for k in labels]
         out['rss_mb_per_monitor'] = round(max(rss), 1)
         out['rss_mb_total'] = round(sum(rss), 1)
+        for part in ('anon', 'file'):
+            field = f'Rss{part.capitalize()}'
+            out[f'rss_{part}_mb_total'] = round(sum(_rss_mb(pids[k], field) for k in labels), 1)
     finally:
         probe.close()
         rclpy.try_shutdown(context=ctx)
@@ -274,13 +301,25 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--seconds', type=float, default=60.0, help='length of the 1 kHz phase')
     parser.add_argument('--sil-only', action='store_true', help='the SIL figures alone')
+    parser.add_argument('--no-sil', action='store_true', help='the monitor graph alone')
+    parser.add_argument(
+        '--repeats', type=int, default=1, help='runs of the composed graph and the floor'
+    )
+    parser.add_argument(
+        '--aggregate',
+        choices=('true', 'false'),
+        default='true',
+        help='run the diagnostic_aggregator in the monitor graph',
+    )
     args = parser.parse_args()
+    if args.repeats < 1:
+        parser.error(f'--repeats must be at least 1, got {args.repeats}')
     discovery_defaults(os.environ)
     log_dir = Path(tempfile.mkdtemp(prefix='graph_latency_'))
-    figures: dict = {}
+    figures: dict = {'aggregate': args.aggregate == 'true'}
     if not args.sil_only:
-        measure_monitors(args.seconds, log_dir, figures)
-    for label, sil_args in SIL_FORMS:
+        measure_monitors(args.seconds, log_dir, figures, args.repeats, args.aggregate == 'true')
+    for label, sil_args in () if args.no_sil else SIL_FORMS:
         rtf, kept = measure_sil(20.0, log_dir, label, sil_args)
         figures[label], figures[f'{label}_kept'] = rtf, kept
         print(
@@ -293,12 +332,15 @@ def main() -> None:
     )
 
 
-def measure_monitors(seconds: float, log_dir: Path, figures: dict) -> None:
+def measure_monitors(
+    seconds: float, log_dir: Path, figures: dict, repeats: int = 1, aggregate: bool = True
+) -> None:
     """The monitor graph's latency, drops, CPU and memory, a process each and composed, and
-    the floor of two bare relays, into ``figures``."""
-    for composed in (False, True):
-        got = measure_graph(seconds, log_dir, composed)
-        what = 'composed (one process)' if composed else 'a process per monitor'
+    the floor of two bare relays, into ``figures``; the composed graph and the floor
+    ``repeats`` times, alternately (the composed graph's figures: its median run by the 1 kHz
+    ratio; the ratios and the floor: medians over the runs)."""
+
+    def show(got: dict, what: str) -> None:
         print(
             f'monitor graph, {what}: p50 {got["p50_ms"]:.3f} ms, p99 {got["p99_ms"]:.3f} ms at '
             f'100 Hz; p50 {got["p50_ms_1khz"]:.3f} ms, p99 {got["p99_ms_1khz"]:.3f} ms at '
@@ -306,22 +348,48 @@ def measure_monitors(seconds: float, log_dir: Path, figures: dict) -> None:
         )
         print(
             f'  CPU at 1 kHz (%): {got["cpu_percent_per_monitor"]}, total '
-            f'{got["cpu_percent_total"]}; RSS total {got["rss_mb_total"]} MB'
+            f'{got["cpu_percent_total"]}; RSS total {got["rss_mb_total"]} MB (anonymous '
+            f'{got["rss_anon_mb_total"]}, file-backed {got["rss_file_mb_total"]})'
         )
-        figures.update({(f'{k}_composed' if composed else k): v for k, v in got.items()})
-    floor = measure_floor(min(seconds, 20.0))
-    figures.update(floor)
-    for suffix in ('', '_composed'):
-        figures[f'ratio_p99_vs_floor{suffix}'] = (
-            figures[f'p99_ms_1khz{suffix}'] / floor['floor_p99_ms']
+
+    separate = measure_graph(seconds, log_dir, False, aggregate)
+    show(separate, 'a process per monitor')
+    runs = []
+    for k in range(repeats):
+        got = measure_graph(seconds, log_dir, True, aggregate)
+        floor = measure_floor(min(seconds, 20.0))
+        got.update(floor)
+        got['ratio_p99_vs_floor'] = got['p99_ms_1khz'] / floor['floor_p99_ms']
+        got['ratio_p99_vs_floor_100hz'] = got['p99_ms'] / floor['floor_p99_ms_100hz']
+        show(got, f'composed (one process), run {k + 1} of {repeats}')
+        print(
+            f'  floor (two bare relays): p99 {floor["floor_p99_ms"]:.3f} ms at 1 kHz, '
+            f'{floor["floor_p99_ms_100hz"]:.3f} ms at 100 Hz; ratio p99 '
+            f'{got["ratio_p99_vs_floor"]:.2f} at 1 kHz, {got["ratio_p99_vs_floor_100hz"]:.2f} '
+            'at 100 Hz (target <= 2)'
         )
-        figures[f'ratio_p99_vs_floor_100hz{suffix}'] = (
-            figures[f'p99_ms{suffix}'] / floor['floor_p99_ms_100hz']
-        )
+        runs.append(got)
+    # the composed graph's figures from its median run by the 1 kHz ratio; each ratio and
+    # each floor figure the median over the runs (a run's floor can hold a stall of its own)
+    median = sorted(runs, key=lambda r: r['ratio_p99_vs_floor'])[(len(runs) - 1) // 2]
+    floor_keys = [k for k in median if k.startswith('floor_')]
+    floors = {k: float(np.median([r[k] for r in runs])) for k in floor_keys}
+    figures.update(separate)
+    figures.update(floors)
+    figures.update({f'{k}_composed': v for k, v in median.items() if k not in floor_keys})
+    for ratio in ('ratio_p99_vs_floor', 'ratio_p99_vs_floor_100hz'):
+        figures[f'{ratio}_composed'] = float(np.median([r[ratio] for r in runs]))
+    figures['ratio_p99_vs_floor'] = separate['p99_ms_1khz'] / floors['floor_p99_ms']
+    figures['ratio_p99_vs_floor_100hz'] = separate['p99_ms'] / floors['floor_p99_ms_100hz']
+    if repeats > 1:
+        keep = ('p99_ms', 'p99_ms_1khz', 'dropped_1khz', 'cpu_percent_total', 'floor_p99_ms',
+                'ratio_p99_vs_floor')  # fmt: skip
+        figures['runs_composed'] = [{k: r[k] for k in keep} for r in runs]
     print(
-        f'floor (two bare relays): p50 {floor["floor_p50_ms"]:.3f} ms, p99 '
-        f'{floor["floor_p99_ms"]:.3f} ms at 1 kHz; ratio p99 {figures["ratio_p99_vs_floor"]:.2f}'
-        f' separate, {figures["ratio_p99_vs_floor_composed"]:.2f} composed (target <= 2)'
+        f'ratio p99 at 1 kHz: {figures["ratio_p99_vs_floor"]:.2f} separate, '
+        f'{figures["ratio_p99_vs_floor_composed"]:.2f} composed'
+        + (f' (the median of {repeats} runs)' if repeats > 1 else '')
+        + ' (target <= 2)'
     )
 
 
