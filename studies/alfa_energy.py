@@ -45,6 +45,7 @@ from alfa_budget_thresholds import budget_threshold, excursion_peaks
 import numpy as np
 from swift_fdi.alfa.flights import flight_folders, load_flight
 from swift_fdi.alfa.signals import WARMUP_S, is_unlabelled, zoh
+from swift_fdi.core.residual import lindley
 
 G_MPS2 = 9.80665
 #: Standard normal CUSUM's correction of Siegmund's approximation (its overshoot).
@@ -62,15 +63,6 @@ def energy_rate(flight, window_s: float) -> tuple[np.ndarray, np.ndarray, str]:
     v_mps = zoh(t, hud.columns[f'{speed}_mps'], grid)
     e_m = zoh(t, hud.columns['altitude_m'], grid) + v_mps**2 / (2.0 * G_MPS2)
     return grid, np.r_[np.nan, np.diff(e_m) / window_s], speed
-
-
-def one_sided_cusum(z: np.ndarray, drift: float) -> np.ndarray:
-    """``S_k = max(0, S_{k-1} + z_k - drift)`` from 0, a NaN sample adding nothing (Lindley's
-    whole-record form, as :func:`swift_fdi.core.residual.cusum` but signed)."""
-    x = np.asarray(z, float) - drift
-    x[np.isnan(x)] = 0.0
-    c = np.cumsum(x)
-    return c - np.minimum(np.minimum.accumulate(c), 0.0)
 
 
 def white_threshold(drift: float, run_length: float) -> float:
@@ -152,7 +144,7 @@ def main() -> None:
             def score(d, mid=mid, scale=scale, drift=drift):
                 z = -(d[4] - mid) / scale  # the fall of energy, in healthy spreads
                 z[d[3] < WARMUP_S] = np.nan
-                return one_sided_cusum(z, drift)
+                return lindley(z - drift)  # one-sided: a fall of the energy, not a rise
 
             hours = sum(d[5].sum() for d in train) * window_s / 3600.0
             healthy = [score(d)[d[5]] for d in train]  # the training flights' fault-free CUSUM

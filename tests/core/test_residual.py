@@ -238,3 +238,25 @@ def test_the_whole_record_cusum_is_the_recursion():
         got = cusum(z, drift)
         assert np.allclose(got, want, rtol=0.0, atol=1e-9 * max(1.0, np.abs(want).max()))
         assert (got >= 0.0).all() and (got[:300] == 0.0).all()
+
+
+def test_the_signed_cusum_is_the_recursion_and_leaves_its_input():
+    """lindley (the one-sided form the ALFA energy study runs on a signed statistic) equals
+    S_k = max(0, S_{k-1} + x_k) sample by sample, NaN samples leaving S as it was, and does not
+    write into the array it is given."""
+    from swift_fdi.core.residual import lindley
+
+    rng = np.random.default_rng(4)
+    x = rng.standard_t(3, 20_000) - 0.3
+    x[rng.random(len(x)) < 0.05] = np.nan
+    before = x.copy()
+    s, want = 0.0, np.empty(len(x))
+    for k, v in enumerate(x):
+        if not np.isnan(v):
+            s = max(0.0, s + v)
+        want[k] = s
+    got = lindley(x)
+    assert np.allclose(got, want, rtol=0.0, atol=1e-9 * max(1.0, np.abs(want).max()))
+    assert np.array_equal(x, before, equal_nan=True)
+    # a negative drift of the input is what only the signed form sees: |x| would climb
+    assert got.max() < lindley(np.abs(x)).max()

@@ -227,15 +227,21 @@ def statistic(z_error: np.ndarray, z_gain: np.ndarray, statistic: str) -> np.nda
     return np.fmax(np.abs(z_error), np.abs(z_gain))
 
 
-def cusum(z: np.ndarray, drift: float) -> np.ndarray:
-    """``S_k = max(0, S_{k-1} + |z_k| - drift)`` from ``S = 0``; a NaN sample leaves ``S`` as
-    it was. Whole-record form of the recursion (Lindley's): with ``C`` the running sum of
-    ``|z| - drift`` (NaN samples adding 0), ``S_k = C_k - min(0, min_{j <= k} C_j)``; equal to
-    the sample-by-sample loop to rounding (tests/core/test_residual.py), 50x faster."""
-    x = np.abs(np.asarray(z, dtype=float)) - drift
+def lindley(x: np.ndarray) -> np.ndarray:
+    """``S_k = max(0, S_{k-1} + x_k)`` from ``S = 0``; a NaN sample leaves ``S`` as it was.
+    Whole-record form of the recursion (Lindley's): with ``C`` the running sum of ``x`` (NaN
+    samples adding 0), ``S_k = C_k - min(0, min_{j <= k} C_j)``; equal to the sample-by-sample
+    loop to rounding (tests/core/test_residual.py), 50x faster."""
+    x = np.array(x, dtype=float)
     x[np.isnan(x)] = 0.0
     c = np.cumsum(x)
     return c - np.minimum(np.minimum.accumulate(c), 0.0)
+
+
+def cusum(z: np.ndarray, drift: float) -> np.ndarray:
+    """The monitors' two-sided CUSUM: ``S_k = max(0, S_{k-1} + |z_k| - drift)`` from 0, a NaN
+    sample leaving ``S`` as it was (:func:`lindley` of ``|z| - drift``)."""
+    return lindley(np.abs(np.asarray(z, dtype=float)) - drift)
 
 
 #: The sample spacing breaks when :data:`SPACING_SAMPLES` steps in a row differ from the
