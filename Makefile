@@ -85,7 +85,7 @@ format: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python bench/sim_speed.py
 	$(BIN)/python bench/fdi_speed.py
-	$(BIN)/python bench/graph_latency.py
+	$(BIN)/python bench/graph_latency.py --repeats 3
 	$(BIN)/python bench/monitor_memory.py
 	$(BIN)/python bench/replay_speed.py
 	$(BIN)/python bench/log_throttle.py
