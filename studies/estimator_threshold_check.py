@@ -18,28 +18,39 @@ estimator is told to expect:
   upper bound within 0.1 per hour), and each level's largest CUSUM peak, with its condition.
 
 Nothing here changes the estimator: it says whether its threshold, per level, is tighter or
-looser than the budget asks.
+looser than the budget asks. ``--delays`` also measures what a lower calm-air threshold would
+be worth: the targeted faults (elevator and aileron LOE 20-90 %, stuck) in calm air with the
+pilot's excitation at both airspeeds, ``--delay-seeds`` flights per cell (development seeds
+from :data:`DELAY_SEED`, the fault at a time drawn in [30, 70] s, the flight 15 s longer),
+the median delay of the first crossing after the fault at the shipped threshold and at each
+of :data:`DELAY_THRESHOLDS_NATS`.
 
-Run: ``.venv/bin/python studies/estimator_threshold_check.py [--hours 36] [--jobs 2]``
-(``--hours`` per turbulence level). Prints a table, then, as its last line, one JSON object.
+Run: ``.venv/bin/python studies/estimator_threshold_check.py [--hours 36] [--jobs 2]
+[--delays [--delay-seeds 6]]`` (``--hours`` per turbulence level). Prints a table, then, as
+its last line, one JSON object.
 """
 
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 
 from joblib import Parallel, delayed
 import numpy as np
 from swift_fdi.estimation.bank import EffectivenessEstimator
 from swift_fdi.learn.alarm_rule import CALIBRATION_HOURS_PER_LEVEL, calibration_plan
-from swift_fdi.scorecard.protocol import TURBULENCE_LEVELS, FlightSpec
+from swift_fdi.scorecard.protocol import TURBULENCE_LEVELS, Condition, FaultCell, FlightSpec
 from swift_fdi.scorecard.scoring import HOUR_S, poisson_upper95
 from swift_sim.flight import simulate
 
 RATE_HZ = 50.0
 #: The thresholds checked (nats): the grid, with the shipped one added.
 GRID_NATS = (8.0, 10.0, 12.0, 14.0, 16.0, 18.0, 20.0, 25.0, 30.0, 40.0, 60.0, 100.0)
+#: ``--delays``: the first seed of its fault flights (development seeds) and the thresholds
+#: its delays are measured at besides the shipped one (nats).
+DELAY_SEED = 661000
+DELAY_THRESHOLDS_NATS = (14.0, 12.0)
 
 
 def _one(spec: FlightSpec) -> dict | None:
@@ -70,6 +81,73 @@ def _one(spec: FlightSpec) -> dict | None:
         'threshold': est.threshold,
         'seed': spec.seed,
     }
+
+
+def delay_specs(seeds: int) -> list[FlightSpec]:
+    """``--delays``' flights: every targeted cell in calm air with the pilot's excitation, at
+    both airspeeds, ``seeds`` flights each."""
+    surfaces = ('elevator', 'aileron')  # the estimator's, and the targeted cells'
+    cells = [FaultCell(s, 'loe', lv) for s in surfaces for lv in (0.2, 0.35, 0.5, 0.75, 0.9)]
+    cells += [FaultCell(s, 'stuck') for s in surfaces]
+    out = []
+    for speed, cell, _ in itertools.product((15.0, 17.0), cells, range(seeds)):
+        seed = DELAY_SEED + len(out)
+        rng = np.random.default_rng([seed, 7])
+        t_f = round(float(rng.uniform(30.0, 70.0)), 2)
+        sign = float(rng.choice([-1.0, 1.0]))
+        cond = Condition('none', 'pilot', speed)
+        out.append(FlightSpec(len(out), cond, cell, seed, t_f, sign, t_f + 15.0))
+    return out
+
+
+def _delays(spec: FlightSpec) -> dict | None:
+    """One fault flight: the delay of the largest detecting CUSUM's first crossing after the
+    fault, at the shipped threshold and at each of :data:`DELAY_THRESHOLDS_NATS` (None: no
+    crossing before the flight ends), and whether it crossed any of them before the fault."""
+    sc = spec.scenario()
+    fl = simulate(sc)
+    if not fl.ok:
+        return None
+    c = spec.condition
+    est = EffectivenessEstimator.for_flight(
+        c.airspeed_mps, c.turbulence, sc.imu.noise_std, RATE_HZ, identify=False
+    )
+    g, _ = est.update(fl.command, fl.imu)
+    top = np.asarray(g)[:, : est.n_detect].max(axis=1)
+    t, t_f = fl.t_s, spec.fault_time_s
+    out = {'cell': f'{c.airspeed_mps:g} m/s, {spec.cell.name}'}
+    for h in (est.threshold, *DELAY_THRESHOLDS_NATS):
+        k = np.flatnonzero((top >= h) & (t >= t_f))
+        out[f'{h:.1f}'] = float(t[k[0]] - t_f) if len(k) else None
+    out['early'] = bool((top[t < t_f] >= min(DELAY_THRESHOLDS_NATS)).any())
+    return out
+
+
+def delay_table(seeds: int, jobs: int) -> dict:
+    """``--delays``: per cell, the flights found and the median delay at each threshold
+    (printed, and returned for the JSON line)."""
+    got = Parallel(n_jobs=jobs)(delayed(_delays)(s) for s in delay_specs(seeds))
+    done = [r for r in got if r is not None]
+    keys = [k for k in done[0] if k not in ('cell', 'early')]
+    print(f'calm air, pilot: median delay (found of flown) at {", ".join(keys)} nats')
+    cells: dict = {}
+    for cell in dict.fromkeys(r['cell'] for r in done):
+        rs = [r for r in done if r['cell'] == cell]
+        row = {}
+        for k in keys:
+            found = [r[k] for r in rs if r[k] is not None]
+            median = float(np.median(found)) if found else None
+            row[k] = {'found': len(found), 'flown': len(rs), 'median_s': median}
+        cells[cell] = row
+        shown = [
+            ('-' if v['median_s'] is None else f'{v["median_s"]:.2f} s')
+            + f' ({v["found"]}/{v["flown"]})'
+            for v in row.values()
+        ]
+        print(f'  {cell}: ' + ' | '.join(shown))
+    early = sum(r['early'] for r in done)
+    print(f'  flights crossing {min(DELAY_THRESHOLDS_NATS):g} nats before the fault: {early}')
+    return {'cells': cells, 'crossed_before_fault': early}
 
 
 def summary(results: list[dict], level: str) -> dict:
@@ -113,6 +191,8 @@ def main() -> None:
         '--hours', type=float, default=CALIBRATION_HOURS_PER_LEVEL, help='per turbulence level'
     )
     parser.add_argument('--jobs', type=int, default=2)
+    parser.add_argument('--delays', action='store_true', help='also the calm-air delays')
+    parser.add_argument('--delay-seeds', type=int, default=6, help='flights per fault cell')
     args = parser.parse_args()
     specs = calibration_plan(args.hours)
     got = Parallel(n_jobs=args.jobs, verbose=5)(delayed(_one)(s) for s in specs)
@@ -138,6 +218,8 @@ def main() -> None:
                     f'    {cond}: {c["false_alarms"]} false alarms in {c["hours"]:.1f} h, '
                     f'{c["flights_over"]} flights over the threshold'
                 )
+    if args.delays:
+        figures['delays'] = delay_table(args.delay_seeds, args.jobs)
     print(json.dumps({'hours_per_level': args.hours, 'left_envelope': left, **figures}))
 
 
