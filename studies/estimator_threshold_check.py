@@ -53,10 +53,10 @@ DELAY_SEED = 661000
 DELAY_THRESHOLDS_NATS = (14.0, 12.0)
 
 
-def _one(spec: FlightSpec) -> dict | None:
-    """One calibration flight: its hours, the largest detecting CUSUM's peak, and its false
-    alarms at each threshold (None: the flight left the envelope and is not counted, as the
-    scorecard does)."""
+def _flown(spec: FlightSpec):
+    """Fly ``spec`` and run the detecting set on it (the alarm is its alone: the naming set
+    never changes it): the flight, the bank, and its largest detecting CUSUM per sample; None
+    for a flight that left the envelope (not counted, as the scorecard does)."""
     sc = spec.scenario()
     fl = simulate(sc)
     if not fl.ok:
@@ -66,7 +66,18 @@ def _one(spec: FlightSpec) -> dict | None:
         c.airspeed_mps, c.turbulence, sc.imu.noise_std, RATE_HZ, identify=False
     )
     g, _ = est.update(fl.command, fl.imu)
-    top = np.asarray(g)[:, : est.n_detect].max(axis=1)
+    return fl, est, np.asarray(g)[:, : est.n_detect].max(axis=1)
+
+
+def _one(spec: FlightSpec) -> dict | None:
+    """One calibration flight: its hours, the largest detecting CUSUM's peak, and its false
+    alarms at each threshold (None: the flight left the envelope and is not counted, as the
+    scorecard does)."""
+    flown = _flown(spec)
+    if flown is None:
+        return None
+    fl, est, top = flown
+    c = spec.condition
     thresholds = (*GRID_NATS, est.threshold)
     alarms = []
     for h in thresholds:
@@ -104,16 +115,11 @@ def _delays(spec: FlightSpec) -> dict | None:
     """One fault flight: the delay of the largest detecting CUSUM's first crossing after the
     fault, at the shipped threshold and at each of :data:`DELAY_THRESHOLDS_NATS` (None: no
     crossing before the flight ends), and whether it crossed any of them before the fault."""
-    sc = spec.scenario()
-    fl = simulate(sc)
-    if not fl.ok:
+    flown = _flown(spec)
+    if flown is None:
         return None
+    fl, est, top = flown
     c = spec.condition
-    est = EffectivenessEstimator.for_flight(
-        c.airspeed_mps, c.turbulence, sc.imu.noise_std, RATE_HZ, identify=False
-    )
-    g, _ = est.update(fl.command, fl.imu)
-    top = np.asarray(g)[:, : est.n_detect].max(axis=1)
     t, t_f = fl.t_s, spec.fault_time_s
     out = {'cell': f'{c.airspeed_mps:g} m/s, {spec.cell.name}'}
     for h in (est.threshold, *DELAY_THRESHOLDS_NATS):
