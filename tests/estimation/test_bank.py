@@ -161,7 +161,24 @@ def test_quiet_without_a_fault(turbulence):
 def test_threshold_is_the_budget_shared_by_the_hypotheses():
     n = len(hypotheses())
     assert alarm_threshold(n, 0.1, 50.0) == pytest.approx(math.log(n * 3600 * 50 / 0.1))
-    assert _estimator().threshold == pytest.approx(alarm_threshold(n, 0.1, 50.0))
+    # moderate turbulence has no checked threshold: Lorden's
+    assert _estimator('moderate').threshold == pytest.approx(alarm_threshold(n, 0.1, 50.0))
+
+
+def test_the_threshold_per_turbulence_level_is_the_checked_one_for_the_default_budget():
+    """Calm and light air take the threshold their calibration flights checked (never above
+    Lorden's); another budget, or a threshold asked for, is not overridden."""
+    from swift_fdi.estimation.bank import CHECKED_THRESHOLD_NATS
+
+    n = len(hypotheses())
+    lorden = alarm_threshold(n, 0.1, 50.0)
+    for level, h in CHECKED_THRESHOLD_NATS.items():
+        assert _estimator(level).threshold == pytest.approx(min(h, lorden))
+        assert _estimator(level).threshold < lorden
+    assert _estimator('none', fa_budget_per_hour=0.01).threshold == pytest.approx(
+        alarm_threshold(n, 0.01, 50.0)
+    )
+    assert _estimator('none', threshold_nats=30.0).threshold == 30.0
 
 
 def test_the_compiled_assessment_is_the_numpy_one():

@@ -188,6 +188,19 @@ def lift_linear_limit_alpha_rad(a: Airframe = SWIFT, loss: float = STALL_LIFT_LO
     return float(optimize.brentq(short, 0.0, peak, xtol=1e-9))
 
 
+#: The threshold per turbulence level the flight expects, from the check on the calibration
+#: flights (studies/estimator_threshold_check.py, 36 h a level, development seeds): the
+#: smallest of its grid with no false alarm there, never above Lorden's; moderate turbulence
+#: has none (the model near the stall) and keeps Lorden's. For the default budget only.
+CHECKED_THRESHOLD_NATS = {'none': 12.0, 'light': 16.0}
+
+
+def budget_unchecked(turbulence: str, fa_per_hour: float) -> bool:
+    """Whether a bank for this turbulence level and budget runs on Lorden's threshold where
+    the calibration flights found that no threshold meets the budget (moderate turbulence)."""
+    return fa_per_hour == FA_BUDGET_PER_HOUR and turbulence not in CHECKED_THRESHOLD_NATS
+
+
 def alarm_threshold(n_hypotheses: int, fa_per_hour: float, sample_rate_hz: float) -> float:
     """The bank's threshold (nats): each of its ``n_hypotheses`` CUSUMs gets an equal share
     of the false-alarm budget (the union bound), each share through Lorden's bound."""
@@ -654,6 +667,8 @@ class EffectivenessEstimator:
     restart_grace_s: float = RESTART_GRACE_S
     #: the naming set's LOE at or above which it names the surface stuck (inf: never)
     total_loss_loe: float = TOTAL_LOSS_LOE
+    #: the alarm threshold (nats); None: Lorden's for the budget (:func:`alarm_threshold`)
+    threshold_nats: float | None = None
     hyps: tuple[Hypothesis, ...] = field(init=False)
     threshold: float = field(init=False)
     state: BankState = field(init=False)
@@ -692,7 +707,8 @@ class EffectivenessEstimator:
             [(detect_std if j < nd else name_std)[h.kind] ** 2 for j, h in enumerate(self.hyps)]
         )
         self._floor = np.array([0.0 if j < nd else self.cusum_floor_nats for j in range(nh)])
-        self.threshold = alarm_threshold(nd, self.fa_budget_per_hour, 1.0 / self.model.dt_s)
+        lorden = alarm_threshold(nd, self.fa_budget_per_hour, 1.0 / self.model.dt_s)
+        self.threshold = lorden if self.threshold_nats is None else float(self.threshold_nats)
         nz = self.model.P0.shape[0]
         self._rigid = np.array(RIGID_STATES)
         self._no_record = (np.zeros((0, 6)), np.zeros((0, nz, 6)), np.zeros((0, 6, 6)))
@@ -726,6 +742,13 @@ class EffectivenessEstimator:
         """The bank for flights of the SWIFT at this trim airspeed, turbulence level, IMU
         noise (six standard deviations, SI) and rate; ``choices`` as the fields."""
         model = filter_model(airspeed_mps, turbulence, tuple(noise_std), sample_rate_hz)
+        budget = choices.get('fa_budget_per_hour', FA_BUDGET_PER_HOUR)
+        if 'threshold_nats' not in choices and budget == FA_BUDGET_PER_HOUR:
+            checked = CHECKED_THRESHOLD_NATS.get(turbulence)
+            if checked is not None:
+                nd = len(hypotheses(tuple(choices.get('surfaces', BANK_SURFACES))))
+                lorden = alarm_threshold(nd, budget, 1.0 / model.dt_s)
+                choices = {**choices, 'threshold_nats': min(checked, lorden)}
         return cls(model, SWIFT.limits(), **choices)
 
     def reset(self) -> None:

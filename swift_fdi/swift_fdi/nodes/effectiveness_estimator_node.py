@@ -38,7 +38,7 @@ from swift_sim.turbulence import DRYDEN
 
 from swift_fdi.core.budget import FA_BUDGET_PER_HOUR
 from swift_fdi.core.plausibility import ImuPlausibility
-from swift_fdi.estimation.bank import BANK_SURFACES, EffectivenessEstimator
+from swift_fdi.estimation.bank import BANK_SURFACES, EffectivenessEstimator, budget_unchecked
 from swift_fdi.estimation.monitor import EstimatorMonitor
 from swift_fdi.nodes.base import (
     AUTOSTART,
@@ -173,6 +173,13 @@ class EffectivenessEstimatorNode(MonitorNode):
             f'{self.monitor.model_id}; surfaces {", ".join(surfaces)}, '
             f'{self.param("airspeed_mps"):g} m/s, {self.param("turbulence")} turbulence'
         )
+        if budget_unchecked(self.param('turbulence'), self.param('fa_budget_per_hour')):
+            self.get_logger().warning(
+                f'its false-alarm budget is not met in {self.param("turbulence")} turbulence: '
+                'the calibration flights saw false alarms at every threshold checked, where '
+                "the model leaves the aircraft near the stall (docs/estimator.md); Lorden's "
+                'threshold is kept'
+            )
 
     def _release(self) -> None:
         super()._release()
