@@ -11,7 +11,7 @@ nominal flights of every scorecard condition, 180 s each, about 36 flight-hours 
 turbulence level, development seeds from 607,000; never scored), per turbulence level the
 estimator is told to expect:
 
-* the false alarms at the shipped threshold (rising edges of the largest detecting CUSUM
+* the false alarms at Lorden's threshold (rising edges of the largest detecting CUSUM
   through it, as the node's status turns ERROR) and their 95 % Poisson upper rate;
 * the smallest threshold on a grid with no false alarm on that level's hours (the rule the
   other monitors' thresholds follow: with 30 h or more, no false alarm is what keeps the 95 %
@@ -22,7 +22,7 @@ looser than the budget asks. ``--delays`` also measures what a lower calm-air th
 be worth: the targeted faults (elevator and aileron LOE 20-90 %, stuck) in calm air with the
 pilot's excitation at both airspeeds, ``--delay-seeds`` flights per cell (development seeds
 from :data:`DELAY_SEED`, the fault at a time drawn in [30, 70] s, the flight 15 s longer),
-the median delay of the first crossing after the fault at the shipped threshold and at each
+the median delay of the first crossing after the fault at Lorden's threshold and at each
 of :data:`DELAY_THRESHOLDS_NATS`.
 
 Run: ``.venv/bin/python studies/estimator_threshold_check.py [--hours 36] [--jobs 2]
@@ -45,10 +45,10 @@ from swift_fdi.scorecard.scoring import HOUR_S, poisson_upper95
 from swift_sim.flight import simulate
 
 RATE_HZ = 50.0
-#: The thresholds checked (nats): the grid, with the shipped one added.
+#: The thresholds checked (nats): the grid, with Lorden's added.
 GRID_NATS = (8.0, 10.0, 12.0, 14.0, 16.0, 18.0, 20.0, 25.0, 30.0, 40.0, 60.0, 100.0)
 #: ``--delays``: the first seed of its fault flights (development seeds) and the thresholds
-#: its delays are measured at besides the shipped one (nats).
+#: its delays are measured at besides Lorden's (nats).
 DELAY_SEED = 661000
 DELAY_THRESHOLDS_NATS = (14.0, 12.0)
 
@@ -62,9 +62,12 @@ def _flown(spec: FlightSpec):
     if not fl.ok:
         return None
     c = spec.condition
+    # on Lorden's threshold (threshold_nats None), the one this study checks, not the one per
+    # turbulence level the bank takes from it (CHECKED_THRESHOLD_NATS)
     est = EffectivenessEstimator.for_flight(
-        c.airspeed_mps, c.turbulence, sc.imu.noise_std, RATE_HZ, identify=False
-    )
+        c.airspeed_mps, c.turbulence, sc.imu.noise_std, RATE_HZ, identify=False,
+        threshold_nats=None,
+    )  # fmt: skip
     g, _ = est.update(fl.command, fl.imu)
     return fl, est, np.asarray(g)[:, : est.n_detect].max(axis=1)
 
@@ -113,7 +116,7 @@ def delay_specs(seeds: int) -> list[FlightSpec]:
 
 def _delays(spec: FlightSpec) -> dict | None:
     """One fault flight: the delay of the largest detecting CUSUM's first crossing after the
-    fault, at the shipped threshold and at each of :data:`DELAY_THRESHOLDS_NATS` (None: no
+    fault, at Lorden's threshold and at each of :data:`DELAY_THRESHOLDS_NATS` (None: no
     crossing before the flight ends), and whether it crossed any of them before the fault."""
     flown = _flown(spec)
     if flown is None:
@@ -160,30 +163,30 @@ def summary(results: list[dict], level: str) -> dict:
     """One turbulence level's figures."""
     rs = [r for r in results if r['turbulence'] == level]
     hours = sum(r['hours'] for r in rs)
-    shipped = rs[0]['threshold']
+    lorden = rs[0]['threshold']
     alarms = np.sum([r['alarms'] for r in rs], axis=0)
-    at_shipped = int(alarms[-1])
+    at_lorden = int(alarms[-1])
     clear = [h for h, a in zip(GRID_NATS, alarms[:-1], strict=True) if a == 0]
     worst = max(rs, key=lambda r: r['peak_nats'])
     return {
         'flights': len(rs),
         'hours': hours,
-        'threshold_nats': shipped,
-        'false_alarms': at_shipped,
-        'fa_per_hour_upper95': poisson_upper95(at_shipped, hours),
+        'threshold_nats': lorden,
+        'false_alarms': at_lorden,
+        'fa_per_hour_upper95': poisson_upper95(at_lorden, hours),
         'false_alarms_by_threshold': {
             f'{h:g}': int(a) for h, a in zip(GRID_NATS, alarms[:-1], strict=True)
         },
         'smallest_clear_nats': clear[0] if clear else None,
         'peak_nats': worst['peak_nats'],
         'peak_flight': f'seed {worst["seed"]}, {worst["condition"]}',
-        'flights_over_shipped': sum(r['peak_nats'] >= shipped for r in rs),
+        'flights_over_threshold': sum(r['peak_nats'] >= lorden for r in rs),
         'false_alarms_by_condition': {
             cond: {
                 'hours': sum(r['hours'] for r in rs if r['condition'] == cond),
                 'false_alarms': sum(r['alarms'][-1] for r in rs if r['condition'] == cond),
                 'flights_over': sum(
-                    r['peak_nats'] >= shipped for r in rs if r['condition'] == cond
+                    r['peak_nats'] >= lorden for r in rs if r['condition'] == cond
                 ),
             }
             for cond in sorted({r['condition'] for r in rs})
@@ -207,7 +210,7 @@ def main() -> None:
     figures = {t: summary(results, t) for t in TURBULENCE_LEVELS}
     print(f'{len(specs)} calibration flights, {left} left the envelope (not counted)')
     print(
-        'turbulence | hours | false alarms at the shipped threshold (95 % upper /h) | '
+        "turbulence | hours | false alarms at Lorden's threshold (95 % upper /h) | "
         'smallest clear threshold | largest peak (flight)'
     )
     for t, f in figures.items():
