@@ -53,7 +53,7 @@ DELAY_SEED = 661000
 DELAY_THRESHOLDS_NATS = (14.0, 12.0)
 
 
-def _flown(spec: FlightSpec):
+def _flown(spec: FlightSpec, choices: dict):
     """Fly ``spec`` and run the detecting set on it (the alarm is its alone: the naming set
     never changes it): the flight, the bank, and its largest detecting CUSUM per sample; None
     for a flight that left the envelope (not counted, as the scorecard does)."""
@@ -66,17 +66,17 @@ def _flown(spec: FlightSpec):
     # turbulence level the bank takes from it (CHECKED_THRESHOLD_NATS)
     est = EffectivenessEstimator.for_flight(
         c.airspeed_mps, c.turbulence, sc.imu.noise_std, RATE_HZ, identify=False,
-        threshold_nats=None,
+        threshold_nats=None, **choices,
     )  # fmt: skip
     g, _ = est.update(fl.command, fl.imu)
     return fl, est, np.asarray(g)[:, : est.n_detect].max(axis=1)
 
 
-def _one(spec: FlightSpec) -> dict | None:
+def _one(spec: FlightSpec, choices: dict) -> dict | None:
     """One calibration flight: its hours, the largest detecting CUSUM's peak, and its false
     alarms at each threshold (None: the flight left the envelope and is not counted, as the
     scorecard does)."""
-    flown = _flown(spec)
+    flown = _flown(spec, choices)
     if flown is None:
         return None
     fl, est, top = flown
@@ -114,11 +114,11 @@ def delay_specs(seeds: int) -> list[FlightSpec]:
     return out
 
 
-def _delays(spec: FlightSpec) -> dict | None:
+def _delays(spec: FlightSpec, choices: dict) -> dict | None:
     """One fault flight: the delay of the largest detecting CUSUM's first crossing after the
     fault, at Lorden's threshold and at each of :data:`DELAY_THRESHOLDS_NATS` (None: no
     crossing before the flight ends), and whether it crossed any of them before the fault."""
-    flown = _flown(spec)
+    flown = _flown(spec, choices)
     if flown is None:
         return None
     fl, est, top = flown
@@ -132,10 +132,10 @@ def _delays(spec: FlightSpec) -> dict | None:
     return out
 
 
-def delay_table(seeds: int, jobs: int) -> dict:
+def delay_table(seeds: int, jobs: int, choices: dict) -> dict:
     """``--delays``: per cell, the flights found and the median delay at each threshold
     (printed, and returned for the JSON line)."""
-    got = Parallel(n_jobs=jobs)(delayed(_delays)(s) for s in delay_specs(seeds))
+    got = Parallel(n_jobs=jobs)(delayed(_delays)(s, choices) for s in delay_specs(seeds))
     done = [r for r in got if r is not None]
     keys = [k for k in done[0] if k not in ('cell', 'early')]
     print(f'calm air, pilot: median delay (found of flown) at {", ".join(keys)} nats')
@@ -202,9 +202,15 @@ def main() -> None:
     parser.add_argument('--jobs', type=int, default=2)
     parser.add_argument('--delays', action='store_true', help='also the calm-air delays')
     parser.add_argument('--delay-seeds', type=int, default=6, help='flights per fault cell')
+    parser.add_argument(
+        '--choices',
+        type=json.loads,
+        default={},
+        help="the estimator's fields to vary, as JSON (e.g. '{\"free_floor\": false}')",
+    )
     args = parser.parse_args()
     specs = calibration_plan(args.hours)
-    got = Parallel(n_jobs=args.jobs, verbose=5)(delayed(_one)(s) for s in specs)
+    got = Parallel(n_jobs=args.jobs, verbose=5)(delayed(_one)(s, args.choices) for s in specs)
     results = [r for r in got if r is not None]
     left = len(specs) - len(results)
     figures = {t: summary(results, t) for t in TURBULENCE_LEVELS}
@@ -228,8 +234,13 @@ def main() -> None:
                     f'{c["flights_over"]} flights over the threshold'
                 )
     if args.delays:
-        figures['delays'] = delay_table(args.delay_seeds, args.jobs)
-    print(json.dumps({'hours_per_level': args.hours, 'left_envelope': left, **figures}))
+        figures['delays'] = delay_table(args.delay_seeds, args.jobs, args.choices)
+    print(
+        json.dumps(
+            {'hours_per_level': args.hours, 'choices': args.choices, 'left_envelope': left}
+            | figures
+        )
+    )
 
 
 if __name__ == '__main__':

@@ -357,10 +357,10 @@ def _bank(
         )  # fmt: skip
         for j in range(nh):
             i = surfaces[j]
-            # kept while its sum is above 0, or has been for less than ``grace`` samples
+            # kept while its sum is above 0, or has been for less than ``grace[j]`` samples
             # and is above the floor
             below[j] = 0 if cus[j] > 0.0 else below[j] + 1
-            if ok[j] and cus[j] > floor[j] and below[j] <= grace:
+            if ok[j] and cus[j] > floor[j] and below[j] <= grace[j]:
                 if free[j]:
                     values[j] = _clamp_parameter(kinds[j], values[j] + dv[j], lo[i], hi[i])
                     _shift(X[j + 1], POS[j + 1], G[j + 1], rigid, U[j], dv[j])
@@ -665,6 +665,13 @@ class EffectivenessEstimator:
     stall_settle_s: float = STALL_SETTLE_S
     cusum_floor_nats: float = CUSUM_FLOOR_NATS
     restart_grace_s: float = RESTART_GRACE_S
+    #: in the detecting set, a hypothesis whose parameter is estimated (a stuck position)
+    #: re-starts as the naming set's do, ``cusum_floor_nats`` below 0 or ``restart_grace_s``
+    #: at or below 0 (False: every detecting hypothesis re-starts at 0, Page's CUSUM)
+    free_floor: bool = False
+    #: how long (s) a stuck hypothesis' sum may stay at or below 0 before it re-starts,
+    #: where it has a floor (None: ``restart_grace_s``, as every other hypothesis)
+    stuck_grace_s: float | None = None
     #: the naming set's LOE at or above which it names the surface stuck (inf: never)
     total_loss_loe: float = TOTAL_LOSS_LOE
     #: the alarm threshold (nats); None: Lorden's for the budget (:func:`alarm_threshold`)
@@ -706,7 +713,21 @@ class EffectivenessEstimator:
         self._pv0 = np.array(
             [(detect_std if j < nd else name_std)[h.kind] ** 2 for j, h in enumerate(self.hyps)]
         )
-        self._floor = np.array([0.0 if j < nd else self.cusum_floor_nats for j in range(nh)])
+        self._floor = np.array(
+            [
+                self.cusum_floor_nats if j >= nd or (self.free_floor and self._pv0[j] > 0) else 0.0
+                for j in range(nh)
+            ]
+        )
+        grace_s = [
+            self.restart_grace_s
+            if h.kind != 'stuck' or self.stuck_grace_s is None
+            else self.stuck_grace_s
+            for h in self.hyps
+        ]
+        self._grace = np.array(
+            [round(min(g / self.model.dt_s, 2.0**62)) for g in grace_s], dtype=np.int64
+        )
         lorden = alarm_threshold(nd, self.fa_budget_per_hour, 1.0 / self.model.dt_s)
         self.threshold = lorden if self.threshold_nats is None else float(self.threshold_nats)
         nz = self.model.P0.shape[0]
@@ -836,7 +857,7 @@ class EffectivenessEstimator:
                 self.airframe, m.dt_s, SUBSTEPS, round(self.warmup_s / m.dt_s),
                 self.innovation_dof, self._pv0, self._values0, self.stall_alpha_rad,
                 round(self.stall_settle_s / m.dt_s), self._floor,
-                round(min(self.restart_grace_s / m.dt_s, 2.0**62)), st.below, st.stall_hold, g,
+                self._grace, st.below, st.stall_hold, g,
                 self.parameters, self.parameter_var, self.stalled, *rec,
             )  # fmt: skip
             st.samples += done
