@@ -23,11 +23,12 @@ the kind and the LOE on the surface the detecting set isolates), ``naming_no_gra
 at the floor only), ``naming_grace_1`` (or after 1 s), ``naming_page`` (re-started at 0) and
 ``naming_fixed_bias`` (its biases at their grid values), ``naming_no_total_stuck`` (an LOE
 estimated at 95 % or more still named an LOE: the design before
-:data:`~swift_fdi.estimation.bank.TOTAL_LOSS_LOE`), ``free_floor`` (the detecting set's
-stuck hypotheses re-started as the naming set's, not at 0) and ``free_floor_stuck_grace_1``
-(... and every stuck hypothesis after 1 s at or below 0): see docs/estimator.md. The alarm
-is the detecting set's in every variant, so detections, delays and alarms before the fault
-are the same in all of them but the last two, which change the detecting set.
+:data:`~swift_fdi.estimation.bank.TOTAL_LOSS_LOE`), ``detect_page`` (the detecting set's
+stuck hypotheses re-started at 0, Page's CUSUM, every stuck one after 0.2 s at or below 0:
+the design before :data:`~swift_fdi.estimation.bank.STUCK_GRACE_S`) and ``detect_grace_0.2``
+(re-started 5 nats below 0 or after 0.2 s): see docs/estimator.md. The alarm is the
+detecting set's in every variant, so detections, delays and alarms before the fault are the
+same in all of them but the last two, which change the detecting set.
 ``kind_bias``: the share of the detected 2 degree biases (no targeted cell) named a bias.
 
 Run: ``.venv/bin/python studies/estimator_kinds.py [--seeds 2] [--jobs 2]`` (6 minutes on
@@ -63,11 +64,11 @@ VARIANTS = {
     'naming_page': {'cusum_floor_nats': 0.0},  # ... re-started at 0
     'naming_fixed_bias': {'bias_prior_std_rad': 0.0},  # ... its biases at their grid values
     'naming_no_total_stuck': {'total_loss_loe': math.inf},  # ... an LOE of 95 % named an LOE
-    # the detecting set's stuck hypotheses re-started as the naming set's (5 nats below 0 or
-    # after 0.2 s at or below 0), not at 0: the alarm moves
-    'free_floor': {'free_floor': True},
-    # ... and every stuck hypothesis after 1 s at or below 0
-    'free_floor_stuck_grace_1': {'free_floor': True, 'stuck_grace_s': 1.0},
+    # the detecting set's stuck hypotheses re-started at 0 (Page's CUSUM; the design before
+    # 2026-12-22, the naming set's stuck ones after 0.2 s at or below 0): the alarm moves
+    'detect_page': {'free_floor': False, 'stuck_grace_s': None},
+    # ... re-started as the naming set's (5 nats below 0), after 0.2 s at or below 0
+    'detect_grace_0.2': {'stuck_grace_s': None},
 }
 
 

@@ -103,7 +103,8 @@ def test_sizes_an_loe_between_the_grid_points(turbulence, level, seed, before):
 
     cell = FaultCell('elevator', 'loe', level)
     f = _flight(turbulence, cell, seed=seed, airspeed_mps=17.0)
-    for choices in ({'identify': False}, {}):
+    page = {'free_floor': False, 'stuck_grace_s': None}  # the detecting set as it was then
+    for choices in ({'identify': False, **page}, {}):
         est = _estimator(turbulence, 17.0, **choices)
         g, a, k = _first_alarm(est, f)
         assert k is not None and T_F <= f.t_s[k] <= T_F + 0.5
@@ -128,6 +129,24 @@ def test_names_a_stuck_surface_stuck():
     assert k is not None and T_F <= f.t_s[k] <= T_F + 1.0
     assert (est.hyps[a.leader[k]].surface, est.hyps[a.leader[k]].kind) == ('elevator', 'stuck')
     assert math.isnan(a.loe[k])
+
+
+def test_finds_a_stuck_elevator_by_its_small_offset():
+    """In calm air a stuck elevator stops a little off the command the controller then drives.
+    Re-started at 0 (Page's CUSUM) the stuck hypothesis never learned that offset and waited
+    for the next 3-2-1-1, at 65 s; kept 1 s at or below 0 it finds it seconds after the fault
+    and names it stuck (development seed 643, 17 m/s; studies/estimator_stuck_offset.py)."""
+    f = _flight('none', cell=FaultCell('elevator', 'stuck'), seed=643, airspeed_mps=17.0)
+    found = {}
+    for name, choices in (('shipped', {}), ('page', {'free_floor': False, 'stuck_grace_s': None})):
+        est = _estimator('none', 17.0, **choices)
+        _, a, k = _first_alarm(est, f)
+        assert k is not None
+        lead = est.hyps[a.leader[min(k + 250, len(f.t_s) - 1)]]  # 5 s after, as scored
+        found[name] = (float(f.t_s[k]), lead.surface, lead.kind)
+    t_alarm, surface, kind = found['shipped']
+    assert T_F <= t_alarm <= T_F + 5.0 and (surface, kind) == ('elevator', 'stuck'), found
+    assert found['page'][0] >= 65.0, found
 
 
 def test_names_a_surface_left_without_authority_stuck():
@@ -274,8 +293,12 @@ def test_no_evidence_near_the_stall():
 
     spec = FlightSpec(0, Condition('moderate', 'pilot', 15.0), None, 602027, 60.0, 1.0, 50.0)
     f = simulate(spec.scenario())
-    _, a, k = _first_alarm(_estimator('moderate', stall_alpha_rad=math.inf), f)
-    assert k is not None and 40.0 < f.t_s[k] < 43.0
+    alpha = np.arctan2(f.state[:, 5] - f.wind[:, 2], f.state[:, 3] - f.wind[:, 0])
+    _, a, _ = _first_alarm(_estimator('moderate', stall_alpha_rad=math.inf), f)
+    rises = np.flatnonzero(a.alarm & ~np.r_[False, a.alarm[:-1]])
+    assert len(rises)  # each within 2 s after the aircraft was past the linear lift
+    for k in rises:
+        assert np.abs(alpha[max(k - 100, 0) : k + 1]).max() > lift_linear_limit_alpha_rad()
     est = _estimator('moderate')
     # where the lift is 1 % short of the linear lift: 9.7 degrees, the peak at 11.9
     x = est.stall_alpha_rad
@@ -285,7 +308,6 @@ def test_no_evidence_near_the_stall():
     assert math.degrees(x) == pytest.approx(9.7, abs=0.05)
     _, a, _ = _first_alarm(est, f)
     assert not a.alarm.any()
-    alpha = np.arctan2(f.state[:, 5] - f.wind[:, 2], f.state[:, 3] - f.wind[:, 0])
     # held (by the filter's own estimate of the angle of attack) where the aircraft was past
     # it (89 % of those samples here), and for 13 % of this flight in all
     past = np.abs(alpha) > est.stall_alpha_rad

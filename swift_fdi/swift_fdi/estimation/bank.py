@@ -13,7 +13,12 @@ onset" (a multiple-model, GLR bank).
 - **The detecting set** is Page's CUSUM: a hypothesis re-starts whenever its sum reaches 0,
   each LOE and bias at its grid value; only a stuck surface's position is estimated (a
   two-stage filter: the sensitivity of its state to the position rides along), its
-  likelihood the marginal one over a prior of :data:`STUCK_PRIOR_STD_RAD`.
+  likelihood the marginal one over a prior of :data:`STUCK_PRIOR_STD_RAD`. That hypothesis
+  re-starts as the naming set's do, :data:`CUSUM_FLOOR_NATS` below 0 or after
+  :data:`STUCK_GRACE_S` at or below 0: its marginal likelihood pays a few nats while the data
+  pin the position down, and re-started at 0 it never learned a small offset between a stuck
+  surface and its command. Each re-start still begins a test at 0, so Lorden's bound holds as
+  for Page's CUSUM (docs/estimator.md).
 - **The naming set** estimates each hypothesis' parameter within it: a stuck position as
   above, an LOE's size (:data:`LOE_PRIOR_STD` about its grid value), a bias
   (:data:`BIAS_PRIOR_STD_RAD`), and re-starts only :data:`CUSUM_FLOOR_NATS` below 0. That
@@ -126,6 +131,14 @@ CUSUM_FLOOR_NATS = -5.0
 #: 0.98 against 0.99 (one more stuck aileron named an LOE), the LOE error unchanged. The
 #: detecting set (floor 0) re-starts at 0 whatever this is.
 RESTART_GRACE_S = 0.2
+#: How long (s) a stuck hypothesis' sum may stay at or below 0 before it re-starts, in either
+#: set (the detecting set's stuck hypotheses re-start at :data:`CUSUM_FLOOR_NATS` too, not at
+#: 0). In calm air a stuck elevator often stops a fraction of a degree off the command; on
+#: development flights (studies/estimator_stuck_offset.py, 60 flights) its hypothesis
+#: re-started at 0 was more than 1 s behind the oracle in 7 of them, with 0.2 s (the naming
+#: set's :data:`RESTART_GRACE_S`) in 4, with 1 s in 3, with 2 s in 3; no false alarm more on
+#: the 36 calibration hours per level (docs/estimator.md, "A stuck surface's small offset").
+STUCK_GRACE_S = 1.0
 #: An LOE the naming set estimates at this or more is named stuck: a surface left without
 #: authority is, to the aircraft, one stuck at neutral (where an aileron trims in calm air), and
 #: "stuck" tells what to do about it (docs/estimator.md). Half-way between the grid's largest
@@ -666,12 +679,13 @@ class EffectivenessEstimator:
     cusum_floor_nats: float = CUSUM_FLOOR_NATS
     restart_grace_s: float = RESTART_GRACE_S
     #: in the detecting set, a hypothesis whose parameter is estimated (a stuck position)
-    #: re-starts as the naming set's do, ``cusum_floor_nats`` below 0 or ``restart_grace_s``
-    #: at or below 0 (False: every detecting hypothesis re-starts at 0, Page's CUSUM)
-    free_floor: bool = False
+    #: re-starts as the naming set's do, ``cusum_floor_nats`` below 0 or after its grace at
+    #: or below 0 (False: every detecting hypothesis re-starts at 0, Page's CUSUM, the design
+    #: before 2026-12-22)
+    free_floor: bool = True
     #: how long (s) a stuck hypothesis' sum may stay at or below 0 before it re-starts,
     #: where it has a floor (None: ``restart_grace_s``, as every other hypothesis)
-    stuck_grace_s: float | None = None
+    stuck_grace_s: float | None = STUCK_GRACE_S
     #: the naming set's LOE at or above which it names the surface stuck (inf: never)
     total_loss_loe: float = TOTAL_LOSS_LOE
     #: the alarm threshold (nats); None: Lorden's for the budget (:func:`alarm_threshold`)
