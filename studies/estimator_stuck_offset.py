@@ -17,7 +17,7 @@ calibrated or scored on), ``--flights`` per airspeed; per variant of
   scorecard's kind rule); alarms before the fault.
 
 Run: ``.venv/bin/python studies/estimator_stuck_offset.py [--flights 30] [--jobs 2]`` (about
-4 minutes on 2 cores). Prints a table, then, as its last line, one JSON object.
+3 minutes on 2 cores). Prints a table, then, as its last line, one JSON object.
 """
 
 from __future__ import annotations

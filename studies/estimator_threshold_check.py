@@ -25,9 +25,12 @@ from :data:`DELAY_SEED`, the fault at a time drawn in [30, 70] s, the flight 15 
 the median delay of the first crossing after the fault at Lorden's threshold and at each
 of :data:`DELAY_THRESHOLDS_NATS`.
 
+``--choices`` (JSON) runs the bank with other values of its fields, e.g. ``'{"free_floor":
+false, "stuck_grace_s": null}'`` for the detecting set as it was before 2026-12-22.
+
 Run: ``.venv/bin/python studies/estimator_threshold_check.py [--hours 36] [--jobs 2]
-[--delays [--delay-seeds 6]]`` (``--hours`` per turbulence level). Prints a table, then, as
-its last line, one JSON object.
+[--delays [--delay-seeds 6]] [--choices JSON]`` (``--hours`` per turbulence level). Prints a
+table, then, as its last line, one JSON object.
 """
 
 from __future__ import annotations
