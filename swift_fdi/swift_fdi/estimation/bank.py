@@ -777,14 +777,15 @@ class EffectivenessEstimator:
         """The bank for flights of the SWIFT at this trim airspeed, turbulence level, IMU
         noise (six standard deviations, SI) and rate; ``choices`` as the fields."""
         model = filter_model(airspeed_mps, turbulence, tuple(noise_std), sample_rate_hz)
-        budget = choices.get('fa_budget_per_hour', FA_BUDGET_PER_HOUR)
-        if 'threshold_nats' not in choices and budget == FA_BUDGET_PER_HOUR:
-            checked = CHECKED_THRESHOLD_NATS.get(turbulence)
-            if checked is not None:
-                nd = len(hypotheses(tuple(choices.get('surfaces', BANK_SURFACES))))
-                lorden = alarm_threshold(nd, budget, 1.0 / model.dt_s)
-                choices = {**choices, 'threshold_nats': min(checked, lorden)}
-        return cls(model, SWIFT.limits(), **choices)
+        est = cls(model, SWIFT.limits(), **choices)
+        checked = CHECKED_THRESHOLD_NATS.get(turbulence)
+        if (
+            checked is not None
+            and 'threshold_nats' not in choices
+            and est.fa_budget_per_hour == FA_BUDGET_PER_HOUR
+        ):  # the checked threshold, never above Lorden's (``est.threshold`` until now)
+            est.threshold_nats = est.threshold = min(checked, est.threshold)
+        return est
 
     def reset(self) -> None:
         """Start over from trim, no evidence (a new flight)."""
