@@ -153,12 +153,18 @@ def _cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
-def _rss_mb(pid: int, field: str = 'VmRSS') -> float:
-    """A process's resident memory (MB): all of it (``VmRSS``), or its anonymous part
-    (``RssAnon``: heap, arrays, compiled code) or its file-backed part (``RssFile``: the
-    mapped libraries' pages, clean and reclaimable)."""
+RSS_FIELDS = {'total': 'VmRSS', 'anon': 'RssAnon', 'file': 'RssFile'}
+
+
+def _rss_mb(pid: int) -> dict[str, float]:
+    """A process's resident memory (MB), from one read of its status: all of it
+    (``total``), its anonymous part (``anon``: heap, arrays, compiled code) and its
+    file-backed part (``file``: the mapped libraries' pages, clean and reclaimable)."""
     text = Path(f'/proc/{pid}/status').read_text()
-    return int(re.search(rf'{field}:\s+(\d+)', text).group(1)) / 1024.0
+    return {
+        part: int(re.search(rf'{field}:\s+(\d+)', text).group(1)) / 1024.0
+        for part, field in RSS_FIELDS.items()
+    }
 
 
 def _pct(lat: list[float], q: float) -> float:
@@ -210,11 +216,10 @@ def measure_graph(
         out['cpu_percent_per_monitor'] = {k: round(v, 1) for k, v in cpu.items()}
         out['cpu_percent_total'] = round(sum(cpu.values()), 1)
         rss = [_rss_mb(pids[k]) for k in labels]
-        out['rss_mb_per_monitor'] = round(max(rss), 1)
-        out['rss_mb_total'] = round(sum(rss), 1)
+        out['rss_mb_per_monitor'] = round(max(r['total'] for r in rss), 1)
+        out['rss_mb_total'] = round(sum(r['total'] for r in rss), 1)
         for part in ('anon', 'file'):
-            field = f'Rss{part.capitalize()}'
-            out[f'rss_{part}_mb_total'] = round(sum(_rss_mb(pids[k], field) for k in labels), 1)
+            out[f'rss_{part}_mb_total'] = round(sum(r[part] for r in rss), 1)
     finally:
         probe.close()
         rclpy.try_shutdown(context=ctx)
