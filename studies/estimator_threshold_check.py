@@ -36,6 +36,7 @@ table, then, as its last line, one JSON object.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import itertools
 import json
 
@@ -212,6 +213,14 @@ def main() -> None:
         help="the estimator's fields to vary, as JSON (e.g. '{\"free_floor\": false}')",
     )
     args = parser.parse_args()
+    fields = {f.name for f in dataclasses.fields(EffectivenessEstimator) if f.init}
+    fields -= {'model', 'limits', 'identify', 'threshold_nats'}  # the study sets these
+    got = args.choices if isinstance(args.choices, dict) else {None: args.choices}
+    if set(got) - fields:
+        parser.error(
+            f"--choices: not one of the bank's fields {sorted(fields)}: "
+            f'{sorted(map(str, set(got) - fields))}'
+        )
     specs = calibration_plan(args.hours)
     got = Parallel(n_jobs=args.jobs, verbose=5)(delayed(_one)(s, args.choices) for s in specs)
     results = [r for r in got if r is not None]
